@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.22)
+project(dgcs VERSION 0.1.0 LANGUAGES CXX)
+
+# Deep Generative Constraint Sampling: a library and the `dgcs` program.
+# Layers (includes point one way): apps -> scenes -> core; cpu -> core; kernels -> core.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DGCS_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(DGCS_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(DGCS_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+set(DGCS_CUDA "AUTO" CACHE STRING "Build the CUDA backend: AUTO (where a toolkit is found), ON, OFF")
+
+include(GNUInstallDirs)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(DgcsDependencies)
+include(DgcsCuda)
+
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
+
+add_subdirectory(core)
+add_subdirectory(cpu)
+if(DGCS_WITH_CUDA)
+  add_subdirectory(kernels)
+endif()
+add_subdirectory(scenes)
+add_subdirectory(apps)
+if(DGCS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DGCS_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(DGCS_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+include(DgcsInstall)

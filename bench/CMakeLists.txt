@@ -1,0 +1,1 @@
+# Google Benchmark programs (filled in by the benchmarks).

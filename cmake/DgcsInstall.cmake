@@ -1,0 +1,1 @@
+# Install rules and the package config (find_package(dgcs)).

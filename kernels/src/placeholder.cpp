@@ -1,0 +1,1 @@
+int dgcs_kernels_placeholder() { return 0; }

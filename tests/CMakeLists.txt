@@ -1,0 +1,11 @@
+# GoogleTest suite: every tests/test_*.cpp goes into one binary. CPU tests always run;
+# GPU tests (tests/gpu/) compare with the CPU reference and skip where no GPU is.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB DGCS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(dgcs_tests ${DGCS_TEST_SOURCES})
+target_link_libraries(dgcs_tests PRIVATE dgcs_scenes dgcs_cpu dgcs_core fcl nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+target_compile_definitions(dgcs_tests PRIVATE DGCS_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DGCS_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  DGCS_CLI="$<TARGET_FILE:dgcs>")
+add_dependencies(dgcs_tests dgcs)
+gtest_discover_tests(dgcs_tests DISCOVERY_TIMEOUT 60)
