@@ -2,10 +2,24 @@
 # GPU tests (tests/gpu/) compare with the CPU reference and skip where no GPU is.
 find_package(GTest REQUIRED)
 include(GoogleTest)
-file(GLOB DGCS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+file(GLOB DGCS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/gpu/test_*.cpp)
 add_executable(dgcs_tests ${DGCS_TEST_SOURCES})
 target_link_libraries(dgcs_tests PRIVATE dgcs_scenes dgcs_cpu dgcs_core fcl nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_compile_definitions(dgcs_tests PRIVATE DGCS_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DGCS_BINARY_DIR="${PROJECT_BINARY_DIR}"
   DGCS_CLI="$<TARGET_FILE:dgcs>")
 add_dependencies(dgcs_tests dgcs)
 gtest_discover_tests(dgcs_tests DISCOVERY_TIMEOUT 60)
+
+# GPU tests are compiled in every build: without CUDA they report themselves skipped, saying why.
+if(DGCS_WITH_CUDA)
+  target_link_libraries(dgcs_tests PRIVATE dgcs_kernels)
+  target_compile_definitions(dgcs_tests PRIVATE DGCS_WITH_CUDA=1)
+endif()
+
+# `cmake --install` and find_package(dgcs): a tiny user project built against the installed tree.
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer -DGENERATOR=${CMAKE_GENERATOR}
+    -DCXX_COMPILER=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)

@@ -1,0 +1,382 @@
+// The Pick-and-Place constraint function phi(x; tau) and its exact Jacobian (section 5 and
+// Fig. 2b of the paper), written once for host and device: T = double inside Ipopt, float in
+// the networks and on the GPU.
+//
+// Variables x (28 numbers, in this order):
+//   p  [0, 7)   placement of the object: position in W, then quat_wxyz (X_WP)
+//   t  [7, 14)  the TCP frame in the object frame: position, then quat_wxyz (X_OG)
+//   q1 [14, 21) the arm's joints at the pick
+//   q2 [21, 28) the arm's joints at the place
+// Constraint blocks, in evaluation order (E: equality phi = 0, I: inequality phi <= 0):
+//   E p_quat_norm, E t_quat_norm, E place_upright, E place_height, I place_in_goal,
+//   E grasp_axis, E grasp_center, I grasp_on_face, I grasp_palm_clear,
+//   E pick_position, E pick_orientation, E place_position, E place_orientation,
+//   I collision_pick (one row per body and box), I collision_place (body x box),
+//   I object_place_clear (one row per obstacle).
+// Each block's Jacobian is dense over the variables it touches (its `var_mask`), row-major,
+// columns in variable order. docs/constraints.md explains each constraint.
+#pragma once
+
+#include "dgcs/math/box_distance.h"
+#include "dgcs/math/se3.h"
+#include "dgcs/robot/panda.h"
+
+namespace dgcs::pick_place {
+
+enum Var { kP = 0, kT = 1, kQ1 = 2, kQ2 = 3, kNumVars = 4 };
+constexpr int kVarSize[kNumVars] = {7, 7, 7, 7};
+constexpr int kVarOffset[kNumVars] = {0, 7, 14, 21};
+constexpr int kNumX = 28;
+constexpr int kMaxObstacles = 16;
+constexpr int kMaxObjectSpheres = 64;
+
+enum BlockKind {
+  kPQuatNorm, kTQuatNorm, kPlaceUpright, kPlaceHeight, kPlaceInGoal, kGraspAxis, kGraspCenter,
+  kGraspOnFace, kGraspPalmClear, kPickPosition, kPickOrientation, kPlacePosition, kPlaceOrientation,
+  kCollisionPick, kCollisionPlace, kObjectPlaceClear, kNumBlockKinds
+};
+
+// Box indices of collision blocks: 0 table, 1..n obstacles, n+1 the object at its initial pose.
+// Block `index` of a collision block = body * kMaxBoxes + box.
+constexpr int kMaxBoxes = kMaxObstacles + 2;
+
+// Everything the constraints need of a scene, as plain data (copyable to the device).
+template <class T>
+struct Params {
+  Pose<T> X_W_base;                 // the arm's link0
+  BoxGeom<T> table;
+  int n_obstacles = 0;
+  BoxGeom<T> obstacles[kMaxObstacles];
+  BoxGeom<T> object_init;           // the object at its initial pose
+  Vec3<T> object_half;              // the object's half side lengths
+  Pose<T> X_WG;                     // the goal region's frame (centre, on the table top)
+  T goal_half[2];                   // the goal region's half side lengths
+  T table_top_z;
+  T collision_margin;               // required clearance of every collision pair [m]
+  T finger_inset;                   // contact point at least this far inside a face's edge [m]
+  int graspable[3];                 // 1 where the object fits between the fingers on that axis
+  int n_object_spheres = 0;         // the object as spheres (in its own frame), for placement
+  Vec3<T> object_sphere_c[kMaxObjectSpheres];
+  T object_sphere_r;
+  // the robot's spheres (a copy of panda::kSpheres, so device code reads no host tables)
+  int sphere_body[panda::kNumSpheres];
+  int sphere_frame[panda::kNumSpheres];
+  Vec3<T> sphere_c[panda::kNumSpheres];
+  T sphere_r[panda::kNumSpheres];
+  int sphere_finger[panda::kNumSpheres];
+  int body_begin[panda::kNumBodies + 1];
+};
+
+DGCS_HD int block_cols(int var_mask) {
+  int c = 0;
+  for (int v = 0; v < kNumVars; ++v)
+    if (var_mask & (1 << v)) c += kVarSize[v];
+  return c;
+}
+DGCS_HD int col_of(int var_mask, int var) {  // the first column of `var` inside a block
+  int c = 0;
+  for (int v = 0; v < var; ++v)
+    if (var_mask & (1 << v)) c += kVarSize[v];
+  return c;
+}
+
+// Which collision pairs exist. Pick: every body against table, obstacles and the object at
+// its initial pose, except the hand and fingers against the object (they touch it; the palm is
+// kept clear by grasp_palm_clear). Place: every body against table and obstacles. link0 of a
+// fixed arm never moves: left out.
+DGCS_HD bool collision_pair_pick(int body, int box, int n_obstacles) {
+  if (body == panda::kBodyLink0) return false;
+  const bool is_object = box == n_obstacles + 1;
+  return !(is_object && body >= panda::kBodyHand);
+}
+DGCS_HD bool collision_pair_place(int body, int box, int n_obstacles) {
+  return body != panda::kBodyLink0 && box <= n_obstacles;
+}
+
+// The grasp axis: the object axis (among those that fit between the fingers) closest to the
+// fingers' closing direction g (the TCP's y axis in the object frame). -1 if none fits.
+template <class T>
+DGCS_HD int grasp_axis(const Params<T>& P, Vec3<T> g) {
+  int best = -1;
+  T best_abs = T(-1);
+  for (int k = 0; k < 3; ++k) {
+    const T a = g[k] < 0 ? -g[k] : g[k];
+    if (P.graspable[k] && a > best_abs) { best = k; best_abs = a; }
+  }
+  return best;
+}
+
+// The sphere of index s for a given finger opening, in world, and its frame.
+template <class T>
+DGCS_HD Vec3<T> sphere_world(const Params<T>& P, const panda::Kinematics<T>& k, int s, T opening) {
+  const Vec3<T> c{P.sphere_c[s].x, P.sphere_c[s].y + T(P.sphere_finger[s]) * opening / 2, P.sphere_c[s].z};
+  return k.X_W[P.sphere_frame[s]] * c;
+}
+
+// Vector part of a quaternion product, used by the orientation constraints.
+template <class T>
+DGCS_HD Vec3<T> vec_of(Quat<T> q) { return {q.x, q.y, q.z}; }
+template <class T>
+DGCS_HD Quat<T> basis_quat(int k) { return {T(k == 0), T(k == 1), T(k == 2), T(k == 3)}; }
+
+// Writes the collision row of one body against one box for an arm configuration.
+template <class T>
+DGCS_HD void collision_row(const Params<T>& P, const panda::Kinematics<T>& k, int body, const BoxGeom<T>& box,
+                           T opening, T* f, T* J /* 1 x 7, the arm joints */) {
+  T dmin = T(1e30);
+  int smin = -1;
+  Vec3<T> gmin{0, 0, 0}, cmin{0, 0, 0};
+  for (int s = P.body_begin[body]; s < P.body_begin[body + 1]; ++s) {
+    const Vec3<T> c = sphere_world(P, k, s, opening);
+    Vec3<T> g;
+    const T d = point_box_distance(box, c, g) - P.sphere_r[s];
+    if (d < dmin) { dmin = d; smin = s; gmin = g; cmin = c; }
+  }
+  *f = P.collision_margin - dmin;
+  Vec3<T> cols[panda::kMaxDof];
+  point_jacobian(k, P.sphere_frame[smin], cmin, cols);
+  for (int d = 0; d < panda::kArmDof; ++d) J[d] = -dot(gmin, cols[k.n_base + d]);
+}
+
+// The orientation error vec(conj(q_a) * conj(q_b) * q_tcp) and its Jacobian. Zero exactly when
+// the TCP's rotation equals R(q_b) R(q_a) (either quaternion sign): no spurious solutions.
+// Ja: 3 x 4 w.r.t. q_a; Jb: 3 x 4 w.r.t. q_b (nullptr when q_b is a constant); Jq: 3 x 7.
+template <class T>
+DGCS_HD void orientation_rows(const panda::Kinematics<T>& k, Quat<T> q_a, Quat<T> q_b, T* f, T* Ja, int lda, T* Jb,
+                              int ldb, T* Jq, int ldq) {
+  const Quat<T> q_tcp = k.quat_W[panda::kTcp];
+  const Quat<T> B = conj(q_b) * q_tcp;
+  const Quat<T> err = conj(q_a) * B;
+  f[0] = err.x; f[1] = err.y; f[2] = err.z;
+  for (int c = 0; c < 4; ++c) {
+    const Quat<T> d = conj(basis_quat<T>(c)) * B;
+    Ja[0 * lda + c] = d.x; Ja[1 * lda + c] = d.y; Ja[2 * lda + c] = d.z;
+    if (Jb) {
+      const Quat<T> e = conj(q_a) * (conj(basis_quat<T>(c)) * q_tcp);
+      Jb[0 * ldb + c] = e.x; Jb[1 * ldb + c] = e.y; Jb[2 * ldb + c] = e.z;
+    }
+  }
+  Vec3<T> w[panda::kMaxDof];
+  rotation_jacobian(k, panda::kTcp, w);
+  for (int d = 0; d < panda::kArmDof; ++d) {
+    const Vec3<T> wd = w[k.n_base + d];
+    const Quat<T> dq = Quat<T>{0, wd.x / 2, wd.y / 2, wd.z / 2} * q_tcp;
+    const Quat<T> e = conj(q_a) * (conj(q_b) * dq);
+    Jq[0 * ldq + d] = e.x; Jq[1 * ldq + d] = e.y; Jq[2 * ldq + d] = e.z;
+  }
+}
+
+// Evaluates every block in order. The sink decides where values go:
+//   T* Sink::begin(int kind, int index, int rows, int var_mask, T*& J)
+// returns the block's f (rows values) and sets J (rows x block_cols(var_mask), zeroed);
+// a sink may return J = nullptr to skip Jacobians.
+template <class T, class Sink>
+DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
+  const T* xp = x + kVarOffset[kP];
+  const T* xt = x + kVarOffset[kT];
+  const T* xq1 = x + kVarOffset[kQ1];
+  const T* xq2 = x + kVarOffset[kQ2];
+  const Vec3<T> pos_p{xp[0], xp[1], xp[2]};
+  const Quat<T> q_p{xp[3], xp[4], xp[5], xp[6]};
+  const Vec3<T> pos_t{xt[0], xt[1], xt[2]};
+  const Quat<T> q_t{xt[3], xt[4], xt[5], xt[6]};
+  const Mat3<T> R_p = to_matrix(q_p);
+  const Mat3<T> R_t = to_matrix(q_t);
+  T* J;
+  T* f;
+  const int mP = 1 << kP, mT = 1 << kT, mQ1 = 1 << kQ1, mQ2 = 1 << kQ2;
+
+  // --- unit quaternions
+  f = sink.begin(kPQuatNorm, 0, 1, mP, J);
+  f[0] = norm2(q_p) - 1;
+  if (J) for (int c = 0; c < 4; ++c) J[3 + c] = 2 * xp[3 + c];
+  f = sink.begin(kTQuatNorm, 0, 1, mT, J);
+  f[0] = norm2(q_t) - 1;
+  if (J) for (int c = 0; c < 4; ++c) J[3 + c] = 2 * xt[3 + c];
+
+  // --- placement: resting on the table (a face down, z axis vertical), inside the goal region
+  {
+    Vec3<T> dz[4];
+    rotate_derivative(q_p, Vec3<T>{0, 0, 1}, dz);
+    f = sink.begin(kPlaceUpright, 0, 2, mP, J);
+    f[0] = R_p.m[0][2];
+    f[1] = R_p.m[1][2];
+    if (J) for (int c = 0; c < 4; ++c) { J[3 + c] = dz[c].x; J[7 + 3 + c] = dz[c].y; }
+    f = sink.begin(kPlaceHeight, 0, 1, mP, J);
+    f[0] = pos_p.z - P.table_top_z - P.object_half.z;
+    if (J) J[2] = 1;
+    const Vec3<T> u = mul_transpose(P.X_WG.R, pos_p - P.X_WG.p);
+    f = sink.begin(kPlaceInGoal, 0, 4, mP, J);
+    f[0] = u.x - P.goal_half[0];
+    f[1] = -u.x - P.goal_half[0];
+    f[2] = u.y - P.goal_half[1];
+    f[3] = -u.y - P.goal_half[1];
+    if (J)
+      for (int c = 0; c < 3; ++c) {  // du/dpos = R_G^T
+        J[0 * 7 + c] = P.X_WG.R.m[c][0];
+        J[1 * 7 + c] = -P.X_WG.R.m[c][0];
+        J[2 * 7 + c] = P.X_WG.R.m[c][1];
+        J[3 * 7 + c] = -P.X_WG.R.m[c][1];
+      }
+  }
+
+  // --- grasp: fingers on a pair of opposite faces, closing along an object axis
+  const Vec3<T> g = R_t.col(1);
+  int ka = grasp_axis(P, g);
+  if (ka < 0) ka = 0;  // no axis fits: the problem builder refuses such scenes
+  const int ki = ka == 0 ? 1 : 0, kj = ka == 2 ? 1 : 2;
+  const T opening = 2 * P.object_half[ka];
+  {
+    Vec3<T> dg[4];
+    rotate_derivative(q_t, Vec3<T>{0, 1, 0}, dg);
+    f = sink.begin(kGraspAxis, 0, 2, mT, J);
+    f[0] = g[ki];
+    f[1] = g[kj];
+    if (J) for (int c = 0; c < 4; ++c) { J[3 + c] = dg[c][ki]; J[7 + 3 + c] = dg[c][kj]; }
+    f = sink.begin(kGraspCenter, 0, 1, mT, J);
+    f[0] = pos_t[ka];
+    if (J) J[ka] = 1;
+    f = sink.begin(kGraspOnFace, 0, 2, mT, J);
+    const T li = P.object_half[ki] - P.finger_inset, lj = P.object_half[kj] - P.finger_inset;
+    f[0] = pos_t[ki] * pos_t[ki] - li * li;
+    f[1] = pos_t[kj] * pos_t[kj] - lj * lj;
+    if (J) { J[ki] = 2 * pos_t[ki]; J[7 + kj] = 2 * pos_t[kj]; }
+    // the palm's spheres, in the object frame, against the object
+    f = sink.begin(kGraspPalmClear, 0, 1, mT, J);
+    BoxGeom<T> obj{Pose<T>::identity(), P.object_half};
+    T dmin = T(1e30);
+    Vec3<T> gmin{0, 0, 0}, cG_min{0, 0, 0};
+    for (int s = P.body_begin[panda::kBodyHand]; s < P.body_begin[panda::kBodyHand + 1]; ++s) {
+      const Vec3<T> cG{P.sphere_c[s].x, P.sphere_c[s].y, P.sphere_c[s].z - T(panda::kTcpOffset)};
+      const Vec3<T> cO = R_t * cG + pos_t;
+      Vec3<T> gr;
+      const T d = point_box_distance(obj, cO, gr) - P.sphere_r[s];
+      if (d < dmin) { dmin = d; gmin = gr; cG_min = cG; }
+    }
+    f[0] = P.collision_margin - dmin;
+    if (J) {
+      Vec3<T> dc[4];
+      rotate_derivative(q_t, cG_min, dc);
+      for (int c = 0; c < 3; ++c) J[c] = -gmin[c];
+      for (int c = 0; c < 4; ++c) J[3 + c] = -dot(gmin, dc[c]);
+    }
+  }
+
+  // --- kinematics: the TCP at pick and place agrees with the object through t
+  panda::Kinematics<T> k1, k2;
+  forward_kinematics(xq1, static_cast<const T*>(nullptr), P.X_W_base, k1);
+  forward_kinematics(xq2, static_cast<const T*>(nullptr), P.X_W_base, k2);
+  const Pose<T>& X_WO = P.object_init.X_WB;
+  const Quat<T> q_WO = to_quat(X_WO.R);
+  {
+    const Vec3<T> tcp1 = k1.X_W[panda::kTcp].p;
+    f = sink.begin(kPickPosition, 0, 3, mT | mQ1, J);
+    const Vec3<T> target = X_WO * pos_t;
+    for (int r = 0; r < 3; ++r) f[r] = tcp1[r] - target[r];
+    if (J) {
+      const int ld = block_cols(mT | mQ1), cq = col_of(mT | mQ1, kQ1);
+      Vec3<T> cols[panda::kMaxDof];
+      point_jacobian(k1, panda::kTcp, tcp1, cols);
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) J[r * ld + c] = -X_WO.R.m[r][c];
+        for (int d = 0; d < 7; ++d) J[r * ld + cq + d] = cols[d][r];
+      }
+    }
+    f = sink.begin(kPickOrientation, 0, 3, mT | mQ1, J);
+    if (J) {
+      const int ld = block_cols(mT | mQ1);
+      orientation_rows(k1, q_t, q_WO, f, J + 3, ld, static_cast<T*>(nullptr), 0, J + col_of(mT | mQ1, kQ1), ld);
+    } else {
+      T Ja[12], Jq[21];
+      orientation_rows(k1, q_t, q_WO, f, Ja, 4, static_cast<T*>(nullptr), 0, Jq, 7);
+    }
+  }
+  {
+    const Vec3<T> tcp2 = k2.X_W[panda::kTcp].p;
+    const int m = mP | mT | mQ2;
+    f = sink.begin(kPlacePosition, 0, 3, m, J);
+    const Vec3<T> target = R_p * pos_t + pos_p;
+    for (int r = 0; r < 3; ++r) f[r] = tcp2[r] - target[r];
+    if (J) {
+      const int ld = block_cols(m), ct = col_of(m, kT), cq = col_of(m, kQ2);
+      Vec3<T> dpt[4], cols[panda::kMaxDof];
+      rotate_derivative(q_p, pos_t, dpt);
+      point_jacobian(k2, panda::kTcp, tcp2, cols);
+      for (int r = 0; r < 3; ++r) {
+        J[r * ld + r] = -1;
+        for (int c = 0; c < 4; ++c) J[r * ld + 3 + c] = -dpt[c][r];
+        for (int c = 0; c < 3; ++c) J[r * ld + ct + c] = -R_p.m[r][c];
+        for (int d = 0; d < 7; ++d) J[r * ld + cq + d] = cols[d][r];
+      }
+    }
+    f = sink.begin(kPlaceOrientation, 0, 3, m, J);
+    if (J) {
+      const int ld = block_cols(m);
+      orientation_rows(k2, q_t, q_p, f, J + col_of(m, kT) + 3, ld, J + 3, ld, J + col_of(m, kQ2), ld);
+    } else {
+      T Ja[12], Jb[12], Jq[21];
+      orientation_rows(k2, q_t, q_p, f, Ja, 4, Jb, 4, Jq, 7);
+    }
+  }
+
+  // --- collision avoidance with a margin
+  for (int body = 0; body < panda::kNumBodies; ++body)
+    for (int box = 0; box <= P.n_obstacles + 1; ++box) {
+      if (!collision_pair_pick(body, box, P.n_obstacles)) continue;
+      const BoxGeom<T>& b = box == 0 ? P.table : (box <= P.n_obstacles ? P.obstacles[box - 1] : P.object_init);
+      f = sink.begin(kCollisionPick, body * kMaxBoxes + box, 1, mQ1, J);
+      T Jtmp[7];
+      collision_row(P, k1, body, b, opening, f, J ? J : Jtmp);
+    }
+  for (int body = 0; body < panda::kNumBodies; ++body)
+    for (int box = 0; box <= P.n_obstacles; ++box) {
+      if (!collision_pair_place(body, box, P.n_obstacles)) continue;
+      const BoxGeom<T>& b = box == 0 ? P.table : P.obstacles[box - 1];
+      f = sink.begin(kCollisionPlace, body * kMaxBoxes + box, 1, mQ2, J);
+      T Jtmp[7];
+      collision_row(P, k2, body, b, opening, f, J ? J : Jtmp);
+    }
+  // the placed object against the obstacles (it rests on the table: no table row)
+  for (int o = 0; o < P.n_obstacles; ++o) {
+    f = sink.begin(kObjectPlaceClear, o, 1, mP, J);
+    T dmin = T(1e30);
+    Vec3<T> gmin{0, 0, 0}, cmin{0, 0, 0};
+    for (int s = 0; s < P.n_object_spheres; ++s) {
+      const Vec3<T> c = R_p * P.object_sphere_c[s] + pos_p;
+      Vec3<T> gr;
+      const T d = point_box_distance(P.obstacles[o], c, gr) - P.object_sphere_r;
+      if (d < dmin) { dmin = d; gmin = gr; cmin = P.object_sphere_c[s]; }
+    }
+    f[0] = P.collision_margin - dmin;
+    if (J) {
+      Vec3<T> dc[4];
+      rotate_derivative(q_p, cmin, dc);
+      for (int c = 0; c < 3; ++c) J[c] = -gmin[c];
+      for (int c = 0; c < 4; ++c) J[3 + c] = -dot(gmin, dc[c]);
+    }
+  }
+}
+
+// A sink that writes f and J of every block consecutively (the layout of Problem's
+// jacobian_structure). Usable on the device.
+template <class T>
+struct ArraySink {
+  T* f;
+  T* J;  // nullptr: no Jacobian
+  int row = 0, nnz = 0;
+  DGCS_HD T* begin(int, int, int rows, int var_mask, T*& Jout) {
+    T* out = f + row;
+    row += rows;
+    if (J) {
+      const int n = rows * block_cols(var_mask);
+      Jout = J + nnz;
+      for (int i = 0; i < n; ++i) Jout[i] = T(0);
+      nnz += n;
+    } else {
+      Jout = nullptr;
+    }
+    return out;
+  }
+};
+
+}  // namespace dgcs::pick_place

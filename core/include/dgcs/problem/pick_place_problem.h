@@ -1,0 +1,48 @@
+// The Pick-and-Place problem of one scene (section 6.2): variables p, t, q1, q2 and the
+// constraints of pick_place_eval.h, with names, bounds and the constraint graph
+// P(p) P(t|p) P(q1|t) P(q2|t,p).
+#pragma once
+
+#include <memory>
+
+#include "dgcs/problem/pick_place_eval.h"
+#include "dgcs/problem/problem.h"
+#include "dgcs/scene.h"
+
+namespace dgcs {
+
+struct PickPlaceOptions {
+  double collision_margin = 0.01;   // clearance of every collision pair [m]
+  double finger_inset = 0.008;      // the contact point stays this far inside a face's edges [m]
+  double opening_clearance = 0.005; // an axis is graspable if the object is this much narrower
+                                    // than the fingers' largest opening (0.08 m) [m]
+};
+
+class PickPlaceProblem final : public Problem {
+ public:
+  // Throws dgcs::Error when the scene is not a pick-place scene, has too many obstacles
+  // (more than pick_place::kMaxObstacles), or an object no axis of which fits the gripper.
+  explicit PickPlaceProblem(const Scene& scene, const PickPlaceOptions& options = {});
+
+  std::string task() const override { return "pick-place"; }
+  void evaluate(const double* x, double* f, double* jac) const override;
+  void evaluate(const float* x, float* f, float* jac) const override;
+
+  const pick_place::Params<double>& params() const { return params_; }
+  const pick_place::Params<float>& params_float() const { return params_f_; }
+  const PickPlaceOptions& options() const { return options_; }
+
+ private:
+  PickPlaceOptions options_;
+  pick_place::Params<double> params_;
+  pick_place::Params<float> params_f_;
+};
+
+// The plain-data parameters of the constraints for a scene (used by the CPU problem and the
+// CUDA kernels alike).
+pick_place::Params<double> make_pick_place_params(const Scene& scene, const PickPlaceOptions& options);
+
+// Names of the Panda's collision bodies: link0..link7, hand, finger_left, finger_right.
+const char* panda_body_name(int body);
+
+}  // namespace dgcs

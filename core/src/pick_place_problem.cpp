@@ -1,0 +1,218 @@
+#include "dgcs/problem/pick_place_problem.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "dgcs/error.h"
+
+namespace dgcs {
+
+namespace pp = pick_place;
+
+const char* panda_body_name(int body) {
+  static const char* names[panda::kNumBodies] = {"link0", "link1", "link2", "link3",       "link4",       "link5",
+                                                 "link6", "link7", "hand",  "finger_left", "finger_right"};
+  DGCS_CHECK(body >= 0 && body < panda::kNumBodies, "body index out of range");
+  return names[body];
+}
+
+namespace {
+
+BoxGeom<double> box_geom(const Box& b) {
+  return {b.pose.to_pose(), {b.size.x / 2, b.size.y / 2, b.size.z / 2}};
+}
+
+template <class U, class T> Vec3<U> cast(Vec3<T> v) { return {U(v.x), U(v.y), U(v.z)}; }
+template <class U, class T> Pose<U> cast(const Pose<T>& X) {
+  Pose<U> Y;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Y.R.m[i][j] = U(X.R.m[i][j]);
+  Y.p = cast<U>(X.p);
+  return Y;
+}
+template <class U, class T> BoxGeom<U> cast(const BoxGeom<T>& b) { return {cast<U>(b.X_WB), cast<U>(b.half_size)}; }
+
+pp::Params<float> to_float(const pp::Params<double>& P) {
+  pp::Params<float> F;
+  F.X_W_base = cast<float>(P.X_W_base);
+  F.table = cast<float>(P.table);
+  F.n_obstacles = P.n_obstacles;
+  for (int i = 0; i < P.n_obstacles; ++i) F.obstacles[i] = cast<float>(P.obstacles[i]);
+  F.object_init = cast<float>(P.object_init);
+  F.object_half = cast<float>(P.object_half);
+  F.X_WG = cast<float>(P.X_WG);
+  F.goal_half[0] = float(P.goal_half[0]);
+  F.goal_half[1] = float(P.goal_half[1]);
+  F.table_top_z = float(P.table_top_z);
+  F.collision_margin = float(P.collision_margin);
+  F.finger_inset = float(P.finger_inset);
+  for (int k = 0; k < 3; ++k) F.graspable[k] = P.graspable[k];
+  F.n_object_spheres = P.n_object_spheres;
+  for (int s = 0; s < P.n_object_spheres; ++s) F.object_sphere_c[s] = cast<float>(P.object_sphere_c[s]);
+  F.object_sphere_r = float(P.object_sphere_r);
+  for (int s = 0; s < panda::kNumSpheres; ++s) {
+    F.sphere_body[s] = P.sphere_body[s];
+    F.sphere_frame[s] = P.sphere_frame[s];
+    F.sphere_c[s] = cast<float>(P.sphere_c[s]);
+    F.sphere_r[s] = float(P.sphere_r[s]);
+    F.sphere_finger[s] = P.sphere_finger[s];
+  }
+  for (int b = 0; b <= panda::kNumBodies; ++b) F.body_begin[b] = P.body_begin[b];
+  return F;
+}
+
+// Records the layout of the blocks (their kinds, indices, rows, variables) by one evaluation.
+struct LayoutSink {
+  struct Entry { int kind, index, rows, mask; };
+  std::vector<Entry> entries;
+  std::vector<double> f, J;
+  double* begin(int kind, int index, int rows, int mask, double*& Jout) {
+    entries.push_back({kind, index, rows, mask});
+    f.assign(rows, 0.0);
+    J.assign(rows * pp::block_cols(mask), 0.0);
+    Jout = J.data();
+    return f.data();
+  }
+};
+
+const char* kFamily[pp::kNumBlockKinds] = {
+    "p_quat_norm",    "t_quat_norm",      "place_upright",  "place_height",      "place_in_goal",
+    "grasp_axis",     "grasp_center",     "grasp_on_face",  "grasp_palm_clear",  "pick_position",
+    "pick_orientation", "place_position", "place_orientation", "collision_pick", "collision_place",
+    "object_place_clear"};
+
+bool is_inequality(int kind) {
+  return kind == pp::kPlaceInGoal || kind == pp::kGraspOnFace || kind == pp::kGraspPalmClear ||
+         kind == pp::kCollisionPick || kind == pp::kCollisionPlace || kind == pp::kObjectPlaceClear;
+}
+
+}  // namespace
+
+pp::Params<double> make_pick_place_params(const Scene& scene, const PickPlaceOptions& opt) {
+  DGCS_CHECK(scene.task == "pick-place", "the scene's task is '" + scene.task + "', not pick-place");
+  if (scene.robots.size() != 1 || scene.objects.size() != 1 || scene.goals.size() != 1)
+    throw Error("a pick-place scene needs exactly one robot, one object and one goal region");
+  if (scene.robots[0].mobile) throw Error("pick-place: the robot must have a fixed base");
+  if (int(scene.obstacles.size()) > pp::kMaxObstacles)
+    throw Error("pick-place: at most " + std::to_string(pp::kMaxObstacles) + " obstacles, the scene has " +
+                std::to_string(scene.obstacles.size()));
+  if (!(opt.collision_margin >= 0 && opt.finger_inset >= 0 && opt.opening_clearance >= 0))
+    throw Error("pick-place options must be non-negative");
+  pp::Params<double> P;
+  P.X_W_base = scene.robots[0].base.to_pose();
+  P.table = box_geom(scene.table);
+  P.table_top_z = P.table.X_WB.p.z + P.table.half_size.z;
+  P.n_obstacles = int(scene.obstacles.size());
+  for (int i = 0; i < P.n_obstacles; ++i) P.obstacles[i] = box_geom(scene.obstacles[i]);
+  const Box& obj = scene.objects[0];
+  P.object_init = box_geom(obj);
+  P.object_half = P.object_init.half_size;
+  P.X_WG = scene.goals[0].pose.to_pose();
+  P.goal_half[0] = scene.goals[0].size[0] / 2;
+  P.goal_half[1] = scene.goals[0].size[1] / 2;
+  P.collision_margin = opt.collision_margin;
+  P.finger_inset = opt.finger_inset;
+  bool any = false;
+  for (int k = 0; k < 3; ++k) {
+    P.graspable[k] = obj.size[k] <= panda::kMaxOpening - opt.opening_clearance &&
+                     std::min(obj.size[(k + 1) % 3], obj.size[(k + 2) % 3]) > 2 * opt.finger_inset;
+    any = any || P.graspable[k];
+  }
+  if (!any)
+    throw Error("pick-place: the object '" + obj.name + "' fits the gripper on no axis (sides must be <= " +
+                std::to_string(panda::kMaxOpening - opt.opening_clearance) + " m)");
+  // The object as spheres: radius r = half its smallest side, centres on a grid inset by r
+  // with spacing at most r (at most kMaxObjectSpheres: the spacing grows if needed).
+  const Vec3d h = P.object_half;
+  const double r = std::min({h.x, h.y, h.z});
+  int n[3];
+  for (int k = 0; k < 3; ++k) n[k] = 1 + int(std::ceil((2 * (h[k] - r)) / r - 1e-9));
+  while (n[0] * n[1] * n[2] > pp::kMaxObjectSpheres) {
+    int kmax = 0;
+    for (int k = 1; k < 3; ++k) if (n[k] > n[kmax]) kmax = k;
+    --n[kmax];
+  }
+  P.object_sphere_r = r;
+  P.n_object_spheres = 0;
+  for (int i = 0; i < n[0]; ++i)
+    for (int j = 0; j < n[1]; ++j)
+      for (int l = 0; l < n[2]; ++l) {
+        const int idx[3] = {i, j, l};
+        Vec3d c;
+        for (int k = 0; k < 3; ++k) c[k] = n[k] == 1 ? 0.0 : -(h[k] - r) + 2 * (h[k] - r) * idx[k] / (n[k] - 1);
+        P.object_sphere_c[P.n_object_spheres++] = c;
+      }
+  for (int s = 0; s < panda::kNumSpheres; ++s) {
+    const panda::Sphere& sp = panda::kSpheres[s];
+    P.sphere_body[s] = sp.body;
+    P.sphere_frame[s] = sp.frame;
+    P.sphere_c[s] = {sp.c[0], sp.c[1], sp.c[2]};
+    P.sphere_r[s] = sp.radius;
+    P.sphere_finger[s] = sp.finger;
+  }
+  for (int b = 0; b <= panda::kNumBodies; ++b) {
+    int begin, end;
+    panda::body_spheres(b, begin, end);
+    P.body_begin[b] = b == panda::kNumBodies ? panda::kNumSpheres : begin;
+  }
+  return P;
+}
+
+PickPlaceProblem::PickPlaceProblem(const Scene& scene, const PickPlaceOptions& options)
+    : options_(options), params_(make_pick_place_params(scene, options)), params_f_(to_float(params_)) {
+  variables_ = {{"p", "pose_wxyz", "X_WP: the object's placement in the world (position, quat_wxyz)", 0, 7},
+                {"t", "pose_wxyz", "X_OG: the TCP frame in the object's frame (position, quat_wxyz)", 0, 7},
+                {"q1", "joints", "the arm's 7 joints at the pick [rad]", 0, 7},
+                {"q2", "joints", "the arm's 7 joints at the place [rad]", 0, 7}};
+  // bounds: placement on the table, a grasp within reach of the object, joint limits
+  const Box& table = scene.table;
+  const double tx = table.size.x / 2, ty = table.size.y / 2, tz = params_.table_top_z;
+  const Vec3d tc = table.pose.position;
+  lower_ = {tc.x - tx, tc.y - ty, tz, -1, -1, -1, -1, -0.3, -0.3, -0.3, -1, -1, -1, -1};
+  upper_ = {tc.x + tx, tc.y + ty, tz + 1.0, 1, 1, 1, 1, 0.3, 0.3, 0.3, 1, 1, 1, 1};
+  for (int rep = 0; rep < 2; ++rep)
+    for (int i = 0; i < panda::kArmDof; ++i) {
+      lower_.push_back(panda::kJointLower[i]);
+      upper_.push_back(panda::kJointUpper[i]);
+    }
+  sampling_order_ = {{"p", {}}, {"t", {"p"}}, {"q1", {"t"}}, {"q2", {"t", "p"}}};
+
+  // the blocks, recorded from one evaluation at a neutral point
+  std::vector<double> x0(pp::kNumX, 0.0);
+  x0[3] = x0[10] = 1.0;
+  for (int i = 0; i < 7; ++i) x0[14 + i] = x0[21 + i] = panda::kReady[i];
+  LayoutSink sink;
+  pp::evaluate(params_, x0.data(), sink);
+  auto box_name = [&](int box) -> std::string {
+    if (box == 0) return "table";
+    if (box <= params_.n_obstacles) return scene.obstacles[box - 1].name;
+    return scene.objects[0].name;
+  };
+  for (const auto& e : sink.entries) {
+    BlockInfo b;
+    b.family = kFamily[e.kind];
+    b.name = b.family;
+    if (e.kind == pp::kCollisionPick || e.kind == pp::kCollisionPlace)
+      b.name += std::string("[") + panda_body_name(e.index / pp::kMaxBoxes) + "," + box_name(e.index % pp::kMaxBoxes) + "]";
+    else if (e.kind == pp::kObjectPlaceClear)
+      b.name += "[" + scene.obstacles[e.index].name + "]";
+    b.type = is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality;
+    b.rows = e.rows;
+    for (int v = 0; v < pp::kNumVars; ++v)
+      if (e.mask & (1 << v)) b.vars.push_back(v);
+    blocks_.push_back(b);
+  }
+  finalize_layout();
+}
+
+void PickPlaceProblem::evaluate(const double* x, double* f, double* jac) const {
+  pp::ArraySink<double> sink{f, jac};
+  pp::evaluate(params_, x, sink);
+}
+
+void PickPlaceProblem::evaluate(const float* x, float* f, float* jac) const {
+  pp::ArraySink<float> sink{f, jac};
+  pp::evaluate(params_f_, x, sink);
+}
+
+}  // namespace dgcs

@@ -1,0 +1,84 @@
+#include "dgcs/problem/problem.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "dgcs/error.h"
+
+namespace dgcs {
+
+const VariableInfo& Problem::variable(const std::string& name) const {
+  for (const auto& v : variables_)
+    if (v.name == name) return v;
+  std::string known;
+  for (const auto& v : variables_) known += (known.empty() ? "" : ", ") + v.name;
+  throw Error("unknown variable '" + name + "' (the " + task() + " problem has: " + known + ")");
+}
+
+void Problem::finalize_layout() {
+  n_ = 0;
+  for (auto& v : variables_) {
+    v.offset = n_;
+    n_ += v.size;
+  }
+  DGCS_CHECK(int(lower_.size()) == n_ && int(upper_.size()) == n_, "bounds must cover every variable component");
+  m_ = 0;
+  nnz_ = 0;
+  for (auto& b : blocks_) {
+    std::sort(b.vars.begin(), b.vars.end());
+    b.row = m_;
+    b.cols = 0;
+    for (int v : b.vars) b.cols += variables_.at(v).size;
+    b.jac_offset = nnz_;
+    m_ += b.rows;
+    nnz_ += b.rows * b.cols;
+  }
+}
+
+void Problem::jacobian_structure(int* rows, int* cols) const {
+  int k = 0;
+  for (const auto& b : blocks_)
+    for (int r = 0; r < b.rows; ++r)
+      for (int v : b.vars)
+        for (int c = 0; c < variables_[v].size; ++c) {
+          rows[k] = b.row + r;
+          cols[k] = variables_[v].offset + c;
+          ++k;
+        }
+}
+
+double ViolationReport::max_violation() const { return std::max({max_equality, max_inequality, max_bound}); }
+
+ViolationReport check_violation(const Problem& problem, const double* x) {
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> f(problem.num_constraints());
+  problem.evaluate(x, f.data(), nullptr);
+  ViolationReport rep;
+  for (const auto& b : problem.blocks()) {
+    BlockViolation bv{b.name, b.family, b.type, b.rows, 0.0, -inf};
+    for (int r = 0; r < b.rows; ++r) {
+      const double v = f[b.row + r];
+      double viol = std::isfinite(v) ? (b.type == ConstraintType::kEquality ? std::abs(v) : std::max(0.0, v)) : inf;
+      bv.max_violation = std::max(bv.max_violation, viol);
+      bv.max_value = std::isfinite(v) ? std::max(bv.max_value, v) : inf;
+    }
+    double& total = b.type == ConstraintType::kEquality ? rep.max_equality : rep.max_inequality;
+    total = std::max(total, bv.max_violation);
+    rep.blocks.push_back(bv);
+  }
+  const auto& lo = problem.lower();
+  const auto& hi = problem.upper();
+  for (const auto& v : problem.variables()) {
+    double m = 0;
+    for (int c = 0; c < v.size; ++c) {
+      const double xi = x[v.offset + c];
+      m = std::max(m, std::isfinite(xi) ? std::max({0.0, lo[v.offset + c] - xi, xi - hi[v.offset + c]}) : inf);
+    }
+    rep.bound_violation.push_back(m);
+    rep.max_bound = std::max(rep.max_bound, m);
+  }
+  return rep;
+}
+
+}  // namespace dgcs
