@@ -18,6 +18,12 @@ option(DGCS_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 set(DGCS_CUDA "AUTO" CACHE STRING "Build the CUDA backend: AUTO (where a toolkit is found), ON, OFF")
 
 include(GNUInstallDirs)
+# The dgcs libraries are shared (an installed tree then needs no private dependency of theirs
+# at link time). Programs find their libraries through a relative RPATH: in the build tree
+# (relocatable, e.g. to the GPU machine) and in an installed tree ($ORIGIN/../lib).
+option(BUILD_SHARED_LIBS "Build the dgcs libraries as shared libraries" ON)
+set(CMAKE_BUILD_RPATH_USE_ORIGIN ON)
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(DgcsDependencies)
 include(DgcsCuda)

@@ -1,1 +1,14 @@
-# Google Benchmark programs (filled in by the benchmarks).
+# Google Benchmark programs: each bench/bench_*.cpp is its own executable (build/bench/bench_*).
+# Each ends with BENCHMARK_MAIN(). They are built with everything else but not run by ctest;
+# run one by hand: build/bench/bench_NAME --benchmark_out=out/bench/NAME.json
+find_package(benchmark REQUIRED)
+file(GLOB DGCS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(_src IN LISTS DGCS_BENCH_SOURCES)
+  get_filename_component(_name ${_src} NAME_WE)
+  add_executable(${_name} ${_src})
+  target_link_libraries(${_name} PRIVATE dgcs_cpu dgcs_scenes dgcs_core benchmark::benchmark)
+  if(DGCS_WITH_CUDA)
+    target_link_libraries(${_name} PRIVATE dgcs_kernels CUDA::cudart)
+    target_compile_definitions(${_name} PRIVATE DGCS_WITH_CUDA=1)
+  endif()
+endforeach()

@@ -27,8 +27,19 @@ DGCS_HD Philox4x32 philox4x32_10(Philox4x32 ctr, std::uint32_t k0, std::uint32_t
   return ctr;
 }
 
+// The counter of block `block` of stream `stream`: {block_lo, block_hi, stream_lo, stream_hi}.
+DGCS_HD Philox4x32 philox_counter(std::uint64_t block, std::uint64_t stream) {
+  return {{std::uint32_t(block), std::uint32_t(block >> 32), std::uint32_t(stream), std::uint32_t(stream >> 32)}};
+}
+
+// A double in [0, 1) with 53 random bits from two 32-bit draws, `first` drawn before `second`.
+DGCS_HD double philox_u01(std::uint32_t first, std::uint32_t second) {
+  const std::uint64_t hi = first >> 5, lo = second >> 6;  // 27 + 26 bits
+  return double(hi * 67108864ull + lo) * (1.0 / 9007199254740992.0);
+}
+
 // A stream of uniform numbers for one (seed, stream) pair: block i of the stream is
-// philox(counter = {i_lo, i_hi, stream_lo, stream_hi}, key = seed).
+// philox(counter = philox_counter(i, stream), key = seed).
 class PhiloxStream {
  public:
   DGCS_HD PhiloxStream(std::uint64_t seed, std::uint64_t stream)
@@ -36,9 +47,7 @@ class PhiloxStream {
 
   DGCS_HD std::uint32_t next_u32() {
     if (used_ == 4) {
-      const Philox4x32 ctr{{std::uint32_t(block_), std::uint32_t(block_ >> 32), std::uint32_t(stream_),
-                            std::uint32_t(stream_ >> 32)}};
-      buf_ = philox4x32_10(ctr, k0_, k1_);
+      buf_ = philox4x32_10(philox_counter(block_, stream_), k0_, k1_);
       ++block_;
       used_ = 0;
     }
@@ -46,8 +55,9 @@ class PhiloxStream {
   }
   // Uniform in [0, 1) with 53 random bits.
   DGCS_HD double uniform() {
-    const std::uint64_t hi = next_u32() >> 5, lo = next_u32() >> 6;  // 27 + 26 bits
-    return double(hi * 67108864ull + lo) * (1.0 / 9007199254740992.0);
+    const std::uint32_t first = next_u32();
+    const std::uint32_t second = next_u32();
+    return philox_u01(first, second);
   }
   DGCS_HD double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
   // Uniform integer in [0, n), n > 0 (rejection, no modulo bias).
@@ -72,5 +82,14 @@ class PhiloxStream {
   Philox4x32 buf_{{0, 0, 0, 0}};
   int used_ = 4;
 };
+
+// The index-th uniform() of a fresh PhiloxStream(seed, stream) that draws nothing else, computed
+// directly (one Philox block, no state): uniform i takes words 2i and 2i+1 of the stream, that is
+// words 2 (i mod 2) and 2 (i mod 2) + 1 of block i / 2. This lets GPU thread i draw element i.
+DGCS_HD double philox_uniform_at(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
+  const Philox4x32 b = philox4x32_10(philox_counter(index >> 1, stream), std::uint32_t(seed), std::uint32_t(seed >> 32));
+  const int w = int(index & 1) * 2;
+  return philox_u01(b.v[w], b.v[w + 1]);
+}
 
 }  // namespace dgcs

@@ -1,0 +1,47 @@
+#include "dgcs/cuda/device.h"
+
+#include <cuda_runtime.h>
+
+#include <cstdio>
+#include <string>
+
+namespace dgcs::cuda {
+
+void throw_cuda_error(int error, const char* expr, const char* file, int line) {
+  const auto e = static_cast<cudaError_t>(error);
+  throw Error(std::string("CUDA error ") + cudaGetErrorName(e) + " (" + cudaGetErrorString(e) + ") in `" + expr +
+              "` (" + file + ":" + std::to_string(line) + ")");
+}
+
+int cuda_device_count() {
+  int n = 0;
+  if (cudaGetDeviceCount(&n) != cudaSuccess) {
+    (void)cudaGetLastError();  // no driver or no GPU: reset the last-error state, report none
+    return 0;
+  }
+  return n;
+}
+
+void* device_malloc(std::size_t bytes) {
+  void* p = nullptr;
+  DGCS_CUDA_CHECK(cudaMalloc(&p, bytes));
+  return p;
+}
+
+void device_free(void* ptr) noexcept {
+  if (!ptr) return;
+  const cudaError_t e = cudaFree(ptr);
+  if (e != cudaSuccess) std::fprintf(stderr, "dgcs: warning: cudaFree failed: %s\n", cudaGetErrorString(e));
+}
+
+void copy_to_host(void* dst_host, const void* src_device, std::size_t bytes) {
+  if (bytes == 0) return;
+  DGCS_CUDA_CHECK(cudaMemcpy(dst_host, src_device, bytes, cudaMemcpyDeviceToHost));
+}
+
+void copy_to_device(void* dst_device, const void* src_host, std::size_t bytes) {
+  if (bytes == 0) return;
+  DGCS_CUDA_CHECK(cudaMemcpy(dst_device, src_host, bytes, cudaMemcpyHostToDevice));
+}
+
+}  // namespace dgcs::cuda

@@ -1,1 +1,0 @@
-int dgcs_kernels_placeholder() { return 0; }

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# THE main job (README): installs what is missing, builds the `dgcs` program, and runs the
+# pipeline as far as it exists, on its built-in default (Pick-and-Place, seed 1), into out/demo/.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+bash scripts/install-deps.sh
+bash scripts/build.sh --target dgcs
+dgcs=${DGCS_BUILD_DIR:-build}/apps/dgcs
+out=out/demo
+mkdir -p "$out"
+
+n=0
+step() {  # step "what it does" command...: prints the step and its command, then runs it
+  n=$((n + 1))
+  echo
+  echo "== demo step $n: $1"
+  shift
+  echo "\$ $*"
+  "$@"
+}
+
+step "a random Pick-and-Place scene (seed 1)" \
+  "$dgcs" scene new --task pick-place --seed 1 --out "$out/scene.json"
+step "its picture (a top view and the four channels of the image tau) and tau itself (.npy)" \
+  "$dgcs" render "$out/scene.json" --out "$out/scene.png" --tau-out "$out/tau.npy"
+step "forward kinematics of the Panda's ready pose q = (0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4)" \
+  "$dgcs" fk --q 0,-0.785398,0,-2.356194,0,1.570796,0.785398
+
+# ---- Later steps go here, in pipeline order, on the random scene above: ---------------------
+#   solve:  Ipopt projections from random seeds       (dgcs solve ...  -> $out/solutions.npz)
+#   sample: the trained generator + projection        (dgcs sample ... -> $out/samples.npz)
+# and `dgcs check` of one of their samples (exit status 0 feasible, 3 infeasible).
+# ---------------------------------------------------------------------------------------------
+
+# Until then, the constraint check runs on a hand-made scene whose exact solution is known.
+step "a hand-made Pick-and-Place scene and an exact solution of it" \
+  "$dgcs" example --out-scene "$out/example_scene.json" --out-x "$out/example_x.json"
+step "the constraint check of that sample: each constraint's violation (feasible: exit 0)" \
+  "$dgcs" check "$out/example_scene.json" "$out/example_x.json"
+
+echo
+echo "demo: done; outputs in $out/:"
+ls -l "$out"

@@ -1,0 +1,51 @@
+# ctest's install_consumer: installs the build tree into a fresh prefix, then configures, builds
+# and runs tests/consumer (a user's project: find_package(dgcs)) against it, and runs the
+# installed `dgcs` program. Run as:
+#   cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... -DGENERATOR=... [-DCXX_COMPILER=...]
+#         -P install_consumer.cmake
+foreach(v BUILD_DIR SOURCE_DIR WORK_DIR GENERATOR)
+  if(NOT DEFINED ${v})
+    message(FATAL_ERROR "install_consumer.cmake: -D${v}=... is required")
+  endif()
+endforeach()
+
+function(run what)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  message(STATUS "${what}:\n${out}${err}")
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "install_consumer: ${what} failed (exit ${rc})")
+  endif()
+  set(last_output "${out}${err}" PARENT_SCOPE)
+endfunction()
+
+set(compiler "")
+if(CXX_COMPILER)
+  set(compiler -DCMAKE_CXX_COMPILER=${CXX_COMPILER})  # the compiler dgcs was built with
+endif()
+set(prefix ${WORK_DIR}/prefix)
+set(consumer_build ${WORK_DIR}/build)
+set(scratch ${WORK_DIR}/scratch)
+file(REMOVE_RECURSE ${WORK_DIR})
+file(MAKE_DIRECTORY ${scratch})
+
+run("cmake --install" ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
+
+# Only the installed tree may be found: CMAKE_PREFIX_PATH names it, the source and build trees
+# are never searched (no package registry), and the found dgcs_DIR is checked below.
+run("configure the consumer" ${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${consumer_build} -G ${GENERATOR}
+    -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix} ${compiler}
+    -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF -DCMAKE_FIND_USE_SYSTEM_PACKAGE_REGISTRY=OFF)
+file(STRINGS ${consumer_build}/CMakeCache.txt found REGEX "^dgcs_DIR:")
+string(FIND "${found}" "${prefix}/" at)
+if(NOT at GREATER -1)
+  message(FATAL_ERROR "install_consumer: the consumer found dgcs elsewhere: ${found} (expected under ${prefix})")
+endif()
+run("build the consumer" ${CMAKE_COMMAND} --build ${consumer_build})
+run("run the consumer" ${consumer_build}/consumer ${scratch})
+
+# The installed program runs from the prefix alone (its RPATH finds the installed libraries).
+run("run the installed dgcs" ${prefix}/bin/dgcs --help)
+if(NOT last_output MATCHES "usage: dgcs")
+  message(FATAL_ERROR "install_consumer: the installed dgcs printed no usage")
+endif()
+message(STATUS "install_consumer: ok")
