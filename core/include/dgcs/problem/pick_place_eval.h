@@ -24,8 +24,8 @@
 namespace dgcs::pick_place {
 
 enum Var { kP = 0, kT = 1, kQ1 = 2, kQ2 = 3, kNumVars = 4 };
-constexpr int kVarSize[kNumVars] = {7, 7, 7, 7};
-constexpr int kVarOffset[kNumVars] = {0, 7, 14, 21};
+DGCS_HD constexpr int var_size(int) { return 7; }        // every variable has 7 numbers
+DGCS_HD constexpr int var_offset(int v) { return 7 * v; }
 constexpr int kNumX = 28;
 constexpr int kMaxObstacles = 16;
 constexpr int kMaxObjectSpheres = 64;
@@ -70,13 +70,13 @@ struct Params {
 DGCS_HD int block_cols(int var_mask) {
   int c = 0;
   for (int v = 0; v < kNumVars; ++v)
-    if (var_mask & (1 << v)) c += kVarSize[v];
+    if (var_mask & (1 << v)) c += var_size(v);
   return c;
 }
 DGCS_HD int col_of(int var_mask, int var) {  // the first column of `var` inside a block
   int c = 0;
   for (int v = 0; v < var; ++v)
-    if (var_mask & (1 << v)) c += kVarSize[v];
+    if (var_mask & (1 << v)) c += var_size(v);
   return c;
 }
 
@@ -119,23 +119,38 @@ DGCS_HD Vec3<T> vec_of(Quat<T> q) { return {q.x, q.y, q.z}; }
 template <class T>
 DGCS_HD Quat<T> basis_quat(int k) { return {T(k == 0), T(k == 1), T(k == 2), T(k == 3)}; }
 
-// Writes the collision row of one body against one box for an arm configuration.
+// The nearest sphere of one body to one box for an arm configuration: the signed distance,
+// its gradient w.r.t. the sphere's centre, the centre and the sphere's frame.
 template <class T>
-DGCS_HD void collision_row(const Params<T>& P, const panda::Kinematics<T>& k, int body, const BoxGeom<T>& box,
-                           T opening, T* f, T* J /* 1 x 7, the arm joints */) {
-  T dmin = T(1e30);
-  int smin = -1;
-  Vec3<T> gmin{0, 0, 0}, cmin{0, 0, 0};
+struct NearestSphere {
+  T distance;
+  Vec3<T> grad_W, c_W;
+  int frame;
+};
+
+template <class T>
+DGCS_HD NearestSphere<T> nearest_sphere(const Params<T>& P, const panda::Kinematics<T>& k, int body,
+                                        const BoxGeom<T>& box, T opening) {
+  NearestSphere<T> n{T(1e30), {0, 0, 0}, {0, 0, 0}, 0};
   for (int s = P.body_begin[body]; s < P.body_begin[body + 1]; ++s) {
     const Vec3<T> c = sphere_world(P, k, s, opening);
     Vec3<T> g;
     const T d = point_box_distance(box, c, g) - P.sphere_r[s];
-    if (d < dmin) { dmin = d; smin = s; gmin = g; cmin = c; }
+    if (d < n.distance) n = {d, g, c, P.sphere_frame[s]};
   }
-  *f = P.collision_margin - dmin;
+  return n;
+}
+
+// The collision row margin - distance and, when J is not null, its 7 joint derivatives.
+template <class T>
+DGCS_HD void collision_row(const Params<T>& P, const panda::Kinematics<T>& k, int body, const BoxGeom<T>& box,
+                           T opening, T* f, T* J /* 1 x 7, the arm joints */) {
+  const NearestSphere<T> n = nearest_sphere(P, k, body, box, opening);
+  *f = P.collision_margin - n.distance;
+  if (!J) return;
   Vec3<T> cols[panda::kMaxDof];
-  point_jacobian(k, P.sphere_frame[smin], cmin, cols);
-  for (int d = 0; d < panda::kArmDof; ++d) J[d] = -dot(gmin, cols[k.n_base + d]);
+  point_jacobian(k, n.frame, n.c_W, cols);
+  for (int d = 0; d < panda::kArmDof; ++d) J[d] = -dot(n.grad_W, cols[k.n_base + d]);
 }
 
 // The orientation error vec(conj(q_a) * conj(q_b) * q_tcp) and its Jacobian. Zero exactly when
@@ -172,10 +187,10 @@ DGCS_HD void orientation_rows(const panda::Kinematics<T>& k, Quat<T> q_a, Quat<T
 // a sink may return J = nullptr to skip Jacobians.
 template <class T, class Sink>
 DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
-  const T* xp = x + kVarOffset[kP];
-  const T* xt = x + kVarOffset[kT];
-  const T* xq1 = x + kVarOffset[kQ1];
-  const T* xq2 = x + kVarOffset[kQ2];
+  const T* xp = x + var_offset(kP);
+  const T* xt = x + var_offset(kT);
+  const T* xq1 = x + var_offset(kQ1);
+  const T* xq2 = x + var_offset(kQ2);
   const Vec3<T> pos_p{xp[0], xp[1], xp[2]};
   const Quat<T> q_p{xp[3], xp[4], xp[5], xp[6]};
   const Vec3<T> pos_t{xt[0], xt[1], xt[2]};
@@ -325,16 +340,14 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
       if (!collision_pair_pick(body, box, P.n_obstacles)) continue;
       const BoxGeom<T>& b = box == 0 ? P.table : (box <= P.n_obstacles ? P.obstacles[box - 1] : P.object_init);
       f = sink.begin(kCollisionPick, body * kMaxBoxes + box, 1, mQ1, J);
-      T Jtmp[7];
-      collision_row(P, k1, body, b, opening, f, J ? J : Jtmp);
+      collision_row(P, k1, body, b, opening, f, J);
     }
   for (int body = 0; body < panda::kNumBodies; ++body)
     for (int box = 0; box <= P.n_obstacles; ++box) {
       if (!collision_pair_place(body, box, P.n_obstacles)) continue;
       const BoxGeom<T>& b = box == 0 ? P.table : P.obstacles[box - 1];
       f = sink.begin(kCollisionPlace, body * kMaxBoxes + box, 1, mQ2, J);
-      T Jtmp[7];
-      collision_row(P, k2, body, b, opening, f, J ? J : Jtmp);
+      collision_row(P, k2, body, b, opening, f, J);
     }
   // the placed object against the obstacles (it rests on the table: no table row)
   for (int o = 0; o < P.n_obstacles; ++o) {

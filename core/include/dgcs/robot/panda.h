@@ -25,9 +25,18 @@ constexpr double kPi = 3.14159265358979323846;
 struct DHRow {
   double a, d, alpha;
 };
-constexpr DHRow kDH[kArmDof] = {
-    {0.0, 0.333, 0.0},         {0.0, 0.0, -kPi / 2},       {0.0, 0.316, kPi / 2}, {0.0825, 0.0, kPi / 2},
-    {-0.0825, 0.384, -kPi / 2}, {0.0, 0.0, kPi / 2},         {0.088, 0.0, kPi / 2}};
+// Row i (0-based: joint i + 1). A function rather than an array so device code can read it.
+DGCS_HD DHRow dh_row(int i) {
+  switch (i) {
+    case 0: return {0.0, 0.333, 0.0};
+    case 1: return {0.0, 0.0, -kPi / 2};
+    case 2: return {0.0, 0.316, kPi / 2};
+    case 3: return {0.0825, 0.0, kPi / 2};
+    case 4: return {-0.0825, 0.384, -kPi / 2};
+    case 5: return {0.0, 0.0, kPi / 2};
+    default: return {0.088, 0.0, kPi / 2};
+  }
+}
 constexpr double kFlangeD = 0.107;      // link7 -> flange along z
 constexpr double kHandYaw = -kPi / 4;   // flange -> hand about z
 constexpr double kTcpOffset = 0.1034;   // hand -> tcp along z
@@ -79,7 +88,7 @@ DGCS_HD void forward_kinematics(const T* q, const T* base, const Pose<T>& X_moun
   k.X_W[0] = X;
   k.quat_W[0] = qX;
   for (int i = 0; i < kArmDof; ++i) {
-    const DHRow& r = kDH[i];
+    const DHRow r = dh_row(i);
     const T alpha = T(r.alpha);
     const Mat3<T> Rx = rot_x(alpha);
     const Mat3<T> Rz = rot_z(q[i]);
@@ -176,12 +185,13 @@ constexpr int kNumSpheres = int(sizeof(kSpheres) / sizeof(kSpheres[0]));
 
 // A sphere's centre in its frame for a given finger opening (the distance between the fingers).
 template <class T>
-DGCS_HD Vec3<T> sphere_center_local(const Sphere& s, T opening) {
+inline Vec3<T> sphere_center_local(const Sphere& s, T opening) {
   return {T(s.c[0]), T(s.c[1]) + T(s.finger) * opening / 2, T(s.c[2])};
 }
 
-// The sphere index range [begin, end) of one body (spheres are stored body by body).
-DGCS_HD void body_spheres(int body, int& begin, int& end) {
+// The sphere index range [begin, end) of one body (spheres are stored body by body). Host only:
+// device code reads the sphere table from the problem's parameters.
+inline void body_spheres(int body, int& begin, int& end) {
   begin = 0;
   while (begin < kNumSpheres && kSpheres[begin].body < body) ++begin;
   end = begin;
