@@ -78,11 +78,11 @@ TEST(PickPlaceConstraints, LayoutNamesVariablesAndSparsity) {
   std::set<std::string> families;
   for (const auto& b : P.blocks()) {
     families.insert(b.family);
-    if (b.family == "collision_pick") EXPECT_EQ(b.vars, std::vector<int>{2});
-    if (b.family == "collision_place") EXPECT_EQ(b.vars, std::vector<int>{3});
-    if (b.family == "place_position") EXPECT_EQ(b.vars, (std::vector<int>{0, 1, 3}));
-    if (b.family == "pick_orientation") EXPECT_EQ(b.vars, (std::vector<int>{1, 2}));
-    if (b.family.rfind("grasp", 0) == 0) EXPECT_EQ(b.vars, std::vector<int>{1});
+    if (b.family == "collision_pick") { EXPECT_EQ(b.vars, std::vector<int>{2}); }
+    if (b.family == "collision_place") { EXPECT_EQ(b.vars, std::vector<int>{3}); }
+    if (b.family == "place_position") { EXPECT_EQ(b.vars, (std::vector<int>{0, 1, 3})); }
+    if (b.family == "pick_orientation") { EXPECT_EQ(b.vars, (std::vector<int>{1, 2})); }
+    if (b.family.rfind("grasp", 0) == 0) { EXPECT_EQ(b.vars, std::vector<int>{1}); }
   }
   EXPECT_EQ(families.size(), size_t(pick_place::kNumBlockKinds));
   // the Jacobian is sparse: far fewer values than rows x columns
