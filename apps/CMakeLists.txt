@@ -6,3 +6,6 @@ if(DGCS_WITH_CUDA)
   target_link_libraries(dgcs PRIVATE dgcs_kernels)
   target_compile_definitions(dgcs PRIVATE DGCS_WITH_CUDA=1)
 endif()
+
+# `dgcs solve` (cmd_solve.cpp) projects seeds with Ipopt.
+target_link_libraries(dgcs PRIVATE dgcs_projection)

@@ -8,3 +8,6 @@ target_include_directories(dgcs_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(dgcs_core PUBLIC Threads::Threads PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
 set_target_properties(dgcs_core PROPERTIES EXPORT_NAME core OUTPUT_NAME dgcs_core)
+
+# The projection (Ipopt) library: core/projection.cmake.
+include(${CMAKE_CURRENT_SOURCE_DIR}/projection.cmake)

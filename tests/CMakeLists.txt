@@ -23,3 +23,6 @@ add_test(NAME install_consumer
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer -DGENERATOR=${CMAKE_GENERATOR}
     -DCXX_COMPILER=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+
+# The projection library (core/projection.cmake) and its tests (test_projection_*.cpp).
+target_link_libraries(dgcs_tests PRIVATE dgcs_projection)

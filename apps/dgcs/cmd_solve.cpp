@@ -1,0 +1,242 @@
+// `dgcs solve F.json --seeder rand|rand-data --n N --workers W --out S.npz [--report R.json]
+//  [--data D.npz] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|objective]`:
+// seeds (the paper's Rand / Rand Data baselines, section 6.4), projects them with Ipopt in
+// worker processes, prints the summary and writes every result (docs/solve-format.md).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli.h"
+#include "dgcs/error.h"
+#include "dgcs/io/atomic_file.h"
+#include "dgcs/io/npy.h"
+#include "dgcs/io/scene_json.h"
+#include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/projection/pool.h"
+#include "dgcs/projection/seeders.h"
+
+namespace {
+
+using dgcs::cli::Args;
+using dgcs::cli::UsageError;
+using nlohmann::json;
+
+// Nearest-rank percentile of v (p in [0, 1]); 0 for an empty v.
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t k = size_t(std::max(1.0, std::ceil(p * double(v.size()))));
+  return v[std::min(k, v.size()) - 1];
+}
+
+void check_parent_dir(const std::string& path, const std::string& what) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty() && !std::filesystem::is_directory(parent))
+    throw dgcs::Error(what + " '" + path + "': the folder '" + parent.string() + "' does not exist");
+}
+
+std::string json_safe(double v) { return std::isfinite(v) ? "" : (std::isnan(v) ? "nan" : "inf"); }
+
+int run_solve(const std::vector<std::string>& argv) {
+  using namespace dgcs;
+  Args args(argv, {"seeder", "n", "workers", "out", "report", "data", "seed", "max-iter", "time-budget-ms", "hessian", "mu-strategy", "linear-solver", "lbfgs-history"});
+  args.expect_positional(1, "one scene file (F.json)");
+  const std::string scene_path = args.positional()[0];
+  const std::string seeder = args.get("seeder").value_or("rand");
+  if (seeder != "rand" && seeder != "rand-data")
+    throw UsageError{"--seeder must be rand or rand-data, got '" + seeder + "'"};
+  const long long n = cli::parse_int(args.get("n").value_or("100"), "--n");
+  if (n < 1 || n > 100000000) throw UsageError{"--n must be in 1 .. 1e8, got " + std::to_string(n)};
+  const long long workers = args.get("workers") ? cli::parse_int(*args.get("workers"), "--workers") : online_cpus();
+  if (workers < 0 || workers > 4096) throw UsageError{"--workers must be in 0 .. 4096 (0: in this process)"};
+  const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
+  if (seed < 0) throw UsageError{"--seed must be >= 0"};
+  const std::string out = args.require("out");
+  const auto report = args.get("report");
+  ProjectionOptions opt;
+  if (auto k = args.get("max-iter")) {
+    opt.max_iter = int(cli::parse_int(*k, "--max-iter"));
+    if (opt.max_iter < 0) throw UsageError{"--max-iter must be >= 0"};
+  }
+  if (auto b = args.get("time-budget-ms")) {
+    opt.time_budget_ms = cli::parse_double(*b, "--time-budget-ms");
+    if (opt.time_budget_ms < 0) throw UsageError{"--time-budget-ms must be >= 0 (0: no budget)"};
+  }
+  if (auto h = args.get("hessian")) {
+    if (*h == "lbfgs") opt.hessian = HessianMode::kLimitedMemory;
+    else if (*h == "objective") opt.hessian = HessianMode::kObjectiveOnly;
+    else throw UsageError{"--hessian must be lbfgs or objective, got '" + *h + "'"};
+  }
+  if (auto m = args.get("mu-strategy")) {
+    if (*m != "adaptive" && *m != "monotone") throw UsageError{"--mu-strategy must be adaptive or monotone"};
+    opt.mu_strategy = *m;
+  }
+  if (auto l = args.get("linear-solver")) opt.linear_solver = *l;
+  if (auto h = args.get("lbfgs-history")) {
+    opt.limited_memory_max_history = int(cli::parse_int(*h, "--lbfgs-history"));
+    if (opt.limited_memory_max_history < 1) throw UsageError{"--lbfgs-history must be >= 1"};
+  }
+  if (seeder == "rand-data" && !args.get("data")) throw UsageError{"--seeder rand-data needs --data D.npz"};
+  if (seeder == "rand" && args.get("data")) throw UsageError{"--data is only for --seeder rand-data"};
+  check_parent_dir(out, "--out");
+  if (report) check_parent_dir(*report, "--report");
+
+  const Scene scene = load_scene(scene_path);
+  if (scene.task != "pick-place") throw Error(scene_path + ": dgcs solve knows the pick-place task only, not '" + scene.task + "'");
+  const PickPlaceProblem problem(scene);
+  const int dim = problem.num_variables();
+  std::vector<std::vector<double>> seeds;
+  if (seeder == "rand") {
+    seeds = rand_seeds(problem, std::uint64_t(seed), int(n));
+  } else {
+    const auto sols = load_solutions(*args.get("data"));
+    seeds = rand_data_seeds(sols, dim, std::uint64_t(seed), int(n));
+  }
+
+  PoolOptions pool;
+  pool.workers = int(workers);
+  PoolStats stats;
+  const auto results = project_all(problem, seeds, opt, pool, &stats);
+
+  // --- summary
+  const size_t N = results.size();
+  std::vector<double> ms, ms_feasible, iters;
+  std::map<std::string, int> by_status;
+  size_t n_feasible = 0;
+  double max_violation = 0;
+  for (const auto& r : results) {
+    ms.push_back(r.wall_ms);
+    iters.push_back(r.iterations);
+    ++by_status[r.status_name()];
+    if (r.feasible) {
+      ++n_feasible;
+      ms_feasible.push_back(r.wall_ms);
+      max_violation = std::max(max_violation, r.max_violation);
+    }
+  }
+  const double rate = double(n_feasible) / double(N);
+  json statuses = json::object();
+  for (const auto& [k, v] : by_status) statuses[k] = v;
+  json summary = {{"scene", scene_path},
+                  {"seeder", seeder},
+                  {"seed", seed},
+                  {"n_seeds", N},
+                  {"n_feasible", n_feasible},
+                  {"success_rate", rate},
+                  {"median_ms", percentile(ms, 0.5)},
+                  {"p95_ms", percentile(ms, 0.95)},
+                  {"max_ms", percentile(ms, 1.0)},
+                  {"median_ms_feasible", percentile(ms_feasible, 0.5)},
+                  {"median_iterations", percentile(iters, 0.5)},
+                  {"p95_iterations", percentile(iters, 0.95)},
+                  {"max_iterations", percentile(iters, 1.0)},
+                  {"max_violation", max_violation},
+                  {"feasibility_tolerance", opt.feasibility_tolerance},
+                  {"workers", stats.workers},
+                  {"workers_crashed", stats.crashed},
+                  {"watchdog_killed", stats.watchdog_killed},
+                  {"wall_s", stats.wall_ms / 1000},
+                  {"projections_per_s", stats.wall_ms > 0 ? 1000.0 * double(N) / stats.wall_ms : 0.0},
+                  {"status_counts", statuses},
+                  {"options",
+                   {{"tol", opt.tol},
+                    {"constr_viol_tol", opt.constr_viol_tol},
+                    {"max_iter", opt.max_iter},
+                    {"time_budget_ms", opt.time_budget_ms},
+                    {"linear_solver", opt.linear_solver},
+                    {"mu_strategy", opt.mu_strategy},
+                    {"lbfgs_history", opt.limited_memory_max_history},
+                    {"hessian", opt.hessian == HessianMode::kLimitedMemory ? "lbfgs" : "objective"}}}};
+
+  std::printf("dgcs solve: %zu %s seeds (seed %lld) on %s, %d worker process%s\n", N, seeder.c_str(), seed,
+              scene_path.c_str(), stats.workers, stats.workers == 1 ? "" : "es");
+  std::printf("  feasible:   %zu / %zu (%.1f %%), tolerance %.0e\n", n_feasible, N, 100 * rate, opt.feasibility_tolerance);
+  std::printf("  time per projection [ms]: median %.2f, p95 %.2f, max %.2f\n", percentile(ms, 0.5),
+              percentile(ms, 0.95), percentile(ms, 1.0));
+  std::printf("  iterations: median %.0f, p95 %.0f, max %.0f\n", percentile(iters, 0.5), percentile(iters, 0.95),
+              percentile(iters, 1.0));
+  if (n_feasible)
+    std::printf("  max constraint violation of the kept samples: %.3g\n", max_violation);
+  else
+    std::printf("  max constraint violation of the kept samples: - (none kept)\n");
+  std::printf("  status:");
+  for (const auto& [k, v] : by_status) std::printf(" %s %d;", k.c_str(), v);
+  std::printf("\n  wall %.2f s, %.1f projections/s", stats.wall_ms / 1000, summary["projections_per_s"].get<double>());
+  if (stats.crashed || stats.watchdog_killed)
+    std::printf(", %d worker crash(es), %d killed by the watchdog", stats.crashed, stats.watchdog_killed);
+  std::printf("\n");
+
+  // --- files
+  std::vector<double> seeds_flat, x_flat, wall, viol, objective;
+  std::vector<std::uint8_t> feasible;
+  std::vector<std::int32_t> status, iterations;
+  json errors = json::array();
+  for (size_t i = 0; i < N; ++i) {
+    const auto& r = results[i];
+    seeds_flat.insert(seeds_flat.end(), seeds[i].begin(), seeds[i].end());
+    std::vector<double> x = r.x;
+    x.resize(size_t(dim), std::nan(""));
+    x_flat.insert(x_flat.end(), x.begin(), x.end());
+    wall.push_back(r.wall_ms);
+    viol.push_back(r.max_violation);
+    objective.push_back(r.objective);
+    feasible.push_back(r.feasible ? 1 : 0);
+    status.push_back(r.status);
+    iterations.push_back(r.iterations);
+    errors.push_back(r.error);
+  }
+  json layout = {{"task", problem.task()}, {"n", dim}, {"variables", json::array()}};
+  std::vector<std::int32_t> offsets, sizes;
+  for (const auto& v : problem.variables()) {
+    layout["variables"].push_back({{"name", v.name}, {"kind", v.kind}, {"meaning", v.meaning}, {"offset", v.offset}, {"size", v.size}});
+    offsets.push_back(v.offset);
+    sizes.push_back(v.size);
+  }
+  json status_names = json::object();
+  for (const auto& r : results) status_names[std::to_string(r.status)] = r.status_name();
+  layout["status_names"] = status_names;
+  const std::string layout_s = layout.dump(), errors_s = errors.dump(), summary_s = summary.dump(2),
+                    scene_s = scene_to_json(scene);
+  auto bytes = [](const std::string& s) { return static_cast<const void*>(s.data()); };
+  const size_t V = offsets.size();
+  save_npz(out, {{"seeds", NpyDtype::kFloat64, {N, size_t(dim)}, seeds_flat.data()},
+                 {"x", NpyDtype::kFloat64, {N, size_t(dim)}, x_flat.data()},
+                 {"feasible", NpyDtype::kUInt8, {N}, feasible.data()},
+                 {"status", NpyDtype::kInt32, {N}, status.data()},
+                 {"iterations", NpyDtype::kInt32, {N}, iterations.data()},
+                 {"wall_ms", NpyDtype::kFloat64, {N}, wall.data()},
+                 {"max_violation", NpyDtype::kFloat64, {N}, viol.data()},
+                 {"objective", NpyDtype::kFloat64, {N}, objective.data()},
+                 {"var_offsets", NpyDtype::kInt32, {V}, offsets.data()},
+                 {"var_sizes", NpyDtype::kInt32, {V}, sizes.data()},
+                 {"layout", NpyDtype::kUInt8, {layout_s.size()}, bytes(layout_s)},
+                 {"errors", NpyDtype::kUInt8, {errors_s.size()}, bytes(errors_s)},
+                 {"summary", NpyDtype::kUInt8, {summary_s.size()}, bytes(summary_s)},
+                 {"scene", NpyDtype::kUInt8, {scene_s.size()}, bytes(scene_s)}});
+  std::printf("  wrote %s\n", out.c_str());
+  if (report) {
+    write_file_atomic(*report, summary_s + "\n");
+    std::printf("  wrote %s\n", report->c_str());
+  }
+  (void)json_safe;
+  return 0;
+}
+
+const bool registered = dgcs::cli::register_command(
+    {"solve", "project Rand / Rand Data seeds onto a scene's constraint manifold with Ipopt (parallel)",
+     "dgcs solve F.json --out S.npz [--seeder rand|rand-data] [--data D.npz] [--n N] [--workers W]\n"
+     "       [--report R.json] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|objective]\n"
+     "       [--mu-strategy adaptive|monotone] [--linear-solver mumps|ma27|...] [--lbfgs-history H]\n"
+     "  defaults: --seeder rand, --n 100, --workers = online CPUs (0: in this process), --seed 0,\n"
+     "  --max-iter 300, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver mumps, --lbfgs-history 2. docs/solve-format.md.",
+     run_solve});
+
+}  // namespace

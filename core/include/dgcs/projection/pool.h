@@ -1,0 +1,64 @@
+// Many projections in parallel, crash-free: a pool of single-threaded WORKER PROCESSES.
+//
+// Why processes: Debian's Ipopt 3.11.9 with MUMPS 5.5 crashes when two solves share a process
+// (../shared/DESIGN.md, "Facts measured"), and Ipopt 3.11's timers (getrusage(RUSAGE_SELF))
+// serialize threads; separate processes have neither problem.
+//
+// How: project_all() forks `workers` children (fork() copies the Problem and the seeds, so any
+// Problem works, nothing is serialized but seed indices and results). Each child owns one Ipopt
+// (a Projector) and runs a work queue over a Unix socket: the parent sends a seed index, the child
+// solves it and sends the result back (binary), the parent sends the next index. Therefore:
+//   - a worker that dies (a signal, an exit) loses only the seed it was on: that seed is reported
+//     with status kStatusWorkerCrashed and error "worker crashed (signal N)", a fresh worker takes
+//     its place and the queue goes on;
+//   - a watchdog in the parent kills (SIGKILL) a worker whose current solve runs past
+//     PoolOptions::watchdog_ms; the seed gets kStatusWatchdogKilled;
+//   - results are bit-identical to a serial run with the same seeds: each solve is deterministic
+//     (single-threaded Ipopt, an algorithm built afresh per solve), whichever worker runs it.
+// Only wall_ms differs between runs.
+//
+// Caveat: fork() in a multi-threaded process copies only the calling thread; call project_all
+// from a process whose other threads hold no locks the children need (malloc is fine with glibc).
+#pragma once
+
+#include <vector>
+
+#include "dgcs/problem/problem.h"
+#include "dgcs/projection/projector.h"
+
+namespace dgcs {
+
+struct PoolOptions {
+  // Worker processes. 0: no processes, every seed solved in this process one after the other
+  // (no crash isolation). < 0: one per online CPU.
+  int workers = -1;
+  // Kill a worker whose current solve has run this long [ms]. 0: automatic, 4 x the solve's
+  // time budget + 2000 ms (no watchdog when the options have no time budget). < 0: never.
+  double watchdog_ms = 0;
+};
+
+struct PoolStats {
+  int workers = 0;            // worker processes used at once (0: in-process)
+  int workers_started = 0;    // including replacements of crashed / killed ones
+  int crashed = 0;            // seeds lost to a dying worker
+  int watchdog_killed = 0;    // seeds whose worker the watchdog killed
+  double wall_ms = 0;         // the whole call
+};
+
+// Results in the order of `seeds`. Throws dgcs::Error only for invalid options or when no worker
+// process can be started at all; every per-seed failure is a result.
+std::vector<ProjectionResult> project_all(const Problem& problem, const std::vector<std::vector<double>>& seeds,
+                                          const ProjectionOptions& options, const PoolOptions& pool = {},
+                                          PoolStats* stats = nullptr);
+
+// Convenience: project_all with PoolOptions{workers}.
+inline std::vector<ProjectionResult> project_all(const Problem& problem, const std::vector<std::vector<double>>& seeds,
+                                                 int workers, const ProjectionOptions& options) {
+  PoolOptions p;
+  p.workers = workers;
+  return project_all(problem, seeds, options, p);
+}
+
+int online_cpus();
+
+}  // namespace dgcs

@@ -1,0 +1,105 @@
+// Projection of a seed x~ onto the constraint manifold (paper, Algorithm 1 and eq. (2)):
+//
+//     min_x ||x - x~||^2   s.t.  phi_eq(x) = 0,  phi_ineq(x) <= 0,  lower <= x <= upper
+//
+// solved by Ipopt (Debian's 3.11.9, MUMPS by default) with the problem's exact sparse Jacobian.
+// Hessian: the constraints' second derivatives are not implemented, so the exact Hessian of the
+// Lagrangian is not available. Two choices (ProjectionOptions::hessian):
+//   kLimitedMemory  Ipopt's L-BFGS approximation of the Lagrangian's Hessian (default);
+//   kObjectiveOnly  the objective's exact Hessian 2 I, the constraints' curvature ignored
+//                   (a Gauss-Newton-like step; cheaper per iteration, may need more of them).
+// bench/bench_projection measures both; docs/solve-format.md records the numbers and the choice.
+//
+// Feasibility is decided ONLY by an independent re-evaluation of phi at the returned x
+// (check_violation(problem, x).max_violation() <= options.feasibility_tolerance), never by
+// Ipopt's status; the status and the iteration count are kept for every solve.
+//
+// Failures never throw out of project(): an exception in the evaluation, a NaN/Inf value (the
+// callback returns false and Ipopt reports it), a time budget exceeded — each becomes a result
+// with feasible = false and a message in `error`.
+//
+// Thread safety: Debian's Ipopt 3.11.9 + MUMPS 5.5 crashes when two solves run at once in one
+// process (docs: ../shared/DESIGN.md, "Facts measured"). Run at most one Projector per process at
+// a time; pool.h runs many in parallel as worker processes.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dgcs/problem/problem.h"
+
+namespace dgcs {
+
+enum class HessianMode { kLimitedMemory, kObjectiveOnly };
+
+struct ProjectionOptions {
+  double tol = 1e-8;                 // Ipopt `tol`: the (scaled) NLP error for convergence
+  double constr_viol_tol = 1e-7;     // Ipopt `constr_viol_tol`: absolute constraint violation
+  int max_iter = 300;                // Ipopt `max_iter`
+  // Time budget of one solve [ms]. Enforced twice: Ipopt's `max_cpu_time` (CPU seconds) and a
+  // wall-clock check after every iteration (the solve stops with User_Requested_Stop and
+  // error "time budget exceeded"). <= 0: no budget.
+  double time_budget_ms = 1000;
+  std::string linear_solver = "mumps";   // Ipopt `linear_solver`
+  // Ipopt `mumps_mem_percent` (Ipopt's default 1000): MUMPS's extra workspace. 5 cuts MUMPS's
+  // per-solve set-up (DESIGN: 5 -> 3.4 ms on a toy); Ipopt enlarges it by itself when short.
+  int mumps_mem_percent = 5;
+  std::string mu_strategy = "adaptive";  // Ipopt `mu_strategy`
+  int print_level = 0;                   // Ipopt `print_level` (0: silent)
+  HessianMode hessian = HessianMode::kLimitedMemory;
+  // Ipopt `limited_memory_max_history` (kLimitedMemory). 2, not Ipopt's 6: every stored pair costs two more
+  // linear solves per iteration; 2 was 20-33 % cheaper at equal or better success (docs/solve-format.md).
+  int limited_memory_max_history = 2;
+  // The independent check: feasible iff check_violation(...).max_violation() <= this.
+  double feasibility_tolerance = kFeasibilityTolerance;
+};
+
+// Ipopt's ApplicationReturnStatus codes, as ints (IpReturnCodes_inc.h) — kept here so that
+// users need no Ipopt header. Codes of our own, never returned by Ipopt:
+constexpr int kStatusNotRun = -1000;         // the solve never started (e.g. bad seed size)
+constexpr int kStatusWorkerCrashed = -1001;  // pool: the worker process died on this seed
+constexpr int kStatusWatchdogKilled = -1002; // pool: the worker ran far past its budget, killed
+
+// "Solve_Succeeded", "Infeasible_Problem_Detected", ... ("Unknown(17)" for an unknown code).
+std::string ipopt_status_name(int status);
+
+struct ProjectionResult {
+  std::vector<double> x;           // the solution (the last iterate on failure; the seed if none)
+  bool feasible = false;           // the independent check, see above
+  int status = kStatusNotRun;      // Ipopt's ApplicationReturnStatus (or kStatus* above)
+  int iterations = 0;              // Ipopt's iteration count
+  double wall_ms = 0;              // wall time of the solve
+  double max_violation = 0;        // check_violation(problem, x).max_violation() (inf if NaN)
+  double objective = 0;            // ||x - x~||^2 at x
+  std::string error;               // empty unless something went wrong (exception, NaN, budget)
+  std::string status_name() const { return ipopt_status_name(status); }
+};
+
+// Holds one IpoptApplication with the options set, reused for every solve (a solve builds its
+// algorithm afresh, so a result does not depend on earlier solves). Not thread-safe.
+class Projector {
+ public:
+  explicit Projector(const ProjectionOptions& options = {});
+  ~Projector();
+  Projector(const Projector&) = delete;
+  Projector& operator=(const Projector&) = delete;
+
+  const ProjectionOptions& options() const { return options_; }
+  // Never throws for a failed solve; a seed of the wrong size gives status kStatusNotRun.
+  ProjectionResult project(const Problem& problem, const std::vector<double>& seed);
+
+ private:
+  struct Impl;
+  ProjectionOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+// One solve with a fresh Projector.
+ProjectionResult project(const Problem& problem, const std::vector<double>& seed, const ProjectionOptions& options = {});
+
+// Validates options (positive tolerances, max_iter >= 0, known hessian / solver names are left
+// to Ipopt): throws dgcs::Error naming the bad field.
+void validate(const ProjectionOptions& options);
+
+}  // namespace dgcs

@@ -1,0 +1,20 @@
+# dgcs_projection: the projection onto the constraint manifold (Ipopt TNLP, the worker-process
+# pool, the Rand / Rand Data seeders). Its own library so that users of dgcs_core need no Ipopt;
+# Ipopt stays a private dependency (no Ipopt header in its public headers).
+file(GLOB DGCS_PROJECTION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR}/src/projection/*.cpp)
+add_library(dgcs_projection ${DGCS_PROJECTION_SOURCES})
+add_library(dgcs::projection ALIAS dgcs_projection)
+target_include_directories(dgcs_projection PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_LIST_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(dgcs_projection PUBLIC dgcs_core PRIVATE PkgConfig::IPOPT nlohmann_json::nlohmann_json)
+set_target_properties(dgcs_projection PROPERTIES EXPORT_NAME projection OUTPUT_NAME dgcs_projection)
+
+# bench/bench_projection.cpp needs this library; bench/CMakeLists.txt's glob links the others.
+# Linked here at the end of the top-level directory, once bench/ has made its targets.
+function(dgcs_link_projection_bench)
+  if(TARGET bench_projection)
+    target_link_libraries(bench_projection PRIVATE dgcs_projection)
+  endif()
+endfunction()
+cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL dgcs_link_projection_bench)

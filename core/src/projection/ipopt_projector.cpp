@@ -1,0 +1,296 @@
+// The Ipopt TNLP of the projection (projector.h).
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <exception>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "IpIpoptApplication.hpp"
+#include "IpTNLP.hpp"
+#include "dgcs/error.h"
+#include "dgcs/projection/projector.h"
+
+namespace dgcs {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Ipopt::Index;
+using Ipopt::Number;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+bool all_finite(const double* v, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(v[i])) return false;
+  return true;
+}
+
+class ProjectionTNLP final : public Ipopt::TNLP {
+ public:
+  ProjectionTNLP(const Problem& problem, const std::vector<double>& seed, const ProjectionOptions& opt,
+                 Clock::time_point t0)
+      : P_(problem), seed_(seed), opt_(opt), t0_(t0), n_(problem.num_variables()), m_(problem.num_constraints()),
+        nnz_(problem.jacobian_nnz()), f_(m_), jac_(nnz_), x_cached_(n_), x_out_(seed) {}
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& style) override {
+    n = n_;
+    m = m_;
+    nnz_jac_g = nnz_;
+    nnz_h_lag = opt_.hessian == HessianMode::kObjectiveOnly ? n_ : 0;
+    style = C_STYLE;
+    return true;
+  }
+
+  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
+    const auto& lo = P_.lower();
+    const auto& hi = P_.upper();
+    for (int i = 0; i < n; ++i) { x_l[i] = lo[i]; x_u[i] = hi[i]; }
+    for (const auto& b : P_.blocks())
+      for (int r = 0; r < b.rows; ++r) {
+        g_l[b.row + r] = b.type == ConstraintType::kEquality ? 0.0 : -1e20;  // -1e20: Ipopt's -inf
+        g_u[b.row + r] = 0.0;
+      }
+    (void)m;
+    return true;
+  }
+
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number*, Number*, Index, bool init_lambda,
+                          Number*) override {
+    if (!init_x || init_z || init_lambda) return false;
+    for (int i = 0; i < n; ++i) x[i] = seed_[i];
+    return true;
+  }
+
+  bool eval_f(Index n, const Number* x, bool, Number& obj) override {
+    double s = 0;
+    for (int i = 0; i < n; ++i) { const double d = x[i] - seed_[i]; s += d * d; }
+    obj = s;
+    return std::isfinite(s);
+  }
+
+  bool eval_grad_f(Index n, const Number* x, bool, Number* g) override {
+    for (int i = 0; i < n; ++i) g[i] = 2 * (x[i] - seed_[i]);
+    return all_finite(g, n);
+  }
+
+  bool eval_g(Index n, const Number* x, bool new_x, Index m, Number* g) override {
+    if (!evaluate_at(x, new_x)) return false;
+    std::memcpy(g, f_.data(), sizeof(double) * m);
+    (void)n;
+    return true;
+  }
+
+  bool eval_jac_g(Index n, const Number* x, bool new_x, Index, Index nele, Index* iRow, Index* jCol,
+                  Number* values) override {
+    if (!values) {
+      try {
+        P_.jacobian_structure(iRow, jCol);
+      } catch (const std::exception& e) {
+        note_error(std::string("jacobian_structure: ") + e.what());
+        return false;
+      }
+      return true;
+    }
+    if (!evaluate_at(x, new_x)) return false;
+    std::memcpy(values, jac_.data(), sizeof(double) * nele);
+    (void)n;
+    return true;
+  }
+
+  bool eval_h(Index n, const Number*, bool, Number obj_factor, Index, const Number*, bool, Index, Index* iRow,
+              Index* jCol, Number* values) override {
+    // Objective-only Hessian: 2 I (obj_factor * 2 on the diagonal); constraint curvature ignored.
+    if (!values) {
+      for (int i = 0; i < n; ++i) iRow[i] = jCol[i] = i;
+    } else {
+      for (int i = 0; i < n; ++i) values[i] = 2 * obj_factor;
+    }
+    return true;
+  }
+
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number, Number, Number, Number,
+                             Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    iterations_ = iter;
+    if (opt_.time_budget_ms > 0 && ms_since(t0_) > opt_.time_budget_ms) {
+      over_budget_ = true;
+      return false;
+    }
+    return true;
+  }
+
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index,
+                         const Number*, const Number*, Number, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    if (x) x_out_.assign(x, x + n);
+  }
+
+  const std::vector<double>& x_out() const { return x_out_; }
+  int iterations() const { return iterations_; }
+  bool over_budget() const { return over_budget_; }
+  const std::string& error() const { return error_; }
+
+ private:
+  // phi and its Jacobian at x, cached: Ipopt asks for g and then the Jacobian at the same point.
+  bool evaluate_at(const Number* x, bool new_x) {
+    if (!new_x && have_cache_ && std::memcmp(x, x_cached_.data(), sizeof(double) * n_) == 0) return cache_ok_;
+    std::memcpy(x_cached_.data(), x, sizeof(double) * n_);
+    have_cache_ = true;
+    cache_ok_ = false;
+    try {
+      P_.evaluate(x, f_.data(), jac_.data());
+    } catch (const std::exception& e) {
+      note_error(std::string("evaluation threw: ") + e.what());
+      return false;
+    } catch (...) {
+      note_error("evaluation threw a non-standard exception");
+      return false;
+    }
+    if (!all_finite(f_.data(), m_) || !all_finite(jac_.data(), nnz_)) {
+      note_error("evaluation produced NaN or Inf");
+      return false;
+    }
+    cache_ok_ = true;
+    return true;
+  }
+  void note_error(const std::string& e) {
+    if (error_.empty()) error_ = e;
+  }
+
+  const Problem& P_;
+  const std::vector<double>& seed_;
+  const ProjectionOptions& opt_;
+  Clock::time_point t0_;
+  int n_, m_, nnz_;
+  std::vector<double> f_, jac_, x_cached_, x_out_;
+  bool have_cache_ = false, cache_ok_ = false, over_budget_ = false;
+  int iterations_ = 0;
+  std::string error_;
+};
+
+}  // namespace
+
+std::string ipopt_status_name(int s) {
+  switch (s) {
+    case 0: return "Solve_Succeeded";
+    case 1: return "Solved_To_Acceptable_Level";
+    case 2: return "Infeasible_Problem_Detected";
+    case 3: return "Search_Direction_Becomes_Too_Small";
+    case 4: return "Diverging_Iterates";
+    case 5: return "User_Requested_Stop";
+    case 6: return "Feasible_Point_Found";
+    case -1: return "Maximum_Iterations_Exceeded";
+    case -2: return "Restoration_Failed";
+    case -3: return "Error_In_Step_Computation";
+    case -4: return "Maximum_CpuTime_Exceeded";
+    case -10: return "Not_Enough_Degrees_Of_Freedom";
+    case -11: return "Invalid_Problem_Definition";
+    case -12: return "Invalid_Option";
+    case -13: return "Invalid_Number_Detected";
+    case -100: return "Unrecoverable_Exception";
+    case -101: return "NonIpopt_Exception_Thrown";
+    case -102: return "Insufficient_Memory";
+    case -199: return "Internal_Error";
+    case kStatusNotRun: return "Not_Run";
+    case kStatusWorkerCrashed: return "Worker_Crashed";
+    case kStatusWatchdogKilled: return "Watchdog_Killed";
+    default: return "Unknown(" + std::to_string(s) + ")";
+  }
+}
+
+void validate(const ProjectionOptions& o) {
+  DGCS_CHECK(o.tol > 0 && std::isfinite(o.tol), "projection option tol must be > 0");
+  DGCS_CHECK(o.constr_viol_tol > 0 && std::isfinite(o.constr_viol_tol), "projection option constr_viol_tol must be > 0");
+  DGCS_CHECK(o.max_iter >= 0, "projection option max_iter must be >= 0");
+  DGCS_CHECK(std::isfinite(o.time_budget_ms), "projection option time_budget_ms must be finite");
+  DGCS_CHECK(o.feasibility_tolerance >= 0 && std::isfinite(o.feasibility_tolerance),
+             "projection option feasibility_tolerance must be >= 0");
+  DGCS_CHECK(o.limited_memory_max_history > 0, "projection option limited_memory_max_history must be > 0");
+  DGCS_CHECK(o.mumps_mem_percent >= 0, "projection option mumps_mem_percent must be >= 0");
+  DGCS_CHECK(!o.linear_solver.empty(), "projection option linear_solver must not be empty");
+}
+
+struct Projector::Impl {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+};
+
+Projector::Projector(const ProjectionOptions& options) : options_(options), impl_(new Impl) {
+  validate(options_);
+  impl_->app = IpoptApplicationFactory();
+  Ipopt::OptionsList& o = *impl_->app->Options();
+  bool ok = true;
+  ok &= o.SetStringValue("sb", "yes");  // no banner
+  ok &= o.SetIntegerValue("print_level", options_.print_level);
+  ok &= o.SetNumericValue("tol", options_.tol);
+  ok &= o.SetNumericValue("constr_viol_tol", options_.constr_viol_tol);
+  ok &= o.SetIntegerValue("max_iter", options_.max_iter);
+  if (options_.time_budget_ms > 0) ok &= o.SetNumericValue("max_cpu_time", options_.time_budget_ms / 1000.0);
+  ok &= o.SetStringValue("linear_solver", options_.linear_solver);
+  ok &= o.SetStringValue("mu_strategy", options_.mu_strategy);
+  if (options_.linear_solver == "mumps") ok &= o.SetIntegerValue("mumps_mem_percent", options_.mumps_mem_percent);
+  if (options_.hessian == HessianMode::kLimitedMemory) {
+    ok &= o.SetStringValue("hessian_approximation", "limited-memory");
+    ok &= o.SetIntegerValue("limited_memory_max_history", options_.limited_memory_max_history);
+  } else {
+    ok &= o.SetStringValue("hessian_approximation", "exact");
+    ok &= o.SetStringValue("hessian_constant", "yes");
+  }
+  if (!ok) throw Error("Ipopt refused an option of ProjectionOptions (see the values set in projector.h)");
+  const Ipopt::ApplicationReturnStatus st = impl_->app->Initialize();
+  if (st != Ipopt::Solve_Succeeded)
+    throw Error("Ipopt failed to initialize: " + ipopt_status_name(int(st)));
+}
+
+Projector::~Projector() = default;
+
+ProjectionResult Projector::project(const Problem& problem, const std::vector<double>& seed) {
+  const auto t0 = Clock::now();
+  ProjectionResult r;
+  r.x = seed;
+  const int n = problem.num_variables();
+  if (int(seed.size()) != n) {
+    r.error = "seed has " + std::to_string(seed.size()) + " values, the problem " + std::to_string(n);
+    r.max_violation = std::numeric_limits<double>::infinity();
+    return r;
+  }
+  Ipopt::SmartPtr<ProjectionTNLP> nlp = new ProjectionTNLP(problem, seed, options_, t0);
+  try {
+    r.status = int(impl_->app->OptimizeTNLP(Ipopt::GetRawPtr(nlp)));
+  } catch (const std::exception& e) {
+    r.status = int(Ipopt::NonIpopt_Exception_Thrown);
+    r.error = std::string("exception from Ipopt: ") + e.what();
+  } catch (...) {
+    r.status = int(Ipopt::Unrecoverable_Exception);
+    r.error = "unknown exception from Ipopt";
+  }
+  r.x = nlp->x_out();
+  r.iterations = nlp->iterations();
+  if (r.error.empty()) r.error = nlp->error();
+  if (nlp->over_budget() && r.error.empty())
+    r.error = "time budget exceeded (" + std::to_string(options_.time_budget_ms) + " ms)";
+  if (r.status == int(Ipopt::Maximum_CpuTime_Exceeded) && r.error.empty()) r.error = "CPU time budget exceeded";
+  double obj = 0;
+  for (int i = 0; i < n; ++i) { const double d = r.x[i] - seed[i]; obj += d * d; }
+  r.objective = obj;
+  try {
+    r.max_violation = check_violation(problem, r.x.data()).max_violation();
+  } catch (const std::exception& e) {
+    r.max_violation = std::numeric_limits<double>::infinity();
+    if (r.error.empty()) r.error = std::string("violation check threw: ") + e.what();
+  }
+  if (!std::isfinite(r.max_violation)) r.max_violation = std::numeric_limits<double>::infinity();
+  r.feasible = r.max_violation <= options_.feasibility_tolerance;
+  r.wall_ms = ms_since(t0);
+  return r;
+}
+
+ProjectionResult project(const Problem& problem, const std::vector<double>& seed, const ProjectionOptions& options) {
+  Projector p(options);
+  return p.project(problem, seed);
+}
+
+}  // namespace dgcs

@@ -1,0 +1,88 @@
+// `dgcs solve` end to end: the hand-made scene, Rand then Rand Data seeds over 2 workers, the
+// .npz and report written and readable; bad input refused with no file written.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "dgcs/io/atomic_file.h"
+#include "dgcs/io/npy.h"
+#include "dgcs/io/scene_json.h"
+#include "dgcs/projection/seeders.h"
+#include "fixtures.h"
+
+using namespace dgcs;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Dir {
+  fs::path path = fs::temp_directory_path() / ("dgcs_solve_cli_" + std::to_string(::getpid()));
+  Dir() { fs::create_directories(path); }
+  ~Dir() { fs::remove_all(path); }
+  std::string operator/(const std::string& name) const { return (path / name).string(); }
+};
+
+int run_cli(const std::string& args, const std::string& log) {
+  const std::string cmd = std::string("'") + DGCS_CLI + "' " + args + " > '" + log + "' 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+TEST(ProjectionCli, SolveWritesNpzAndReportThenRandData) {
+  Dir d;
+  save_scene(d / "scene.json", test::hand_made_pick_place().scene);
+  ASSERT_EQ(run_cli("solve " + (d / "scene.json") + " --n 6 --workers 2 --out " + (d / "s.npz") + " --report " +
+                        (d / "r.json"),
+                    d / "log"),
+            0)
+      << read_file(d / "log");
+  const std::string log = read_file(d / "log");
+  EXPECT_NE(log.find("feasible:"), std::string::npos) << log;
+  const auto rep = nlohmann::json::parse(read_file(d / "r.json"));
+  EXPECT_EQ(rep["n_seeds"], 6);
+  EXPECT_EQ(rep["workers"], 2);
+  for (const char* k : {"n_feasible", "success_rate", "median_ms", "p95_ms", "max_violation"})
+    EXPECT_TRUE(rep.contains(k)) << k;
+  const NpzFile z = read_npz(d / "s.npz");
+  for (const char* k : {"seeds", "x", "feasible", "status", "iterations", "wall_ms", "max_violation", "layout"})
+    EXPECT_NE(z.find(k), nullptr) << k;
+  const NpyArray x = decode_npy(*z.find("x"));
+  EXPECT_EQ(x.shape, (std::vector<std::size_t>{6, 28}));
+  const auto layout = nlohmann::json::parse(decode_npy(*z.find("layout")).bytes);
+  EXPECT_EQ(layout["variables"][2]["name"], "q1");
+  EXPECT_EQ(layout["variables"][2]["offset"], 14);
+  if (rep["n_feasible"].get<int>() > 0) {
+    ASSERT_EQ(run_cli("solve " + (d / "scene.json") + " --seeder rand-data --data " + (d / "s.npz") +
+                          " --n 4 --workers 2 --out " + (d / "s2.npz"),
+                      d / "log2"),
+              0)
+        << read_file(d / "log2");
+    // solutions of this very scene, as seeds: all feasible at once
+    EXPECT_EQ(decode_npy(*read_npz(d / "s2.npz").find("feasible")).values<std::uint8_t>(),
+              (std::vector<std::uint8_t>{1, 1, 1, 1}));
+  }
+}
+
+TEST(ProjectionCli, BadInputIsRefusedAndWritesNothing) {
+  Dir d;
+  save_scene(d / "scene.json", test::hand_made_pick_place().scene);
+  const std::string out = d / "o.npz";
+  EXPECT_EQ(run_cli("solve " + (d / "missing.json") + " --out " + out, d / "log"), 1);
+  EXPECT_NE(read_file(d / "log").find("missing.json"), std::string::npos);
+  EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --out " + out + " --seeder nope", d / "log"), 2);
+  EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --out " + out + " --n -3", d / "log"), 2);
+  EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --out " + out + " --seeder rand-data", d / "log"), 2);
+  EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --out " + (d / "no/dir/o.npz"), d / "log"), 1);
+  write_file_atomic(d / "bad.npz", "garbage");
+  EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --out " + out + " --seeder rand-data --data " + (d / "bad.npz"),
+                    d / "log"),
+            1);
+  EXPECT_NE(read_file(d / "log").find("npz"), std::string::npos);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace

@@ -1,0 +1,143 @@
+// The worker-process pool (pool.h): a stress test (a thousand cheap projections over several
+// workers, bit-identical to the serial run), Pick-and-Place seeds likewise, a worker killed by
+// SIGSEGV on one seed losing only that seed, and the watchdog killing a hanging solve.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/projection/pool.h"
+#include "dgcs/projection/seeders.h"
+#include "fixtures.h"
+#include "projection_test_problems.h"
+
+using namespace dgcs;
+
+namespace {
+
+std::vector<std::vector<double>> sphere_seeds(int n, int dim, std::uint64_t seed) {
+  std::vector<std::vector<double>> s(size_t(n), std::vector<double>(size_t(dim), 0.0));
+  for (int i = 0; i < n; ++i) {
+    PhiloxStream rng(seed, std::uint64_t(i));
+    for (auto& v : s[size_t(i)]) v = 2 * rng.normal();
+  }
+  return s;
+}
+
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
+}
+
+void expect_identical(const std::vector<ProjectionResult>& a, const std::vector<ProjectionResult>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_TRUE(same_bits(a[i].x, b[i].x)) << "seed " << i;
+    EXPECT_EQ(a[i].status, b[i].status) << "seed " << i;
+    EXPECT_EQ(a[i].iterations, b[i].iterations) << "seed " << i;
+    EXPECT_EQ(a[i].feasible, b[i].feasible) << "seed " << i;
+    EXPECT_EQ(a[i].error, b[i].error) << "seed " << i;
+  }
+}
+
+TEST(ProjectionPool, StressThousandSolvesIdenticalToSerial) {
+  const test::SphereProblem P(4);
+  const auto seeds = sphere_seeds(1000, 4, 41);
+  ProjectionOptions opt;
+  opt.time_budget_ms = 0;  // a wall-clock budget would make results depend on the machine's load
+  PoolStats serial_stats, pool_stats;
+  PoolOptions serial;
+  serial.workers = 0;
+  const auto a = project_all(P, seeds, opt, serial, &serial_stats);
+  PoolOptions four;
+  four.workers = 4;
+  const auto b = project_all(P, seeds, opt, four, &pool_stats);
+  expect_identical(a, b);
+  int feasible = 0;
+  for (const auto& r : b) feasible += r.feasible;
+  EXPECT_GE(feasible, 990);  // nearly every seed reaches the sphere's x0 >= 0.2 cap
+  EXPECT_EQ(pool_stats.crashed, 0);
+  EXPECT_EQ(pool_stats.workers, 4);
+  EXPECT_EQ(pool_stats.workers_started, 4);
+  std::printf("[          ] 1000 solves: serial %.0f ms, 4 workers %.0f ms\n", serial_stats.wall_ms, pool_stats.wall_ms);
+}
+
+TEST(ProjectionPool, PickPlaceRandSeedsIdenticalToSerial) {
+  const auto hm = test::hand_made_pick_place();
+  const PickPlaceProblem P(hm.scene);
+  const auto seeds = rand_seeds(P, 5, 16);
+  ProjectionOptions opt;
+  opt.time_budget_ms = 0;
+  opt.max_iter = 100;
+  const auto a = project_all(P, seeds, 0, opt);
+  const auto b = project_all(P, seeds, 2, opt);
+  expect_identical(a, b);
+  int feasible = 0;
+  for (const auto& r : b) {
+    feasible += r.feasible;
+    if (r.feasible) EXPECT_LE(check_violation(P, r.x.data()).max_violation(), kFeasibilityTolerance);
+  }
+  std::printf("[          ] hand-made scene, 16 Rand seeds: %d feasible\n", feasible);
+  EXPECT_GT(feasible, 0);
+}
+
+TEST(ProjectionPool, CrashLosesOnlyItsSeed) {
+  const test::SphereProblem P(3, test::Misbehave::kSegvOnMagic);
+  auto seeds = sphere_seeds(60, 3, 42);
+  seeds[17][0] = test::SphereProblem::kMagic;
+  seeds[40][0] = test::SphereProblem::kMagic;
+  PoolStats stats;
+  PoolOptions po;
+  po.workers = 3;
+  const auto r = project_all(P, seeds, ProjectionOptions{}, po, &stats);
+  ASSERT_EQ(r.size(), seeds.size());
+  EXPECT_EQ(stats.crashed, 2);
+  EXPECT_EQ(stats.workers_started, 5);  // 3 + 2 replacements
+  for (size_t i = 0; i < r.size(); ++i) {
+    if (i == 17 || i == 40) {
+      EXPECT_EQ(r[i].status, kStatusWorkerCrashed);
+      EXPECT_FALSE(r[i].feasible);
+      EXPECT_NE(r[i].error.find("signal 11"), std::string::npos) << r[i].error;
+      EXPECT_EQ(r[i].x, seeds[i]);
+    } else {
+      EXPECT_TRUE(r[i].feasible) << i << ": " << r[i].status_name() << " " << r[i].error;
+    }
+  }
+}
+
+TEST(ProjectionPool, WatchdogKillsAHangingSolve) {
+  const test::SphereProblem P(3, test::Misbehave::kHangOnMagic);
+  auto seeds = sphere_seeds(12, 3, 43);
+  seeds[5][0] = test::SphereProblem::kMagic;
+  ProjectionOptions opt;
+  opt.time_budget_ms = 2000;  // the hang is inside an evaluation: Ipopt's own checks never run
+  PoolOptions po;
+  po.workers = 2;
+  po.watchdog_ms = 400;
+  PoolStats stats;
+  const auto r = project_all(P, seeds, opt, po, &stats);
+  EXPECT_EQ(stats.watchdog_killed, 1);
+  EXPECT_EQ(r[5].status, kStatusWatchdogKilled);
+  EXPECT_NE(r[5].error.find("watchdog"), std::string::npos);
+  for (size_t i = 0; i < r.size(); ++i)
+    if (i != 5) EXPECT_TRUE(r[i].feasible) << i;
+  EXPECT_LT(stats.wall_ms, 5000);
+}
+
+TEST(ProjectionPool, EmptyAndSingleSeed) {
+  const test::SphereProblem P(3);
+  EXPECT_TRUE(project_all(P, {}, 4, ProjectionOptions{}).empty());
+  const auto r = project_all(P, {{0.5, 1.0, 1.0}}, 4, ProjectionOptions{});
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_TRUE(r[0].feasible);
+}
+
+TEST(ProjectionPool, FailuresInWorkersAreResults) {
+  const test::SphereProblem P(3, test::Misbehave::kNaN);
+  const auto r = project_all(P, sphere_seeds(6, 3, 44), 2, ProjectionOptions{});
+  for (const auto& x : r) {
+    EXPECT_FALSE(x.feasible);
+    EXPECT_NE(x.error.find("NaN"), std::string::npos) << x.error;
+  }
+}
+
+}  // namespace

@@ -1,0 +1,109 @@
+// The Rand and Rand Data seeders (seeders.h) and reading solutions back from .npz / .json.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+
+#include "dgcs/error.h"
+#include "dgcs/io/atomic_file.h"
+#include "dgcs/io/npy.h"
+#include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/projection/seeders.h"
+#include "fixtures.h"
+
+using namespace dgcs;
+
+namespace {
+
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("dgcs_seeders_" + std::to_string(::getpid()) + "_" + name)).string();
+}
+
+TEST(ProjectionSeeders, RandIsDeterministicBoundedAndUnitQuaternions) {
+  const auto hm = test::hand_made_pick_place();
+  const PickPlaceProblem P(hm.scene);
+  const auto a = rand_seeds(P, 9, 50);
+  const auto b = rand_seeds(P, 9, 10);
+  ASSERT_EQ(a.size(), 50u);
+  for (size_t i = 0; i < b.size(); ++i) EXPECT_EQ(a[i], b[i]);  // seed i depends on i only
+  EXPECT_NE(a[0], rand_seeds(P, 10, 1)[0]);
+  for (const auto& x : a) {
+    ASSERT_EQ(x.size(), 28u);
+    for (int k = 0; k < 28; ++k) {
+      EXPECT_GE(x[k], P.lower()[k]);
+      EXPECT_LE(x[k], P.upper()[k]);
+    }
+    for (int off : {3, 10}) {
+      double s = 0;
+      for (int c = 0; c < 4; ++c) s += x[off + c] * x[off + c];
+      EXPECT_NEAR(s, 1.0, 1e-12);
+    }
+  }
+  // zero spread gives the reference
+  RandSeederOptions zero{0, 0, 0};
+  const auto z = rand_seeds(P, 1, 1, zero)[0];
+  const auto ref = pick_place_reference(P);
+  for (int k = 0; k < 28; ++k) EXPECT_NEAR(z[k], ref[k], 1e-15) << k;
+}
+
+TEST(ProjectionSeeders, ReferenceIsUprightAtTheGoalWithATopGrasp) {
+  const auto hm = test::hand_made_pick_place();
+  const PickPlaceProblem P(hm.scene);
+  const auto x = pick_place_reference(P);
+  const auto rep = check_violation(P, x.data());
+  for (const auto& b : rep.blocks)
+    if (b.family == "p_quat_norm" || b.family == "t_quat_norm" || b.family == "place_upright" ||
+        b.family == "place_height" || b.family == "place_in_goal" || b.family == "grasp_axis" ||
+        b.family == "grasp_center")
+      EXPECT_LE(b.max_violation, 1e-12) << b.name;
+}
+
+TEST(ProjectionSeeders, RandDataDrawsRowsOfTheSet) {
+  const std::vector<std::vector<double>> sols = {{1, 2}, {3, 4}, {5, 6}};
+  const auto s = rand_data_seeds(sols, 2, 3, 100);
+  int count[3] = {0, 0, 0};
+  for (const auto& x : s) {
+    bool found = false;
+    for (int r = 0; r < 3; ++r)
+      if (x == sols[size_t(r)]) { ++count[r]; found = true; }
+    EXPECT_TRUE(found);
+  }
+  for (int c : count) EXPECT_GT(c, 10);
+  EXPECT_THROW(rand_data_seeds({}, 2, 3, 1), Error);
+  EXPECT_THROW(rand_data_seeds({{1, 2, 3}}, 2, 3, 1), Error);
+}
+
+TEST(ProjectionSeeders, LoadSolutionsFromNpzKeepsFeasibleRows) {
+  const std::vector<double> x = {1, 2, 3, 4, 5, 6};
+  const std::vector<std::uint8_t> feasible = {1, 0, 1};
+  const std::string path = temp_path("s.npz");
+  save_npz(path, {{"x", NpyDtype::kFloat64, {3, 2}, x.data()}, {"feasible", NpyDtype::kUInt8, {3}, feasible.data()}});
+  const auto rows = load_solutions(path);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0], (std::vector<double>{1, 2}));
+  EXPECT_EQ(rows[1], (std::vector<double>{5, 6}));
+  const std::vector<std::uint8_t> none = {0, 0, 0};
+  save_npz(path, {{"x", NpyDtype::kFloat64, {3, 2}, x.data()}, {"feasible", NpyDtype::kUInt8, {3}, none.data()}});
+  EXPECT_THROW(load_solutions(path), Error);
+  save_npz(path, {{"y", NpyDtype::kFloat64, {3, 2}, x.data()}});
+  EXPECT_THROW(load_solutions(path), Error);
+  write_file_atomic(path, "not a zip at all, certainly not");
+  EXPECT_THROW(load_solutions(path), Error);
+  std::filesystem::remove(path);
+}
+
+TEST(ProjectionSeeders, LoadSolutionsFromJson) {
+  const std::string path = temp_path("s.json");
+  write_file_atomic(path, "[[1, 2], [3, 4.5]]");
+  const auto rows = load_solutions(path);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1][1], 4.5);
+  write_file_atomic(path, "[[1, \"a\"]]");
+  EXPECT_THROW(load_solutions(path), Error);
+  write_file_atomic(path, "{");
+  EXPECT_THROW(load_solutions(path), Error);
+  std::filesystem::remove(path);
+}
+
+}  // namespace
