@@ -1,0 +1,167 @@
+// The Pick-and-Place instance distribution (docs/scene-format.md, "Pick-and-Place distribution").
+// Every random number comes from one PhiloxStream and is used in plain double arithmetic in the
+// documented order, so a seed gives the same scene everywhere. Changing the order of the draws
+// changes every scene: the golden values in tests/test_pick_place_sampler.cpp catch that.
+#include "dgcs/scenes/pick_place_sampler.h"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "dgcs/error.h"
+#include "dgcs/math/philox.h"
+
+namespace dgcs {
+namespace {
+
+using D = PickPlaceDistribution;
+
+struct Circle {
+  double x, y, r;
+};
+
+// sqrt is correctly rounded (IEEE 754); std::hypot is not required to be.
+double half_diagonal(double sx, double sy) { return std::sqrt(sx * sx + sy * sy) / 2; }
+double distance(double ax, double ay, double bx, double by) {
+  const double dx = ax - bx, dy = ay - by;
+  return std::sqrt(dx * dx + dy * dy);
+}
+
+// Whether the four corners of a footprint (centre, full sides, yaw) lie on the table top.
+bool footprint_on_table(double cx, double cy, double sx, double sy, double yaw) {
+  const double c = std::cos(yaw), s = std::sin(yaw), hx = sx / 2, hy = sy / 2;
+  const double tx = D::kTableSize[0] / 2, ty = D::kTableSize[1] / 2;
+  for (const double ex : {-hx, hx})
+    for (const double ey : {-hy, hy}) {
+      const double x = cx + c * ex - s * ey, y = cy + s * ex + c * ey;
+      if (!(std::fabs(x) <= tx && std::fabs(y) <= ty)) return false;
+    }
+  return true;
+}
+
+// The random source of one scene: the main stream, replaced by a fresh one (stream number
+// kStream + k, k = 1, 2, ...) whenever an item is rejected kMaxRejections times in a row.
+class Draws {
+ public:
+  explicit Draws(std::uint64_t seed) : seed_(seed), stream_(seed, D::kStream) {}
+  double uniform(double lo, double hi) { return stream_.uniform(lo, hi); }
+  std::uint32_t below(std::uint32_t n) { return stream_.below(n); }
+  void fresh_stream(const char* what) {
+    if (++fresh_ > D::kMaxFreshStreams)
+      throw Error("sample_pick_place_scene(seed " + std::to_string(seed_) + "): cannot place " + what + " after " +
+                  std::to_string(D::kMaxFreshStreams) + " fresh streams");
+    stream_ = PhiloxStream(seed_, D::kStream + std::uint64_t(fresh_));
+  }
+
+ private:
+  std::uint64_t seed_;
+  PhiloxStream stream_;
+  int fresh_ = 0;
+};
+
+PoseWxyz pose_at(double x, double y, double z, double yaw) {
+  PoseWxyz p;
+  p.position = {x, y, z};
+  p.quat_wxyz = quat_from_yaw(yaw);
+  return p;
+}
+
+}  // namespace
+
+Scene sample_pick_place_scene(std::uint64_t seed) { return detail::sample_pick_place_scene(seed, D::kMaxRejections); }
+
+Scene detail::sample_pick_place_scene(std::uint64_t seed, int max_rejections) {
+  DGCS_CHECK(max_rejections >= 1, "sample_pick_place_scene: max_rejections must be >= 1");
+  Scene scene;
+  scene.version = Scene::kFormatVersion;
+  scene.task = "pick-place";
+  scene.seed = seed;
+
+  scene.table.name = "table";
+  scene.table.pose = pose_at(0, 0, -D::kTableSize[2] / 2, 0);
+  scene.table.size = {D::kTableSize[0], D::kTableSize[1], D::kTableSize[2]};
+
+  RobotPlacement robot;
+  robot.name = "panda";
+  robot.model = "panda";
+  robot.base = pose_at(D::kBaseX, 0, 0, 0);
+  robot.mobile = false;
+  scene.robots.push_back(robot);
+
+  Draws rng(seed);
+
+  // 1. The object: sizes, then its centre (r, a) and yaw. Always on the table (the reach zone
+  //    keeps every footprint corner at least 0.0005 m inside the edges).
+  Box object;
+  object.name = "object";
+  {
+    const double sx = rng.uniform(D::kObjectSideMin, D::kObjectSideMax);
+    const double sy = rng.uniform(D::kObjectSideMin, D::kObjectSideMax);
+    const double sz = rng.uniform(D::kObjectHeightMin, D::kObjectHeightMax);
+    const double r = rng.uniform(D::kReachRMin, D::kReachRMax);
+    const double a = rng.uniform(-D::kReachAngle, D::kReachAngle);
+    const double yaw = rng.uniform(-D::kPi, D::kPi);
+    object.size = {sx, sy, sz};
+    object.pose = pose_at(D::kBaseX + r * std::cos(a), r * std::sin(a), sz / 2, yaw);
+  }
+  scene.objects.push_back(object);
+  const Circle object_circle{object.pose.position.x, object.pose.position.y, half_diagonal(object.size.x, object.size.y)};
+
+  // 2. The goal region: sides, then (r, a, yaw) until its centre is kGoalObjectDistance from the
+  //    object's centre and its four corners lie on the table.
+  GoalRegion goal;
+  for (bool placed = false; !placed;) {
+    const double sx = rng.uniform(D::kGoalSideMin, D::kGoalSideMax);
+    const double sy = rng.uniform(D::kGoalSideMin, D::kGoalSideMax);
+    for (int attempt = 0; attempt < max_rejections && !placed; ++attempt) {
+      const double r = rng.uniform(D::kReachRMin, D::kReachRMax);
+      const double a = rng.uniform(-D::kReachAngle, D::kReachAngle);
+      const double yaw = rng.uniform(-D::kPi, D::kPi);
+      const double x = D::kBaseX + r * std::cos(a), y = r * std::sin(a);
+      if (distance(x, y, object_circle.x, object_circle.y) >= D::kGoalObjectDistance &&
+          footprint_on_table(x, y, sx, sy, yaw)) {
+        goal.pose = pose_at(x, y, 0, yaw);
+        goal.size = {sx, sy};
+        placed = true;
+      }
+    }
+    if (!placed) rng.fresh_stream("the goal region");
+  }
+  scene.goals.push_back(goal);
+  const Circle goal_circle{goal.pose.position.x, goal.pose.position.y, half_diagonal(goal.size[0], goal.size[1])};
+
+  // 3. The number of obstacles, then each obstacle: (sizes, r, a, yaw) until it is accepted.
+  const int n_obstacles = D::kObstaclesMin + int(rng.below(std::uint32_t(D::kObstaclesMax - D::kObstaclesMin + 1)));
+  std::vector<Circle> obstacle_circles;
+  for (int i = 0; i < n_obstacles; ++i) {
+    Box box;
+    box.name = "obstacle_" + std::to_string(i);
+    for (bool placed = false; !placed;) {
+      for (int attempt = 0; attempt < max_rejections && !placed; ++attempt) {
+        const double sx = rng.uniform(D::kObstacleSideMin, D::kObstacleSideMax);
+        const double sy = rng.uniform(D::kObstacleSideMin, D::kObstacleSideMax);
+        const double sz = rng.uniform(D::kObstacleHeightMin, D::kObstacleHeightMax);
+        const double r = rng.uniform(D::kObstacleRMin, D::kObstacleRMax);
+        const double a = rng.uniform(-D::kObstacleAngle, D::kObstacleAngle);
+        const double yaw = rng.uniform(-D::kPi, D::kPi);
+        const Circle c{D::kBaseX + r * std::cos(a), r * std::sin(a), half_diagonal(sx, sy)};
+        bool ok = footprint_on_table(c.x, c.y, sx, sy, yaw) &&
+                  distance(c.x, c.y, object_circle.x, object_circle.y) - c.r - object_circle.r >= D::kClearObject &&
+                  distance(c.x, c.y, goal_circle.x, goal_circle.y) - c.r - goal_circle.r >= D::kClearGoal;
+        for (const Circle& o : obstacle_circles)
+          ok = ok && distance(c.x, c.y, o.x, o.y) - c.r - o.r >= D::kClearObstacle;
+        if (ok) {
+          box.size = {sx, sy, sz};
+          box.pose = pose_at(c.x, c.y, sz / 2, yaw);
+          obstacle_circles.push_back(c);
+          placed = true;
+        }
+      }
+      if (!placed) rng.fresh_stream(box.name.c_str());
+    }
+    scene.obstacles.push_back(box);
+  }
+  return scene;
+}
+
+}  // namespace dgcs
