@@ -74,7 +74,7 @@ TEST(ProjectionPool, PickPlaceRandSeedsIdenticalToSerial) {
   int feasible = 0;
   for (const auto& r : b) {
     feasible += r.feasible;
-    if (r.feasible) EXPECT_LE(check_violation(P, r.x.data()).max_violation(), kFeasibilityTolerance);
+    if (r.feasible) { EXPECT_LE(check_violation(P, r.x.data()).max_violation(), kFeasibilityTolerance); }
   }
   std::printf("[          ] hand-made scene, 16 Rand seeds: %d feasible\n", feasible);
   EXPECT_GT(feasible, 0);
@@ -119,7 +119,7 @@ TEST(ProjectionPool, WatchdogKillsAHangingSolve) {
   EXPECT_EQ(r[5].status, kStatusWatchdogKilled);
   EXPECT_NE(r[5].error.find("watchdog"), std::string::npos);
   for (size_t i = 0; i < r.size(); ++i)
-    if (i != 5) EXPECT_TRUE(r[i].feasible) << i;
+    if (i != 5) { EXPECT_TRUE(r[i].feasible) << i; }
   EXPECT_LT(stats.wall_ms, 5000);
 }
 

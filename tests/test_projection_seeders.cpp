@@ -55,8 +55,9 @@ TEST(ProjectionSeeders, ReferenceIsUprightAtTheGoalWithATopGrasp) {
   for (const auto& b : rep.blocks)
     if (b.family == "p_quat_norm" || b.family == "t_quat_norm" || b.family == "place_upright" ||
         b.family == "place_height" || b.family == "place_in_goal" || b.family == "grasp_axis" ||
-        b.family == "grasp_center")
+        b.family == "grasp_center") {
       EXPECT_LE(b.max_violation, 1e-12) << b.name;
+    }
 }
 
 TEST(ProjectionSeeders, RandDataDrawsRowsOfTheSet) {
