@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "dgcs/error.h"
@@ -142,16 +143,52 @@ TEST(PickPlaceConstraints, PerturbedSolutionsAreInfeasibleInTheRightBlock) {
 
 TEST(PickPlaceConstraints, JacobianMatchesCentralDifferencesAtRandomPoints) {
   const auto hm = test::hand_made_pick_place();
-  PickPlaceProblem P(hm.scene);
-  PhiloxStream rng(21, 0);
-  int entries = 0, kinks = 0;
-  for (int trial = 0; trial < 40; ++trial) {
-    const auto r = check_fd(P, test::random_pick_place_x(rng, hm.scene));
-    EXPECT_LE(r.worst, 1e-5) << r.worst_where;
-    entries += r.entries;
-    kinks += r.kinks;
+  for (const char* rows : {"per-body", "per-box"}) {
+    PickPlaceOptions opt;
+    opt.collision_rows = rows;
+    PickPlaceProblem P(hm.scene, opt);
+    PhiloxStream rng(21, 0);
+    int entries = 0, kinks = 0;
+    for (int trial = 0; trial < 40; ++trial) {
+      const auto r = check_fd(P, test::random_pick_place_x(rng, hm.scene));
+      EXPECT_LE(r.worst, 1e-5) << rows << ": " << r.worst_where;
+      entries += r.entries;
+      kinks += r.kinks;
+    }
+    EXPECT_LT(kinks, entries / 100) << rows << ": " << kinks << " of " << entries << " entries at a kink";
   }
-  EXPECT_LT(kinks, entries / 100) << kinks << " of " << entries << " entries at a kink";
+}
+
+TEST(PickPlaceConstraints, PerBoxRowsAreTheMinimumOfPerBodyRows) {
+  const auto hm = test::hand_made_pick_place();
+  PickPlaceOptions opt;
+  opt.collision_rows = "per-box";
+  const PickPlaceProblem body(hm.scene), box(hm.scene, opt);
+  EXPECT_LT(box.num_constraints(), body.num_constraints() - 50);
+  EXPECT_THROW(PickPlaceProblem(hm.scene, PickPlaceOptions{0.01, 0.008, 0.005, "per-link"}), Error);
+  PhiloxStream rng(24, 0);
+  for (int trial = 0; trial < 30; ++trial) {
+    const auto x = test::random_pick_place_x(rng, hm.scene);
+    std::vector<double> fb(body.num_constraints()), fx(box.num_constraints());
+    body.evaluate(x.data(), fb.data(), nullptr);
+    box.evaluate(x.data(), fx.data(), nullptr);
+    // the per-box row of (configuration, box) is the largest violation margin - d over its bodies
+    std::map<std::string, double> worst;
+    for (const auto& b : body.blocks())
+      if (b.family == "collision_pick" || b.family == "collision_place") {
+        const std::string key = b.family + b.name.substr(b.name.find(','));
+        worst[key] = worst.count(key) ? std::max(worst[key], fb[b.row]) : fb[b.row];
+      }
+    for (const auto& b : box.blocks())
+      if (b.family == "collision_pick" || b.family == "collision_place") {
+        const std::string key = b.family + b.name.substr(b.name.find(','));
+        ASSERT_TRUE(worst.count(key)) << b.name;
+        EXPECT_DOUBLE_EQ(fx[b.row], worst[key]) << b.name;
+      }
+    // the other blocks are the same
+    EXPECT_EQ(check_violation(box, x.data()).max_equality, check_violation(body, x.data()).max_equality);
+  }
+  EXPECT_TRUE(check_violation(box, hm.x.data()).feasible(1e-9));
 }
 
 TEST(PickPlaceConstraints, JacobianMatchesCentralDifferencesNearContactAndLimits) {

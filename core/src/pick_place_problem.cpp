@@ -10,9 +10,9 @@ namespace dgcs {
 namespace pp = pick_place;
 
 const char* panda_body_name(int body) {
-  static const char* names[panda::kNumBodies] = {"link0", "link1", "link2", "link3",       "link4",       "link5",
-                                                 "link6", "link7", "hand",  "finger_left", "finger_right"};
-  DGCS_CHECK(body >= 0 && body < panda::kNumBodies, "body index out of range");
+  static const char* names[panda::kNumBodies + 1] = {"link0", "link1", "link2", "link3",       "link4",        "link5",
+                                                     "link6", "link7", "hand",  "finger_left", "finger_right", "robot"};
+  DGCS_CHECK(body >= 0 && body <= panda::kNumBodies, "body index out of range");
   return names[body];
 }
 
@@ -46,6 +46,7 @@ pp::Params<float> to_float(const pp::Params<double>& P) {
   F.table_top_z = float(P.table_top_z);
   F.collision_margin = float(P.collision_margin);
   F.finger_inset = float(P.finger_inset);
+  F.collision_per_box = P.collision_per_box;
   for (int k = 0; k < 3; ++k) F.graspable[k] = P.graspable[k];
   F.n_object_spheres = P.n_object_spheres;
   for (int s = 0; s < P.n_object_spheres; ++s) F.object_sphere_c[s] = cast<float>(P.object_sphere_c[s]);
@@ -112,6 +113,9 @@ pp::Params<double> make_pick_place_params(const Scene& scene, const PickPlaceOpt
   P.goal_half[1] = scene.goals[0].size[1] / 2;
   P.collision_margin = opt.collision_margin;
   P.finger_inset = opt.finger_inset;
+  if (opt.collision_rows != "per-body" && opt.collision_rows != "per-box")
+    throw Error("pick-place option collision_rows: '" + opt.collision_rows + "' (known: per-body, per-box)");
+  P.collision_per_box = opt.collision_rows == "per-box";
   bool any = false;
   for (int k = 0; k < 3; ++k) {
     P.graspable[k] = obj.size[k] <= panda::kMaxOpening - opt.opening_clearance &&

@@ -11,7 +11,7 @@
 //   E p_quat_norm, E t_quat_norm, E place_upright, E place_height, I place_in_goal,
 //   E grasp_axis, E grasp_center, I grasp_on_face, I grasp_palm_clear,
 //   E pick_position, E pick_orientation, E place_position, E place_orientation,
-//   I collision_pick (one row per body and box), I collision_place (body x box),
+//   I collision_pick (one row per body and box, or per box), I collision_place (the same),
 //   I object_place_clear (one row per obstacle).
 // Each block's Jacobian is dense over the variables it touches (its `var_mask`), row-major,
 // columns in variable order. docs/constraints.md explains each constraint.
@@ -37,7 +37,8 @@ enum BlockKind {
 };
 
 // Box indices of collision blocks: 0 table, 1..n obstacles, n+1 the object at its initial pose.
-// Block `index` of a collision block = body * kMaxBoxes + box.
+// Block `index` of a collision block = body * kMaxBoxes + box; body = panda::kNumBodies for a
+// row over all bodies (collision_per_box).
 constexpr int kMaxBoxes = kMaxObstacles + 2;
 
 // Everything the constraints need of a scene, as plain data (copyable to the device).
@@ -54,6 +55,7 @@ struct Params {
   T table_top_z;
   T collision_margin;               // required clearance of every collision pair [m]
   T finger_inset;                   // contact point at least this far inside a face's edge [m]
+  int collision_per_box = 0;        // 1: one collision row per box (nearest sphere of all bodies)
   int graspable[3];                 // 1 where the object fits between the fingers on that axis
   int n_object_spheres = 0;         // the object as spheres (in its own frame), for placement
   Vec3<T> object_sphere_c[kMaxObjectSpheres];
@@ -141,11 +143,11 @@ DGCS_HD NearestSphere<T> nearest_sphere(const Params<T>& P, const panda::Kinemat
   return n;
 }
 
-// The collision row margin - distance and, when J is not null, its 7 joint derivatives.
+// The collision row margin - distance of a nearest sphere and, when J is not null, its 7
+// joint derivatives.
 template <class T>
-DGCS_HD void collision_row(const Params<T>& P, const panda::Kinematics<T>& k, int body, const BoxGeom<T>& box,
-                           T opening, T* f, T* J /* 1 x 7, the arm joints */) {
-  const NearestSphere<T> n = nearest_sphere(P, k, body, box, opening);
+DGCS_HD void collision_row(const Params<T>& P, const panda::Kinematics<T>& k, const NearestSphere<T>& n, T* f,
+                           T* J /* 1 x 7, the arm joints */) {
   *f = P.collision_margin - n.distance;
   if (!J) return;
   Vec3<T> cols[panda::kMaxDof];
@@ -334,21 +336,33 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     }
   }
 
-  // --- collision avoidance with a margin
-  for (int body = 0; body < panda::kNumBodies; ++body)
-    for (int box = 0; box <= P.n_obstacles + 1; ++box) {
-      if (!collision_pair_pick(body, box, P.n_obstacles)) continue;
+  // --- collision avoidance with a margin: one row per (body, box) pair, or with
+  // collision_per_box one row per box (the nearest sphere of all bodies that may touch it)
+  for (int c = 0; c < 2; ++c) {
+    const panda::Kinematics<T>& k = c == 0 ? k1 : k2;
+    const int kind = c == 0 ? kCollisionPick : kCollisionPlace;
+    const int mask = c == 0 ? mQ1 : mQ2;
+    const int n_boxes = c == 0 ? P.n_obstacles + 2 : P.n_obstacles + 1;
+    for (int box = 0; box < n_boxes; ++box) {
       const BoxGeom<T>& b = box == 0 ? P.table : (box <= P.n_obstacles ? P.obstacles[box - 1] : P.object_init);
-      f = sink.begin(kCollisionPick, body * kMaxBoxes + box, 1, mQ1, J);
-      collision_row(P, k1, body, b, opening, f, J);
+      NearestSphere<T> best{T(1e30), {0, 0, 0}, {0, 0, 0}, 0};
+      for (int body = 0; body < panda::kNumBodies; ++body) {
+        if (!(c == 0 ? collision_pair_pick(body, box, P.n_obstacles) : collision_pair_place(body, box, P.n_obstacles)))
+          continue;
+        const NearestSphere<T> n = nearest_sphere(P, k, body, b, opening);
+        if (P.collision_per_box) {
+          if (n.distance < best.distance) best = n;
+          continue;
+        }
+        f = sink.begin(kind, body * kMaxBoxes + box, 1, mask, J);
+        collision_row(P, k, n, f, J);
+      }
+      if (P.collision_per_box) {
+        f = sink.begin(kind, panda::kNumBodies * kMaxBoxes + box, 1, mask, J);
+        collision_row(P, k, best, f, J);
+      }
     }
-  for (int body = 0; body < panda::kNumBodies; ++body)
-    for (int box = 0; box <= P.n_obstacles; ++box) {
-      if (!collision_pair_place(body, box, P.n_obstacles)) continue;
-      const BoxGeom<T>& b = box == 0 ? P.table : P.obstacles[box - 1];
-      f = sink.begin(kCollisionPlace, body * kMaxBoxes + box, 1, mQ2, J);
-      collision_row(P, k2, body, b, opening, f, J);
-    }
+  }
   // the placed object against the obstacles (it rests on the table: no table row)
   for (int o = 0; o < P.n_obstacles; ++o) {
     f = sink.begin(kObjectPlaceClear, o, 1, mP, J);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 
 #include "dgcs/problem/pick_place_eval.h"
 #include "dgcs/problem/problem.h"
@@ -16,6 +17,9 @@ struct PickPlaceOptions {
   double finger_inset = 0.008;      // the contact point stays this far inside a face's edges [m]
   double opening_clearance = 0.005; // an axis is graspable if the object is this much narrower
                                     // than the fingers' largest opening (0.08 m) [m]
+  // "per-body": one collision row per (robot body, box) pair; "per-box": one row per box, the
+  // nearest sphere of every body (fewer rows: a smaller KKT system for the projection).
+  std::string collision_rows = "per-body";
 };
 
 class PickPlaceProblem final : public Problem {
@@ -42,7 +46,8 @@ class PickPlaceProblem final : public Problem {
 // CUDA kernels alike).
 pick_place::Params<double> make_pick_place_params(const Scene& scene, const PickPlaceOptions& options);
 
-// Names of the Panda's collision bodies: link0..link7, hand, finger_left, finger_right.
+// Names of the Panda's collision bodies: link0..link7, hand, finger_left, finger_right; and
+// "robot" (index panda::kNumBodies) for a row over all of them.
 const char* panda_body_name(int body);
 
 }  // namespace dgcs
