@@ -27,16 +27,19 @@ step "its picture (a top view and the four channels of the image tau) and tau it
 step "forward kinematics of the Panda's ready pose q = (0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4)" \
   "$dgcs" fk --q 0,-0.785398,0,-2.356194,0,1.570796,0.785398
 
-# ---- Later steps go here, in pipeline order, on the random scene above: ---------------------
-#   solve:  Ipopt projections from random seeds       (dgcs solve ...  -> $out/solutions.npz)
-#   sample: the trained generator + projection        (dgcs sample ... -> $out/samples.npz)
-# and `dgcs check` of one of their samples (exit status 0 feasible, 3 infeasible).
-# ---------------------------------------------------------------------------------------------
+step "project 32 Rand seeds onto the constraint manifold with Ipopt, in parallel worker processes" \
+  "$dgcs" solve "$out/scene.json" --seeder rand --n 32 --seed 1 --out "$out/solutions.npz" --report "$out/report.json"
+step "a picture of a few solutions: the arm's spheres at pick (faint) and place (strong)" \
+  "$dgcs" render "$out/scene.json" --solutions "$out/solutions.npz" --max-solutions 3 --out "$out/solutions.png"
+step "the constraint check of the first feasible solution: each constraint's violation (feasible: exit 0)" \
+  "$dgcs" check "$out/scene.json" "$out/solutions.npz" --row 0
 
-# Until then, the constraint check runs on a hand-made scene whose exact solution is known.
+# ---- Later: `dgcs sample` (the trained generator's seeds + projection) goes here. --------------
+
+# A sanity check of the constraint model on a hand-made scene whose exact solution is known.
 step "a hand-made Pick-and-Place scene and an exact solution of it" \
   "$dgcs" example --out-scene "$out/example_scene.json" --out-x "$out/example_x.json"
-step "the constraint check of that sample: each constraint's violation (feasible: exit 0)" \
+step "its constraint check (feasible to rounding: exit 0)" \
   "$dgcs" check "$out/example_scene.json" "$out/example_x.json"
 
 echo

@@ -10,6 +10,7 @@
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/scene_json.h"
 #include "dgcs/io/variables_json.h"
+#include "dgcs/projection/seeders.h"
 #include "dgcs/scenes/tasks.h"
 
 namespace {
@@ -19,17 +20,32 @@ using namespace dgcs;
 const char* type_name(ConstraintType t) { return t == ConstraintType::kEquality ? "eq" : "ineq"; }
 
 int run_check(const std::vector<std::string>& argv) {
-  cli::Args args(argv, {"tol"}, {"json", "all"});
+  cli::Args args(argv, {"tol", "row"}, {"json", "all"});
   args.expect_positional(2, "a scene file and a variables file");
   const double tol = args.get("tol") ? cli::parse_double(*args.get("tol"), "--tol") : kFeasibilityTolerance;
   if (tol < 0) throw cli::UsageError{"--tol must be >= 0"};
   const Scene scene = load_scene(args.positional()[0]);
   const auto problem = make_problem(scene);
   std::vector<double> x;
-  try {
-    x = parse_variables_json(read_file(args.positional()[1]), *problem);
-  } catch (const Error& e) {
-    throw Error(args.positional()[1] + ": " + e.what());
+  const std::string& xpath = args.positional()[1];
+  if (xpath.size() > 4 && xpath.compare(xpath.size() - 4, 4, ".npz") == 0) {
+    // a `dgcs solve` output: its feasible rows, the one given by --row (default 0)
+    const auto rows = load_solutions(xpath);
+    const long long row = args.get("row") ? cli::parse_int(*args.get("row"), "--row") : 0;
+    if (row < 0 || row >= (long long)rows.size())
+      throw cli::UsageError{"--row " + std::to_string(row) + ": " + xpath + " has " + std::to_string(rows.size()) +
+                            " feasible solutions"};
+    x = rows[size_t(row)];
+    if (int(x.size()) != problem->num_variables())
+      throw Error(xpath + ": solutions have " + std::to_string(x.size()) + " values, the problem " +
+                  std::to_string(problem->num_variables()));
+  } else {
+    if (args.get("row")) throw cli::UsageError{"--row goes with a .npz of solutions"};
+    try {
+      x = parse_variables_json(read_file(xpath), *problem);
+    } catch (const Error& e) {
+      throw Error(xpath + ": " + e.what());
+    }
   }
   const ViolationReport rep = check_violation(*problem, x.data());
   const bool feasible = rep.feasible(tol);
@@ -94,7 +110,8 @@ int run_check(const std::vector<std::string>& argv) {
 
 const bool registered = cli::register_command(
     {"check", "each constraint's violation of variable values in a scene",
-     "dgcs check SCENE.json VARIABLES.json [--json] [--all] [--tol T]\n"
+     "dgcs check SCENE.json VARIABLES.json|SOLUTIONS.npz [--row I] [--json] [--all] [--tol T]\n"
+     "  VARIABLES.json: see `dgcs example`; SOLUTIONS.npz: a `dgcs solve` output, its I-th feasible row\n"
      "  exit status: 0 feasible, 3 infeasible, 1 bad input, 2 usage error",
      run_check});
 

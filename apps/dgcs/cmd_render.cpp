@@ -5,22 +5,46 @@
 #include <vector>
 
 #include "cli.h"
+#include "dgcs/error.h"
+#include "dgcs/problem/pick_place_problem.h"
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
+#include "dgcs/projection/seeders.h"
 #include "dgcs/scenes/scene_picture.h"
+#include "dgcs/scenes/solution_picture.h"
+#include "dgcs/scenes/tasks.h"
 #include "dgcs/scenes/tau.h"
 
 namespace {
 
 int render(const std::vector<std::string>& args) {
-  const dgcs::cli::Args a(args, {"out", "tau-out"});
+  const dgcs::cli::Args a(args, {"out", "tau-out", "solutions", "max-solutions"});
   a.expect_positional(1, "a scene file");
   const std::string scene_path = a.positional()[0];
   const std::string out = a.require("out");
   const auto tau_out = a.get("tau-out");
 
   const dgcs::Scene scene = dgcs::load_scene(scene_path);  // dgcs::Error: main prints it, exit 1
-  const dgcs::ScenePicture picture(scene);
+  dgcs::ScenePicture picture(scene);
+  if (const auto sol = a.get("solutions")) {
+    const long long max_n = a.get("max-solutions") ? dgcs::cli::parse_int(*a.get("max-solutions"), "--max-solutions") : 3;
+    if (max_n < 1 || max_n > 100) throw dgcs::cli::UsageError{"--max-solutions must be in 1..100"};
+    const auto problem = dgcs::make_problem(scene);
+    const auto* pp = dynamic_cast<const dgcs::PickPlaceProblem*>(problem.get());
+    if (!pp) throw dgcs::Error("drawing solutions of task '" + scene.task + "' is not implemented yet");
+    const auto rows = dgcs::load_solutions(*sol);  // feasible rows only
+    int drawn = 0;
+    for (const auto& x : rows) {
+      if (drawn == max_n) break;
+      if (int(x.size()) != problem->num_variables())
+        throw dgcs::Error(*sol + ": a solution has " + std::to_string(x.size()) + " values, the " + scene.task +
+                          " problem " + std::to_string(problem->num_variables()));
+      dgcs::draw_pick_place_solution(picture, *pp, x.data(), dgcs::solution_color(drawn));
+      ++drawn;
+    }
+    picture.add_note(std::to_string(drawn) + " of " + std::to_string(rows.size()) + " feasible solutions drawn");
+    picture.add_note("arm at pick: faint, at place: strong");
+  }
   picture.save_png(out);
   std::cout << "wrote " << out << " (" << picture.width() << " x " << picture.height() << ")";
   if (tau_out) {
@@ -35,11 +59,12 @@ int render(const std::vector<std::string>& args) {
 
 const bool registered = dgcs::cli::register_command(
     {"render", "draw a scene: top view and tau's channels (PNG), optionally tau as .npy",
-     "dgcs render SCENE.json --out PICTURE.png [--tau-out TAU.npy]\n"
+     "dgcs render SCENE.json --out PICTURE.png [--tau-out TAU.npy] [--solutions S.npz [--max-solutions K]]\n"
      "  Draws the scene seen from above (table, obstacles shaded by height, object, goal region,\n"
      "  robot base) with a legend and a 10 cm scale bar, and below it the four channels of tau\n"
      "  (depth, object mask, goal mask, obstacle mask; docs/tau.md). --tau-out also writes tau as a\n"
-     "  float32 .npy of shape (4, 64, 128), channel-major.",
+     "  float32 .npy of shape (4, 64, 128), channel-major. --solutions draws up to K (default 3) feasible\n"
+     "  solutions of a `dgcs solve` output over the top view: the arm's spheres at pick and place.",
      render});
 
 }  // namespace
