@@ -3,10 +3,12 @@
 //
 //   build/bench/bench_projection --benchmark_out=out/bench/projection.json
 // Environment: DGCS_BENCH_SCENES (default 4 scenes, seeds 1..S), DGCS_BENCH_SEEDS (Rand seeds
-// per scene, default 32), DGCS_BENCH_MAX_WORKERS (default: online CPUs).
+// per scene, default 32), DGCS_BENCH_MAX_WORKERS (default: online CPUs), DGCS_BENCH_LINEAR_SOLVER
+// (ProjectionOptions::linear_solver of Projection/ and ProjectionConfig/, default: the default).
 // Benchmarks:
 //   Projection/workers:W      the default options (L-BFGS, adaptive mu, MUMPS), W = 1 .. max
 //   ProjectionConfig/...      the Hessian and mu-strategy variants at max workers
+//   ProjectionSolver/S        linear_solver S (dense, mumps) at 1 and max workers
 // Each runs exactly once (Iterations(1)): one pass over every scene and seed.
 #include <benchmark/benchmark.h>
 
@@ -88,6 +90,7 @@ int main(int argc, char** argv) {
   const int max_workers = env_int("DGCS_BENCH_MAX_WORKERS", dgcs::online_cpus());
   dgcs::ProjectionOptions base;
   base.time_budget_ms = 0;  // no wall-clock cut: every solve runs to Ipopt's own end (max_iter 300)
+  if (const char* ls = std::getenv("DGCS_BENCH_LINEAR_SOLVER"); ls && *ls) base.linear_solver = ls;
   for (int w = 1; w <= max_workers; w = w < 4 ? w + 1 : w * 2) {
     benchmark::RegisterBenchmark(("Projection/workers:" + std::to_string(w)).c_str(),
                                  [w, base](benchmark::State& s) { run(s, w, base); })
@@ -111,6 +114,15 @@ int main(int argc, char** argv) {
                                  [max_workers, o](benchmark::State& s) { run(s, max_workers, o); })
         ->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
   }
+  for (const char* solver : {"dense", "mumps"})
+    for (int w : {1, max_workers}) {
+      dgcs::ProjectionOptions o = base;
+      o.linear_solver = solver;
+      benchmark::RegisterBenchmark((std::string("ProjectionSolver/") + solver + "/workers:" + std::to_string(w)).c_str(),
+                                   [w, o](benchmark::State& s) { run(s, w, o); })
+          ->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+      if (max_workers == 1) break;
+    }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -18,3 +18,13 @@ function(dgcs_link_projection_bench)
   endif()
 endfunction()
 cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL dgcs_link_projection_bench)
+
+# libdgcs_hsl.so: our thread-safe block LDL^T behind the MA27 entry points (ma27id_/ad_/bd_/cd_),
+# which Ipopt 3.11 loads at run time (LSL_loadHSL) for linear_solver "dense" (projector.h).
+# Not linked: the projector dlopens it through Ipopt from the folder of libdgcs_projection.so,
+# so both are built into (and installed to) the same folder.
+add_library(dgcs_hsl MODULE ${CMAKE_CURRENT_LIST_DIR}/src/hsl/hsl_dense_ldlt.cpp)
+target_link_libraries(dgcs_hsl PRIVATE lapack)
+set_target_properties(dgcs_hsl PROPERTIES OUTPUT_NAME dgcs_hsl PREFIX "lib")  # same folder as dgcs_projection
+add_dependencies(dgcs_projection dgcs_hsl)
+install(TARGETS dgcs_hsl LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

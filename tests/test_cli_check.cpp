@@ -124,3 +124,18 @@ TEST_F(CliCheck, MalformedVariablesAreRefusedByField) {
   EXPECT_NE(r.out.find("missing.json"), std::string::npos) << r.out;
   EXPECT_EQ(run_cli("check '" + scene_ + "'").status, 2);
 }
+
+TEST_F(CliCheck, SolveOutputRowsAreCheckedAndDrawn) {
+  const std::string npz = (dir_ / "s.npz").string(), png = (dir_ / "s.png").string();
+  const CliRun s = run_cli("solve '" + scene_ + "' --n 4 --workers 0 --seed 3 --out '" + npz + "'");
+  ASSERT_EQ(s.status, 0) << s.out;
+  const CliRun c = run_cli("check '" + scene_ + "' '" + npz + "' --row 0");
+  EXPECT_EQ(c.status, 0) << c.out;
+  EXPECT_EQ(run_cli("check '" + scene_ + "' '" + npz + "' --row 99").status, 2);
+  EXPECT_EQ(run_cli("check '" + scene_ + "' '" + x_ + "' --row 0").status, 2);
+  const CliRun r = run_cli("render '" + scene_ + "' --solutions '" + npz + "' --max-solutions 2 --out '" + png + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::string bytes = dgcs::read_file(png);
+  EXPECT_EQ(bytes.substr(1, 3), "PNG");
+  EXPECT_EQ(run_cli("render '" + scene_ + "' --solutions '" + npz + "' --max-solutions 0 --out '" + png + "'").status, 2);
+}

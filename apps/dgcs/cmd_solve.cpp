@@ -234,9 +234,9 @@ const bool registered = dgcs::cli::register_command(
     {"solve", "project Rand / Rand Data seeds onto a scene's constraint manifold with Ipopt (parallel)",
      "dgcs solve F.json --out S.npz [--seeder rand|rand-data] [--data D.npz] [--n N] [--workers W]\n"
      "       [--report R.json] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|objective]\n"
-     "       [--mu-strategy adaptive|monotone] [--linear-solver mumps|ma27|...] [--lbfgs-history H]\n"
+     "       [--mu-strategy adaptive|monotone] [--linear-solver dense|mumps] [--lbfgs-history H]\n"
      "  defaults: --seeder rand, --n 100, --workers = online CPUs (0: in this process), --seed 0,\n"
-     "  --max-iter 300, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver mumps, --lbfgs-history 2. docs/solve-format.md.",
+     "  --max-iter 300, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver dense, --lbfgs-history 2. docs/solve-format.md.",
      run_solve});
 
 }  // namespace

@@ -1,9 +1,12 @@
 // The Ipopt TNLP of the projection (projector.h).
+#include <dlfcn.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <exception>
 #include <limits>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -174,6 +177,44 @@ class ProjectionTNLP final : public Ipopt::TNLP {
 
 }  // namespace
 
+// Ipopt 3.11's run-time loader of HSL solvers (IpoptConfig: HAVE_LINEARSOLVERLOADER).
+extern "C" {
+int LSL_loadHSL(const char* libname, char* msgbuf, int msglen);
+int LSL_isHSLLoaded();
+char* LSL_HSLLibraryName();
+}
+
+std::string dense_solver_library_path() {
+  Dl_info info{};
+  if (!dladdr(reinterpret_cast<void*>(&dense_solver_library_path), &info) || !info.dli_fname)
+    throw Error("linear_solver dense: cannot find the folder of libdgcs_projection.so (dladdr failed)");
+  std::string self = info.dli_fname;
+  const auto slash = self.rfind('/');
+  const std::string dir = slash == std::string::npos ? std::string(".") : self.substr(0, slash);
+  return dir + "/libdgcs_hsl.so";
+}
+
+namespace {
+
+// Loads libdgcs_hsl.so into Ipopt's loader once per process; throws when that fails or when
+// another HSL library was loaded before.
+void load_dense_solver() {
+  static std::mutex mu;
+  static std::string loaded;  // the path loaded, or empty
+  std::lock_guard<std::mutex> lock(mu);
+  const std::string path = dense_solver_library_path();
+  if (!loaded.empty()) return;
+  if (LSL_isHSLLoaded())
+    throw Error(std::string("linear_solver dense: Ipopt has already loaded another HSL library (") +
+                (LSL_HSLLibraryName() ? LSL_HSLLibraryName() : "?") + "), not " + path);
+  char msg[512] = {0};
+  if (LSL_loadHSL(path.c_str(), msg, int(sizeof msg)) != 0)
+    throw Error("linear_solver dense: loading " + path + " failed: " + msg);
+  loaded = path;
+}
+
+}  // namespace
+
 std::string ipopt_status_name(int s) {
   switch (s) {
     case 0: return "Solve_Succeeded";
@@ -229,7 +270,17 @@ Projector::Projector(const ProjectionOptions& options) : options_(options), impl
   ok &= o.SetNumericValue("constr_viol_tol", options_.constr_viol_tol);
   ok &= o.SetIntegerValue("max_iter", options_.max_iter);
   if (options_.time_budget_ms > 0) ok &= o.SetNumericValue("max_cpu_time", options_.time_budget_ms / 1000.0);
-  ok &= o.SetStringValue("linear_solver", options_.linear_solver);
+  if (options_.linear_solver == "dense") {
+    // Our block LDL^T (libdgcs_hsl.so) behind Ipopt's MA27 interface. It reports its exact
+    // storage needs, so no over-allocation (Ipopt's default factor is 5); no MC19 scaling
+    // (the library has none).
+    load_dense_solver();
+    ok &= o.SetStringValue("linear_solver", "ma27");
+    ok &= o.SetNumericValue("ma27_la_init_factor", 1.0);
+    ok &= o.SetStringValue("linear_system_scaling", "none");
+  } else {
+    ok &= o.SetStringValue("linear_solver", options_.linear_solver);
+  }
   ok &= o.SetStringValue("mu_strategy", options_.mu_strategy);
   if (options_.linear_solver == "mumps") ok &= o.SetIntegerValue("mumps_mem_percent", options_.mumps_mem_percent);
   if (options_.hessian == HessianMode::kLimitedMemory) {

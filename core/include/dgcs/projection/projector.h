@@ -2,7 +2,7 @@
 //
 //     min_x ||x - x~||^2   s.t.  phi_eq(x) = 0,  phi_ineq(x) <= 0,  lower <= x <= upper
 //
-// solved by Ipopt (Debian's 3.11.9, MUMPS by default) with the problem's exact sparse Jacobian.
+// solved by Ipopt (Debian's 3.11.9; by default with our thread-safe block LDL^T, linear_solver "dense") with the problem's exact sparse Jacobian.
 // Hessian: the constraints' second derivatives are not implemented, so the exact Hessian of the
 // Lagrangian is not available. Two choices (ProjectionOptions::hessian):
 //   kLimitedMemory  Ipopt's L-BFGS approximation of the Lagrangian's Hessian (default);
@@ -20,7 +20,8 @@
 //
 // Thread safety: Debian's Ipopt 3.11.9 + MUMPS 5.5 crashes when two solves run at once in one
 // process (docs: ../shared/DESIGN.md, "Facts measured"). Run at most one Projector per process at
-// a time; pool.h runs many in parallel as worker processes.
+// a time; pool.h runs many in parallel as worker processes. (linear_solver "dense" itself keeps no
+// global state and is reentrant; Ipopt's getrusage timers still serialize threads.)
 #pragma once
 
 #include <memory>
@@ -41,7 +42,11 @@ struct ProjectionOptions {
   // wall-clock check after every iteration (the solve stops with User_Requested_Stop and
   // error "time budget exceeded"). <= 0: no budget.
   double time_budget_ms = 1000;
-  std::string linear_solver = "mumps";   // Ipopt `linear_solver`
+  // "dense": our block LDL^T with Bunch-Kaufman core (libdgcs_hsl.so, loaded through Ipopt's
+  // run-time HSL loader from the folder of libdgcs_projection.so, dense_solver_library_path();
+  // Ipopt then runs with linear_solver ma27); thread-safe. Anything else is passed to Ipopt's
+  // `linear_solver` as is ("mumps"). A failed load throws dgcs::Error naming the path.
+  std::string linear_solver = "dense";
   // Ipopt `mumps_mem_percent` (Ipopt's default 1000): MUMPS's extra workspace. 5 cuts MUMPS's
   // per-solve set-up (DESIGN: 5 -> 3.4 ms on a toy); Ipopt enlarges it by itself when short.
   int mumps_mem_percent = 5;
@@ -97,6 +102,9 @@ class Projector {
 
 // One solve with a fresh Projector.
 ProjectionResult project(const Problem& problem, const std::vector<double>& seed, const ProjectionOptions& options = {});
+
+// The absolute path of libdgcs_hsl.so (next to libdgcs_projection.so), used by linear_solver "dense".
+std::string dense_solver_library_path();
 
 // Validates options (positive tolerances, max_iter >= 0, known hessian / solver names are left
 // to Ipopt): throws dgcs::Error naming the bad field.
