@@ -82,7 +82,7 @@ TEST_F(CliCheck, ExampleSolutionIsFeasible) {
   ASSERT_EQ(j.status, 0);
   const auto rep = nlohmann::json::parse(j.out);
   EXPECT_TRUE(rep["feasible"].get<bool>());
-  EXPECT_GT(rep["constraints"].size(), 50u);
+  EXPECT_GT(rep["constraints"].size(), 20u);
 }
 
 TEST_F(CliCheck, InfeasibleValuesExitThreeAndNameTheConstraint) {

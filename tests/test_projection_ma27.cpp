@@ -195,7 +195,9 @@ void check_system(const Ma27Triplets& T, PhiloxStream& rng, const char* what) {
   Ma27Factor F = factorize(T);
   ASSERT_EQ(F.info[0], 0) << what;
   const auto [neg, gap] = eigen_inertia(T);
-  if (gap > 1e-10) EXPECT_EQ(F.info[14], neg) << what << " n " << T.n;
+  if (gap > 1e-10) {
+    EXPECT_EQ(F.info[14], neg) << what << " n " << T.n;
+  }
   std::vector<double> b(static_cast<size_t>(T.n));
   for (auto& v : b) v = rng.normal();
   const auto x = solve(T, F, b);

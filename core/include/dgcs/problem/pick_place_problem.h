@@ -17,9 +17,11 @@ struct PickPlaceOptions {
   double finger_inset = 0.008;      // the contact point stays this far inside a face's edges [m]
   double opening_clearance = 0.005; // an axis is graspable if the object is this much narrower
                                     // than the fingers' largest opening (0.08 m) [m]
-  // "per-body": one collision row per (robot body, box) pair; "per-box": one row per box, the
-  // nearest sphere of every body (fewer rows: a smaller KKT system for the projection).
-  std::string collision_rows = "per-body";
+  // "per-box" (default): one collision row per box, the nearest sphere of all the robot's bodies;
+  // "per-body": one row per (robot body, box) pair. Measured (4 scenes x 16 Rand seeds, Ipopt +
+  // the block LDL^T solver, CPU time on the loaded dev machine): per-body 43/64 feasible at
+  // 136 ms a solve, per-box 48/64 at 57 ms (a smaller KKT system). docs/constraints.md.
+  std::string collision_rows = "per-box";
 };
 
 class PickPlaceProblem final : public Problem {
