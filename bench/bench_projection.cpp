@@ -89,7 +89,7 @@ void run(benchmark::State& state, int workers, dgcs::ProjectionOptions opt) {
 int main(int argc, char** argv) {
   const int max_workers = env_int("DGCS_BENCH_MAX_WORKERS", dgcs::online_cpus());
   dgcs::ProjectionOptions base;
-  base.time_budget_ms = 0;  // no wall-clock cut: every solve runs to Ipopt's own end (max_iter 300)
+  base.time_budget_ms = 0;  // no wall-clock cut: every solve runs to Ipopt's own end (max_iter)
   if (const char* ls = std::getenv("DGCS_BENCH_LINEAR_SOLVER"); ls && *ls) base.linear_solver = ls;
   for (int w = 1; w <= max_workers; w = w < 4 ? w + 1 : w * 2) {
     benchmark::RegisterBenchmark(("Projection/workers:" + std::to_string(w)).c_str(),

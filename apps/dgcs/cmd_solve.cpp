@@ -236,7 +236,7 @@ const bool registered = dgcs::cli::register_command(
      "       [--report R.json] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|objective]\n"
      "       [--mu-strategy adaptive|monotone] [--linear-solver dense|mumps] [--lbfgs-history H]\n"
      "  defaults: --seeder rand, --n 100, --workers = online CPUs (0: in this process), --seed 0,\n"
-     "  --max-iter 300, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver dense, --lbfgs-history 2. docs/solve-format.md.",
+     "  --max-iter 150, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver dense, --lbfgs-history 2. docs/solve-format.md.",
      run_solve});
 
 }  // namespace

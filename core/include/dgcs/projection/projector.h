@@ -37,7 +37,9 @@ enum class HessianMode { kLimitedMemory, kObjectiveOnly };
 struct ProjectionOptions {
   double tol = 1e-8;                 // Ipopt `tol`: the (scaled) NLP error for convergence
   double constr_viol_tol = 1e-7;     // Ipopt `constr_viol_tol`: absolute constraint violation
-  int max_iter = 300;                // Ipopt `max_iter`
+  // Ipopt `max_iter`. 150: on 4 scenes x 24 Rand seeds as many feasible as 300 (74/96) for 26 %
+  // less CPU (100: 71/96, 44 % less; docs/solve-format.md).
+  int max_iter = 150;
   // Time budget of one solve [ms]. Enforced twice: Ipopt's `max_cpu_time` (CPU seconds) and a
   // wall-clock check after every iteration (the solve stops with User_Requested_Stop and
   // error "time budget exceeded"). <= 0: no budget.
