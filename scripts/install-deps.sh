@@ -12,6 +12,7 @@ required=(
   nlohmann-json3-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-numpy                              # tests read .npy/.npz files back with numpy.load
+  openmpi-bin libopenmpi-dev                 # `mpirun dgcs dataset generate` (optional at build time; CI tests 2 ranks)
 )
 optional=(clang libclang-rt-14-dev)          # the libFuzzer target only (its runtime is a Recommends)
 

@@ -26,3 +26,4 @@ set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
 
 # The projection library (core/projection.cmake) and its tests (test_projection_*.cpp).
 target_link_libraries(dgcs_tests PRIVATE dgcs_projection)
+target_link_libraries(dgcs_tests PRIVATE dgcs_dataset)  # tests/test_dataset_*.cpp: scenes/dataset.cmake

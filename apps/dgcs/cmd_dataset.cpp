@@ -1,0 +1,115 @@
+// `dgcs dataset generate ...` and `dgcs dataset inspect DIR [--json]`: datasets of diverse
+// solutions in checksummed shards, resumable, optionally over MPI ranks (docs/dataset-format.md).
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli.h"
+#include "dgcs/dataset/dataset.h"
+#include "dgcs/error.h"
+
+namespace {
+
+using dgcs::cli::Args;
+using dgcs::cli::UsageError;
+using nlohmann::json;
+
+long long int_option(const Args& a, const std::string& name, long long def, long long lo, long long hi) {
+  const auto v = a.get(name);
+  if (!v) return def;
+  const long long n = dgcs::cli::parse_int(*v, "--" + name);
+  if (n < lo || n > hi) throw UsageError{"--" + name + " must be in " + std::to_string(lo) + " .. " + std::to_string(hi)};
+  return n;
+}
+
+int run_generate(const std::vector<std::string>& argv) {
+  Args a(argv, {"task", "problems", "solutions", "out", "workers", "seed", "test-problems", "test-solutions",
+                "shard-size", "max-attempts", "max-iter", "watchdog-ms", "progress"},
+         {"quiet"});
+  a.expect_positional(0, "no positional arguments");
+  dgcs::DatasetSpec spec;
+  dgcs::DatasetRun run;
+  spec.task = a.get("task").value_or("pick-place");
+  spec.problems = int_option(a, "problems", 4000, 0, (1ll << 31) - 1);
+  spec.solutions = int_option(a, "solutions", 1, 1, (1ll << 30) - 1);
+  spec.test_problems = int_option(a, "test-problems", 30, 0, (1ll << 31) - 1);
+  spec.test_solutions = int_option(a, "test-solutions", 1000, 1, (1ll << 30) - 1);
+  spec.seed = std::uint64_t(int_option(a, "seed", 0, 0, (1ll << 32) - 1));
+  spec.shard_size = int(int_option(a, "shard-size", 64, 1, 1 << 20));
+  spec.max_attempts = int_option(a, "max-attempts", 0, 0, (1ll << 30) - 1);
+  spec.max_iter = int(int_option(a, "max-iter", 300, 1, 100000));
+  run.out = a.require("out");
+  run.workers = int(int_option(a, "workers", -1, -1, 4096));
+  if (auto w = a.get("watchdog-ms")) run.watchdog_ms = dgcs::cli::parse_double(*w, "--watchdog-ms");
+  const std::string progress = a.get("progress").value_or("auto");
+  if (progress == "auto") run.progress = -1;
+  else if (progress == "bar") run.progress = 1;
+  else if (progress == "log") run.progress = 0;
+  else throw UsageError{"--progress must be auto, bar or log"};
+  run.quiet = a.flag("quiet");
+  const auto s = dgcs::generate_dataset(spec, run);
+  if (!run.quiet)
+    std::fprintf(stderr,
+                 "dgcs dataset generate: %s: %d shards (%d already done, %d made, %d regenerated), %lld instances, "
+                 "%lld solutions, %lld attempts (success %.1f %%), %.1f s, %d rank%s\n",
+                 run.out.c_str(), s.shards_total, s.shards_done_before, s.shards_made, s.shards_regenerated, s.instances,
+                 s.solutions, s.attempts, s.attempts ? 100.0 * double(s.solutions) / double(s.attempts) : 0.0, s.wall_s,
+                 s.ranks, s.ranks == 1 ? "" : "s");
+  return 0;
+}
+
+int run_inspect(const std::vector<std::string>& argv) {
+  Args a(argv, {}, {"json"});
+  a.expect_positional(1, "one dataset folder");
+  const json j = json::parse(dgcs::inspect_dataset_json(a.positional()[0]));
+  if (a.flag("json")) {
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::printf("dataset %s (dgcs %s): checksums ok\n", a.positional()[0].c_str(), j.value("dgcs_version", "").c_str());
+  std::printf("  spec: %s\n", j.at("spec").dump().c_str());
+  for (const char* split : {"train", "test"}) {
+    const json& s = j.at(split);
+    std::printf("  %s: %lld instances in %lld shards, %lld solutions, %lld attempts (success %.1f %%)\n", split,
+                s.at("instances").get<long long>(), s.at("shards").get<long long>(), s.at("solutions").get<long long>(),
+                s.at("attempts").get<long long>(), 100 * s.at("success_rate").get<double>());
+    const json& d = s.at("solutions_per_instance");
+    std::printf("    solutions per instance: min %lld, median %lld, max %lld; %lld instance(s) short of the target\n",
+                d.at("min").get<long long>(), d.at("median").get<long long>(), d.at("max").get<long long>(),
+                s.at("instances_short").get<long long>());
+    std::printf("    modes reached per instance (mean): %.2f\n", s.at("mean_modes_per_instance").get<double>());
+    std::printf("    max violation (re-evaluated): %.3g\n", s.at("max_violation").get<double>());
+    std::printf("    per-mode counts:\n");
+    for (auto it = s.at("mode_counts").begin(); it != s.at("mode_counts").end(); ++it)
+      std::printf("      %-36s %lld\n", it.key().c_str(), it.value().get<long long>());
+  }
+  const json& t = j.at("time");
+  std::printf("  time: %.1f s wall in shards; summed over the parallel processes: projection %.1f s, seed sampling %.1f s\n",
+              t.at("shards_wall_s").get<double>(), t.at("projection_s").get<double>(), t.at("seed_sampling_s").get<double>());
+  return 0;
+}
+
+int run_dataset(const std::vector<std::string>& argv) {
+  if (argv.empty()) throw UsageError{"dataset needs a subcommand: generate or inspect"};
+  const std::vector<std::string> rest(argv.begin() + 1, argv.end());
+  if (argv[0] == "generate") return run_generate(rest);
+  if (argv[0] == "inspect") return run_inspect(rest);
+  throw UsageError{"unknown dataset subcommand '" + argv[0] + "' (generate or inspect)"};
+}
+
+const bool registered = dgcs::cli::register_command(
+    {"dataset", "make (resumably, in checksummed shards, optionally over MPI) or inspect a dataset of diverse solutions",
+     "dgcs dataset generate --out DIR [--task pick-place] [--problems N] [--solutions K] [--test-problems M]\n"
+     "       [--test-solutions R] [--seed S] [--workers W] [--shard-size B] [--max-attempts A] [--max-iter I]\n"
+     "       [--watchdog-ms T] [--progress auto|bar|log] [--quiet]\n"
+     "   or: dgcs dataset inspect DIR [--json]\n"
+     "  defaults: --problems 4000, --solutions 1, --test-problems 30, --test-solutions 1000, --seed 0,\n"
+     "  --workers = online CPUs, --shard-size 64, --max-attempts 0 (4 K + 16), --max-iter 300, --watchdog-ms 60000.\n"
+     "  Run again with the same arguments to resume; `mpirun -np K dgcs dataset generate ...` splits the shards.\n"
+     "  docs/dataset-format.md.",
+     run_dataset});
+
+}  // namespace

@@ -1,0 +1,71 @@
+// Datasets of diverse solutions (paper, sections 6.2 and 6.3): for a task, N training instances
+// with K feasible solutions each and a test set of instances with reference sets of R solutions,
+// made by the diversity-by-design sampling sequence of pick_place_modes.h and the full
+// projection (pool.h). Written in shards, each committed atomically with SHA-256 checksums,
+// resumable after a kill at any moment, optionally sharded over MPI ranks.
+// The format, the seeds and the sequence: docs/dataset-format.md.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace dgcs {
+
+// What the dataset IS: every field here is stored in the manifest and must match on resume.
+struct DatasetSpec {
+  std::string task = "pick-place";
+  long long problems = 4000;        // training instances
+  long long solutions = 1;          // feasible solutions kept per training instance (K)
+  long long test_problems = 30;     // test instances
+  long long test_solutions = 1000;  // reference-set size per test instance (R)
+  std::uint64_t seed = 0;           // S: scene seeds S * 2^32 + i (train), S * 2^32 + 2^31 + i (test)
+  int shard_size = 64;              // instances per shard
+  long long max_attempts = 0;       // attempt cap per instance; 0: 4 x solutions + 16
+  int max_iter = 300;               // Ipopt max_iter (no wall-clock budget: reproducible)
+};
+
+// How it is made (not part of the identity: results do not depend on these).
+struct DatasetRun {
+  std::string out;                  // the dataset folder
+  int workers = -1;                 // projection worker processes per rank (< 0: online CPUs)
+  double watchdog_ms = 60000;       // a solve running longer is killed (counts as a failed attempt)
+  int progress = -1;                // 1 bar, 0 plain log lines, -1 bar iff stderr is a terminal
+  bool quiet = false;               // no progress output at all
+  // Test hook: called after each committed shard (split, shard index).
+  std::function<void(const std::string&, int)> on_shard;
+};
+
+// The scene seed of instance i of "train" or "test".
+std::uint64_t dataset_scene_seed(const DatasetSpec& spec, const std::string& split, long long i);
+long long dataset_attempt_cap(const DatasetSpec& spec, const std::string& split);
+
+// A stable code for a Pick-and-Place mode (0..35), and its label ("grasp=y approach=-z upright").
+int pick_place_mode_code(int grasp_axis, int approach_axis, int approach_sign, bool flipped);
+std::string pick_place_mode_code_label(int code);
+
+struct GenerateSummary {
+  int shards_total = 0, shards_done_before = 0, shards_made = 0, shards_regenerated = 0;
+  long long instances = 0, solutions = 0, attempts = 0;
+  double wall_s = 0;
+  int ranks = 1;
+};
+
+// Generates (or resumes) the dataset in run.out. Throws dgcs::Error when run.out holds a dataset
+// of other arguments (naming them) or something that is not a dataset. Under `mpirun` (when
+// built with MPI) the shards are split across the ranks; rank 0 writes the manifest.
+GenerateSummary generate_dataset(const DatasetSpec& spec, const DatasetRun& run);
+
+// One shard's files checked against its record: "" when intact, else what is wrong (names the file).
+std::string verify_shard(const std::string& dir, const std::string& split, int shard);
+
+// Everything `dgcs dataset inspect` reports, as JSON text (verifies every checksum; re-evaluates
+// every solution with check_violation). Throws dgcs::Error naming the first corrupt/missing shard.
+std::string inspect_dataset_json(const std::string& dir);
+
+// Built with MPI? Then the mpiexec found at build time.
+bool dataset_mpi_built();
+std::string dataset_mpiexec();
+
+}  // namespace dgcs

@@ -1,0 +1,684 @@
+// Dataset generation, resume, verification and inspection (docs/dataset-format.md).
+#include "dgcs/dataset/dataset.h"
+
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "dgcs/dataset/sha256.h"
+#include "dgcs/error.h"
+#include "dgcs/io/atomic_file.h"
+#include "dgcs/io/npy.h"
+#include "dgcs/io/scene_json.h"
+#include "dgcs/math/philox.h"
+#include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/projection/pool.h"
+#include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/pick_place_modes.h"
+#include "dgcs/scenes/pick_place_sampler.h"
+#include "dgcs/scenes/tasks.h"
+#include "dgcs/scenes/tau.h"
+#include "dataset_internal.h"
+
+#ifndef DGCS_DATASET_VERSION
+#define DGCS_DATASET_VERSION "unknown"
+#endif
+
+namespace dgcs {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr int kFormatVersion = 1;
+constexpr std::uint64_t kAttemptStreamBase = 0xDA7A5E7000000000ull;  // attempt j: stream base + j
+const char* kDataFiles[] = {"scenes.json", "tau.npy", "solutions.npz", "stats.json"};
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Seeds, codes, paths
+
+std::uint64_t dataset_scene_seed(const DatasetSpec& spec, const std::string& split, long long i) {
+  DGCS_CHECK(i >= 0 && i < (1ll << 31), "instance index out of range");
+  const std::uint64_t base = spec.seed << 32;
+  return base + (split == "test" ? (1ull << 31) : 0ull) + std::uint64_t(i);
+}
+
+long long dataset_attempt_cap(const DatasetSpec& spec, const std::string& split) {
+  const long long k = split == "test" ? spec.test_solutions : spec.solutions;
+  return spec.max_attempts > 0 ? spec.max_attempts : 4 * k + 16;
+}
+
+int pick_place_mode_code(int grasp_axis, int approach_axis, int approach_sign, bool flipped) {
+  return ((grasp_axis * 3 + approach_axis) * 2 + (approach_sign > 0 ? 1 : 0)) * 2 + (flipped ? 1 : 0);
+}
+
+std::string pick_place_mode_code_label(int code) {
+  if (code < 0 || code >= 36) return "unknown(" + std::to_string(code) + ")";
+  PickPlaceMode m;
+  m.flipped = code % 2;
+  m.approach_sign = (code / 2) % 2 ? 1 : -1;
+  m.approach_axis = (code / 4) % 3;
+  m.grasp_axis = code / 12;
+  return m.label();
+}
+
+namespace dataset_detail {
+
+std::string shard_base(const std::string& dir, const std::string& split, int shard) {
+  char name[64];
+  std::snprintf(name, sizeof name, "shard-%05d", shard);
+  return (fs::path(dir) / split / name).string();
+}
+
+json spec_json(const DatasetSpec& s) {
+  return {{"task", s.task},
+          {"problems", s.problems},
+          {"solutions", s.solutions},
+          {"test_problems", s.test_problems},
+          {"test_solutions", s.test_solutions},
+          {"seed", s.seed},
+          {"shard_size", s.shard_size},
+          {"max_attempts", s.max_attempts},
+          {"max_iter", s.max_iter}};
+}
+
+DatasetSpec spec_from_json(const json& j) {
+  DatasetSpec s;
+  s.task = j.at("task").get<std::string>();
+  s.problems = j.at("problems").get<long long>();
+  s.solutions = j.at("solutions").get<long long>();
+  s.test_problems = j.at("test_problems").get<long long>();
+  s.test_solutions = j.at("test_solutions").get<long long>();
+  s.seed = j.at("seed").get<std::uint64_t>();
+  s.shard_size = j.at("shard_size").get<int>();
+  s.max_attempts = j.at("max_attempts").get<long long>();
+  s.max_iter = j.at("max_iter").get<int>();
+  return s;
+}
+
+std::vector<ShardId> all_shards(const DatasetSpec& spec) {
+  std::vector<ShardId> out;
+  for (const std::string split : {"train", "test"}) {
+    const long long n = split == "train" ? spec.problems : spec.test_problems;
+    for (long long first = 0, k = 0; first < n; first += spec.shard_size, ++k)
+      out.push_back({split, int(k), first, std::min<long long>(spec.shard_size, n - first)});
+  }
+  return out;
+}
+
+ProjectionOptions projection_options(const DatasetSpec& spec) {
+  ProjectionOptions o;
+  o.time_budget_ms = 0;  // no wall-clock cut: results reproducible (pool.h)
+  o.max_iter = spec.max_iter;
+  return o;
+}
+
+}  // namespace dataset_detail
+
+using namespace dataset_detail;
+
+// ---------------------------------------------------------------------------------------------
+// One instance
+
+namespace {
+
+json variable_layout(const Problem& problem) {
+  json vars = json::array();
+  for (const auto& v : problem.variables())
+    vars.push_back({{"name", v.name}, {"kind", v.kind}, {"meaning", v.meaning}, {"offset", v.offset}, {"size", v.size}});
+  json labels = json::array();
+  for (int c = 0; c < 36; ++c) labels.push_back(pick_place_mode_code_label(c));
+  return {{"task", problem.task()}, {"n", problem.num_variables()}, {"variables", vars}, {"mode_labels", labels}};
+}
+
+struct InstanceOut {
+  Scene scene;
+  std::vector<double> x;  // n_sol x dim
+  std::vector<std::int32_t> mode, seed_mode, attempt;
+  std::vector<double> violation;
+  long long attempts = 0, projected = 0;  // attempts used; projected incl. dropped ones
+  double wall_ms = 0, seed_ms = 0, projection_ms = 0, solve_ms_sum = 0;
+  int crashed = 0, watchdog_killed = 0, n_modes = 0;
+  json layout;
+};
+
+// pool_workers 0: every solve in this process. in_child: this is a child of make_instances, and a
+// solve running past the watchdog ends it by SIGALRM (the parent then redoes the instance through
+// the pool, whose watchdog handles that seed).
+InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const std::string& split, long long i,
+                          int pool_workers, bool in_child = false) {
+  const auto t0 = Clock::now();
+  InstanceOut out;
+  const std::uint64_t scene_seed = dataset_scene_seed(spec, split, i);
+  out.scene = sample_pick_place_scene(scene_seed);
+  const PickPlaceProblem problem(out.scene);
+  out.layout = variable_layout(problem);
+  const auto modes = pick_place_modes(problem);
+  if (modes.empty()) throw Error("instance " + std::to_string(i) + " of " + split + ": the object admits no grasp mode");
+  out.n_modes = int(modes.size());
+  const int dim = problem.num_variables();
+  const long long want = split == "test" ? spec.test_solutions : spec.solutions;
+  const long long cap = dataset_attempt_cap(spec, split);
+  const ProjectionOptions opt = projection_options(spec);
+  PoolOptions pool;
+  pool.workers = pool_workers;
+  pool.watchdog_ms = run.watchdog_ms > 0 ? run.watchdog_ms : -1;
+  const int lanes = std::max(1, pool.workers);
+
+  long long found = 0, next = 0;
+  while (found < want && next < cap) {
+    // Batch size: enough for the missing solutions at the rate seen so far, a multiple of the
+    // workers. Only waste depends on it, never the result: attempts are taken in index order and
+    // the ones after the K-th feasible are dropped.
+    const double rate = next > 0 ? std::max(0.2, double(found) / double(next)) : 0.8;
+    long long batch = (long long)std::ceil(double(want - found) / rate);
+    batch = ((std::max<long long>(batch, lanes) + lanes - 1) / lanes) * lanes;
+    batch = std::min(batch, cap - next);
+    batch = std::min<long long>(batch, 64ll * lanes);
+    if (lanes == 1) batch = 1;  // one solve at a time: nothing to gain from a batch, so no attempt wasted
+    std::vector<std::vector<double>> seeds(static_cast<size_t>(batch));
+    std::vector<int> seed_modes(static_cast<size_t>(batch));
+    const auto ts = Clock::now();
+    for (long long b = 0; b < batch; ++b) {
+      const long long j = next + b;
+      const PickPlaceMode& m = modes[size_t(j % (long long)modes.size())];
+      seed_modes[size_t(b)] = pick_place_mode_code(m.grasp_axis, m.approach_axis, m.approach_sign, m.flipped);
+      PhiloxStream rng(scene_seed, kAttemptStreamBase + std::uint64_t(j));
+      seeds[size_t(b)] = sample_pick_place_seed(problem, m, rng);
+    }
+    out.seed_ms += ms_since(ts);
+    const auto tp = Clock::now();
+    PoolStats st;
+    const unsigned alarm_s = in_child && run.watchdog_ms > 0 ? unsigned(std::ceil(run.watchdog_ms / 1000.0 * double(batch))) : 0;
+    if (alarm_s) ::alarm(alarm_s);
+    const auto results = project_all(problem, seeds, opt, pool, &st);
+    if (alarm_s) ::alarm(0);
+    out.projection_ms += ms_since(tp);
+    out.crashed += st.crashed;
+    out.watchdog_killed += st.watchdog_killed;
+    out.projected += batch;
+    for (const auto& r : results) out.solve_ms_sum += r.wall_ms;
+    for (long long b = 0; b < batch && found < want; ++b) {
+      const auto& r = results[size_t(b)];
+      out.attempts = next + b + 1;
+      if (!r.feasible || int(r.x.size()) != dim) continue;
+      const PickPlaceMode cm = classify_pick_place_mode(problem, r.x.data());
+      out.x.insert(out.x.end(), r.x.begin(), r.x.end());
+      out.mode.push_back(pick_place_mode_code(cm.grasp_axis, cm.approach_axis, cm.approach_sign, cm.flipped));
+      out.seed_mode.push_back(seed_modes[size_t(b)]);
+      out.attempt.push_back(std::int32_t(next + b));
+      out.violation.push_back(r.max_violation);
+      ++found;
+    }
+    next += batch;
+  }
+  out.wall_ms = ms_since(t0);
+  return out;
+}
+
+// --- instance-parallel mode: one child process per instance (serial, in-process projection),
+// up to `workers` at once; the child sends its InstanceOut (all but the scene and the layout,
+// which the parent recomputes) through a pipe. A child that dies is redone in the parent with the
+// crash-isolating pool (1 worker): the same result, as pool results equal serial ones (pool.h).
+
+template <class T> void put_pod(std::string& b, const T& v) { b.append(reinterpret_cast<const char*>(&v), sizeof v); }
+template <class T> void put_vec(std::string& b, const std::vector<T>& v) {
+  put_pod(b, std::uint64_t(v.size()));
+  b.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+}
+template <class T> bool get_pod(const std::string& b, size_t& at, T* v) {
+  if (at + sizeof(T) > b.size()) return false;
+  std::memcpy(v, b.data() + at, sizeof(T));
+  at += sizeof(T);
+  return true;
+}
+template <class T> bool get_vec(const std::string& b, size_t& at, std::vector<T>* v) {
+  std::uint64_t n;
+  if (!get_pod(b, at, &n) || n > (b.size() - at) / sizeof(T)) return false;
+  v->resize(size_t(n));
+  std::memcpy(v->data(), b.data() + at, size_t(n) * sizeof(T));
+  at += size_t(n) * sizeof(T);
+  return true;
+}
+
+std::string encode_instance(const InstanceOut& o) {
+  std::string b;
+  put_vec(b, o.x); put_vec(b, o.mode); put_vec(b, o.seed_mode); put_vec(b, o.attempt); put_vec(b, o.violation);
+  put_pod(b, o.attempts); put_pod(b, o.projected); put_pod(b, o.wall_ms); put_pod(b, o.seed_ms);
+  put_pod(b, o.projection_ms); put_pod(b, o.solve_ms_sum); put_pod(b, o.crashed); put_pod(b, o.watchdog_killed);
+  put_pod(b, o.n_modes);
+  put_pod(b, std::uint32_t(0xDA7A0D0E));
+  return b;
+}
+
+bool decode_instance(const std::string& b, InstanceOut* o) {
+  size_t at = 0;
+  std::uint32_t end = 0;
+  return get_vec(b, at, &o->x) && get_vec(b, at, &o->mode) && get_vec(b, at, &o->seed_mode) &&
+         get_vec(b, at, &o->attempt) && get_vec(b, at, &o->violation) && get_pod(b, at, &o->attempts) &&
+         get_pod(b, at, &o->projected) && get_pod(b, at, &o->wall_ms) && get_pod(b, at, &o->seed_ms) &&
+         get_pod(b, at, &o->projection_ms) && get_pod(b, at, &o->solve_ms_sum) && get_pod(b, at, &o->crashed) &&
+         get_pod(b, at, &o->watchdog_killed) && get_pod(b, at, &o->n_modes) && get_pod(b, at, &end) &&
+         end == 0xDA7A0D0E && at == b.size();
+}
+
+void write_all(int fd, const std::string& b) {
+  size_t at = 0;
+  while (at < b.size()) {
+    const ssize_t w = ::write(fd, b.data() + at, b.size() - at);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return;
+    at += size_t(w);
+  }
+}
+
+// The instances [first, first + count) of `split`, in order; `done` is called as each finishes.
+std::vector<InstanceOut> make_instances(const DatasetSpec& spec, const DatasetRun& run, const std::string& split,
+                                        long long first, long long count, const std::function<void(const InstanceOut&)>& done) {
+  const int workers = run.workers < 0 ? online_cpus() : run.workers;
+  std::vector<InstanceOut> out(static_cast<size_t>(count));
+  // workers == 0: in this process, no crash isolation. Fewer instances than workers: one instance
+  // after the other, each over the pool's `workers` processes. Otherwise one child per instance.
+  if (workers == 0 || count < workers) {
+    for (long long k = 0; k < count; ++k) {
+      out[size_t(k)] = make_instance(spec, run, split, first + k, workers);
+      done(out[size_t(k)]);
+    }
+    return out;
+  }
+  struct Child { pid_t pid; int fd; long long k; std::string bytes; };
+  std::vector<Child> running;
+  std::vector<long long> redo;
+  long long next = 0;
+  std::fflush(stdout);
+  std::fflush(stderr);
+  while (next < count || !running.empty()) {
+    while (next < count && int(running.size()) < workers) {
+      int fds[2];
+      if (::pipe(fds) != 0) throw Error(std::string("pipe: ") + std::strerror(errno));
+      const pid_t pid = ::fork();
+      if (pid < 0) throw Error(std::string("fork: ") + std::strerror(errno));
+      if (pid == 0) {
+        ::close(fds[0]);
+        ::signal(SIGALRM, SIG_DFL);
+        // Test hook: the child of train instance N dies as a crashing solve would.
+        if (const char* c = std::getenv("DGCS_DATASET_TEST_CRASH"))
+          if (split == "train" && std::atoll(c) == first + next) ::raise(SIGSEGV);
+        int code = 0;
+        try {
+          write_all(fds[1], encode_instance(make_instance(spec, run, split, first + next, 0, true)));
+        } catch (...) {
+          code = 3;
+        }
+        ::_exit(code);
+      }
+      ::close(fds[1]);
+      running.push_back({pid, fds[0], next, {}});
+      ++next;
+    }
+    std::vector<pollfd> pfd;
+    for (const auto& c : running) pfd.push_back({c.fd, POLLIN, 0});
+    if (::poll(pfd.data(), nfds_t(pfd.size()), -1) < 0 && errno != EINTR) throw Error("poll failed");
+    for (size_t c = running.size(); c-- > 0;) {
+      if (!(pfd[c].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      char buf[1 << 16];
+      const ssize_t r = ::read(running[c].fd, buf, sizeof buf);
+      if (r > 0) {
+        running[c].bytes.append(buf, size_t(r));
+        continue;
+      }
+      if (r < 0 && errno == EINTR) continue;
+      ::close(running[c].fd);
+      int st = 0;
+      ::waitpid(running[c].pid, &st, 0);
+      const long long k = running[c].k;
+      InstanceOut& o = out[size_t(k)];
+      if (WIFEXITED(st) && WEXITSTATUS(st) == 0 && decode_instance(running[c].bytes, &o)) {
+        o.scene = sample_pick_place_scene(dataset_scene_seed(spec, split, first + k));
+        o.layout = variable_layout(PickPlaceProblem(o.scene));
+        done(o);
+      } else {
+        redo.push_back(k);  // died (a crash in a solve?): redone below with crash isolation
+        std::fprintf(stderr, "dgcs dataset: instance %lld of %s: its process %s; redoing it through the crash-isolating pool\n",
+                     first + k, split.c_str(),
+                     WIFSIGNALED(st) ? ("died of signal " + std::to_string(WTERMSIG(st))).c_str()
+                                     : ("exited with status " + std::to_string(WEXITSTATUS(st))).c_str());
+      }
+      running.erase(running.begin() + std::ptrdiff_t(c));
+    }
+  }
+  for (long long k : redo) {
+    out[size_t(k)] = make_instance(spec, run, split, first + k, 1);
+    ++out[size_t(k)].crashed;
+    done(out[size_t(k)]);
+  }
+  return out;
+}
+
+void put_u8(std::vector<NpzEntry>& e, const std::string& name, const std::string& s) {
+  e.push_back({name, NpyDtype::kUInt8, {s.size()}, s.data()});
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// One shard
+
+namespace dataset_detail {
+
+json make_shard(const DatasetSpec& spec, const DatasetRun& run, const ShardId& id, Progress* progress) {
+  const auto t0 = Clock::now();
+  const std::string base = shard_base(run.out, id.split, id.shard);
+  const std::vector<InstanceOut> inst = make_instances(spec, run, id.split, id.first, id.count, [&](const InstanceOut& o) {
+    if (progress) progress->instance_done((long long)o.mode.size(), o.attempts);
+  });
+  const size_t n = inst.size();
+  const int dim = inst.empty() ? 0 : inst[0].layout.at("n").get<int>();
+
+  // scenes.json: one JSON array of the shard's scenes, in instance order.
+  std::string scenes = "[\n";
+  for (size_t k = 0; k < n; ++k) scenes += scene_to_json(inst[k].scene) + (k + 1 < n ? ",\n" : "\n");
+  scenes += "]\n";
+
+  // tau.npy: float32 (n, 4, 64, 128).
+  std::vector<float> tau(n * Tau::kSize);
+  for (size_t k = 0; k < n; ++k) render_tau_into(inst[k].scene, tau.data() + k * Tau::kSize);
+
+  // solutions.npz
+  std::vector<double> x, viol;
+  std::vector<std::int32_t> instance, mode, seed_mode, attempt, n_sol, attempts, offsets, sizes, n_modes;
+  json seeds = json::array();
+  for (size_t k = 0; k < n; ++k) {
+    const auto& o = inst[k];
+    x.insert(x.end(), o.x.begin(), o.x.end());
+    viol.insert(viol.end(), o.violation.begin(), o.violation.end());
+    for (size_t s = 0; s < o.mode.size(); ++s) instance.push_back(std::int32_t(id.first + (long long)k));
+    mode.insert(mode.end(), o.mode.begin(), o.mode.end());
+    seed_mode.insert(seed_mode.end(), o.seed_mode.begin(), o.seed_mode.end());
+    attempt.insert(attempt.end(), o.attempt.begin(), o.attempt.end());
+    n_sol.push_back(std::int32_t(o.mode.size()));
+    attempts.push_back(std::int32_t(o.attempts));
+    n_modes.push_back(o.n_modes);
+    seeds.push_back(o.scene.seed);
+  }
+  const size_t ns = mode.size();
+  json layout = n ? inst[0].layout : json::object();
+  for (const auto& v : layout.value("variables", json::array())) {
+    offsets.push_back(v.at("offset").get<int>());
+    sizes.push_back(v.at("size").get<int>());
+  }
+  std::vector<std::int32_t> instance_ids(n);
+  for (size_t k = 0; k < n; ++k) instance_ids[k] = std::int32_t(id.first + (long long)k);
+  const json meta = {{"format", "dgcs-dataset-shard"}, {"version", kFormatVersion}, {"split", id.split},
+                     {"shard", id.shard}, {"first_instance", id.first}, {"instances", n},
+                     {"scene_seeds", seeds}, {"spec", spec_json(spec)}};
+  const std::string layout_s = layout.dump(), meta_s = meta.dump();
+  const size_t V = offsets.size();
+  std::vector<NpzEntry> e = {{"x", NpyDtype::kFloat64, {ns, size_t(dim)}, x.data()},
+                             {"instance", NpyDtype::kInt32, {ns}, instance.data()},
+                             {"mode", NpyDtype::kInt32, {ns}, mode.data()},
+                             {"seed_mode", NpyDtype::kInt32, {ns}, seed_mode.data()},
+                             {"attempt", NpyDtype::kInt32, {ns}, attempt.data()},
+                             {"max_violation", NpyDtype::kFloat64, {ns}, viol.data()},
+                             {"instance_ids", NpyDtype::kInt32, {n}, instance_ids.data()},
+                             {"n_solutions", NpyDtype::kInt32, {n}, n_sol.data()},
+                             {"attempts", NpyDtype::kInt32, {n}, attempts.data()},
+                             {"n_modes", NpyDtype::kInt32, {n}, n_modes.data()},
+                             {"var_offsets", NpyDtype::kInt32, {V}, offsets.data()},
+                             {"var_sizes", NpyDtype::kInt32, {V}, sizes.data()}};
+  put_u8(e, "layout", layout_s);
+  put_u8(e, "meta", meta_s);
+
+  // stats.json: wall-clock times (the only file that differs between runs).
+  json per = json::array();
+  double proj_ms = 0, seed_ms = 0, inst_ms = 0;
+  int crashed = 0, killed = 0;
+  for (const auto& o : inst) {
+    per.push_back({{"wall_ms", o.wall_ms}, {"seed_ms", o.seed_ms}, {"projection_ms", o.projection_ms},
+                   {"solve_ms_sum", o.solve_ms_sum}, {"attempts", o.attempts}, {"projected", o.projected}, {"solutions", o.mode.size()},
+                   {"workers_crashed", o.crashed}, {"watchdog_killed", o.watchdog_killed}});
+    proj_ms += o.projection_ms;
+    seed_ms += o.seed_ms;
+    inst_ms += o.wall_ms;
+    crashed += o.crashed;
+    killed += o.watchdog_killed;
+  }
+  const auto tw = Clock::now();
+  const std::string npy_tau = encode_npy({n, size_t(Tau::kChannels), size_t(Tau::kHeight), size_t(Tau::kWidth)}, tau.data());
+  const std::string npz = encode_npz(e);
+  const double encode_ms = ms_since(tw);
+  json stats = {{"split", id.split}, {"shard", id.shard}, {"instances", per},
+                {"wall_ms", ms_since(t0)}, {"projection_ms", proj_ms}, {"seed_ms", seed_ms},
+                {"instances_ms", inst_ms}, {"encode_ms", encode_ms}, {"workers", run.workers < 0 ? online_cpus() : run.workers},
+                {"workers_crashed", crashed}, {"watchdog_killed", killed}};
+
+  fs::create_directories(fs::path(base).parent_path());
+  const std::map<std::string, const std::string*> files = {
+      {"scenes.json", &scenes}, {"tau.npy", &npy_tau}, {"solutions.npz", &npz}};
+  const std::string stats_s = stats.dump(2) + "\n";
+  json rec_files = json::object();
+  for (const auto& [name, bytes] : files) {
+    write_file_atomic(base + "." + name, *bytes);
+    rec_files[name] = {{"bytes", bytes->size()}, {"sha256", sha256_hex(*bytes)}};
+  }
+  write_file_atomic(base + ".stats.json", stats_s);
+  rec_files["stats.json"] = {{"bytes", stats_s.size()}, {"sha256", sha256_hex(stats_s)}};
+  json record = {{"split", id.split}, {"shard", id.shard}, {"first_instance", id.first}, {"instances", id.count},
+                 {"solutions", ns}, {"attempts", 0}, {"files", rec_files}, {"wall_ms", ms_since(t0)}};
+  long long att = 0;
+  for (auto a : attempts) att += a;
+  record["attempts"] = att;
+  // The record is the commit point: a shard without a record (or whose files do not match it)
+  // is not done.
+  write_file_atomic(base + ".record.json", record.dump(2) + "\n");
+  return record;
+}
+
+json read_record(const std::string& dir, const ShardId& id, std::string* why) {
+  const std::string path = shard_base(dir, id.split, id.shard) + ".record.json";
+  if (!fs::exists(path)) {
+    if (why) *why = "missing";
+    return nullptr;
+  }
+  try {
+    json r = json::parse(read_file(path));
+    if (r.at("split") != id.split || r.at("shard") != id.shard || r.at("first_instance") != id.first ||
+        r.at("instances") != id.count) {
+      if (why) *why = path + ": describes another shard";
+      return nullptr;
+    }
+    for (const char* f : kDataFiles) {
+      const json& fe = r.at("files").at(f);
+      const std::string p = shard_base(dir, id.split, id.shard) + "." + f;
+      if (!fs::exists(p)) {
+        if (why) *why = p + ": missing";
+        return nullptr;
+      }
+      std::uint64_t size = 0;
+      const std::string sha = sha256_file(p, &size);
+      if (size != fe.at("bytes").get<std::uint64_t>()) {
+        if (why) *why = p + ": " + std::to_string(size) + " bytes, the record says " + std::to_string(fe.at("bytes").get<std::uint64_t>()) + " (truncated or corrupted)";
+        return nullptr;
+      }
+      if (sha != fe.at("sha256").get<std::string>()) {
+        if (why) *why = p + ": SHA-256 mismatch (corrupted)";
+        return nullptr;
+      }
+    }
+    return r;
+  } catch (const json::exception& e) {
+    if (why) *why = path + ": unreadable record (" + e.what() + ")";
+    return nullptr;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Progress
+
+Progress::Progress(long long total_instances, int mode, bool quiet, std::string prefix)
+    : total_(total_instances), quiet_(quiet), prefix_(std::move(prefix)), t0_(Clock::now()) {
+  bar_ = mode < 0 ? ::isatty(2) : mode > 0;
+}
+
+void Progress::skip(long long instances) { total_ -= instances; }
+
+void Progress::instance_done(long long solutions, long long attempts) {
+  ++instances_;
+  solutions_ += solutions;
+  attempts_ += attempts;
+  if (quiet_ || !bar_) return;
+  const double s = std::chrono::duration<double>(Clock::now() - t0_).count();
+  if (s - last_draw_ < 0.2 && instances_ < total_) return;
+  last_draw_ = s;
+  const double ips = s > 0 ? instances_ / s : 0, sps = s > 0 ? solutions_ / s : 0;
+  const double frac = total_ > 0 ? double(instances_) / double(total_) : 1;
+  const double eta = ips > 0 ? double(total_ - instances_) / ips : 0;
+  const int width = 30, filled = int(frac * width);
+  std::fprintf(stderr, "\r%s[%s%s] %lld/%lld  %.2f inst/s  %.2f sol/s  success %.1f%%  ETA %s   ", prefix_.c_str(),
+               std::string(size_t(filled), '#').c_str(), std::string(size_t(width - filled), '.').c_str(), instances_,
+               total_, ips, sps, attempts_ ? 100.0 * double(solutions_) / double(attempts_) : 0.0, format_eta(eta).c_str());
+  if (instances_ >= total_) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+void Progress::log(const std::string& line) {
+  if (quiet_) return;
+  if (bar_) std::fprintf(stderr, "\r\033[K");
+  std::fprintf(stderr, "%s%s\n", prefix_.c_str(), line.c_str());
+  std::fflush(stderr);
+}
+
+void Progress::shard_done(const ShardId& id) {
+  if (quiet_ || bar_) return;
+  const double s = std::chrono::duration<double>(Clock::now() - t0_).count();
+  const double ips = s > 0 ? instances_ / s : 0;
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "shard %s/%05d done: %lld/%lld instances, %.2f inst/s, %.2f sol/s, success %.1f%%, ETA %s",
+                id.split.c_str(), id.shard, instances_, total_, ips, s > 0 ? solutions_ / s : 0.0,
+                attempts_ ? 100.0 * double(solutions_) / double(attempts_) : 0.0,
+                format_eta(ips > 0 ? double(total_ - instances_) / ips : 0).c_str());
+  log(buf);
+}
+
+std::string format_eta(double s) {
+  char buf[32];
+  const long long t = (long long)std::llround(std::max(0.0, s));
+  std::snprintf(buf, sizeof buf, "%lld:%02lld:%02lld", t / 3600, (t / 60) % 60, t % 60);
+  return buf;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Manifest
+
+void check_or_init_manifest(const DatasetSpec& spec, const std::string& dir) {
+  const fs::path m = fs::path(dir) / "manifest.json";
+  if (fs::exists(m)) {
+    json j;
+    try {
+      j = json::parse(read_file(m.string()));
+    } catch (const json::exception& e) {
+      throw Error(m.string() + ": unreadable manifest (" + e.what() + "); not a dgcs dataset, or damaged");
+    }
+    if (j.value("format", "") != "dgcs-dataset")
+      throw Error(m.string() + ": not a dgcs dataset manifest");
+    const json want = spec_json(spec), have = j.value("spec", json::object());
+    if (want != have) {
+      std::string diff;
+      for (auto it = want.begin(); it != want.end(); ++it)
+        if (!have.contains(it.key()) || have[it.key()] != it.value())
+          diff += "\n  " + it.key() + ": " + (have.contains(it.key()) ? have[it.key()].dump() : "(absent)") +
+                  " in the dataset, " + it.value().dump() + " now";
+      throw Error("'" + dir + "' holds a dataset made with other arguments; run again with the same arguments to "
+                  "resume it, or choose another --out:" + diff);
+    }
+    return;
+  }
+  if (fs::exists(dir) && !fs::is_directory(dir)) throw Error("--out '" + dir + "' exists and is not a folder");
+  if (fs::exists(dir) && !fs::is_empty(dir))
+    throw Error("--out '" + dir + "' is not empty and holds no dataset manifest: refusing to write into it");
+  fs::create_directories(dir);
+  write_manifest(spec, dir, json::array(), false, 1);
+}
+
+void write_manifest(const DatasetSpec& spec, const std::string& dir, const json& shards, bool complete, int ranks) {
+  long long inst = 0, sol = 0, att = 0;
+  for (const auto& r : shards) {
+    inst += r.at("instances").get<long long>();
+    sol += r.at("solutions").get<long long>();
+    att += r.at("attempts").get<long long>();
+  }
+  json j = {{"format", "dgcs-dataset"}, {"version", kFormatVersion}, {"dgcs_version", DGCS_DATASET_VERSION},
+            {"spec", spec_json(spec)}, {"complete", complete}, {"shards_total", all_shards(spec).size()},
+            {"instances", inst}, {"solutions", sol}, {"attempts", att}, {"last_run_ranks", ranks},
+            {"scene_seeds", {{"train", "seed * 2^32 + i"}, {"test", "seed * 2^32 + 2^31 + i"}}},
+            {"attempt_cap", {{"train", dataset_attempt_cap(spec, "train")}, {"test", dataset_attempt_cap(spec, "test")}}},
+            {"shards", shards}};
+  write_file_atomic((fs::path(dir) / "manifest.json").string(), j.dump(2) + "\n");
+}
+
+void remove_temp_files(const std::string& dir) {
+  for (const std::string split : {"train", "test"}) {
+    const fs::path p = fs::path(dir) / split;
+    if (!fs::is_directory(p)) continue;
+    for (const auto& e : fs::directory_iterator(p))
+      if (e.path().filename().string().find(".tmp.") != std::string::npos) fs::remove(e.path());
+  }
+}
+
+}  // namespace dataset_detail
+
+std::string verify_shard(const std::string& dir, const std::string& split, int shard) {
+  const fs::path m = fs::path(dir) / "manifest.json";
+  const DatasetSpec spec = spec_from_json(json::parse(read_file(m.string())).at("spec"));
+  for (const auto& id : all_shards(spec))
+    if (id.split == split && id.shard == shard) {
+      std::string why;
+      if (read_record(dir, id, &why).is_null()) return split + "/shard " + std::to_string(shard) + ": " + why;
+      return "";
+    }
+  return split + "/shard " + std::to_string(shard) + ": no such shard";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Generate (single process; the MPI variant in dataset_mpi.cpp shares the pieces)
+
+GenerateSummary generate_dataset(const DatasetSpec& spec, const DatasetRun& run) {
+  if (spec.task != "pick-place")
+    throw Error("dataset generation knows the pick-place task only (its sampling sequence, pick_place_modes.h), not '" +
+                spec.task + "'");
+  if (spec.problems < 0 || spec.problems >= (1ll << 31) || spec.test_problems < 0 || spec.test_problems >= (1ll << 31))
+    throw Error("--problems and --test-problems must be in 0 .. 2^31 - 1");
+  if (spec.solutions < 1 || spec.test_solutions < 1) throw Error("--solutions and --test-solutions must be >= 1");
+  if (spec.solutions >= (1ll << 30) || spec.test_solutions >= (1ll << 30) || spec.max_attempts >= (1ll << 30))
+    throw Error("--solutions, --test-solutions, --max-attempts must be < 2^30");
+  if (spec.shard_size < 1) throw Error("--shard-size must be >= 1");
+  if (spec.seed >= (1ull << 32)) throw Error("--seed must be < 2^32");
+  if (spec.max_iter < 1) throw Error("--max-iter must be >= 1");
+  if (spec.max_attempts < 0) throw Error("--max-attempts must be >= 0 (0: automatic)");
+  return generate_dataset_ranks(spec, run);
+}
+
+}  // namespace dgcs

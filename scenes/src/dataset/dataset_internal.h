@@ -1,0 +1,59 @@
+// Pieces shared by dataset.cpp, dataset_ranks.cpp and dataset_inspect.cpp (not installed).
+#pragma once
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "dgcs/dataset/dataset.h"
+#include "dgcs/projection/projector.h"
+
+namespace dgcs::dataset_detail {
+
+struct ShardId {
+  std::string split;  // "train" or "test"
+  int shard = 0;      // index within the split
+  long long first = 0, count = 0;  // instances [first, first + count) of the split
+};
+
+std::string shard_base(const std::string& dir, const std::string& split, int shard);  // DIR/split/shard-00003
+nlohmann::json spec_json(const DatasetSpec& s);
+DatasetSpec spec_from_json(const nlohmann::json& j);
+std::vector<ShardId> all_shards(const DatasetSpec& spec);  // train shards, then test shards
+ProjectionOptions projection_options(const DatasetSpec& spec);
+
+std::string format_eta(double seconds);
+
+class Progress {
+ public:
+  Progress(long long total_instances, int mode, bool quiet, std::string prefix);
+  void skip(long long instances);
+  void instance_done(long long solutions, long long attempts);
+  void shard_done(const ShardId& id);
+  void log(const std::string& line);
+  long long instances() const { return instances_; }
+  long long solutions() const { return solutions_; }
+  long long attempts() const { return attempts_; }
+
+ private:
+  long long total_ = 0, instances_ = 0, solutions_ = 0, attempts_ = 0;
+  bool bar_ = false, quiet_ = false;
+  std::string prefix_;
+  std::chrono::steady_clock::time_point t0_;
+  double last_draw_ = -1;
+};
+
+// Makes the shard's files, then commits it with its record (DIR/split/shard-N.record.json).
+nlohmann::json make_shard(const DatasetSpec& spec, const DatasetRun& run, const ShardId& id, Progress* progress);
+// The shard's record if every file matches it (size and SHA-256); null otherwise, *why says why.
+nlohmann::json read_record(const std::string& dir, const ShardId& id, std::string* why);
+
+void check_or_init_manifest(const DatasetSpec& spec, const std::string& dir);
+void write_manifest(const DatasetSpec& spec, const std::string& dir, const nlohmann::json& shards, bool complete, int ranks);
+void remove_temp_files(const std::string& dir);
+
+GenerateSummary generate_dataset_ranks(const DatasetSpec& spec, const DatasetRun& run);
+
+}  // namespace dgcs::dataset_detail
