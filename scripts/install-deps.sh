@@ -8,6 +8,7 @@ set -euo pipefail
 required=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev coinor-libipopt-dev libfcl-dev libccd-dev
+  liblapack-dev libblas-dev                  # -llapack -lblas: Ipopt's pkg-config and libdgcs_hsl.so
   libopencv-core-dev libopencv-imgproc-dev   # only core + imgproc: libopencv-dev is huge
   nlohmann-json3-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev

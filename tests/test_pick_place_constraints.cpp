@@ -222,6 +222,7 @@ TEST(PickPlaceConstraints, FloatEvaluationAgreesWithDouble) {
   const int m = P.num_constraints(), nnz = P.jacobian_nnz();
   std::vector<double> f(m), J(nnz);
   std::vector<float> ff(m), Jf(nnz);
+  long jac_off = 0, jac_total = 0;
   for (int trial = 0; trial < 20; ++trial) {
     const auto x = test::random_pick_place_x(rng, hm.scene);
     std::vector<float> xf(x.begin(), x.end());
@@ -229,9 +230,14 @@ TEST(PickPlaceConstraints, FloatEvaluationAgreesWithDouble) {
     P.evaluate(xf.data(), ff.data(), Jf.data());
     // float32 FK over 7 joints: errors of a few 1e-6 m; the argmin sphere may differ between
     // the two when two spheres are within float rounding of each other, so compare values only
-    // (a different argmin gives the same value to rounding) and the Jacobian where it is smooth.
+    // (a different argmin gives the same value to rounding); the Jacobian entry by entry below.
     for (int i = 0; i < m; ++i) ASSERT_NEAR(ff[i], f[i], 2e-5 * (1 + std::abs(f[i]))) << "row " << i;
+    // Jacobians: float rounding through the chain is ~1e-6 relative; allow 1e-3 (1 + |J|) and
+    // count the entries beyond (rows whose nearest sphere or face switched between precisions)
+    for (int e = 0; e < nnz; ++e) jac_off += !(std::abs(Jf[e] - J[e]) <= 1e-3 * (1 + std::abs(J[e])));
+    jac_total += nnz;
   }
+  EXPECT_LE(jac_off, jac_total / 1000) << jac_off << " of " << jac_total << " float Jacobian entries differ";
 }
 
 TEST(PickPlaceConstraints, RefusesScenesItCannotModel) {

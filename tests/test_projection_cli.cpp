@@ -55,7 +55,8 @@ TEST(ProjectionCli, SolveWritesNpzAndReportThenRandData) {
   const auto layout = nlohmann::json::parse(decode_npy(*z.find("layout")).bytes);
   EXPECT_EQ(layout["variables"][2]["name"], "q1");
   EXPECT_EQ(layout["variables"][2]["offset"], 14);
-  if (rep["n_feasible"].get<int>() > 0) {
+  ASSERT_GT(rep["n_feasible"].get<int>(), 0) << "no feasible solution to seed Rand Data from";
+  {
     ASSERT_EQ(run_cli("solve " + (d / "scene.json") + " --seeder rand-data --data " + (d / "s.npz") +
                           " --n 4 --workers 2 --out " + (d / "s2.npz"),
                       d / "log2"),

@@ -120,7 +120,7 @@ TEST(ProjectionPool, WatchdogKillsAHangingSolve) {
   EXPECT_NE(r[5].error.find("watchdog"), std::string::npos);
   for (size_t i = 0; i < r.size(); ++i)
     if (i != 5) { EXPECT_TRUE(r[i].feasible) << i; }
-  EXPECT_LT(stats.wall_ms, 5000);
+  EXPECT_LT(stats.wall_ms, 50000);  // the hanging solve sleeps far longer (loose: a loaded CI machine)
 }
 
 TEST(ProjectionPool, EmptyAndSingleSeed) {

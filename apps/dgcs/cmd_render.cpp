@@ -22,6 +22,8 @@ int render(const std::vector<std::string>& args) {
   a.expect_positional(1, "a scene file");
   const std::string scene_path = a.positional()[0];
   const std::string out = a.require("out");
+  if (out.size() < 5 || out.compare(out.size() - 4, 4, ".png") != 0)
+    throw dgcs::cli::UsageError{"--out must name a .png file, got '" + out + "'"};
   const auto tau_out = a.get("tau-out");
 
   const dgcs::Scene scene = dgcs::load_scene(scene_path);  // dgcs::Error: main prints it, exit 1

@@ -43,7 +43,6 @@ void check_parent_dir(const std::string& path, const std::string& what) {
     throw dgcs::Error(what + " '" + path + "': the folder '" + parent.string() + "' does not exist");
 }
 
-std::string json_safe(double v) { return std::isfinite(v) ? "" : (std::isnan(v) ? "nan" : "inf"); }
 
 int run_solve(const std::vector<std::string>& argv) {
   using namespace dgcs;
@@ -79,7 +78,10 @@ int run_solve(const std::vector<std::string>& argv) {
     if (*m != "adaptive" && *m != "monotone") throw UsageError{"--mu-strategy must be adaptive or monotone"};
     opt.mu_strategy = *m;
   }
-  if (auto l = args.get("linear-solver")) opt.linear_solver = *l;
+  if (auto l = args.get("linear-solver")) {
+    if (*l != "dense" && *l != "mumps") throw cli::UsageError{"--linear-solver must be dense or mumps, got '" + *l + "'"};
+    opt.linear_solver = *l;
+  }
   if (auto h = args.get("lbfgs-history")) {
     opt.limited_memory_max_history = int(cli::parse_int(*h, "--lbfgs-history"));
     if (opt.limited_memory_max_history < 1) throw UsageError{"--lbfgs-history must be >= 1"};
@@ -226,7 +228,6 @@ int run_solve(const std::vector<std::string>& argv) {
     write_file_atomic(*report, summary_s + "\n");
     std::printf("  wrote %s\n", report->c_str());
   }
-  (void)json_safe;
   return 0;
 }
 
