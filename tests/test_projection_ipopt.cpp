@@ -140,3 +140,25 @@ TEST(ProjectionIpopt, StatusNames) {
 }
 
 }  // namespace
+
+// The Lagrangian's Hessian by forward differences of J^T lambda: measured worse than L-BFGS on
+// Pick-and-Place (docs/solve-format.md) and kept as an option; it must still mostly converge near
+// a solution, and its results pass the same independent check.
+TEST(ProjectionIpopt, FiniteDifferenceHessianMostlyConverges) {
+  const auto hm = test::hand_made_pick_place();
+  const PickPlaceProblem P(hm.scene);
+  ProjectionOptions opt;
+  opt.hessian = HessianMode::kFiniteDifference;
+  Projector proj(opt);
+  PhiloxStream rng(31, 0);
+  int feasible = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    auto seed = hm.x;
+    for (auto& v : seed) v += 0.005 * rng.normal();
+    const ProjectionResult r = proj.project(P, seed);
+    EXPECT_EQ(r.max_violation, check_violation(P, r.x.data()).max_violation());
+    EXPECT_TRUE(r.error.empty()) << r.error;
+    feasible += r.feasible;
+  }
+  EXPECT_GE(feasible, 4);
+}

@@ -1,5 +1,5 @@
 // `dgcs solve F.json --seeder rand|rand-data --n N --workers W --out S.npz [--report R.json]
-//  [--data D.npz] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|objective]`:
+//  [--data D.npz] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|fd|objective]`:
 // seeds (the paper's Rand / Rand Data baselines, section 6.4), projects them with Ipopt in
 // worker processes, prints the summary and writes every result (docs/solve-format.md).
 #include <algorithm>
@@ -72,7 +72,8 @@ int run_solve(const std::vector<std::string>& argv) {
   if (auto h = args.get("hessian")) {
     if (*h == "lbfgs") opt.hessian = HessianMode::kLimitedMemory;
     else if (*h == "objective") opt.hessian = HessianMode::kObjectiveOnly;
-    else throw UsageError{"--hessian must be lbfgs or objective, got '" + *h + "'"};
+    else if (*h == "fd") opt.hessian = HessianMode::kFiniteDifference;
+    else throw UsageError{"--hessian must be lbfgs, fd or objective, got '" + *h + "'"};
   }
   if (auto m = args.get("mu-strategy")) {
     if (*m != "adaptive" && *m != "monotone") throw UsageError{"--mu-strategy must be adaptive or monotone"};
@@ -156,7 +157,7 @@ int run_solve(const std::vector<std::string>& argv) {
                     {"linear_solver", opt.linear_solver},
                     {"mu_strategy", opt.mu_strategy},
                     {"lbfgs_history", opt.limited_memory_max_history},
-                    {"hessian", opt.hessian == HessianMode::kLimitedMemory ? "lbfgs" : "objective"}}}};
+                    {"hessian", opt.hessian == HessianMode::kLimitedMemory ? "lbfgs" : opt.hessian == HessianMode::kFiniteDifference ? "fd" : "objective"}}}};
 
   std::printf("dgcs solve: %zu %s seeds (seed %lld) on %s, %d worker process%s\n", N, seeder.c_str(), seed,
               scene_path.c_str(), stats.workers, stats.workers == 1 ? "" : "es");
@@ -234,7 +235,7 @@ int run_solve(const std::vector<std::string>& argv) {
 const bool registered = dgcs::cli::register_command(
     {"solve", "project Rand / Rand Data seeds onto a scene's constraint manifold with Ipopt (parallel)",
      "dgcs solve F.json --out S.npz [--seeder rand|rand-data] [--data D.npz] [--n N] [--workers W]\n"
-     "       [--report R.json] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|objective]\n"
+     "       [--report R.json] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|fd|objective]\n"
      "       [--mu-strategy adaptive|monotone] [--linear-solver dense|mumps] [--lbfgs-history H]\n"
      "  defaults: --seeder rand, --n 100, --workers = online CPUs (0: in this process), --seed 0,\n"
      "  --max-iter 150, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver dense, --lbfgs-history 2. docs/solve-format.md.",

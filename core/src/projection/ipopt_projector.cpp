@@ -44,7 +44,8 @@ class ProjectionTNLP final : public Ipopt::TNLP {
     n = n_;
     m = m_;
     nnz_jac_g = nnz_;
-    nnz_h_lag = opt_.hessian == HessianMode::kObjectiveOnly ? n_ : 0;
+    nnz_h_lag = opt_.hessian == HessianMode::kObjectiveOnly ? n_
+                : opt_.hessian == HessianMode::kFiniteDifference ? n_ * (n_ + 1) / 2 : 0;
     style = C_STYLE;
     return true;
   }
@@ -105,14 +106,68 @@ class ProjectionTNLP final : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_h(Index n, const Number*, bool, Number obj_factor, Index, const Number*, bool, Index, Index* iRow,
-              Index* jCol, Number* values) override {
+  bool eval_h(Index n, const Number* x, bool new_x, Number obj_factor, Index, const Number* lambda, bool, Index,
+              Index* iRow, Index* jCol, Number* values) override {
+    if (opt_.hessian == HessianMode::kFiniteDifference) return eval_h_fd(n, x, new_x, obj_factor, lambda, iRow, jCol, values);
     // Objective-only Hessian: 2 I (obj_factor * 2 on the diagonal); constraint curvature ignored.
     if (!values) {
       for (int i = 0; i < n; ++i) iRow[i] = jCol[i] = i;
     } else {
       for (int i = 0; i < n; ++i) values[i] = 2 * obj_factor;
     }
+    return true;
+  }
+
+  // The Hessian of the Lagrangian, obj_factor * 2 I + sum_i lambda_i d2 phi_i, its constraint part
+  // by forward differences of the exact gradient J(x)^T lambda: column j is
+  // (J(x + h e_j)^T lambda - J(x)^T lambda) / h, h = 1e-7 (x is O(1): metres, radians, unit
+  // quaternions), then symmetrized. n extra Jacobian evaluations a Hessian. Dense lower triangle.
+  bool eval_h_fd(Index n, const Number* x, bool new_x, Number obj_factor, const Number* lambda, Index* iRow,
+                 Index* jCol, Number* values) {
+    if (!values) {
+      int k = 0;
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j <= i; ++j) { iRow[k] = i; jCol[k] = j; ++k; }
+      return true;
+    }
+    if (jrow_.empty()) {
+      jrow_.resize(nnz_);
+      jcol_.resize(nnz_);
+      P_.jacobian_structure(jrow_.data(), jcol_.data());
+    }
+    if (!evaluate_at(x, new_x)) return false;
+    auto jt_lambda = [&](const std::vector<double>& jac, std::vector<double>& out) {
+      std::fill(out.begin(), out.end(), 0.0);
+      for (int e = 0; e < nnz_; ++e) out[jcol_[e]] += jac[e] * lambda[jrow_[e]];
+    };
+    g0_.resize(n);
+    g1_.resize(n);
+    H_.assign(size_t(n) * n, 0.0);
+    xh_.assign(x, x + n);
+    fh_.resize(m_);
+    jh_.resize(nnz_);
+    jt_lambda(jac_, g0_);
+    const double h = 1e-7;
+    for (int j = 0; j < n; ++j) {
+      xh_[j] = x[j] + h;
+      try {
+        P_.evaluate(xh_.data(), fh_.data(), jh_.data());
+      } catch (const std::exception& e) {
+        note_error(std::string("evaluation threw: ") + e.what());
+        return false;
+      }
+      xh_[j] = x[j];
+      if (!all_finite(jh_.data(), nnz_)) {
+        note_error("Hessian evaluation produced NaN or Inf");
+        return false;
+      }
+      jt_lambda(jh_, g1_);
+      for (int i = 0; i < n; ++i) H_[size_t(i) * n + j] = (g1_[i] - g0_[i]) / h;
+    }
+    int k = 0;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j <= i; ++j)
+        values[k++] = 0.5 * (H_[size_t(i) * n + j] + H_[size_t(j) * n + i]) + (i == j ? 2 * obj_factor : 0.0);
     return true;
   }
 
@@ -170,6 +225,8 @@ class ProjectionTNLP final : public Ipopt::TNLP {
   Clock::time_point t0_;
   int n_, m_, nnz_;
   std::vector<double> f_, jac_, x_cached_, x_out_;
+  std::vector<int> jrow_, jcol_;                     // Jacobian structure (finite-difference Hessian)
+  std::vector<double> g0_, g1_, H_, xh_, fh_, jh_;   // its work space
   bool have_cache_ = false, cache_ok_ = false, over_budget_ = false;
   int iterations_ = 0;
   std::string error_;
@@ -286,9 +343,11 @@ Projector::Projector(const ProjectionOptions& options) : options_(options), impl
   if (options_.hessian == HessianMode::kLimitedMemory) {
     ok &= o.SetStringValue("hessian_approximation", "limited-memory");
     ok &= o.SetIntegerValue("limited_memory_max_history", options_.limited_memory_max_history);
-  } else {
+  } else if (options_.hessian == HessianMode::kObjectiveOnly) {
     ok &= o.SetStringValue("hessian_approximation", "exact");
     ok &= o.SetStringValue("hessian_constant", "yes");
+  } else {
+    ok &= o.SetStringValue("hessian_approximation", "exact");
   }
   if (!ok) throw Error("Ipopt refused an option of ProjectionOptions (see the values set in projector.h)");
   const Ipopt::ApplicationReturnStatus st = impl_->app->Initialize();

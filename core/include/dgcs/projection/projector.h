@@ -6,6 +6,9 @@
 // Hessian: the constraints' second derivatives are not implemented, so the exact Hessian of the
 // Lagrangian is not available. Two choices (ProjectionOptions::hessian):
 //   kLimitedMemory  Ipopt's L-BFGS approximation of the Lagrangian's Hessian (default);
+//   kFiniteDifference  the Lagrangian's Hessian with the constraints' curvature from forward
+//                   differences of the exact gradient J^T lambda (n extra Jacobian evaluations
+//                   an iteration): Newton's method without second derivatives in code;
 //   kObjectiveOnly  the objective's exact Hessian 2 I, the constraints' curvature ignored
 //                   (a Gauss-Newton-like step; cheaper per iteration, may need more of them).
 // bench/bench_projection measures both; docs/solve-format.md records the numbers and the choice.
@@ -32,7 +35,7 @@
 
 namespace dgcs {
 
-enum class HessianMode { kLimitedMemory, kObjectiveOnly };
+enum class HessianMode { kLimitedMemory, kObjectiveOnly, kFiniteDifference };
 
 struct ProjectionOptions {
   double tol = 1e-8;                 // Ipopt `tol`: the (scaled) NLP error for convergence
