@@ -61,6 +61,36 @@ TEST(ProjectionPool, StressThousandSolvesIdenticalToSerial) {
   std::printf("[          ] 1000 solves: serial %.0f ms, 4 workers %.0f ms\n", serial_stats.wall_ms, pool_stats.wall_ms);
 }
 
+// Thousands of Pick-and-Place projections over 4 workers (on CI's 2 cores): no crash, and every
+// result bit-identical to the serial run. Seeds near the hand-made solution, max_iter 30, so
+// that the whole test takes tens of seconds.
+TEST(ProjectionPool, PickPlaceStressTwoThousandSeedsIdenticalToSerial) {
+  const auto hm = test::hand_made_pick_place();
+  const PickPlaceProblem P(hm.scene);
+  std::vector<std::vector<double>> seeds;
+  PhiloxStream rng(43, 0);
+  for (int i = 0; i < 2000; ++i) {
+    auto s = hm.x;
+    for (auto& v : s) v += 0.01 * rng.normal();
+    seeds.push_back(s);
+  }
+  ProjectionOptions opt;
+  opt.time_budget_ms = 0;
+  opt.max_iter = 30;
+  PoolStats st;
+  PoolOptions four;
+  four.workers = 4;
+  const auto a = project_all(P, seeds, 0, opt);
+  const auto b = project_all(P, seeds, opt, four, &st);
+  expect_identical(a, b);
+  int feasible = 0;
+  for (const auto& r : b) feasible += r.feasible;
+  EXPECT_EQ(st.crashed, 0);
+  EXPECT_EQ(st.watchdog_killed, 0);
+  EXPECT_GE(feasible, 1000) << "of 2000";
+  std::printf("[          ] 2000 pick-place solves: %d feasible, 4 workers %.0f ms\n", feasible, st.wall_ms);
+}
+
 TEST(ProjectionPool, PickPlaceRandSeedsIdenticalToSerial) {
   const auto hm = test::hand_made_pick_place();
   const PickPlaceProblem P(hm.scene);
