@@ -9,6 +9,7 @@
 //   Projection/workers:W      the default options (L-BFGS, adaptive mu, MUMPS), W = 1 .. max
 //   ProjectionConfig/...      the Hessian and mu-strategy variants at max workers
 //   ProjectionSolver/S        linear_solver S (dense, mumps) at 1 and max workers
+//   ProjectionThreads/threads:T  project_all_threads (one process, T threads, dense)
 // Each runs exactly once (Iterations(1)): one pass over every scene and seed.
 #include <benchmark/benchmark.h>
 
@@ -57,14 +58,15 @@ double pct(std::vector<double> v, double p) {
   return v[std::min(v.size(), size_t(std::max(1.0, std::ceil(p * double(v.size()))))) - 1];
 }
 
-void run(benchmark::State& state, int workers, dgcs::ProjectionOptions opt) {
+void run(benchmark::State& state, int workers, dgcs::ProjectionOptions opt, bool threads = false) {
   std::vector<double> ms, iters;
   size_t feasible = 0, total = 0;
   for (auto _ : state) {
     for (const auto& in : instances()) {
       dgcs::PoolOptions po;
       po.workers = workers;
-      const auto res = dgcs::project_all(*in.problem, in.seeds, opt, po);
+      const auto res = threads ? dgcs::project_all_threads(*in.problem, in.seeds, opt, workers)
+                               : dgcs::project_all(*in.problem, in.seeds, opt, po);
       for (const auto& r : res) {
         ms.push_back(r.wall_ms);
         iters.push_back(r.iterations);
@@ -123,6 +125,16 @@ int main(int argc, char** argv) {
           ->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
       if (max_workers == 1) break;
     }
+  // The same pool on threads of one process (linear solver dense; with and without
+  // LD_PRELOAD=libdgcs_rusage_thread.so, which answers Ipopt's getrusage per thread).
+  for (int w : {1, 2, 4, 8, 16}) {
+    if (w > max_workers) break;
+    dgcs::ProjectionOptions o = base;
+    o.linear_solver = "dense";
+    benchmark::RegisterBenchmark(("ProjectionThreads/threads:" + std::to_string(w)).c_str(),
+                                 [w, o](benchmark::State& s) { run(s, w, o, true); })
+        ->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+  }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

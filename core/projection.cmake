@@ -28,3 +28,9 @@ target_link_libraries(dgcs_hsl PRIVATE lapack)
 set_target_properties(dgcs_hsl PROPERTIES OUTPUT_NAME dgcs_hsl PREFIX "lib")  # same folder as dgcs_projection
 add_dependencies(dgcs_projection dgcs_hsl)
 install(TARGETS dgcs_hsl LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+
+# libdgcs_rusage_thread.so: getrusage(RUSAGE_SELF) answered per thread, for processes that run
+# projections on threads (pool.h: project_all_threads). Opt-in: LD_PRELOAD it.
+add_library(dgcs_rusage_thread MODULE ${CMAKE_CURRENT_LIST_DIR}/src/rusage/rusage_thread.cpp)
+set_target_properties(dgcs_rusage_thread PROPERTIES OUTPUT_NAME dgcs_rusage_thread PREFIX "lib")
+install(TARGETS dgcs_rusage_thread LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -61,4 +61,13 @@ inline std::vector<ProjectionResult> project_all(const Problem& problem, const s
 
 int online_cpus();
 
+// The alternative to processes: `threads` threads of this process, one Projector each, a shared
+// work queue; results in the order of `seeds` and bit-identical to a serial run. Only with
+// linear_solver "dense" (MUMPS is not thread-safe: refused). No crash isolation: a crash in one
+// solve ends the process. Ipopt 3.11's timers call getrusage(RUSAGE_SELF), which the kernel
+// serializes across threads; linking or preloading libdgcs_rusage_thread.so answers those calls
+// per thread (RUSAGE_THREAD). bench/bench_projection measures both against worker processes.
+std::vector<ProjectionResult> project_all_threads(const Problem& problem, const std::vector<std::vector<double>>& seeds,
+                                                  const ProjectionOptions& options, int threads);
+
 }  // namespace dgcs
