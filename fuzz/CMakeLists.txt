@@ -19,3 +19,16 @@ target_include_directories(fuzz_scene_loader PRIVATE ${PROJECT_SOURCE_DIR}/core/
 target_link_libraries(fuzz_scene_loader PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(fuzz_scene_loader PRIVATE ${DGCS_FUZZ_FLAGS})
 target_link_options(fuzz_scene_loader PRIVATE ${DGCS_FUZZ_FLAGS})
+
+# The safetensors / checkpoint loader (docs/nn.md).
+add_executable(fuzz_safetensors
+  fuzz_safetensors.cpp
+  ${PROJECT_SOURCE_DIR}/core/src/nn_safetensors.cpp
+  ${PROJECT_SOURCE_DIR}/core/src/nn_checkpoint.cpp
+  ${PROJECT_SOURCE_DIR}/core/src/nn_model.cpp
+  ${PROJECT_SOURCE_DIR}/core/src/nn_train_config.cpp
+  ${PROJECT_SOURCE_DIR}/core/src/atomic_file.cpp)
+target_include_directories(fuzz_safetensors PRIVATE ${PROJECT_SOURCE_DIR}/core/include)
+target_link_libraries(fuzz_safetensors PRIVATE nlohmann_json::nlohmann_json)
+target_compile_options(fuzz_safetensors PRIVATE ${DGCS_FUZZ_FLAGS})
+target_link_options(fuzz_safetensors PRIVATE ${DGCS_FUZZ_FLAGS})

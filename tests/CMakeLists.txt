@@ -27,3 +27,5 @@ set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
 # The projection library (core/projection.cmake) and its tests (test_projection_*.cpp).
 target_link_libraries(dgcs_tests PRIVATE dgcs_projection)
 target_link_libraries(dgcs_tests PRIVATE dgcs_dataset)  # tests/test_dataset_*.cpp: scenes/dataset.cmake
+# test_projection_threads.cpp dlopens libdgcs_rusage_thread.so from the build tree.
+add_dependencies(dgcs_tests dgcs_rusage_thread)

@@ -1,0 +1,100 @@
+// Training per eq. (6) of the paper against an NnBackend (CPU now, CUDA later):
+//   min_G max_D  E D(x, tau) - E D(G(z, tau), tau) - lambda E (||grad D(x^)|| - 1)^2
+//                + beta E ||phi(G(z, tau); tau)||^2,
+// critic_steps critic updates per generator update, Adam for both. phi enters G's backward pass
+// at its output as beta / batch * 2 J^T phi (AnalyticTerm). Every draw of a run comes from
+// PhiloxStream(config.seed, stream) with fixed stream numbers (docs/nn.md), so a run is repeatable
+// from its seed and a resumed run continues with the draws an uninterrupted one would make.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dgcs/nn/checkpoint.h"
+#include "dgcs/nn/model.h"
+#include "dgcs/nn/nn_backend.h"
+#include "dgcs/nn/tensor.h"
+#include "dgcs/nn/train_config.h"
+
+namespace dgcs::nn {
+
+// Reference solutions and the instances (scene images) they solve.
+struct GanDataset {
+  Tensor x;                   // [n][x_dim]
+  std::vector<int> instance;  // [n]: the row of `tau` that solution i belongs to
+  Tensor tau;                 // [instances][tau_shape...]
+  std::int64_t size() const { return x.rank() ? x.dim(0) : 0; }
+  std::int64_t instances() const { return tau.rank() ? tau.dim(0) : 0; }
+  // Throws dgcs::Error unless the shapes fit the model and every instance index is in range.
+  void validate(const GanModel& model) const;
+};
+
+// The analytic term of a problem family: for generated rows x (batch x x_dim) of instances
+// instance[b], sq[b] = ||phi(x_b; tau_instance)||^2 (inequalities as max(0, phi)) and
+// grad[b] = d sq[b] / d x_b = 2 J^T phi.
+class AnalyticTerm {
+ public:
+  virtual ~AnalyticTerm() = default;
+  virtual void evaluate(const float* x, const int* instance, int batch, float* sq, float* grad) const = 0;
+};
+
+// ||phi(x)||^2 of a Problem and its gradient 2 J^T phi (ineq rows as max(0, phi)), from its exact
+// Jacobian. The building block of a Problem-backed AnalyticTerm. Returns the squared norm.
+double problem_violation_sq(const Problem& problem, const double* x, double* grad);
+
+// Streams of the run's draws (PhiloxStream(seed, stream)).
+constexpr std::uint64_t kInitStreamGenerator = std::uint64_t(1) << 62;
+constexpr std::uint64_t kInitStreamCritic = (std::uint64_t(1) << 62) + (std::uint64_t(1) << 32);
+inline std::uint64_t train_stream(std::int64_t iteration, int k) { return std::uint64_t(iteration) * 256u + std::uint64_t(k); }
+
+struct GanStepLog {
+  std::int64_t iteration = 0;      // after the step
+  CriticLossValues critic;         // of the last critic update
+  float gen_adversarial = 0;       // -E D(G(z))
+  float gen_analytic = 0;          // E ||phi(G(z))||^2 (0 without an AnalyticTerm)
+  float gen_loss = 0;
+};
+
+class GanTrainer {
+ public:
+  // A fresh run: parameters initialized from config.seed. phi may be null (no analytic term; then
+  // config.beta must be 0). The backend, data and phi must outlive the trainer.
+  GanTrainer(GanModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data, const AnalyticTerm* phi);
+  // Resumes from a checkpoint with a training state.
+  GanTrainer(const Checkpoint& ckpt, NnBackend& backend, const GanDataset& data, const AnalyticTerm* phi);
+
+  // One generator update, after config.critic_steps critic updates.
+  GanStepLog step();
+
+  std::int64_t iteration() const { return iteration_; }
+  const GanModel& model() const { return model_; }
+  const GanTrainConfig& config() const { return config_; }
+  const std::vector<float>& generator_params() const { return g_; }
+  const std::vector<float>& critic_params() const { return d_; }
+  // The whole state, to save and resume.
+  Checkpoint checkpoint(const std::string& task, const std::vector<VariableInfo>& variables) const;
+
+ private:
+  void check() const;
+  void draw_batch(std::uint64_t stream);
+
+  GanModel model_;
+  GanTrainConfig config_;
+  NnBackend& backend_;
+  const GanDataset& data_;
+  const AnalyticTerm* phi_;
+  std::vector<float> g_, d_;
+  AdamState g_adam_, d_adam_;
+  std::int64_t iteration_ = 0;
+  // Per-step buffers.
+  std::vector<int> idx_, inst_;
+  std::vector<float> x_real_, tau_, z_, x_fake_, eps_, grad_g_, grad_d_, score_, dx_, sq_, phi_grad_;
+};
+
+// n samples of G for one instance: z drawn from PhiloxStream(seed, stream) (n x z_dim normals in
+// order), x (n x x_dim) computed in chunks of `chunk` rows. tau: one instance (tau_shape).
+void sample_generator(NnBackend& backend, const GanModel& model, const float* gparams, const float* tau, int n,
+                      std::uint64_t seed, std::uint64_t stream, float* x, int chunk = 256);
+
+}  // namespace dgcs::nn

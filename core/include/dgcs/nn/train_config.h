@@ -1,0 +1,50 @@
+// Training settings of the conditional WGAN-GP with the analytic term (eq. (6) of the paper) and
+// Adam's. Defaults are those of Gulrajani et al. (WGAN-GP): Adam lr 1e-4, beta1 0, beta2 0.9,
+// 5 critic steps per generator step, lambda 10. docs/nn.md says why and what each does.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace dgcs::nn {
+
+// Adam (Kingma & Ba 2015), the form torch.optim.Adam uses (no weight decay, no amsgrad):
+//   t += 1; m = beta1 m + (1 - beta1) g; v = beta2 v + (1 - beta2) g^2;
+//   p -= lr (m / (1 - beta1^t)) / (sqrt(v / (1 - beta2^t)) + eps).
+struct AdamConfig {
+  double lr = 1e-4;
+  double beta1 = 0.0;
+  double beta2 = 0.9;
+  double eps = 1e-8;
+};
+
+// Adam's state for one flat parameter buffer: the step count t and the two moment buffers.
+struct AdamState {
+  std::int64_t step = 0;
+  std::vector<float> m, v;
+  void reset(std::int64_t n) {
+    step = 0;
+    m.assign(std::size_t(n), 0.f);
+    v.assign(std::size_t(n), 0.f);
+  }
+};
+
+struct GanTrainConfig {
+  int batch = 64;
+  int critic_steps = 5;         // critic updates per generator update
+  double lambda_gp = 10.0;      // lambda of eq. (6)
+  double beta = 0.0;            // beta of eq. (6): 0 is "Big NN", > 0 "Big NN + analytical"
+  double adversarial_weight = 1.0;  // 1: eq. (6); 0: the data-free objective eq. (3) (no critic)
+  AdamConfig adam_generator;
+  AdamConfig adam_critic;
+  std::uint64_t seed = 0;       // initialization and every draw of the run (batches, z, eps)
+};
+
+// As JSON (the checkpoint's "training_config" metadata) and back; reading names the bad field.
+std::string train_config_to_json(const GanTrainConfig& config);
+GanTrainConfig train_config_from_json(const std::string& text);
+// Throws dgcs::Error naming the first setting out of range.
+void validate_train_config(const GanTrainConfig& config);
+
+}  // namespace dgcs::nn

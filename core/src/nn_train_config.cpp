@@ -1,0 +1,124 @@
+#include <cerrno>
+#include <cstdlib>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "dgcs/error.h"
+#include "dgcs/nn/train_config.h"
+
+namespace dgcs::nn {
+
+namespace {
+
+using json = nlohmann::json;
+
+// Where a JSON text failed to parse: "JSON syntax error at byte N", or a number too large to hold.
+std::string json_error(const json::exception& e) {
+  if (const auto* p = dynamic_cast<const json::parse_error*>(&e)) return "JSON syntax error at byte " + std::to_string(p->byte);
+  return "JSON error: a number out of range";
+}
+
+json adam_to_json(const AdamConfig& a) {
+  return json{{"lr", a.lr}, {"beta1", a.beta1}, {"beta2", a.beta2}, {"eps", a.eps}};
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) { throw Error("training_config." + path + ": " + what); }
+
+void only(const json& j, const std::string& path, std::initializer_list<const char*> keys) {
+  if (!j.is_object()) fail(path, "expected an object");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool known = false;
+    for (const char* k : keys) known = known || it.key() == k;
+    if (!known) fail(path.empty() ? it.key() : path + "." + it.key(), "unknown field");
+  }
+  for (const char* k : keys)
+    if (!j.contains(k)) fail(path.empty() ? std::string(k) : path + "." + k, "missing");
+}
+
+double num(const json& j, const std::string& path) {
+  if (!j.is_number()) fail(path, "expected a number");
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) fail(path, "must be finite");
+  return v;
+}
+
+std::int64_t integer(const json& j, const std::string& path) {
+  if (!j.is_number_integer()) fail(path, "expected an integer");
+  if (j.is_number_unsigned() && j.get<std::uint64_t>() > std::uint64_t(1) << 31) fail(path, "too large");
+  const std::int64_t v = j.get<std::int64_t>();
+  if (v < -(std::int64_t(1) << 31)) fail(path, "too small");
+  return v;
+}
+
+AdamConfig adam_from_json(const json& j, const std::string& path) {
+  only(j, path, {"lr", "beta1", "beta2", "eps"});
+  AdamConfig a;
+  a.lr = num(j["lr"], path + ".lr");
+  a.beta1 = num(j["beta1"], path + ".beta1");
+  a.beta2 = num(j["beta2"], path + ".beta2");
+  a.eps = num(j["eps"], path + ".eps");
+  return a;
+}
+
+void check_adam(const AdamConfig& a, const std::string& path) {
+  if (!(a.lr > 0 && a.lr < 1)) fail(path + ".lr", "must be in (0, 1)");
+  if (!(a.beta1 >= 0 && a.beta1 < 1)) fail(path + ".beta1", "must be in [0, 1)");
+  if (!(a.beta2 >= 0 && a.beta2 < 1)) fail(path + ".beta2", "must be in [0, 1)");
+  if (!(a.eps > 0 && a.eps < 1)) fail(path + ".eps", "must be in (0, 1)");
+}
+
+}  // namespace
+
+std::string train_config_to_json(const GanTrainConfig& c) {
+  json j{{"batch", c.batch},
+         {"critic_steps", c.critic_steps},
+         {"lambda_gp", c.lambda_gp},
+         {"beta", c.beta},
+         {"adversarial_weight", c.adversarial_weight},
+         {"adam_generator", adam_to_json(c.adam_generator)},
+         {"adam_critic", adam_to_json(c.adam_critic)},
+         // A string: JSON readers (Python's included) keep 64-bit integers exactly only as text.
+         {"seed", std::to_string(c.seed)}};
+  return j.dump();
+}
+
+GanTrainConfig train_config_from_json(const std::string& text) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::exception& e) {
+    throw Error(std::string("training_config: ") + json_error(e));
+  }
+  if (!j.is_object()) throw Error("training_config: expected an object");
+  only(j, "", {"batch", "critic_steps", "lambda_gp", "beta", "adversarial_weight", "adam_generator", "adam_critic", "seed"});
+  GanTrainConfig c;
+  c.batch = int(integer(j["batch"], "batch"));
+  c.critic_steps = int(integer(j["critic_steps"], "critic_steps"));
+  c.lambda_gp = num(j["lambda_gp"], "lambda_gp");
+  c.beta = num(j["beta"], "beta");
+  c.adversarial_weight = num(j["adversarial_weight"], "adversarial_weight");
+  c.adam_generator = adam_from_json(j["adam_generator"], "adam_generator");
+  c.adam_critic = adam_from_json(j["adam_critic"], "adam_critic");
+  if (!j["seed"].is_string()) fail("seed", "expected a decimal string");
+  const std::string s = j["seed"].get<std::string>();
+  if (s.empty() || s.size() > 20 || s.find_first_not_of("0123456789") != std::string::npos) fail("seed", "expected a decimal string");
+  errno = 0;
+  const unsigned long long v = std::strtoull(s.c_str(), nullptr, 10);
+  if (errno != 0 || std::to_string(v) != s) fail("seed", "not a 64-bit unsigned integer");
+  c.seed = v;
+  validate_train_config(c);
+  return c;
+}
+
+void validate_train_config(const GanTrainConfig& c) {
+  if (c.batch < 1 || c.batch > (1 << 20)) fail("batch", "must be in [1, 2^20]");
+  if (c.critic_steps < 0 || c.critic_steps > 60) fail("critic_steps", "must be in [0, 60]");
+  if (!(c.lambda_gp >= 0 && std::isfinite(c.lambda_gp))) fail("lambda_gp", "must be finite and >= 0");
+  if (!(c.beta >= 0 && std::isfinite(c.beta))) fail("beta", "must be finite and >= 0");
+  if (!(c.adversarial_weight >= 0 && std::isfinite(c.adversarial_weight))) fail("adversarial_weight", "must be finite and >= 0");
+  if (c.adversarial_weight > 0 && c.critic_steps < 1) fail("critic_steps", "must be >= 1 when adversarial_weight > 0");
+  check_adam(c.adam_generator, "adam_generator");
+  check_adam(c.adam_critic, "adam_critic");
+}
+
+}  // namespace dgcs::nn

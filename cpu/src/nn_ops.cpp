@@ -1,0 +1,391 @@
+#include "dgcs/cpu/nn_ops.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "dgcs/error.h"
+
+namespace dgcs::cpu::nn {
+
+using dgcs::nn::HeadKind;
+
+template <class T>
+void linear_forward(const T* x, int batch, int in, int out, const T* w, const T* b, T* y) {
+  for (int n = 0; n < batch; ++n) {
+    const T* xn = x + std::size_t(n) * in;
+    T* yn = y + std::size_t(n) * out;
+    for (int o = 0; o < out; ++o) {
+      const T* wo = w + std::size_t(o) * in;
+      // Four partial sums: independent chains the CPU can overlap (the order is fixed: deterministic).
+      T s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+      int i = 0;
+      for (; i + 4 <= in; i += 4) {
+        s0 += wo[i] * xn[i];
+        s1 += wo[i + 1] * xn[i + 1];
+        s2 += wo[i + 2] * xn[i + 2];
+        s3 += wo[i + 3] * xn[i + 3];
+      }
+      for (; i < in; ++i) s0 += wo[i] * xn[i];
+      yn[o] = (b ? b[o] : T(0)) + ((s0 + s1) + (s2 + s3));
+    }
+  }
+}
+
+template <class T>
+void linear_backward(const T* x, int batch, int in, int out, const T* w, const T* dy, T* dx, T* dw, T* db) {
+  for (int n = 0; n < batch; ++n) {
+    const T* xn = x + std::size_t(n) * in;
+    const T* dyn = dy + std::size_t(n) * out;
+    T* dxn = dx ? dx + std::size_t(n) * in : nullptr;
+    if (dxn) std::fill(dxn, dxn + in, T(0));
+    for (int o = 0; o < out; ++o) {
+      const T g = dyn[o];
+      if (db) db[o] += g;
+      if (g == T(0)) continue;
+      const T* wo = w + std::size_t(o) * in;
+      if (dxn)
+        for (int i = 0; i < in; ++i) dxn[i] += g * wo[i];
+      if (dw) {
+        T* dwo = dw + std::size_t(o) * in;
+        for (int i = 0; i < in; ++i) dwo[i] += g * xn[i];
+      }
+    }
+  }
+}
+
+namespace {
+
+// The output columns j whose input column j s - pad + q lies inside [0, w): [lo, hi).
+inline void valid_range(int q, int stride, int pad, int w, int wo, int& lo, int& hi) {
+  // j s - pad + q >= 0  <=>  j >= (pad - q) / s (rounded up); j s - pad + q < w  <=>  j < (w + pad - q) / s (rounded up)
+  const int a = pad - q;
+  lo = a <= 0 ? 0 : (a + stride - 1) / stride;
+  const int b = w + pad - q;
+  hi = b <= 0 ? 0 : std::min(wo, (b + stride - 1) / stride);
+  if (hi < lo) hi = lo;
+}
+
+// im2col of one sample: cols[(c k + p) k + q][i wo + j] = x[c][i s - pad + p][j s - pad + q] (0 in
+// the padding). The convolution is then the matrix product y[o] = w[o] . cols, every inner loop
+// running along the wo * ho output positions.
+template <class T>
+void im2col(const Conv2dGeom& g, const T* x, T* cols) {
+  const int ho = g.ho(), wo = g.wo();
+  for (int c = 0; c < g.c; ++c)
+    for (int p = 0; p < g.k; ++p)
+      for (int q = 0; q < g.k; ++q) {
+        T* col = cols + std::size_t((c * g.k + p) * g.k + q) * ho * wo;
+        int jlo, jhi;
+        valid_range(q, g.stride, g.pad, g.w, wo, jlo, jhi);
+        for (int i = 0; i < ho; ++i) {
+          T* row = col + std::size_t(i) * wo;
+          const int ih = i * g.stride - g.pad + p;
+          if (ih < 0 || ih >= g.h) {
+            std::fill(row, row + wo, T(0));
+            continue;
+          }
+          const std::ptrdiff_t base = (std::ptrdiff_t(c) * g.h + ih) * g.w - g.pad + q;  // + j stride >= 0 for j >= jlo
+          for (int j = 0; j < jlo; ++j) row[j] = T(0);
+          for (int j = jlo; j < jhi; ++j) row[j] = x[base + std::ptrdiff_t(j) * g.stride];
+          for (int j = jhi; j < wo; ++j) row[j] = T(0);
+        }
+      }
+}
+
+// The adjoint of im2col: dx[c][i s - pad + p][j s - pad + q] += dcols[(c k + p) k + q][i wo + j].
+template <class T>
+void col2im_add(const Conv2dGeom& g, const T* dcols, T* dx) {
+  const int ho = g.ho(), wo = g.wo();
+  for (int c = 0; c < g.c; ++c)
+    for (int p = 0; p < g.k; ++p)
+      for (int q = 0; q < g.k; ++q) {
+        const T* col = dcols + std::size_t((c * g.k + p) * g.k + q) * ho * wo;
+        int jlo, jhi;
+        valid_range(q, g.stride, g.pad, g.w, wo, jlo, jhi);
+        for (int i = 0; i < ho; ++i) {
+          const int ih = i * g.stride - g.pad + p;
+          if (ih < 0 || ih >= g.h) continue;
+          const T* row = col + std::size_t(i) * wo;
+          const std::ptrdiff_t base = (std::ptrdiff_t(c) * g.h + ih) * g.w - g.pad + q;
+          for (int j = jlo; j < jhi; ++j) dx[base + std::ptrdiff_t(j) * g.stride] += row[j];
+        }
+      }
+}
+
+}  // namespace
+
+template <class T>
+void conv2d_forward(const Conv2dGeom& g, const T* x, int batch, const T* w, const T* b, T* y) {
+  const std::size_t npos = std::size_t(g.ho()) * g.wo(), nr = std::size_t(g.c) * g.k * g.k;
+  std::vector<T> cols(nr * npos);
+  for (int n = 0; n < batch; ++n) {
+    im2col(g, x + std::size_t(n) * g.c * g.h * g.w, cols.data());
+    for (int o = 0; o < g.o; ++o) {
+      T* yo = y + (std::size_t(n) * g.o + o) * npos;
+      std::fill(yo, yo + npos, b ? b[o] : T(0));
+      const T* wo = w + std::size_t(o) * nr;
+      for (std::size_t r = 0; r < nr; ++r) {
+        const T wv = wo[r];
+        const T* col = cols.data() + r * npos;
+        for (std::size_t k = 0; k < npos; ++k) yo[k] += wv * col[k];
+      }
+    }
+  }
+}
+
+template <class T>
+void conv2d_backward(const Conv2dGeom& g, const T* x, int batch, const T* w, const T* dy, T* dx, T* dw, T* db) {
+  const std::size_t npos = std::size_t(g.ho()) * g.wo(), nr = std::size_t(g.c) * g.k * g.k;
+  std::vector<T> cols(dw ? nr * npos : 0), dcols(dx ? nr * npos : 0);
+  if (dx) std::fill(dx, dx + std::size_t(batch) * g.c * g.h * g.w, T(0));
+  for (int n = 0; n < batch; ++n) {
+    if (dw) im2col(g, x + std::size_t(n) * g.c * g.h * g.w, cols.data());
+    if (dx) std::fill(dcols.begin(), dcols.end(), T(0));
+    for (int o = 0; o < g.o; ++o) {
+      const T* dyo = dy + (std::size_t(n) * g.o + o) * npos;
+      if (db) {
+        T s = 0;
+        for (std::size_t k = 0; k < npos; ++k) s += dyo[k];
+        db[o] += s;
+      }
+      const T* wo = w + std::size_t(o) * nr;
+      for (std::size_t r = 0; r < nr; ++r) {
+        if (dw) {
+          // dw[o][r] += dy[o] . cols[r], four partial sums (fixed order: deterministic).
+          const T* col = cols.data() + r * npos;
+          T s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+          std::size_t k = 0;
+          for (; k + 4 <= npos; k += 4) {
+            s0 += dyo[k] * col[k];
+            s1 += dyo[k + 1] * col[k + 1];
+            s2 += dyo[k + 2] * col[k + 2];
+            s3 += dyo[k + 3] * col[k + 3];
+          }
+          for (; k < npos; ++k) s0 += dyo[k] * col[k];
+          dw[std::size_t(o) * nr + r] += (s0 + s1) + (s2 + s3);
+        }
+        if (dx) {
+          const T wv = wo[r];
+          T* dcol = dcols.data() + r * npos;
+          for (std::size_t k = 0; k < npos; ++k) dcol[k] += wv * dyo[k];
+        }
+      }
+    }
+    if (dx) col2im_add(g, dcols.data(), dx + std::size_t(n) * g.c * g.h * g.w);
+  }
+}
+
+template <class T>
+void leaky_relu_forward(const T* x, std::int64_t n, T slope, T* y) {
+  for (std::int64_t i = 0; i < n; ++i) y[i] = x[i] > T(0) ? x[i] : slope * x[i];
+}
+
+template <class T>
+void leaky_relu_backward(const T* x, std::int64_t n, T slope, const T* dy, T* dx) {
+  for (std::int64_t i = 0; i < n; ++i) dx[i] = x[i] > T(0) ? dy[i] : slope * dy[i];
+}
+
+template <class T>
+void tanh_forward(const T* x, std::int64_t n, T* y) {
+  for (std::int64_t i = 0; i < n; ++i) y[i] = std::tanh(x[i]);
+}
+
+template <class T>
+void tanh_backward(const T* y, std::int64_t n, const T* dy, T* dx) {
+  for (std::int64_t i = 0; i < n; ++i) dx[i] = dy[i] * (T(1) - y[i] * y[i]);
+}
+
+template <class T>
+void layer_norm_forward(const T* x, int batch, int n, const T* gain, const T* bias, T eps, T* y) {
+  for (int b = 0; b < batch; ++b) {
+    const T* xb = x + std::size_t(b) * n;
+    T* yb = y + std::size_t(b) * n;
+    T mu = 0;
+    for (int i = 0; i < n; ++i) mu += xb[i];
+    mu /= T(n);
+    T var = 0;
+    for (int i = 0; i < n; ++i) var += (xb[i] - mu) * (xb[i] - mu);
+    var /= T(n);
+    const T rstd = T(1) / std::sqrt(var + eps);
+    for (int i = 0; i < n; ++i) yb[i] = gain[i] * (xb[i] - mu) * rstd + bias[i];
+  }
+}
+
+template <class T>
+void layer_norm_backward(const T* x, int batch, int n, const T* gain, T eps, const T* dy, T* dx, T* dgain, T* dbias) {
+  std::vector<T> xhat(static_cast<std::size_t>(n)), dxhat(static_cast<std::size_t>(n));
+  for (int b = 0; b < batch; ++b) {
+    const T* xb = x + std::size_t(b) * n;
+    const T* dyb = dy + std::size_t(b) * n;
+    T mu = 0;
+    for (int i = 0; i < n; ++i) mu += xb[i];
+    mu /= T(n);
+    T var = 0;
+    for (int i = 0; i < n; ++i) var += (xb[i] - mu) * (xb[i] - mu);
+    var /= T(n);
+    const T rstd = T(1) / std::sqrt(var + eps);
+    T mean_d = 0, mean_dx = 0;
+    for (int i = 0; i < n; ++i) {
+      xhat[i] = (xb[i] - mu) * rstd;
+      dxhat[i] = dyb[i] * gain[i];
+      mean_d += dxhat[i];
+      mean_dx += dxhat[i] * xhat[i];
+      if (dgain) dgain[i] += dyb[i] * xhat[i];
+      if (dbias) dbias[i] += dyb[i];
+    }
+    mean_d /= T(n);
+    mean_dx /= T(n);
+    if (dx) {
+      T* dxb = dx + std::size_t(b) * n;
+      for (int i = 0; i < n; ++i) dxb[i] = rstd * (dxhat[i] - mean_d - xhat[i] * mean_dx);
+    }
+  }
+}
+
+template <class T>
+void concat_forward(const T* a, int na, const T* b, int nb, int batch, T* y) {
+  for (int n = 0; n < batch; ++n) {
+    T* yn = y + std::size_t(n) * (na + nb);
+    std::copy(a + std::size_t(n) * na, a + std::size_t(n + 1) * na, yn);
+    std::copy(b + std::size_t(n) * nb, b + std::size_t(n + 1) * nb, yn + na);
+  }
+}
+
+template <class T>
+void concat_backward(const T* dy, int na, int nb, int batch, T* da, T* db) {
+  for (int n = 0; n < batch; ++n) {
+    const T* dyn = dy + std::size_t(n) * (na + nb);
+    if (da) std::copy(dyn, dyn + na, da + std::size_t(n) * na);
+    if (db) std::copy(dyn + na, dyn + na + nb, db + std::size_t(n) * nb);
+  }
+}
+
+namespace {
+constexpr double kUnitEps = 1e-12;  // model.h: x = y / sqrt(|y|^2 + 1e-12)
+}
+
+template <class T>
+void head_forward(const std::vector<HeadSegment>& segs, const T* x, int batch, int n, T* y) {
+  for (int b = 0; b < batch; ++b) {
+    const T* xb = x + std::size_t(b) * n;
+    T* yb = y + std::size_t(b) * n;
+    for (const HeadSegment& s : segs) {
+      const T* xs = xb + s.offset;
+      T* ys = yb + s.offset;
+      switch (s.kind) {
+        case HeadKind::kAffine:
+          for (int i = 0; i < s.size; ++i) ys[i] = T(s.a[i]) + T(s.b[i]) * xs[i];
+          break;
+        case HeadKind::kTanhBox:
+          for (int i = 0; i < s.size; ++i) ys[i] = T(s.a[i]) + (T(s.b[i]) - T(s.a[i])) * (std::tanh(xs[i]) + T(1)) * T(0.5);
+          break;
+        case HeadKind::kUnit: {
+          T sq = T(kUnitEps);
+          for (int i = 0; i < s.size; ++i) sq += xs[i] * xs[i];
+          const T inv = T(1) / std::sqrt(sq);
+          for (int i = 0; i < s.size; ++i) ys[i] = xs[i] * inv;
+          break;
+        }
+      }
+    }
+  }
+}
+
+template <class T>
+void head_backward(const std::vector<HeadSegment>& segs, const T* x, int batch, int n, const T* dy, T* dx) {
+  for (int b = 0; b < batch; ++b) {
+    const T* xb = x + std::size_t(b) * n;
+    const T* dyb = dy + std::size_t(b) * n;
+    T* dxb = dx + std::size_t(b) * n;
+    for (const HeadSegment& s : segs) {
+      const T* xs = xb + s.offset;
+      const T* dys = dyb + s.offset;
+      T* dxs = dxb + s.offset;
+      switch (s.kind) {
+        case HeadKind::kAffine:
+          for (int i = 0; i < s.size; ++i) dxs[i] = T(s.b[i]) * dys[i];
+          break;
+        case HeadKind::kTanhBox:
+          for (int i = 0; i < s.size; ++i) {
+            const T t = std::tanh(xs[i]);
+            dxs[i] = dys[i] * (T(s.b[i]) - T(s.a[i])) * T(0.5) * (T(1) - t * t);
+          }
+          break;
+        case HeadKind::kUnit: {
+          // y = x / r, r = sqrt(|x|^2 + e): dx = dy / r - x (x . dy) / r^3.
+          T sq = T(kUnitEps), xdy = 0;
+          for (int i = 0; i < s.size; ++i) sq += xs[i] * xs[i], xdy += xs[i] * dys[i];
+          const T inv = T(1) / std::sqrt(sq);
+          const T inv3 = inv * inv * inv;
+          for (int i = 0; i < s.size; ++i) dxs[i] = dys[i] * inv - xs[i] * xdy * inv3;
+          break;
+        }
+      }
+    }
+  }
+}
+
+template <class T>
+T sum(const T* a, std::int64_t n) {
+  T s = 0;
+  for (std::int64_t i = 0; i < n; ++i) s += a[i];
+  return s;
+}
+
+template <class T>
+T mean(const T* a, std::int64_t n) {
+  DGCS_CHECK(n > 0, "nn::mean of nothing");
+  return sum(a, n) / T(n);
+}
+
+template <class T>
+T mean_squared_error(const T* a, const T* b, std::int64_t n, T* da) {
+  DGCS_CHECK(n > 0, "nn::mean_squared_error of nothing");
+  T s = 0;
+  for (std::int64_t i = 0; i < n; ++i) {
+    const T d = a[i] - b[i];
+    s += d * d;
+    if (da) da[i] = T(2) * d / T(n);
+  }
+  return s / T(n);
+}
+
+template <class T>
+void adam_update(const dgcs::nn::AdamConfig& c, std::int64_t step, std::int64_t n, T* p, const T* g, T* m, T* v) {
+  DGCS_CHECK(step >= 1, "adam_update: step counts from 1");
+  const double bc1 = 1.0 - std::pow(c.beta1, double(step));
+  const double bc2 = 1.0 - std::pow(c.beta2, double(step));
+  const T b1 = T(c.beta1), b2 = T(c.beta2), eps = T(c.eps);
+  const T step_size = T(c.lr / bc1), rbc2 = T(1.0 / std::sqrt(bc2));
+  for (std::int64_t i = 0; i < n; ++i) {
+    m[i] = b1 * m[i] + (T(1) - b1) * g[i];
+    v[i] = b2 * v[i] + (T(1) - b2) * g[i] * g[i];
+    p[i] -= step_size * m[i] / (std::sqrt(v[i]) * rbc2 + eps);
+  }
+}
+
+#define DGCS_NN_OPS_INSTANTIATE(T)                                                                                  \
+  template void linear_forward<T>(const T*, int, int, int, const T*, const T*, T*);                                 \
+  template void linear_backward<T>(const T*, int, int, int, const T*, const T*, T*, T*, T*);                        \
+  template void conv2d_forward<T>(const Conv2dGeom&, const T*, int, const T*, const T*, T*);                        \
+  template void conv2d_backward<T>(const Conv2dGeom&, const T*, int, const T*, const T*, T*, T*, T*);               \
+  template void leaky_relu_forward<T>(const T*, std::int64_t, T, T*);                                               \
+  template void leaky_relu_backward<T>(const T*, std::int64_t, T, const T*, T*);                                    \
+  template void tanh_forward<T>(const T*, std::int64_t, T*);                                                        \
+  template void tanh_backward<T>(const T*, std::int64_t, const T*, T*);                                             \
+  template void layer_norm_forward<T>(const T*, int, int, const T*, const T*, T, T*);                               \
+  template void layer_norm_backward<T>(const T*, int, int, const T*, T, const T*, T*, T*, T*);                      \
+  template void concat_forward<T>(const T*, int, const T*, int, int, T*);                                           \
+  template void concat_backward<T>(const T*, int, int, int, T*, T*);                                                \
+  template void head_forward<T>(const std::vector<HeadSegment>&, const T*, int, int, T*);                           \
+  template void head_backward<T>(const std::vector<HeadSegment>&, const T*, int, int, const T*, T*);                \
+  template T sum<T>(const T*, std::int64_t);                                                                        \
+  template T mean<T>(const T*, std::int64_t);                                                                       \
+  template T mean_squared_error<T>(const T*, const T*, std::int64_t, T*);                                           \
+  template void adam_update<T>(const dgcs::nn::AdamConfig&, std::int64_t, std::int64_t, T*, const T*, T*, T*);
+
+DGCS_NN_OPS_INSTANTIATE(float)
+DGCS_NN_OPS_INSTANTIATE(double)
+
+}  // namespace dgcs::cpu::nn

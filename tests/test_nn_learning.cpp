@@ -1,0 +1,350 @@
+// The small learning test of issue 6 that can fail, and the trainer's determinism and resume.
+//
+// A toy conditional manifold: each instance is a circle in the plane (centre c, radius r); its
+// conditioning image tau (1 x 16 x 16) shows the disc, antialiased, and goes through the same
+// image path as the real model (strided convs, then the MLPs). The data are points on 64 training
+// circles. A short WGAN-GP run with the analytic term beta E phi(x~)^2, phi = |x~ - c| - r, must,
+// on 4 held-out circles, (a) bring the mean |phi| of the generator's samples below 0.3 x that of
+// the untrained generator, and (b) cover each circle: the samples' angles around c fill at least
+// 7 of 8 bins with >= 5 % each.
+//
+// Numbers (seed 7, 2000 generator steps, ~22 s on one core of the development machine): mean
+// |phi| 0.426 -> 0.052 (0.12 x), 8 of 8 bins full on every held-out circle. Seeds 8, 9, 10 gave
+// 0.23 x, 0.16 x, 0.11 x and 8, 8, 7 bins. The two controls below show that the checks can fail:
+// without the critic (the data-free objective eq. (3), adversarial weight 0) the samples fall
+// onto the circles (0.16 x) but collapse to one point each (1 bin of 8 full): (b) fails; with
+// beta = 0 and only 20 steps the mean |phi| stays at 0.52 x: (a) fails. (And with the analytic
+// term's gradient sign flipped in the trainer, the run diverges and both fail.)
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include "dgcs/cpu/nn_backend.h"
+#include "dgcs/cpu/nn_gan.h"
+#include "dgcs/math/philox.h"
+#include "dgcs/nn/gan_trainer.h"
+
+namespace {
+
+using namespace dgcs::nn;
+
+constexpr int kImg = 16;
+constexpr double kExtent = 1.5;  // the image spans [-1.5, 1.5]^2
+constexpr double kPi = 3.14159265358979323846;
+
+struct Circle {
+  double cx, cy, r;
+};
+
+void render_disc(const Circle& c, float* img) {
+  const double px = 2 * kExtent / kImg;
+  for (int i = 0; i < kImg; ++i)
+    for (int j = 0; j < kImg; ++j) {
+      const double x = -kExtent + (j + 0.5) * px, y = kExtent - (i + 0.5) * px;
+      const double d = std::hypot(x - c.cx, y - c.cy);
+      img[i * kImg + j] = float(std::min(1.0, std::max(0.0, 0.5 + (c.r - d) / px)));
+    }
+}
+
+Circle random_circle(dgcs::PhiloxStream& rng) {
+  Circle c;
+  c.cx = rng.uniform(-0.4, 0.4);
+  c.cy = rng.uniform(-0.4, 0.4);
+  c.r = rng.uniform(0.35, 0.8);
+  return c;
+}
+
+struct Toy {
+  std::vector<Circle> circles;
+  GanDataset data;
+};
+
+Toy make_toy(int instances, int points_per_instance, std::uint64_t seed) {
+  Toy t;
+  dgcs::PhiloxStream rng(seed, 0);
+  t.data.tau = Tensor({instances, 1, kImg, kImg});
+  t.data.x = Tensor({std::int64_t(instances) * points_per_instance, 2});
+  for (int k = 0; k < instances; ++k) {
+    const Circle c = random_circle(rng);
+    t.circles.push_back(c);
+    render_disc(c, t.data.tau.data() + std::int64_t(k) * kImg * kImg);
+    for (int p = 0; p < points_per_instance; ++p) {
+      const double a = rng.uniform(0, 2 * kPi);
+      const std::int64_t row = std::int64_t(k) * points_per_instance + p;
+      t.data.x[2 * row] = float(c.cx + c.r * std::cos(a));
+      t.data.x[2 * row + 1] = float(c.cy + c.r * std::sin(a));
+      t.data.instance.push_back(k);
+    }
+  }
+  return t;
+}
+
+// phi = |x - c| - r; sq = phi^2, grad = 2 phi (x - c) / |x - c|.
+class CirclePhi final : public AnalyticTerm {
+ public:
+  explicit CirclePhi(const std::vector<Circle>& c) : circles_(c) {}
+  void evaluate(const float* x, const int* instance, int batch, float* sq, float* grad) const override {
+    for (int b = 0; b < batch; ++b) {
+      const Circle& c = circles_[std::size_t(instance[b])];
+      const double dx = x[2 * b] - c.cx, dy = x[2 * b + 1] - c.cy;
+      const double d = std::max(1e-9, std::hypot(dx, dy));
+      const double phi = d - c.r;
+      sq[b] = float(phi * phi);
+      grad[2 * b] = float(2 * phi * dx / d);
+      grad[2 * b + 1] = float(2 * phi * dy / d);
+    }
+  }
+
+ private:
+  const std::vector<Circle>& circles_;
+};
+
+GanModel toy_model() {
+  GanModelConfig c;
+  c.x_dim = 2;
+  c.z_dim = 4;
+  c.tau_shape = {1, kImg, kImg};
+  c.encoder_channels = {4, 8};
+  c.encoder_kernel = 4;
+  c.feature_dim = 16;
+  c.generator_hidden = {64, 64};
+  c.critic_hidden = {64, 64};
+  c.slope = 0.2f;
+  return make_gan_model(c);
+}
+
+GanTrainConfig toy_config() {
+  GanTrainConfig c;
+  c.batch = 64;
+  c.critic_steps = 5;
+  c.lambda_gp = 1;
+  c.beta = 30;
+  c.adam_generator = {1e-3, 0.5, 0.9, 1e-8};
+  c.adam_critic = {1e-3, 0.5, 0.9, 1e-8};
+  c.seed = 7;
+  return c;
+}
+
+struct Eval {
+  double mean_abs_phi = 0;
+  int worst_bins = 8;  // the fewest bins holding >= 5 % over the circles
+  std::vector<std::vector<double>> bin_share;
+};
+
+Eval evaluate(dgcs::cpu::CpuNnBackend& be, const GanModel& m, const std::vector<float>& g, const std::vector<Circle>& circles, int n) {
+  Eval e;
+  std::vector<float> tau(kImg * kImg), x(std::size_t(2 * n));
+  double sum = 0;
+  for (std::size_t k = 0; k < circles.size(); ++k) {
+    const Circle& c = circles[k];
+    render_disc(c, tau.data());
+    sample_generator(be, m, g.data(), tau.data(), n, 99, k, x.data());
+    std::vector<double> bins(8, 0.0);
+    for (int i = 0; i < n; ++i) {
+      const double dx = x[2 * i] - c.cx, dy = x[2 * i + 1] - c.cy;
+      sum += std::fabs(std::hypot(dx, dy) - c.r);
+      const double a = std::atan2(dy, dx) + kPi;  // [0, 2 pi]
+      bins[std::size_t(std::min(7, int(a / (2 * kPi) * 8)))] += 1.0 / n;
+    }
+    int full = 0;
+    for (double b : bins) full += b >= 0.05;
+    e.worst_bins = std::min(e.worst_bins, full);
+    e.bin_share.push_back(bins);
+  }
+  e.mean_abs_phi = sum / (double(n) * circles.size());
+  return e;
+}
+
+std::vector<Circle> test_circles() {
+  dgcs::PhiloxStream rng(12345, 0);
+  std::vector<Circle> c;
+  for (int i = 0; i < 4; ++i) c.push_back(random_circle(rng));
+  return c;
+}
+
+struct RunResult {
+  Eval before, after;
+  double seconds = 0;
+};
+
+// Trains the toy from cfg for `iterations` generator steps, printing a learning curve (every 500
+// steps: the critic's Wasserstein estimate, the generator's terms, and the held-out metrics).
+RunResult run_toy(const GanTrainConfig& cfg, int iterations) {
+  const Toy toy = make_toy(64, 32, 1);
+  const CirclePhi phi(toy.circles);
+  dgcs::cpu::CpuNnBackend be;
+  GanTrainer tr(toy_model(), cfg, be, toy.data, &phi);
+  const std::vector<Circle> tests = test_circles();
+  RunResult r;
+  r.before = evaluate(be, tr.model(), tr.generator_params(), tests, 400);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int it = 0; it < iterations; ++it) {
+    const GanStepLog l = tr.step();
+    if ((it + 1) % 500 == 0) {
+      const Eval e = evaluate(be, tr.model(), tr.generator_params(), tests, 400);
+      std::printf("  step %5lld: W %.4f, gp %.4f, |grad D| %.3f, G: -D %.4f, phi^2 %.5f; held out: mean |phi| %.4f, full bins %d\n",
+                  (long long)l.iteration, l.critic.d_real - l.critic.d_fake, l.critic.gp, l.critic.grad_norm, l.gen_adversarial,
+                  l.gen_analytic, e.mean_abs_phi, e.worst_bins);
+    }
+  }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.after = evaluate(be, tr.model(), tr.generator_params(), tests, 400);
+  return r;
+}
+
+void print_result(const char* what, const RunResult& r) {
+  std::printf("%s: mean |phi| %.4f -> %.4f (%.3f x), full bins (worst circle) %d -> %d, %.1f s\n", what, r.before.mean_abs_phi,
+              r.after.mean_abs_phi, r.after.mean_abs_phi / r.before.mean_abs_phi, r.before.worst_bins, r.after.worst_bins, r.seconds);
+  for (const auto& b : r.after.bin_share) {
+    std::printf("  bins:");
+    for (double v : b) std::printf(" %.3f", v);
+    std::printf("\n");
+  }
+}
+
+TEST(NnLearning, ToyCirclesTheSamplesReachTheManifoldAndCoverIt) {
+  const RunResult r = run_toy(toy_config(), 2000);
+  print_result("WGAN-GP + beta phi^2", r);
+  EXPECT_LT(r.after.mean_abs_phi, 0.3 * r.before.mean_abs_phi) << "(a): the samples did not move onto the circles";
+  EXPECT_GE(r.after.worst_bins, 7) << "(b): a held-out circle is not covered (mode collapse)";
+}
+
+TEST(NnLearning, ControlWithoutTheCriticTheSamplesCollapse) {
+  // eq. (3) alone: beta phi^2 and no adversarial term. phi falls, coverage fails.
+  GanTrainConfig cfg = toy_config();
+  cfg.adversarial_weight = 0;
+  const RunResult r = run_toy(cfg, 300);
+  print_result("phi^2 only", r);
+  EXPECT_LT(r.after.mean_abs_phi, 0.5 * r.before.mean_abs_phi);
+  EXPECT_LT(r.after.worst_bins, 7) << "the coverage check must fail for a collapsed generator";
+}
+
+TEST(NnLearning, ControlWithoutBetaAndFewStepsTheSamplesStayOff) {
+  GanTrainConfig cfg = toy_config();
+  cfg.beta = 0;
+  const RunResult r = run_toy(cfg, 20);
+  print_result("beta 0, 20 steps", r);
+  EXPECT_GT(r.after.mean_abs_phi, 0.3 * r.before.mean_abs_phi) << "the violation check must fail for an untrained generator";
+}
+
+// ---- the trainer ----
+
+struct Small {
+  Toy toy = make_toy(6, 8, 3);
+  CirclePhi phi{toy.circles};
+  GanModel model = toy_model();
+  GanTrainConfig cfg;
+  Small() {
+    cfg = toy_config();
+    cfg.batch = 8;
+    cfg.critic_steps = 2;
+  }
+};
+
+TEST(NnTrainer, TheSameSeedGivesTheSameRun) {
+  Small s;
+  dgcs::cpu::CpuNnBackend b1, b2, b3;
+  GanTrainer t1(s.model, s.cfg, b1, s.toy.data, &s.phi), t2(s.model, s.cfg, b2, s.toy.data, &s.phi);
+  GanTrainConfig other = s.cfg;
+  other.seed += 1;
+  GanTrainer t3(s.model, other, b3, s.toy.data, &s.phi);
+  EXPECT_EQ(t1.generator_params(), t2.generator_params());
+  EXPECT_NE(t1.generator_params(), t3.generator_params());
+  for (int i = 0; i < 3; ++i) {
+    const GanStepLog a = t1.step(), b = t2.step();
+    t3.step();
+    EXPECT_EQ(a.critic.loss, b.critic.loss);
+    EXPECT_EQ(a.gen_loss, b.gen_loss);
+  }
+  EXPECT_EQ(t1.generator_params(), t2.generator_params());
+  EXPECT_EQ(t1.critic_params(), t2.critic_params());
+  EXPECT_NE(t1.critic_params(), t3.critic_params());
+}
+
+TEST(NnTrainer, AResumedRunContinuesExactly) {
+  Small s;
+  dgcs::cpu::CpuNnBackend b1, b2, b3;
+  GanTrainer whole(s.model, s.cfg, b1, s.toy.data, &s.phi);
+  for (int i = 0; i < 4; ++i) whole.step();
+  GanTrainer first(s.model, s.cfg, b2, s.toy.data, &s.phi);
+  first.step();
+  first.step();
+  std::vector<dgcs::VariableInfo> vars(1);
+  vars[0].name = "x";
+  vars[0].kind = "point";
+  vars[0].size = 2;
+  const Checkpoint c = decode_checkpoint(encode_checkpoint(first.checkpoint("toy-circles", vars)));
+  GanTrainer resumed(c, b3, s.toy.data, &s.phi);
+  EXPECT_EQ(resumed.iteration(), 2);
+  resumed.step();
+  resumed.step();
+  EXPECT_EQ(resumed.generator_params(), whole.generator_params());
+  EXPECT_EQ(resumed.critic_params(), whole.critic_params());
+  Checkpoint no_state = c;
+  no_state.has_training_state = false;
+  EXPECT_THROW(GanTrainer(no_state, b3, s.toy.data, &s.phi), dgcs::Error);
+}
+
+TEST(NnTrainer, TheBackendsGeneratorStepIsTheLossGradient) {
+  // The trainer's split path (generator_forward, critic_forward, generator_backward with
+  // dx = -dD/dx / B + beta / B * 2 J^T phi) against generator_loss_grad.
+  Small s;
+  dgcs::cpu::CpuNnBackend be;
+  GanTrainer t(s.model, s.cfg, be, s.toy.data, &s.phi);
+  t.step();  // parameters away from their initialization
+  const int B = 5;
+  std::vector<float> z(std::size_t(B) * 4), tau(std::size_t(B) * kImg * kImg);
+  std::vector<int> inst(B);
+  dgcs::PhiloxStream rng(4, 4);
+  for (float& v : z) v = float(rng.normal());
+  for (int b = 0; b < B; ++b) {
+    inst[b] = b % 6;
+    std::copy(s.toy.data.tau.data() + inst[b] * kImg * kImg, s.toy.data.tau.data() + (inst[b] + 1) * kImg * kImg, tau.begin() + b * kImg * kImg);
+  }
+  const float beta = 30;
+  std::vector<float> x(2 * B), score(B), dx(2 * B), sq(B), g(2 * B), grad1(t.generator_params().size()), grad2(grad1.size());
+  be.generator_forward(s.model.generator, t.generator_params().data(), z.data(), tau.data(), B, x.data());
+  be.critic_forward(s.model.critic, t.critic_params().data(), x.data(), tau.data(), B, score.data(), dx.data());
+  s.phi.evaluate(x.data(), inst.data(), B, sq.data(), g.data());
+  for (int i = 0; i < 2 * B; ++i) dx[i] = -dx[i] / B + beta / B * g[i];
+  be.generator_backward(s.model.generator, t.generator_params().data(), dx.data(), grad1.data());
+  dgcs::cpu::nn::GenData<float> ws;
+  const dgcs::cpu::nn::AnalyticFn<float> phi = [&](const float* xx, int n, float* q, float* gg) { s.phi.evaluate(xx, inst.data(), n, q, gg); };
+  dgcs::cpu::nn::generator_loss_grad(s.model.generator, t.generator_params().data(), s.model.critic, t.critic_params().data(), z.data(),
+                                     tau.data(), B, beta, 1.f, phi, grad2.data(), ws);
+  for (std::size_t i = 0; i < grad1.size(); ++i) ASSERT_NEAR(grad1[i], grad2[i], 1e-5f * (1 + std::fabs(grad2[i]))) << i;
+}
+
+TEST(NnTrainer, SamplingIsDeterministicAndIndependentOfTheChunkSize) {
+  Small s;
+  dgcs::cpu::CpuNnBackend be;
+  GanTrainer t(s.model, s.cfg, be, s.toy.data, &s.phi);
+  const int n = 50;
+  std::vector<float> a(2 * n), b(2 * n), c(2 * n);
+  sample_generator(be, s.model, t.generator_params().data(), s.toy.data.tau.data(), n, 1, 0, a.data(), 256);
+  sample_generator(be, s.model, t.generator_params().data(), s.toy.data.tau.data(), n, 1, 0, b.data(), 7);
+  sample_generator(be, s.model, t.generator_params().data(), s.toy.data.tau.data(), n, 1, 1, c.data(), 256);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
+TEST(NnTrainer, RefusesWhatDoesNotFit) {
+  Small s;
+  dgcs::cpu::CpuNnBackend be;
+  EXPECT_THROW(GanTrainer(s.model, s.cfg, be, s.toy.data, nullptr), dgcs::Error) << "beta > 0 needs phi";
+  GanDataset bad = s.toy.data;
+  bad.instance[3] = 6;
+  EXPECT_THROW(GanTrainer(s.model, s.cfg, be, bad, &s.phi), dgcs::Error) << "instance out of range";
+  bad = s.toy.data;
+  bad.tau = Tensor({6, 1, 8, 8});
+  EXPECT_THROW(GanTrainer(s.model, s.cfg, be, bad, &s.phi), dgcs::Error) << "tau of another shape";
+  GanTrainConfig cfg = s.cfg;
+  cfg.critic_steps = 0;
+  EXPECT_THROW(GanTrainer(s.model, cfg, be, s.toy.data, &s.phi), dgcs::Error) << "an adversarial run without critic steps";
+}
+
+}  // namespace
