@@ -30,16 +30,21 @@ int main(int argc, char** argv) {
   run.workers = dgcs::online_cpus();
   run.quiet = true;
   std::string json_out;
+  bool shard_size_given = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--problems") spec.problems = std::atoll(v.c_str());
     else if (a == "--solutions") spec.solutions = std::atoll(v.c_str());
     else if (a == "--workers") run.workers = std::atoi(v.c_str());
     else if (a == "--seed") spec.seed = std::strtoull(v.c_str(), nullptr, 10);
-    else if (a == "--shard-size") spec.shard_size = std::atoi(v.c_str());
+    else if (a == "--shard-size") { spec.shard_size = std::atoi(v.c_str()); shard_size_given = true; }
     else if (a == "--json") json_out = v;
     else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
   }
+  // A shard with fewer instances than workers projects each instance's seeds in parallel and
+  // drops what it does not need: with few solutions an instance that wastes most solves
+  // (measured on 16 CPUs: 13.7 k instead of 215 k instances/h). Keep shards >= workers unless asked.
+  if (!shard_size_given && spec.shard_size < run.workers) spec.shard_size = run.workers;
   const fs::path dir = fs::temp_directory_path() / ("bench_dataset_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   run.out = dir.string();
