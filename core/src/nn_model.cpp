@@ -6,6 +6,7 @@
 #include <set>
 
 #include "dgcs/error.h"
+#include "nn_json_error.h"
 #include "dgcs/math/philox.h"
 
 namespace dgcs::nn {
@@ -14,11 +15,6 @@ namespace {
 
 using json = nlohmann::json;
 
-// Where a JSON text failed to parse: "JSON syntax error at byte N", or a number too large to hold.
-std::string json_error(const json::exception& e) {
-  if (const auto* p = dynamic_cast<const json::parse_error*>(&e)) return "JSON syntax error at byte " + std::to_string(p->byte);
-  return "JSON error: a number out of range";
-}
 
 // Sizes beyond these are refused (a checkpoint's architecture is read from a file).
 constexpr std::int64_t kMaxDim = std::int64_t(1) << 24;

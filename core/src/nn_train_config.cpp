@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dgcs/error.h"
+#include "nn_json_error.h"
 #include "dgcs/nn/train_config.h"
 
 namespace dgcs::nn {
@@ -12,11 +13,6 @@ namespace {
 
 using json = nlohmann::json;
 
-// Where a JSON text failed to parse: "JSON syntax error at byte N", or a number too large to hold.
-std::string json_error(const json::exception& e) {
-  if (const auto* p = dynamic_cast<const json::parse_error*>(&e)) return "JSON syntax error at byte " + std::to_string(p->byte);
-  return "JSON error: a number out of range";
-}
 
 json adam_to_json(const AdamConfig& a) {
   return json{{"lr", a.lr}, {"beta1", a.beta1}, {"beta2", a.beta2}, {"eps", a.eps}};
