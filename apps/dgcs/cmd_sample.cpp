@@ -1,0 +1,184 @@
+// `dgcs sample --model M.safetensors --scene F.json --n N --out S.npz [--project --workers W]
+//  [--seed S] [--max-iter K] [--time-budget-ms B]`: seeds from the trained generator conditioned on
+// the scene's tau (render_tau), optionally projected with Ipopt, written in the layout `dgcs solve`
+// writes (docs/solve-format.md) so that `dgcs check` and `dgcs render --solutions` read it.
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli.h"
+#include "dgcs/cpu/nn_backend.h"
+#include "dgcs/error.h"
+#include "dgcs/io/npy.h"
+#include "dgcs/io/scene_json.h"
+#include "dgcs/nn/checkpoint.h"
+#include "dgcs/nn/gan_trainer.h"
+#include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/projection/pool.h"
+#include "dgcs/scenes/tau.h"
+
+namespace {
+
+using dgcs::cli::Args;
+using dgcs::cli::UsageError;
+using nlohmann::json;
+
+int run_sample(const std::vector<std::string>& argv) {
+  using namespace dgcs;
+  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device"}, {"project"});
+  args.expect_positional(0, "no positional argument");
+  const std::string model_path = args.require("model");
+  const std::string scene_path = args.require("scene");
+  const std::string out = args.require("out");
+  const std::string device = args.get("device").value_or("cpu");
+  if (device == "cuda") throw Error("--device cuda: cuda sampling not implemented yet");
+  if (device != "cpu") throw UsageError{"--device must be cpu, got '" + device + "'"};
+  const long long n = cli::parse_int(args.get("n").value_or("100"), "--n");
+  if (n < 1 || n > 10000000) throw UsageError{"--n must be in 1 .. 1e7, got " + std::to_string(n)};
+  const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
+  if (seed < 0) throw UsageError{"--seed must be >= 0"};
+  const bool project = args.flag("project");
+  if (!project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms")))
+    throw UsageError{"--workers, --max-iter and --time-budget-ms go with --project"};
+  const long long workers = args.get("workers") ? cli::parse_int(*args.get("workers"), "--workers") : online_cpus();
+  if (workers < 0 || workers > 4096) throw UsageError{"--workers must be in 0 .. 4096 (0: in this process)"};
+  ProjectionOptions opt;
+  if (auto k = args.get("max-iter")) {
+    opt.max_iter = int(cli::parse_int(*k, "--max-iter"));
+    if (opt.max_iter < 0) throw UsageError{"--max-iter must be >= 0"};
+  }
+  if (auto b = args.get("time-budget-ms")) {
+    opt.time_budget_ms = cli::parse_double(*b, "--time-budget-ms");
+    if (opt.time_budget_ms < 0) throw UsageError{"--time-budget-ms must be >= 0 (0: no budget)"};
+  }
+  {
+    const std::filesystem::path parent = std::filesystem::path(out).parent_path();
+    if (!parent.empty() && !std::filesystem::is_directory(parent))
+      throw Error("--out '" + out + "': the folder '" + parent.string() + "' does not exist");
+  }
+
+  const nn::Checkpoint ck = nn::load_checkpoint(model_path);
+  const Scene scene = load_scene(scene_path);
+  if (scene.task != "pick-place") throw Error(scene_path + ": dgcs sample knows the pick-place task only, not '" + scene.task + "'");
+  const PickPlaceProblem problem(scene);
+  nn::check_checkpoint_matches(ck, problem.task(), problem.variables());
+  const int dim = problem.num_variables();
+  const Tau tau = render_tau(scene);
+  if (nn::numel(ck.model.tau_shape) != std::int64_t(tau.data.size()))
+    throw Error(model_path + ": the model's tau has " + std::to_string(nn::numel(ck.model.tau_shape)) + " values, render_tau " +
+                std::to_string(tau.data.size()));
+
+  cpu::CpuNnBackend backend;
+  std::vector<float> xs(size_t(n) * size_t(dim));
+  nn::sample_generator(backend, ck.model, ck.generator.data(), tau.data.data(), int(n), std::uint64_t(seed), 0, xs.data());
+  std::vector<std::vector<double>> seeds(static_cast<size_t>(n), std::vector<double>(static_cast<size_t>(dim)));
+  for (size_t i = 0; i < size_t(n); ++i)
+    for (int k = 0; k < dim; ++k) seeds[i][size_t(k)] = xs[i * size_t(dim) + size_t(k)];
+
+  std::vector<ProjectionResult> results;
+  PoolStats stats;
+  if (project) {
+    PoolOptions pool;
+    pool.workers = int(workers);
+    results = project_all(problem, seeds, opt, pool, &stats);
+  } else {
+    for (const auto& s : seeds) {
+      ProjectionResult r;
+      r.x = s;
+      r.max_violation = check_violation(problem, s.data()).max_violation();
+      r.feasible = r.max_violation <= opt.feasibility_tolerance;
+      results.push_back(std::move(r));
+    }
+  }
+
+  const size_t N = results.size();
+  size_t n_feasible = 0;
+  std::map<std::string, int> by_status;
+  for (const auto& r : results) {
+    n_feasible += r.feasible ? 1 : 0;
+    ++by_status[project ? r.status_name() : std::string("not_projected")];
+  }
+  json statuses = json::object();
+  for (const auto& [k, v] : by_status) statuses[k] = v;
+  json summary = {{"scene", scene_path},
+                  {"seeder", "model"},
+                  {"model", model_path},
+                  {"model_iteration", ck.iteration},
+                  {"seed", seed},
+                  {"projected", project},
+                  {"n_seeds", N},
+                  {"n_feasible", n_feasible},
+                  {"success_rate", double(n_feasible) / double(N)},
+                  {"feasibility_tolerance", opt.feasibility_tolerance},
+                  {"workers", project ? stats.workers : 0},
+                  {"wall_s", stats.wall_ms / 1000},
+                  {"status_counts", statuses}};
+  std::printf("dgcs sample: %zu seeds from %s (step %lld) for %s%s\n", N, model_path.c_str(), (long long)ck.iteration,
+              scene_path.c_str(), project ? ", projected" : "");
+  std::printf("  feasible:   %zu / %zu (%.1f %%), tolerance %.0e\n", n_feasible, N, 100.0 * double(n_feasible) / double(N),
+              opt.feasibility_tolerance);
+
+  std::vector<double> seeds_flat, x_flat, wall, viol, objective;
+  std::vector<std::uint8_t> feasible;
+  std::vector<std::int32_t> status, iterations;
+  json errors = json::array();
+  for (size_t i = 0; i < N; ++i) {
+    const auto& r = results[i];
+    seeds_flat.insert(seeds_flat.end(), seeds[i].begin(), seeds[i].end());
+    std::vector<double> x = r.x;
+    x.resize(size_t(dim), std::nan(""));
+    x_flat.insert(x_flat.end(), x.begin(), x.end());
+    wall.push_back(r.wall_ms);
+    viol.push_back(r.max_violation);
+    objective.push_back(r.objective);
+    feasible.push_back(r.feasible ? 1 : 0);
+    status.push_back(r.status);
+    iterations.push_back(r.iterations);
+    errors.push_back(r.error);
+  }
+  json layout = {{"task", problem.task()}, {"n", dim}, {"variables", json::array()}};
+  std::vector<std::int32_t> offsets, sizes;
+  for (const auto& v : problem.variables()) {
+    layout["variables"].push_back({{"name", v.name}, {"kind", v.kind}, {"meaning", v.meaning}, {"offset", v.offset}, {"size", v.size}});
+    offsets.push_back(v.offset);
+    sizes.push_back(v.size);
+  }
+  json status_names = json::object();
+  for (const auto& r : results) status_names[std::to_string(r.status)] = r.status_name();
+  layout["status_names"] = status_names;
+  const std::string layout_s = layout.dump(), errors_s = errors.dump(), summary_s = summary.dump(2), scene_s = scene_to_json(scene);
+  auto bytes = [](const std::string& s) { return static_cast<const void*>(s.data()); };
+  const size_t V = offsets.size();
+  save_npz(out, {{"seeds", NpyDtype::kFloat64, {N, size_t(dim)}, seeds_flat.data()},
+                 {"x", NpyDtype::kFloat64, {N, size_t(dim)}, x_flat.data()},
+                 {"feasible", NpyDtype::kUInt8, {N}, feasible.data()},
+                 {"status", NpyDtype::kInt32, {N}, status.data()},
+                 {"iterations", NpyDtype::kInt32, {N}, iterations.data()},
+                 {"wall_ms", NpyDtype::kFloat64, {N}, wall.data()},
+                 {"max_violation", NpyDtype::kFloat64, {N}, viol.data()},
+                 {"objective", NpyDtype::kFloat64, {N}, objective.data()},
+                 {"var_offsets", NpyDtype::kInt32, {V}, offsets.data()},
+                 {"var_sizes", NpyDtype::kInt32, {V}, sizes.data()},
+                 {"layout", NpyDtype::kUInt8, {layout_s.size()}, bytes(layout_s)},
+                 {"errors", NpyDtype::kUInt8, {errors_s.size()}, bytes(errors_s)},
+                 {"summary", NpyDtype::kUInt8, {summary_s.size()}, bytes(summary_s)},
+                 {"scene", NpyDtype::kUInt8, {scene_s.size()}, bytes(scene_s)}});
+  std::printf("  wrote %s\n", out.c_str());
+  return 0;
+}
+
+const bool registered = dgcs::cli::register_command(
+    {"sample", "draw seeds from a trained model for a scene, optionally projected (Ipopt)",
+     "dgcs sample --model M.safetensors --scene F.json --out S.npz [--n N] [--seed S] [--device cpu]\n"
+     "       [--project [--workers W] [--max-iter K] [--time-budget-ms B]]\n"
+     "  defaults: --n 100, --seed 0, --workers = online CPUs (0: in this process), projection options as `dgcs solve`.\n"
+     "  Without --project, x = the seeds and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.",
+     run_sample});
+
+}  // namespace
