@@ -8,27 +8,15 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "cli_runner.h"
 #include "dgcs/io/atomic_file.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int status;
-  std::string out;
-};
-
-CliRun run_cli(const std::string& args) {
-  static int counter = 0;
-  const fs::path out = fs::temp_directory_path() / ("dgcs_cli_check_" + std::to_string(getpid()) + "_" +
-                                                    std::to_string(counter++) + ".txt");
-  const std::string cmd = std::string("'") + DGCS_CLI + "' " + args + " > '" + out.string() + "' 2>&1";
-  const int st = std::system(cmd.c_str());
-  CliRun r{WIFEXITED(st) ? WEXITSTATUS(st) : -1, dgcs::read_file(out.string())};
-  fs::remove(out);
-  return r;
-}
+using dgcs::test::CliRun;
+using dgcs::test::run_cli;
 
 class CliCheck : public ::testing::Test {
  protected:
