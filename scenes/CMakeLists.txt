@@ -5,6 +5,6 @@ add_library(dgcs::scenes ALIAS dgcs_scenes)
 target_include_directories(dgcs_scenes PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(dgcs_scenes PUBLIC dgcs_core PRIVATE dgcs_opencv)
+target_link_libraries(dgcs_scenes PUBLIC dgcs_core dgcs_projection PRIVATE dgcs_opencv)
 set_target_properties(dgcs_scenes PROPERTIES EXPORT_NAME scenes OUTPUT_NAME dgcs_scenes)
 include(${CMAKE_CURRENT_SOURCE_DIR}/dataset.cmake)

@@ -33,8 +33,10 @@ endif()
 # bench/bench_dataset.cpp needs this library; linked at the end of the top-level directory,
 # once bench/ has made its targets (as core/projection.cmake does for bench_projection).
 function(dgcs_link_dataset_bench)
-  if(TARGET bench_dataset)
-    target_link_libraries(bench_dataset PRIVATE dgcs_dataset dgcs_projection)
-  endif()
+  foreach(_bench bench_dataset bench_trials)
+    if(TARGET ${_bench})
+      target_link_libraries(${_bench} PRIVATE dgcs_dataset dgcs_projection nlohmann_json::nlohmann_json)
+    endif()
+  endforeach()
 endfunction()
 cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL dgcs_link_dataset_bench)

@@ -117,7 +117,7 @@ TEST(SceneJson, RoundTripIsBitExactForSampledScenes) {
 TEST(SceneJson, RoundTripIsBitExactForAwkwardNumbers) {
   Scene s = dgcs::sample_pick_place_scene(3);
   s.seed = std::numeric_limits<std::uint64_t>::max();
-  s.task = "assembly";  // no task rules yet: two robots, one of them mobile, are fine
+  s.task = "handover";  // two mobile robots, one object, one goal
   s.table.pose.position = {-0.0, 0.1, -1.0 / 3.0};
   s.table.size = {std::numeric_limits<double>::denorm_min(), 20.0, 1e-300};
   s.objects[0].pose.position = {100.0, -100.0, std::nextafter(1.0, 0.0)};
@@ -126,7 +126,7 @@ TEST(SceneJson, RoundTripIsBitExactForAwkwardNumbers) {
   s.objects[0].size = {0.07, 1e-5, 19.999999999999996};
   s.robots.push_back(s.robots[0]);
   s.robots[1].name = "panda_2";
-  s.robots[1].mobile = true;
+  s.robots[0].mobile = s.robots[1].mobile = true;
   s.goals[0].size = {0.1 + 0.2, 5e-324};
   const std::string text = dgcs::scene_to_json(s);
   const Scene back = dgcs::parse_scene_json(text);
@@ -174,17 +174,38 @@ TEST(SceneJson, MinusZeroIsANonNegativeInteger) {
   EXPECT_EQ(dgcs::parse_scene_json(t).seed, 0u);
 }
 
-TEST(SceneJson, OtherTasksHaveNoRulesYet) {
+TEST(SceneJson, TwoRobotTasksHaveTheirRules) {
+  // a valid two-robot scene of each task, then each rule broken in turn
   for (const char* task : {"assembly", "handover"}) {
+    const bool assembly = std::string(task) == "assembly";
     ojson j = sampled_doc();
     j["task"] = task;
+    j["robots"][0]["mobile"] = true;
     j["robots"].push_back(j["robots"][0]);
     j["robots"][1]["name"] = "panda_b";
-    j["robots"][1]["mobile"] = true;
-    j["goals"] = ojson::array();
+    if (assembly) {
+      j["objects"].push_back(j["objects"][0]);
+      j["objects"][1]["name"] = "object_2";
+      j["goals"] = ojson::array();
+    }
     const Scene s = dgcs::parse_scene_json(j.dump());
     EXPECT_EQ(s.task, task);
     EXPECT_EQ(s.robots.size(), 2u);
+    ojson k = j;
+    k["robots"][1]["mobile"] = false;
+    EXPECT_EQ(refusal(k.dump()).rfind("robots[1].mobile: " + std::string(task) + " needs mobile robots", 0), 0u)
+        << refusal(k.dump());
+    k = j;
+    k["robots"].erase(1);
+    EXPECT_EQ(refusal(k.dump()).rfind("robots: " + std::string(task) + " needs exactly 2 robots, got 1", 0), 0u)
+        << refusal(k.dump());
+    k = j;
+    k["objects"].erase(0);
+    EXPECT_EQ(refusal(k.dump()).rfind("objects: " + std::string(task) + " needs exactly", 0), 0u) << refusal(k.dump());
+    k = j;
+    k["goals"] = assembly ? sampled_doc()["goals"] : ojson::array();
+    EXPECT_EQ(refusal(k.dump()).rfind("goals: " + std::string(task) + " needs exactly " + (assembly ? "0" : "1"), 0), 0u)
+        << refusal(k.dump());
   }
 }
 
@@ -500,9 +521,6 @@ TEST(SceneJsonCli, RefusesBadArguments) {
   CliResult r = run_cli("scene new --task stacking --seed 1 --out '" + path + "'");
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("unknown task 'stacking' (known: pick-place, assembly, handover)"), std::string::npos) << r.out;
-  r = run_cli("scene new --task assembly --seed 1 --out '" + path + "'");
-  EXPECT_EQ(r.code, 1) << r.out;
-  EXPECT_NE(r.out.find("assembly/handover sampling is not implemented yet"), std::string::npos) << r.out;
   for (const char* seed : {"-1", "1.5", "abc", "18446744073709551616", ""}) {
     r = run_cli(std::string("scene new --task pick-place --seed '") + seed + "' --out '" + path + "'");
     EXPECT_EQ(r.code, 2) << seed << ": " << r.out;

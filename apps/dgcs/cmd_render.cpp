@@ -6,7 +6,7 @@
 
 #include "cli.h"
 #include "dgcs/error.h"
-#include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/scenes/task.h"
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
 #include "dgcs/projection/seeders.h"
@@ -31,9 +31,8 @@ int render(const std::vector<std::string>& args) {
   if (const auto sol = a.get("solutions")) {
     const long long max_n = a.get("max-solutions") ? dgcs::cli::parse_int(*a.get("max-solutions"), "--max-solutions") : 3;
     if (max_n < 1 || max_n > 100) throw dgcs::cli::UsageError{"--max-solutions must be in 1..100"};
-    const auto problem = dgcs::make_problem(scene);
-    const auto* pp = dynamic_cast<const dgcs::PickPlaceProblem*>(problem.get());
-    if (!pp) throw dgcs::Error("drawing solutions of task '" + scene.task + "' is not implemented yet");
+    const dgcs::TaskSpec& task = dgcs::task_spec(scene.task);
+    const auto problem = task.make_problem(scene);
     const auto rows = dgcs::load_solutions(*sol);  // feasible rows only
     int drawn = 0;
     for (const auto& x : rows) {
@@ -41,11 +40,12 @@ int render(const std::vector<std::string>& args) {
       if (int(x.size()) != problem->num_variables())
         throw dgcs::Error(*sol + ": a solution has " + std::to_string(x.size()) + " values, the " + scene.task +
                           " problem " + std::to_string(problem->num_variables()));
-      dgcs::draw_pick_place_solution(picture, *pp, x.data(), dgcs::solution_color(drawn));
+      task.draw_solution(picture, *problem, x.data(), dgcs::solution_color(drawn));
       ++drawn;
     }
     picture.add_note(std::to_string(drawn) + " of " + std::to_string(rows.size()) + " feasible solutions drawn");
-    picture.add_note("arm at pick: faint, at place: strong");
+    picture.add_note(scene.task == "pick-place" ? "arm at pick: faint, at place: strong"
+                                                : "arms at the first keyframe faint, later ones stronger");
   }
   picture.save_png(out);
   std::cout << "wrote " << out << " (" << picture.width() << " x " << picture.height() << ")";

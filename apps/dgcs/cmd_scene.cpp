@@ -1,4 +1,4 @@
-// `dgcs scene new --task pick-place --seed S --out F.json`: sample a random instance and save it.
+// `dgcs scene new --task T --seed S --out F.json`: sample a random instance of a task and save it.
 // `dgcs scene validate F.json`: load a scene file (every field is checked) and report.
 #include <algorithm>
 #include <cstdint>
@@ -10,7 +10,7 @@
 #include "cli.h"
 #include "dgcs/error.h"
 #include "dgcs/io/scene_json.h"
-#include "dgcs/scenes/pick_place_sampler.h"
+#include "dgcs/scenes/task.h"
 #include "dgcs/scenes/tasks.h"
 
 namespace {
@@ -57,17 +57,18 @@ int scene_new(const std::vector<std::string>& args) {
   const auto& tasks = dgcs::known_tasks();
   if (std::find(tasks.begin(), tasks.end(), task) == tasks.end())
     throw UsageError{"--task: unknown task '" + task + "' (known: " + known_tasks_list() + ")"};
-  if (task != "pick-place")
-    throw dgcs::Error("--task " + task + ": assembly/handover sampling is not implemented yet (only pick-place)");
-
-  const dgcs::Scene scene = dgcs::sample_pick_place_scene(seed);
+  const dgcs::Scene scene = dgcs::task_spec(task).sample_scene(seed);
   dgcs::save_scene(out, scene);
-  const dgcs::Box& o = scene.objects.at(0);
-  const dgcs::GoalRegion& g = scene.goals.at(0);
-  std::cout << "wrote " << out << ": pick-place seed " << seed << ", " << plural(scene.obstacles.size(), "obstacle")
-            << ", object " << fmt(o.size.x) << " x " << fmt(o.size.y) << " x " << fmt(o.size.z) << " m at ("
-            << fmt(o.pose.position.x) << ", " << fmt(o.pose.position.y) << "), goal " << fmt(g.size[0]) << " x "
-            << fmt(g.size[1]) << " m at (" << fmt(g.pose.position.x) << ", " << fmt(g.pose.position.y) << ")\n";
+  std::cout << "wrote " << out << ": " << task << " seed " << seed << ", " << plural(scene.robots.size(), "robot")
+            << (scene.robots.size() && scene.robots[0].mobile ? " (mobile)" : "") << ", "
+            << plural(scene.obstacles.size(), "obstacle");
+  for (const dgcs::Box& o : scene.objects)
+    std::cout << ", " << o.name << " " << fmt(o.size.x) << " x " << fmt(o.size.y) << " x " << fmt(o.size.z) << " m at ("
+              << fmt(o.pose.position.x) << ", " << fmt(o.pose.position.y) << ")";
+  for (const dgcs::GoalRegion& g : scene.goals)
+    std::cout << ", goal " << fmt(g.size[0]) << " x " << fmt(g.size[1]) << " m at (" << fmt(g.pose.position.x) << ", "
+              << fmt(g.pose.position.y) << ")";
+  std::cout << "\n";
   return 0;
 }
 
@@ -92,7 +93,7 @@ int run_scene(const std::vector<std::string>& args) {
 
 const bool registered = dgcs::cli::register_command(
     {"scene", "sample a scene file (new) or check one (validate)",
-     "dgcs scene new --task pick-place --seed S --out F.json\n"
+     "dgcs scene new --task pick-place|assembly|handover --seed S --out F.json\n"
      "       dgcs scene validate F.json",
      run_scene});
 

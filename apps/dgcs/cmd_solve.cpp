@@ -20,7 +20,7 @@
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
-#include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/scenes/task.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
 
@@ -94,12 +94,13 @@ int run_solve(const std::vector<std::string>& argv) {
   if (report) check_parent_dir(*report, "--report");
 
   const Scene scene = load_scene(scene_path);
-  if (scene.task != "pick-place") throw Error(scene_path + ": dgcs solve knows the pick-place task only, not '" + scene.task + "'");
-  const PickPlaceProblem problem(scene);
+  const TaskSpec& task = task_spec(scene.task);
+  const auto problem_ptr = task.make_problem(scene);
+  const Problem& problem = *problem_ptr;
   const int dim = problem.num_variables();
   std::vector<std::vector<double>> seeds;
   if (seeder == "rand") {
-    seeds = rand_seeds(problem, std::uint64_t(seed), int(n));
+    seeds = rand_seeds(problem, task.reference_point(problem), std::uint64_t(seed), int(n));
   } else {
     const auto sols = load_solutions(*args.get("data"));
     seeds = rand_data_seeds(sols, dim, std::uint64_t(seed), int(n));

@@ -415,7 +415,19 @@ void check_task_rules(const Scene& s) {
     if (s.objects.size() != 1) fail("objects", "pick-place needs exactly 1 object, got " + std::to_string(s.objects.size()));
     if (s.goals.size() != 1) fail("goals", "pick-place needs exactly 1 goal region, got " + std::to_string(s.goals.size()));
   }
-  // assembly, handover: their rules come with their tasks.
+  if (s.task == "assembly" || s.task == "handover") {
+    const std::string& t = s.task;
+    if (s.robots.size() != 2) fail("robots", t + " needs exactly 2 robots, got " + std::to_string(s.robots.size()));
+    for (std::size_t i = 0; i < 2; ++i)
+      if (!s.robots[i].mobile) fail(index_path("robots", i) + ".mobile", t + " needs mobile robots (mobile: true)");
+    const std::size_t objects = t == "assembly" ? 2 : 1, goals = t == "assembly" ? 0 : 1;
+    if (s.objects.size() != objects)
+      fail("objects", t + " needs exactly " + std::to_string(objects) + " object" + (objects == 1 ? "" : "s") + ", got " +
+                          std::to_string(s.objects.size()));
+    if (s.goals.size() != goals)
+      fail("goals", t + " needs exactly " + std::to_string(goals) + " goal region" + (goals == 1 ? "" : "s") + ", got " +
+                        std::to_string(s.goals.size()));
+  }
 }
 
 // A non-negative integer, however the parser stored it ("-0" is a signed integer 0).

@@ -145,7 +145,8 @@ ScenePicture::ScenePicture(const Scene& scene, const ScenePictureOptions& opt) :
   for (const RobotPlacement& r : scene.robots) {
     const Vec3d p = r.base.position;
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
-    const double m = kBaseRadius + 0.02;
+    // a mobile base moves: show 0.6 m around its nominal pose (where solutions put it)
+    const double m = r.mobile ? 0.6 : kBaseRadius + 0.02;
     x_lo = std::min(x_lo, std::max(p.x - m, x_lo - 1.0)); x_hi = std::max(x_hi, std::min(p.x + m, x_hi + 1.0));
     y_lo = std::min(y_lo, std::max(p.y - m, y_lo - 1.0)); y_hi = std::max(y_hi, std::min(p.y + m, y_hi + 1.0));
   }

@@ -3,9 +3,18 @@
 #include <algorithm>
 
 #include "dgcs/error.h"
-#include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/scenes/pick_place_task.h"
+#include "dgcs/scenes/task.h"
 
 namespace dgcs {
+
+namespace {
+// Every task's TaskSpec, in the order of known_tasks(); nullptr where it is not implemented.
+const TaskSpec* spec_of(const std::string& task) {
+  if (task == "pick-place") return &pick_place_task();
+  return nullptr;
+}
+}  // namespace
 
 const std::vector<std::string>& known_tasks() {
   static const std::vector<std::string> tasks = {"pick-place", "assembly", "handover"};
@@ -20,10 +29,12 @@ void require_known_task(const std::string& task) {
   throw Error("unknown task '" + task + "' (known tasks: " + list + ")");
 }
 
-std::unique_ptr<Problem> make_problem(const Scene& scene) {
-  require_known_task(scene.task);
-  if (scene.task == "pick-place") return std::make_unique<PickPlaceProblem>(scene);
-  throw Error("the constraints of task '" + scene.task + "' are not implemented yet (pick-place is)");
+const TaskSpec& task_spec(const std::string& name) {
+  require_known_task(name);
+  if (const TaskSpec* s = spec_of(name)) return *s;
+  throw Error("task '" + name + "' is not implemented yet");
 }
+
+std::unique_ptr<Problem> make_problem(const Scene& scene) { return task_spec(scene.task).make_problem(scene); }
 
 }  // namespace dgcs

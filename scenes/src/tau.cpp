@@ -260,6 +260,10 @@ void render_tau_into(const Scene& scene, float* out, const TauCamera& cam) {
 
   for (const Box& b : scene.obstacles) fill_footprint(obstacles, box_footprint_xy(b), cam, 1.0f);
   if (!scene.objects.empty()) fill_footprint(object, box_footprint_xy(scene.objects[0]), cam, 1.0f);
+  // Assembly has no goal region: its goal channel shows the second object (the one robot_b
+  // assembles), so the network can tell the two objects apart (docs/tau.md).
+  if (scene.task == "assembly" && scene.objects.size() > 1)
+    fill_footprint(goal, box_footprint_xy(scene.objects[1]), cam, 1.0f);
   if (!scene.goals.empty()) {
     try {
       fill_footprint(goal, goal_footprint_xy(scene.goals[0]), cam, 1.0f);

@@ -41,32 +41,56 @@ std::vector<double> pick_place_reference(const PickPlaceProblem& problem) {
   return x;
 }
 
-std::vector<std::vector<double>> rand_seeds(const PickPlaceProblem& problem, std::uint64_t seed, int n,
-                                            const RandSeederOptions& o) {
+std::vector<std::vector<double>> rand_seeds(const Problem& problem, const std::vector<double>& ref, std::uint64_t seed,
+                                            int n, const RandSeederOptions& o) {
   DGCS_CHECK(n >= 0, "rand_seeds: n must be >= 0");
-  DGCS_CHECK(o.position_spread >= 0 && o.quat_spread >= 0 && o.joint_spread >= 0, "rand_seeds: spreads must be >= 0");
-  const std::vector<double> ref = pick_place_reference(problem);
+  DGCS_CHECK(o.position_spread >= 0 && o.quat_spread >= 0 && o.joint_spread >= 0 && o.base_position_spread >= 0 &&
+                 o.base_yaw_spread >= 0,
+             "rand_seeds: spreads must be >= 0");
+  const int dim = problem.num_variables();
+  if (int(ref.size()) != dim)
+    throw Error("rand_seeds: the reference has " + std::to_string(ref.size()) + " values, the problem " +
+                std::to_string(dim) + " variables");
+  // the spread of every component, from its variable's kind
+  std::vector<double> spread(size_t(dim), 0.0);
+  std::vector<int> quats;
+  for (const VariableInfo& v : problem.variables()) {
+    for (int c = 0; c < v.size; ++c) {
+      double s;
+      if (v.kind == "pose_wxyz") {
+        s = c < 3 ? o.position_spread : o.quat_spread;
+      } else if (v.kind == "joints") {
+        s = o.joint_spread;
+      } else if (v.kind == "base_se2") {
+        s = c < 2 ? o.base_position_spread : o.base_yaw_spread;
+      } else {
+        throw Error("rand_seeds: variable '" + v.name + "' has kind '" + v.kind + "', which has no spread");
+      }
+      spread[size_t(v.offset + c)] = s;
+    }
+    if (v.kind == "pose_wxyz") quats.push_back(v.offset + 3);
+  }
   const auto& lo = problem.lower();
   const auto& hi = problem.upper();
   std::vector<std::vector<double>> out(size_t(n), ref);
   for (int i = 0; i < n; ++i) {
     PhiloxStream rng(seed, std::uint64_t(i));
     std::vector<double>& x = out[size_t(i)];
-    for (int k = 0; k < pick_place::kNumX; ++k) {
-      const int local = k % 7;
-      const bool joints = k >= 14;
-      const double spread = joints ? o.joint_spread : (local < 3 ? o.position_spread : o.quat_spread);
-      x[k] += spread * rng.normal();
-    }
-    for (int off : {3, 10}) {  // normalize the quaternions (keep the reference's if degenerate)
+    for (int k = 0; k < dim; ++k) x[size_t(k)] += spread[size_t(k)] * rng.normal();
+    for (int off : quats) {  // normalize the quaternions (keep the reference's if degenerate)
       double s = 0;
-      for (int c = 0; c < 4; ++c) s += x[off + c] * x[off + c];
+      for (int c = 0; c < 4; ++c) s += x[size_t(off + c)] * x[size_t(off + c)];
       s = std::sqrt(s);
-      for (int c = 0; c < 4; ++c) x[off + c] = s > 1e-9 ? x[off + c] / s : ref[off + c];
+      for (int c = 0; c < 4; ++c) x[size_t(off + c)] = s > 1e-9 ? x[size_t(off + c)] / s : ref[size_t(off + c)];
     }
-    for (int k = 0; k < pick_place::kNumX; ++k) x[k] = std::min(hi[k], std::max(lo[k], x[k]));
+    for (int k = 0; k < dim; ++k) x[size_t(k)] = std::min(hi[size_t(k)], std::max(lo[size_t(k)], x[size_t(k)]));
   }
   return out;
+}
+
+std::vector<std::vector<double>> rand_seeds(const PickPlaceProblem& problem, std::uint64_t seed, int n,
+                                            const RandSeederOptions& o) {
+  return rand_seeds(problem, pick_place_reference(problem), seed, n, o);
 }
 
 std::vector<std::vector<double>> rand_data_seeds(const std::vector<std::vector<double>>& solutions, int dim,

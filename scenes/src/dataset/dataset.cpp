@@ -26,11 +26,9 @@
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
 #include "dgcs/math/philox.h"
-#include "dgcs/problem/pick_place_problem.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
-#include "dgcs/scenes/pick_place_modes.h"
-#include "dgcs/scenes/pick_place_sampler.h"
+#include "dgcs/scenes/task.h"
 #include "dgcs/scenes/tasks.h"
 #include "dgcs/scenes/tau.h"
 #include "dataset_internal.h"
@@ -69,20 +67,6 @@ std::uint64_t dataset_scene_seed(const DatasetSpec& spec, const std::string& spl
 long long dataset_attempt_cap(const DatasetSpec& spec, const std::string& split) {
   const long long k = split == "test" ? spec.test_solutions : spec.solutions;
   return spec.max_attempts > 0 ? spec.max_attempts : 4 * k + 16;
-}
-
-int pick_place_mode_code(int grasp_axis, int approach_axis, int approach_sign, bool flipped) {
-  return ((grasp_axis * 3 + approach_axis) * 2 + (approach_sign > 0 ? 1 : 0)) * 2 + (flipped ? 1 : 0);
-}
-
-std::string pick_place_mode_code_label(int code) {
-  if (code < 0 || code >= 36) return "unknown(" + std::to_string(code) + ")";
-  PickPlaceMode m;
-  m.flipped = code % 2;
-  m.approach_sign = (code / 2) % 2 ? 1 : -1;
-  m.approach_axis = (code / 4) % 3;
-  m.grasp_axis = code / 12;
-  return m.label();
 }
 
 namespace dataset_detail {
@@ -145,12 +129,12 @@ using namespace dataset_detail;
 
 namespace {
 
-json variable_layout(const Problem& problem) {
+json variable_layout(const TaskSpec& task, const Problem& problem) {
   json vars = json::array();
   for (const auto& v : problem.variables())
     vars.push_back({{"name", v.name}, {"kind", v.kind}, {"meaning", v.meaning}, {"offset", v.offset}, {"size", v.size}});
   json labels = json::array();
-  for (int c = 0; c < 36; ++c) labels.push_back(pick_place_mode_code_label(c));
+  for (int c = 0; c < task.num_mode_codes(); ++c) labels.push_back(task.mode_label(c));
   return {{"task", problem.task()}, {"n", problem.num_variables()}, {"variables", vars}, {"mode_labels", labels}};
 }
 
@@ -173,10 +157,12 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
   const auto t0 = Clock::now();
   InstanceOut out;
   const std::uint64_t scene_seed = dataset_scene_seed(spec, split, i);
-  out.scene = sample_pick_place_scene(scene_seed);
-  const PickPlaceProblem problem(out.scene);
-  out.layout = variable_layout(problem);
-  const auto modes = pick_place_modes(problem);
+  const TaskSpec& task = task_spec(spec.task);
+  out.scene = task.sample_scene(scene_seed);
+  const auto problem_ptr = task.make_problem(out.scene);
+  const Problem& problem = *problem_ptr;
+  out.layout = variable_layout(task, problem);
+  const std::vector<int> modes = task.modes(problem);
   if (modes.empty()) throw Error("instance " + std::to_string(i) + " of " + split + ": the object admits no grasp mode");
   out.n_modes = int(modes.size());
   const int dim = problem.num_variables();
@@ -204,10 +190,10 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
     const auto ts = Clock::now();
     for (long long b = 0; b < batch; ++b) {
       const long long j = next + b;
-      const PickPlaceMode& m = modes[size_t(j % (long long)modes.size())];
-      seed_modes[size_t(b)] = pick_place_mode_code(m.grasp_axis, m.approach_axis, m.approach_sign, m.flipped);
+      const int m = modes[size_t(j % (long long)modes.size())];
+      seed_modes[size_t(b)] = m;
       PhiloxStream rng(scene_seed, kAttemptStreamBase + std::uint64_t(j));
-      seeds[size_t(b)] = sample_pick_place_seed(problem, m, rng);
+      seeds[size_t(b)] = task.mode_seed(problem, m, rng);
     }
     out.seed_ms += ms_since(ts);
     const auto tp = Clock::now();
@@ -225,9 +211,8 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
       const auto& r = results[size_t(b)];
       out.attempts = next + b + 1;
       if (!r.feasible || int(r.x.size()) != dim) continue;
-      const PickPlaceMode cm = classify_pick_place_mode(problem, r.x.data());
       out.x.insert(out.x.end(), r.x.begin(), r.x.end());
-      out.mode.push_back(pick_place_mode_code(cm.grasp_axis, cm.approach_axis, cm.approach_sign, cm.flipped));
+      out.mode.push_back(task.classify_mode(problem, r.x.data()));
       out.seed_mode.push_back(seed_modes[size_t(b)]);
       out.attempt.push_back(std::int32_t(next + b));
       out.violation.push_back(r.max_violation);
@@ -357,8 +342,9 @@ std::vector<InstanceOut> make_instances(const DatasetSpec& spec, const DatasetRu
       const long long k = running[c].k;
       InstanceOut& o = out[size_t(k)];
       if (WIFEXITED(st) && WEXITSTATUS(st) == 0 && decode_instance(running[c].bytes, &o)) {
-        o.scene = sample_pick_place_scene(dataset_scene_seed(spec, split, first + k));
-        o.layout = variable_layout(PickPlaceProblem(o.scene));
+        const TaskSpec& task = task_spec(spec.task);
+        o.scene = task.sample_scene(dataset_scene_seed(spec, split, first + k));
+        o.layout = variable_layout(task, *task.make_problem(o.scene));
         done(o);
       } else {
         redo.push_back(k);  // died (a crash in a solve?): redone below with crash isolation
@@ -666,9 +652,7 @@ std::string verify_shard(const std::string& dir, const std::string& split, int s
 // Generate (single process; the MPI variant in dataset_mpi.cpp shares the pieces)
 
 GenerateSummary generate_dataset(const DatasetSpec& spec, const DatasetRun& run) {
-  if (spec.task != "pick-place")
-    throw Error("dataset generation knows the pick-place task only (its sampling sequence, pick_place_modes.h), not '" +
-                spec.task + "'");
+  task_spec(spec.task);  // throws for an unknown or unimplemented task, naming the known ones
   if (spec.problems < 0 || spec.problems >= (1ll << 31) || spec.test_problems < 0 || spec.test_problems >= (1ll << 31))
     throw Error("--problems and --test-problems must be in 0 .. 2^31 - 1");
   if (spec.solutions < 1 || spec.test_solutions < 1) throw Error("--solutions and --test-solutions must be >= 1");

@@ -12,7 +12,7 @@
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
-#include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/scenes/task.h"
 #include "dgcs/projection/seeders.h"
 
 namespace dgcs {
@@ -85,8 +85,8 @@ std::string inspect_dataset_json(const std::string& dir) {
       const auto scenes_j = json::parse(read_file(base + ".scenes.json"));
       if ((long long)scenes_j.size() != id.count || (long long)nsol.size() != id.count)
         throw Error(base + ": holds " + std::to_string(scenes_j.size()) + " scenes, expected " + std::to_string(id.count));
-      std::vector<std::unique_ptr<PickPlaceProblem>> problems;
-      for (const auto& sj : scenes_j) problems.push_back(std::make_unique<PickPlaceProblem>(parse_scene_json(sj.dump())));
+      std::vector<std::unique_ptr<Problem>> problems;
+      for (const auto& sj : scenes_j) problems.push_back(task_spec(spec.task).make_problem(parse_scene_json(sj.dump())));
       const size_t dim = problems.empty() ? 0 : size_t(problems[0]->num_variables());
       if (x.size() != inst.size() * dim) throw Error(base + ".solutions.npz: x has the wrong shape");
       for (size_t s = 0; s < inst.size(); ++s) {
@@ -114,8 +114,9 @@ std::string inspect_dataset_json(const std::string& dir) {
       seed_ms += st.value("seed_ms", 0.0);
     }
     json modes = json::object(), seed_modes = json::object();
-    for (const auto& [c, n] : by_mode) modes[pick_place_mode_code_label(c)] = n;
-    for (const auto& [c, n] : by_seed_mode) seed_modes[pick_place_mode_code_label(c)] = n;
+    const TaskSpec& task = task_spec(spec.task);
+    for (const auto& [c, n] : by_mode) modes[task.mode_label(c)] = n;
+    for (const auto& [c, n] : by_seed_mode) seed_modes[task.mode_label(c)] = n;
     out[split] = {{"shards", nshards},
                   {"instances", instances},
                   {"solutions", solutions},

@@ -30,9 +30,19 @@ struct RandSeederOptions {
   double position_spread = 0.05;  // [m], p and t positions
   double quat_spread = 0.3;       // per quaternion component, before normalizing
   double joint_spread = 0.5;      // [rad], q1 and q2
+  double base_position_spread = 0.1;  // [m], x and y of mobile bases ("base_se2" variables)
+  double base_yaw_spread = 0.3;       // [rad], their yaw
 };
 
 std::vector<double> pick_place_reference(const PickPlaceProblem& problem);
+
+// n seeds around any problem's reference point: seed i is reference + spread * N(0,1), one
+// normal per component in variable order drawn from PhiloxStream(seed, i), the spread chosen by
+// the variable's kind ("pose_wxyz": position / quaternion spreads, "joints", "base_se2"); each
+// pose's quaternion then normalized, every component clipped to the bounds. Throws dgcs::Error
+// for a reference of the wrong size or a variable kind without a spread.
+std::vector<std::vector<double>> rand_seeds(const Problem& problem, const std::vector<double>& reference,
+                                            std::uint64_t seed, int n, const RandSeederOptions& options = {});
 
 // n seeds: seed i is reference + spread * N(0,1) drawn from PhiloxStream(seed, i).
 std::vector<std::vector<double>> rand_seeds(const PickPlaceProblem& problem, std::uint64_t seed, int n,

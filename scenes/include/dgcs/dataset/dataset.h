@@ -1,6 +1,7 @@
 // Datasets of diverse solutions (paper, sections 6.2 and 6.3): for a task, N training instances
 // with K feasible solutions each and a test set of instances with reference sets of R solutions,
-// made by the diversity-by-design sampling sequence of pick_place_modes.h and the full
+// made by the task's diversity-by-design sampling sequence (TaskSpec::modes / mode_seed in
+// scenes/include/dgcs/scenes/task.h) and the full
 // projection (pool.h). Written in shards, each committed atomically with SHA-256 checksums,
 // resumable after a kill at any moment, optionally sharded over MPI ranks.
 // The format, the seeds and the sequence: docs/dataset-format.md.
@@ -40,10 +41,6 @@ struct DatasetRun {
 // The scene seed of instance i of "train" or "test".
 std::uint64_t dataset_scene_seed(const DatasetSpec& spec, const std::string& split, long long i);
 long long dataset_attempt_cap(const DatasetSpec& spec, const std::string& split);
-
-// A stable code for a Pick-and-Place mode (0..35), and its label ("grasp=y approach=-z upright").
-int pick_place_mode_code(int grasp_axis, int approach_axis, int approach_sign, bool flipped);
-std::string pick_place_mode_code_label(int code);
 
 struct GenerateSummary {
   int shards_total = 0, shards_done_before = 0, shards_made = 0, shards_regenerated = 0;

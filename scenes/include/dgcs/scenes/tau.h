@@ -2,7 +2,8 @@
 // by a fixed orthographic camera looking straight down at the table (docs/tau.md):
 //   channel 0  depth: camera height minus the height of the highest surface under the pixel (m)
 //   channel 1  mask of the object's initial pose (objects[0]'s footprint), 0 or 1
-//   channel 2  mask of the goal region (goals[0]'s rectangle), 0 or 1
+//   channel 2  mask of the goal region (goals[0]'s rectangle), 0 or 1; in assembly scenes (no
+//              goal region) the footprint of objects[1], the second object, instead
 //   channel 3  mask of the obstacles (the union of their footprints), 0 or 1
 // Layout: channel-major [c][row][col], row-major within a channel (numpy shape (4, 64, 128)).
 // Image orientation: row i looks at x = x_top - (i + 0.5) s, column j at y = y_left - (j + 0.5) s,

@@ -1,0 +1,156 @@
+// Trials to solve a test instance (paper, section 6.4 and Fig. 6): for each test instance of a
+// dataset, `trials` independent seeds are projected; the instance's trial count is the index of
+// the first seed whose projection is feasible (1-based), or `trials` when none is (the paper
+// counts an unsolved instance as solved with the maximum, 10). A plain program, not a Google
+// Benchmark: one measurement is many projections.
+//   bench_trials --data DIR [--seeder rand-data|rand] [--trials 10] [--repeats 1]
+//                [--test-problems M] [--workers W] [--seed S] [--max-iter I] [--json OUT.json]
+// rand-data: seeds drawn uniformly from the train split's solutions (other instances of the same
+// family); rand: the task's reference point plus noise (seeders.h). Ipopt as in datasets: no
+// wall-clock budget, max_iter I (default 150, the projector's default).
+// Reports per repeat: instances solved within the trials, mean trials over instances; over the
+// repeats their mean and standard deviation; a histogram of per-instance mean trials.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "dgcs/dataset/dataset_reader.h"
+#include "dgcs/error.h"
+#include "dgcs/io/atomic_file.h"
+#include "dgcs/projection/pool.h"
+#include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/task.h"
+
+namespace {
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / double(v.size());
+}
+double stddev(const std::vector<double>& v) {
+  if (v.size() < 2) return 0.0;
+  const double m = mean(v);
+  double s = 0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / double(v.size() - 1));
+}
+
+int run(int argc, char** argv) {
+  using nlohmann::json;
+  std::string data, seeder = "rand-data", json_out;
+  int trials = 10, repeats = 1, workers = dgcs::online_cpus(), max_iter = 150;
+  long long test_problems = -1;
+  unsigned long long seed = 0;
+  for (int i = 1; i < argc; i += 2) {
+    const std::string a = argv[i];
+    if (i + 1 >= argc) throw dgcs::Error("bench_trials: " + a + " needs a value");
+    const std::string v = argv[i + 1];
+    if (a == "--data") data = v;
+    else if (a == "--seeder") seeder = v;
+    else if (a == "--trials") trials = std::atoi(v.c_str());
+    else if (a == "--repeats") repeats = std::atoi(v.c_str());
+    else if (a == "--test-problems") test_problems = std::atoll(v.c_str());
+    else if (a == "--workers") workers = std::atoi(v.c_str());
+    else if (a == "--seed") seed = std::strtoull(v.c_str(), nullptr, 10);
+    else if (a == "--max-iter") max_iter = std::atoi(v.c_str());
+    else if (a == "--json") json_out = v;
+    else throw dgcs::Error("bench_trials: unknown option " + a);
+  }
+  if (data.empty()) throw dgcs::Error("bench_trials: --data DIR (a dataset with train and test splits) is required");
+  if (seeder != "rand-data" && seeder != "rand") throw dgcs::Error("bench_trials: --seeder must be rand-data or rand");
+  if (trials < 1 || repeats < 1 || max_iter < 1) throw dgcs::Error("bench_trials: --trials, --repeats, --max-iter must be >= 1");
+
+  const dgcs::DatasetSplitRows train = dgcs::read_dataset_split(data, "train");
+  const dgcs::DatasetSplitRows test = dgcs::read_dataset_split(data, "test");
+  const dgcs::TaskSpec& task = dgcs::task_spec(train.task);
+  if (seeder == "rand-data" && train.x.empty()) throw dgcs::Error(data + ": the train split has no solutions");
+  long long M = (long long)test.scenes.size();
+  if (test_problems >= 0) M = std::min(M, test_problems);
+  if (M < 1) throw dgcs::Error(data + ": no test instances");
+
+  dgcs::ProjectionOptions opt;
+  opt.time_budget_ms = 0;
+  opt.max_iter = max_iter;
+  dgcs::PoolOptions pool;
+  pool.workers = workers;
+
+  std::vector<std::vector<double>> per_instance_trials(static_cast<size_t>(M));  // over repeats
+  std::vector<double> solved_frac, mean_trials;
+  long long solves = 0, feasible = 0;
+  double solve_ms = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int r = 0; r < repeats; ++r) {
+    int solved = 0;
+    double trials_sum = 0;
+    for (long long j = 0; j < M; ++j) {
+      const auto problem = task.make_problem(test.scenes[size_t(j)]);
+      const std::uint64_t s = (std::uint64_t(seed) << 40) ^ (std::uint64_t(r) << 24) ^ std::uint64_t(j);
+      const auto seeds = seeder == "rand-data"
+                             ? dgcs::rand_data_seeds(train.x, problem->num_variables(), s, trials)
+                             : dgcs::rand_seeds(*problem, task.reference_point(*problem), s, trials);
+      const auto results = dgcs::project_all(*problem, seeds, opt, pool);
+      int first = trials;  // unsolved counts as `trials`
+      for (int k = 0; k < trials; ++k) {
+        ++solves;
+        solve_ms += results[size_t(k)].wall_ms;
+        if (results[size_t(k)].feasible) {
+          ++feasible;
+          first = std::min(first, k + 1);
+        }
+      }
+      const bool ok = std::any_of(results.begin(), results.end(), [](const auto& x) { return x.feasible; });
+      solved += ok;
+      trials_sum += first;
+      per_instance_trials[size_t(j)].push_back(first);
+    }
+    solved_frac.push_back(double(solved) / double(M));
+    mean_trials.push_back(trials_sum / double(M));
+    std::fprintf(stderr, "repeat %d: %d of %lld solved within %d trials, mean trials %.2f\n", r, solved, M, trials,
+                 trials_sum / double(M));
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::map<int, int> hist;  // per-instance mean trials, rounded to the nearest integer
+  for (const auto& v : per_instance_trials) ++hist[int(std::lround(mean(v)))];
+  json h = json::object();
+  for (const auto& [k, n] : hist) h[std::to_string(k)] = n;
+  const json report = {{"task", train.task},
+                       {"data", data},
+                       {"seeder", seeder},
+                       {"train_solutions", train.x.size()},
+                       {"test_instances", M},
+                       {"trials", trials},
+                       {"repeats", repeats},
+                       {"workers", workers},
+                       {"max_iter", max_iter},
+                       {"solved_within_trials_mean", mean(solved_frac)},
+                       {"solved_within_trials_std", stddev(solved_frac)},
+                       {"mean_trials", mean(mean_trials)},
+                       {"mean_trials_std", stddev(mean_trials)},
+                       {"per_seed_success_rate", solves ? double(feasible) / double(solves) : 0.0},
+                       {"solves", solves},
+                       {"mean_solve_ms", solves ? solve_ms / double(solves) : 0.0},
+                       {"wall_s", wall_s},
+                       {"histogram_mean_trials", h}};
+  std::printf("%s\n", report.dump(2).c_str());
+  if (!json_out.empty()) dgcs::write_file_atomic(json_out, report.dump(2) + "\n");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_trials: %s\n", e.what());
+    return 1;
+  }
+}

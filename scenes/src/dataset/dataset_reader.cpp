@@ -1,0 +1,87 @@
+#include "dgcs/dataset/dataset_reader.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "dataset_internal.h"
+#include "dgcs/error.h"
+#include "dgcs/io/atomic_file.h"
+#include "dgcs/io/npy.h"
+#include "dgcs/io/scene_json.h"
+#include "dgcs/projection/seeders.h"
+
+namespace dgcs {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+const std::string& entry(const NpzFile& z, const std::string& name, const std::string& path) {
+  const std::string* e = z.find(name);
+  if (!e) throw Error(path + ": no entry '" + name + "'");
+  return *e;
+}
+}  // namespace
+
+DatasetSplitRows read_dataset_split(const std::string& dir, const std::string& split) {
+  if (split != "train" && split != "test") throw Error("read_dataset_split: split must be train or test, got '" + split + "'");
+  const fs::path mpath = fs::path(dir) / "manifest.json";
+  if (!fs::exists(mpath)) throw Error("'" + dir + "' holds no manifest.json: not a dgcs dataset");
+  DatasetSplitRows out;
+  json manifest;
+  try {
+    manifest = json::parse(read_file(mpath.string()));
+    out.spec = dataset_detail::spec_from_json(manifest.at("spec"));
+  } catch (const json::exception& e) {
+    throw Error(mpath.string() + ": unreadable manifest (" + e.what() + ")");
+  }
+  if (!manifest.value("complete", false))
+    throw Error(mpath.string() + ": the dataset is incomplete; run `dgcs dataset generate` again with its arguments");
+  out.task = out.spec.task;
+  std::vector<std::pair<int, json>> shards;
+  for (const auto& r : manifest.at("shards"))
+    if (r.value("split", "") == split) shards.push_back({r.at("shard").get<int>(), r});
+  std::sort(shards.begin(), shards.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [shard, r] : shards) {
+    const std::string why = verify_shard(dir, split, shard);
+    if (!why.empty()) throw Error(dir + ": " + split + " shard " + std::to_string(shard) + " fails its checks: " + why);
+    const std::string base = dataset_detail::shard_base(dir, split, shard);
+    const long long first = r.at("first_instance").get<long long>(), count = r.at("instances").get<long long>();
+    json scenes_j;
+    try {
+      scenes_j = json::parse(read_file(base + ".scenes.json"));
+    } catch (const json::exception& e) {
+      throw Error(base + ".scenes.json: not JSON (" + e.what() + ")");
+    }
+    if (!scenes_j.is_array() || (long long)scenes_j.size() != count)
+      throw Error(base + ".scenes.json: not the " + std::to_string(count) + " scenes its record says");
+    const int row0 = int(out.scenes.size());
+    for (const auto& sj : scenes_j) out.scenes.push_back(parse_scene_json(sj.dump()));
+    const std::string zpath = base + ".solutions.npz";
+    const NpzFile z = read_npz(zpath);
+    const NpyArray xa = decode_npy(entry(z, "x", zpath));
+    const auto inst = decode_npy(entry(z, "instance", zpath)).values<std::int32_t>();
+    const auto mode = decode_npy(entry(z, "mode", zpath)).values<std::int32_t>();
+    if (xa.shape.size() != 2 || xa.shape[0] != inst.size() || mode.size() != inst.size())
+      throw Error(zpath + ": x, instance and mode disagree in shape");
+    const int dim = int(xa.shape[1]);
+    if (out.dim && dim != out.dim) throw Error(zpath + ": " + std::to_string(dim) + " values a solution, other shards " + std::to_string(out.dim));
+    out.dim = dim;
+    const auto xv = xa.values<double>();
+    for (size_t i = 0; i < inst.size(); ++i) {
+      if (inst[i] < first || inst[i] >= first + count)
+        throw Error(zpath + ": instance index " + std::to_string(inst[i]) + " is outside the shard");
+      std::vector<double> row(xv.begin() + std::ptrdiff_t(i) * dim, xv.begin() + std::ptrdiff_t(i + 1) * dim);
+      for (double v : row)
+        if (!std::isfinite(v)) throw Error(zpath + ": solution " + std::to_string(i) + " has a non-finite value");
+      out.x.push_back(std::move(row));
+      out.instance.push_back(row0 + int(inst[i] - first));
+      out.mode.push_back(mode[i]);
+    }
+  }
+  return out;
+}
+
+}  // namespace dgcs

@@ -1,0 +1,77 @@
+#include "dgcs/scenes/pick_place_task.h"
+
+#include "dgcs/error.h"
+#include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/pick_place_modes.h"
+#include "dgcs/scenes/pick_place_sampler.h"
+#include "dgcs/scenes/solution_picture.h"
+
+namespace dgcs {
+
+int pick_place_mode_code(int grasp_axis, int approach_axis, int approach_sign, bool flipped) {
+  return ((grasp_axis * 3 + approach_axis) * 2 + (approach_sign > 0 ? 1 : 0)) * 2 + (flipped ? 1 : 0);
+}
+
+namespace {
+
+PickPlaceMode decode(int code) {
+  PickPlaceMode m;
+  m.flipped = code % 2;
+  m.approach_sign = (code / 2) % 2 ? 1 : -1;
+  m.approach_axis = (code / 4) % 3;
+  m.grasp_axis = code / 12;
+  return m;
+}
+
+int encode(const PickPlaceMode& m) { return pick_place_mode_code(m.grasp_axis, m.approach_axis, m.approach_sign, m.flipped); }
+
+const PickPlaceProblem& as_pick_place(const Problem& problem) {
+  const auto* pp = dynamic_cast<const PickPlaceProblem*>(&problem);
+  if (!pp) throw Error("pick-place: the problem is a '" + problem.task() + "' problem");
+  return *pp;
+}
+
+class PickPlaceTask final : public TaskSpec {
+ public:
+  std::string name() const override { return "pick-place"; }
+  std::string summary() const override { return "one fixed Panda picks a box and places it in a goal region"; }
+  Scene sample_scene(std::uint64_t seed) const override { return sample_pick_place_scene(seed); }
+  std::unique_ptr<Problem> make_problem(const Scene& scene) const override {
+    return std::make_unique<PickPlaceProblem>(scene);
+  }
+  std::vector<double> reference_point(const Problem& problem) const override {
+    return pick_place_reference(as_pick_place(problem));
+  }
+  int num_mode_codes() const override { return 36; }
+  std::string mode_label(int code) const override { return pick_place_mode_code_label(code); }
+  std::vector<int> modes(const Problem& problem) const override {
+    std::vector<int> codes;
+    for (const PickPlaceMode& m : pick_place_modes(as_pick_place(problem))) codes.push_back(encode(m));
+    return codes;
+  }
+  std::vector<double> mode_seed(const Problem& problem, int code, PhiloxStream& rng) const override {
+    DGCS_CHECK(code >= 0 && code < 36, "pick-place: mode code out of range");
+    return sample_pick_place_seed(as_pick_place(problem), decode(code), rng);
+  }
+  int classify_mode(const Problem& problem, const double* x) const override {
+    return encode(classify_pick_place_mode(as_pick_place(problem), x));
+  }
+  void draw_solution(ScenePicture& picture, const Problem& problem, const double* x, Rgb color) const override {
+    draw_pick_place_solution(picture, as_pick_place(problem), x, color);
+  }
+};
+
+}  // namespace
+
+std::string pick_place_mode_code_label(int code) {
+  if (code < 0 || code >= 36) return "unknown(" + std::to_string(code) + ")";
+  return decode(code).label();
+}
+
+const TaskSpec& pick_place_task() {
+  static const PickPlaceTask task;
+  return task;
+}
+
+}  // namespace dgcs
