@@ -1,0 +1,52 @@
+// The Handover problem of one scene (paper, section 6.2, Fig. 1): two mobile Pandas, robot A
+// picks the box, both hold it at the handover, robot B places it in the goal region. Variables
+// and constraints: handover_eval.h; docs/handover.md. The constraint graph's sampling order
+// (paper: p -> r -> t -> q):
+//   P(p_h) P(p) P(r_a|p_h) P(r_b|p_h,p) P(t_a|p_h,r_a) P(t_b|p_h,r_b,t_a)
+//   P(q_a1|r_a,t_a) P(q_a2|r_a,t_a,p_h) P(q_b2|r_b,t_b,p_h,q_a2) P(q_b3|r_b,t_b,p)
+#pragma once
+
+#include <string>
+
+#include "dgcs/problem/handover_eval.h"
+#include "dgcs/problem/problem.h"
+#include "dgcs/scene.h"
+
+namespace dgcs {
+
+struct HandoverOptions {
+  double collision_margin = 0.01;   // clearance of every collision pair [m]
+  double finger_inset = 0.008;      // contact point at least this far inside a face's edges [m]
+  double opening_clearance = 0.005; // an axis is graspable if the object is this much narrower
+                                    // than the fingers' largest opening (0.08 m) [m]
+  double base_radius = mobile::kBaseRadius;  // the bases' footprint discs [m]
+};
+
+class HandoverProblem final : public Problem {
+ public:
+  // Throws dgcs::Error when the scene is not a handover scene (2 mobile robots, 1 object,
+  // 1 goal region), has more than handover::kMaxObstacles obstacles, or an object no axis of
+  // which fits the gripper.
+  explicit HandoverProblem(const Scene& scene, const HandoverOptions& options = {});
+
+  std::string task() const override { return "handover"; }
+  void evaluate(const double* x, double* f, double* jac) const override;
+  void evaluate(const float* x, float* f, float* jac) const override;
+
+  const handover::Params<double>& params() const { return params_; }
+  const handover::Params<float>& params_float() const { return params_f_; }
+  const HandoverOptions& options() const { return options_; }
+  // The robots' nominal base poses of the scene, as (x, y, yaw).
+  const double* nominal_base(int robot) const { return nominal_base_[robot]; }
+
+ private:
+  HandoverOptions options_;
+  handover::Params<double> params_;
+  handover::Params<float> params_f_;
+  double nominal_base_[2][3];
+};
+
+// The plain-data parameters of the constraints for a scene (CPU problem and CUDA kernels alike).
+handover::Params<double> make_handover_params(const Scene& scene, const HandoverOptions& options);
+
+}  // namespace dgcs

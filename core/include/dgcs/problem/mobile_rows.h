@@ -1,0 +1,439 @@
+// Constraint rows shared by the two-robot tasks (assembly, handover): mobile Pandas, grasps of
+// box objects, collisions between arms, boxes, moving objects and bases. Written once for host
+// and device (T = double inside Ipopt, float in the networks and on the GPU).
+//
+// Every function writes rows into f and, when J is not
+// null, their derivatives into a row-major block J with leading dimension `ld`; the c_* arguments
+// are the first column, inside that block, of each variable the rows depend on (a block's
+// columns are its variables in ascending variable order, as in Problem's layout). J must be
+// zeroed by the caller (the sinks do); functions only add to their own entries (+=, so two
+// column ranges may even coincide). A negative c_* column: that variable's derivatives are not
+// written. Tested in tests/test_mobile_rows.cpp (Jacobians vs central differences, base included).
+//
+// Conventions:
+//   base r = (x, y, yaw) of the planar base frame B = Trans(x, y, 0) RotZ(yaw); the arm's link0
+//   sits at X_B_link0 = ArmGeom::X_mount (a height above the floor plane z = 0 of B, which is
+//   the table top's plane: link0 at the table top's height by default).
+//   pose variables: 7 values, position then quat_wxyz.
+//   grasp t = X_OG: the TCP frame in the object frame (as in Pick-and-Place).
+#pragma once
+
+#include "dgcs/math/box_distance.h"
+#include "dgcs/math/se3.h"
+#include "dgcs/robot/panda.h"
+
+namespace dgcs::mobile {
+
+constexpr double kBaseRadius = 0.25;   // the mobile base's footprint: a disc around link0 [m]
+constexpr int kMaxObjectSpheres = 64;
+
+// One mobile Panda's constant data: its mount and a copy of its collision spheres (so device
+// code reads no host tables).
+template <class T>
+struct ArmGeom {
+  Pose<T> X_mount;                      // X_B_link0
+  int sphere_body[panda::kNumSpheres];
+  int sphere_frame[panda::kNumSpheres];
+  Vec3<T> sphere_c[panda::kNumSpheres];
+  T sphere_r[panda::kNumSpheres];
+  int sphere_finger[panda::kNumSpheres];
+  int body_begin[panda::kNumBodies + 1];
+};
+
+// A box object: its half sides, which axes fit the gripper, its spheres (for object-vs-box
+// rows, in its own frame, all of radius sphere_r).
+template <class T>
+struct ObjectGeom {
+  Vec3<T> half;
+  int graspable[3];
+  int n_spheres = 0;
+  Vec3<T> sphere_c[kMaxObjectSpheres];
+  T sphere_r;
+};
+
+// Bit masks of panda bodies (bit b = body b).
+constexpr int kAllBodies = (1 << panda::kNumBodies) - 1;
+constexpr int kArmOnlyBodies = (1 << panda::kBodyHand) - 1;  // link0..link7: not hand, fingers
+
+namespace detail {
+
+// Adds sign * dot(g, cols[d]) for every dof d of k to a Jacobian row: base dofs at c_r, arm
+// joints at c_q (a negative column: not written).
+template <class T>
+DGCS_HD void add_dof_row(const panda::Kinematics<T>& k, const Vec3<T>* cols, Vec3<T> g, T sign, T* Jrow, int c_r,
+                         int c_q) {
+  for (int d = 0; d < k.n_dof(); ++d) {
+    const bool base = d < k.n_base;
+    const int c = base ? c_r + d : c_q + d - k.n_base;
+    if ((base ? c_r : c_q) < 0) continue;
+    Jrow[c] += sign * dot(g, cols[d]);
+  }
+}
+
+// Signed distance of a point u (box frame) to an axis-aligned box of half sides h, and its
+// gradient (the rule of point_box_distance, in the box's own frame).
+template <class T>
+DGCS_HD T local_box_distance(Vec3<T> u, Vec3<T> h, Vec3<T>& g) {
+  const BoxGeom<T> b{Pose<T>::identity(), h};
+  return point_box_distance(b, u, g);
+}
+
+template <class T>
+DGCS_HD Vec3<T> tcp_target(const T* p, const Pose<T>& X_WO, const T* t, Mat3<T>& R_O) {
+  const Vec3<T> pt{t[0], t[1], t[2]};
+  if (p) {
+    R_O = to_matrix(Quat<T>{p[3], p[4], p[5], p[6]});
+    return R_O * pt + Vec3<T>{p[0], p[1], p[2]};
+  }
+  R_O = X_WO.R;
+  return X_WO * pt;
+}
+
+}  // namespace detail
+
+// Forward kinematics of a mobile arm at base r (3) and joints q (7); k.n_base = 3.
+template <class T>
+DGCS_HD void mobile_fk(const ArmGeom<T>& A, const T* r, const T* q, panda::Kinematics<T>& k) {
+  panda::forward_kinematics(q, r, A.X_mount, k);
+}
+
+// The sphere s of the arm in the world for a finger opening (the gap between the fingers, m).
+template <class T>
+DGCS_HD Vec3<T> arm_sphere_world(const ArmGeom<T>& A, const panda::Kinematics<T>& k, int s, T opening) {
+  const Vec3<T> c{A.sphere_c[s].x, A.sphere_c[s].y + T(A.sphere_finger[s]) * opening / 2, A.sphere_c[s].z};
+  return k.X_W[A.sphere_frame[s]] * c;
+}
+
+// ---- grasp rows (t = X_OG, 7 values; c_t its first column) ---------------------------------
+// The grasp axis: the graspable object axis closest to the fingers' closing direction (the TCP's
+// y axis in the object frame); 0 when none fits (problem builders refuse such objects).
+template <class T>
+DGCS_HD int grasp_axis(const ObjectGeom<T>& O, const T* t) {
+  const Vec3<T> g = to_matrix(Quat<T>{t[3], t[4], t[5], t[6]}).col(1);
+  int best = -1;
+  T best_abs = T(-1);
+  for (int k = 0; k < 3; ++k) {
+    const T a = g[k] < 0 ? -g[k] : g[k];
+    if (O.graspable[k] && a > best_abs) { best = k; best_abs = a; }
+  }
+  return best < 0 ? 0 : best;
+}
+
+// E, 2 rows: the closing direction along the grasp axis (its other two components zero).
+template <class T>
+DGCS_HD void grasp_axis_rows(const ObjectGeom<T>& O, const T* t, T* f, T* J, int ld, int c_t) {
+  const Quat<T> q{t[3], t[4], t[5], t[6]};
+  const Vec3<T> g = to_matrix(q).col(1);
+  const int ka = grasp_axis(O, t), ki = ka == 0 ? 1 : 0, kj = ka == 2 ? 1 : 2;
+  f[0] = g[ki];
+  f[1] = g[kj];
+  if (!J) return;
+  Vec3<T> dg[4];
+  rotate_derivative(q, Vec3<T>{0, 1, 0}, dg);
+  for (int c = 0; c < 4; ++c) {
+    J[c_t + 3 + c] += dg[c][ki];
+    J[ld + c_t + 3 + c] += dg[c][kj];
+  }
+}
+
+// E, 1 row: the TCP midway between the two faces (its coordinate along the grasp axis zero).
+template <class T>
+DGCS_HD void grasp_center_row(const ObjectGeom<T>& O, const T* t, T* f, T* J, int ld, int c_t) {
+  (void)ld;
+  const int ka = grasp_axis(O, t);
+  f[0] = t[ka];
+  if (J) J[c_t + ka] += 1;
+}
+
+// I, 2 rows: the TCP inside the faces, `inset` from their edges.
+template <class T>
+DGCS_HD void grasp_on_face_rows(const ObjectGeom<T>& O, T inset, const T* t, T* f, T* J, int ld, int c_t) {
+  const int ka = grasp_axis(O, t), ki = ka == 0 ? 1 : 0, kj = ka == 2 ? 1 : 2;
+  const T li = O.half[ki] - inset, lj = O.half[kj] - inset;
+  f[0] = t[ki] * t[ki] - li * li;
+  f[1] = t[kj] * t[kj] - lj * lj;
+  if (!J) return;
+  J[c_t + ki] += 2 * t[ki];
+  J[ld + c_t + kj] += 2 * t[kj];
+}
+
+// I, 1 row: the hand's (palm's) spheres clear of the object by `margin`.
+template <class T>
+DGCS_HD void grasp_palm_clear_row(const ObjectGeom<T>& O, const ArmGeom<T>& A, T margin, const T* t, T* f, T* J,
+                                  int ld, int c_t) {
+  (void)ld;
+  const Quat<T> q{t[3], t[4], t[5], t[6]};
+  const Mat3<T> R = to_matrix(q);
+  const Vec3<T> pt{t[0], t[1], t[2]};
+  T dmin = T(1e30);
+  Vec3<T> gmin{0, 0, 0}, cmin{0, 0, 0};
+  for (int s = A.body_begin[panda::kBodyHand]; s < A.body_begin[panda::kBodyHand + 1]; ++s) {
+    // hand spheres are given in the hand frame; the TCP frame is the hand moved along its z
+    const Vec3<T> cG{A.sphere_c[s].x, A.sphere_c[s].y, A.sphere_c[s].z - T(panda::kTcpOffset)};
+    Vec3<T> g;
+    const T d = detail::local_box_distance(R * cG + pt, O.half, g) - A.sphere_r[s];
+    if (d < dmin) { dmin = d; gmin = g; cmin = cG; }
+  }
+  f[0] = margin - dmin;
+  if (!J) return;
+  Vec3<T> dc[4];
+  rotate_derivative(q, cmin, dc);
+  for (int c = 0; c < 3; ++c) J[c_t + c] -= gmin[c];
+  for (int c = 0; c < 4; ++c) J[c_t + 3 + c] -= dot(gmin, dc[c]);
+}
+
+// ---- kinematic rows: the TCP at X_WO * t --------------------------------------------------
+// E, 3 rows: tcp(k) - X_WO * t_position. The object pose is a variable p (7 values, c_p >= 0)
+// or, with p == nullptr, the constant X_WO. c_r, c_q: the arm's base and joint columns.
+template <class T>
+DGCS_HD void tcp_position_rows(const panda::Kinematics<T>& k, const T* p, const Pose<T>& X_WO, const T* t, T* f,
+                               T* J, int ld, int c_r, int c_q, int c_t, int c_p) {
+  Mat3<T> R_O;
+  const Vec3<T> target = detail::tcp_target(p, X_WO, t, R_O);
+  const Vec3<T> tcp = k.X_W[panda::kTcp].p;
+  for (int r = 0; r < 3; ++r) f[r] = tcp[r] - target[r];
+  if (!J) return;
+  Vec3<T> cols[panda::kMaxDof];
+  point_jacobian(k, panda::kTcp, tcp, cols);
+  Vec3<T> dpt[4];
+  if (p) rotate_derivative(Quat<T>{p[3], p[4], p[5], p[6]}, Vec3<T>{t[0], t[1], t[2]}, dpt);
+  for (int r = 0; r < 3; ++r) {
+    T* row = J + r * ld;
+    const Vec3<T> e{T(r == 0), T(r == 1), T(r == 2)};
+    detail::add_dof_row(k, cols, e, T(1), row, c_r, c_q);
+    if (c_t >= 0)
+      for (int c = 0; c < 3; ++c) row[c_t + c] -= R_O.m[r][c];
+    if (p && c_p >= 0) {
+      row[c_p + r] -= 1;
+      for (int c = 0; c < 4; ++c) row[c_p + 3 + c] -= dpt[c][r];
+    }
+  }
+}
+
+// E, 3 rows: vec(conj(q_t) * conj(q_WO) * q_tcp) (zero when R_tcp = R_WO R_t, either sign).
+template <class T>
+DGCS_HD void tcp_orientation_rows(const panda::Kinematics<T>& k, const T* p, const Pose<T>& X_WO, const T* t, T* f,
+                                  T* J, int ld, int c_r, int c_q, int c_t, int c_p) {
+  const Quat<T> q_t{t[3], t[4], t[5], t[6]};
+  const Quat<T> q_O = p ? Quat<T>{p[3], p[4], p[5], p[6]} : to_quat(X_WO.R);
+  const Quat<T> q_tcp = k.quat_W[panda::kTcp];
+  const Quat<T> B = conj(q_O) * q_tcp;
+  const Quat<T> err = conj(q_t) * B;
+  f[0] = err.x; f[1] = err.y; f[2] = err.z;
+  if (!J) return;
+  for (int c = 0; c < 4; ++c) {
+    const Quat<T> e = conj(Quat<T>{T(c == 0), T(c == 1), T(c == 2), T(c == 3)});
+    if (c_t >= 0) {
+      const Quat<T> d = e * B;
+      J[0 * ld + c_t + 3 + c] += d.x; J[1 * ld + c_t + 3 + c] += d.y; J[2 * ld + c_t + 3 + c] += d.z;
+    }
+    if (p && c_p >= 0) {
+      const Quat<T> d = conj(q_t) * (e * q_tcp);
+      J[0 * ld + c_p + 3 + c] += d.x; J[1 * ld + c_p + 3 + c] += d.y; J[2 * ld + c_p + 3 + c] += d.z;
+    }
+  }
+  Vec3<T> w[panda::kMaxDof];
+  rotation_jacobian(k, panda::kTcp, w);
+  const Quat<T> A = conj(q_t) * conj(q_O);
+  for (int d = 0; d < k.n_dof(); ++d) {
+    const bool base = d < k.n_base;
+    const int c0 = base ? c_r : c_q;
+    if (c0 < 0) continue;
+    const int c = c0 + (base ? d : d - k.n_base);
+    const Quat<T> dq = Quat<T>{0, w[d].x / 2, w[d].y / 2, w[d].z / 2} * q_tcp;
+    const Quat<T> e = A * dq;
+    J[0 * ld + c] += e.x; J[1 * ld + c] += e.y; J[2 * ld + c] += e.z;
+  }
+}
+
+// ---- collision rows (I, 1 row each: margin - distance) ------------------------------------
+// The nearest sphere of the arm's bodies in `body_mask` to a fixed box.
+template <class T>
+DGCS_HD void arm_box_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, int body_mask, T opening,
+                         const BoxGeom<T>& box, T margin, T* f, T* J, int ld, int c_r, int c_q) {
+  (void)ld;
+  T dmin = T(1e30);
+  Vec3<T> gmin{0, 0, 0}, cmin{0, 0, 0};
+  int fmin = 0;
+  for (int b = 0; b < panda::kNumBodies; ++b) {
+    if (!(body_mask & (1 << b))) continue;
+    for (int s = A.body_begin[b]; s < A.body_begin[b + 1]; ++s) {
+      const Vec3<T> c = arm_sphere_world(A, k, s, opening);
+      Vec3<T> g;
+      const T d = point_box_distance(box, c, g) - A.sphere_r[s];
+      if (d < dmin) { dmin = d; gmin = g; cmin = c; fmin = A.sphere_frame[s]; }
+    }
+  }
+  f[0] = margin - dmin;
+  if (!J) return;
+  Vec3<T> cols[panda::kMaxDof];
+  point_jacobian(k, fmin, cmin, cols);
+  detail::add_dof_row(k, cols, gmin, T(-1), J, c_r, c_q);
+}
+
+// The same against a box (half sides `half`) whose pose is the variable p (7 values).
+template <class T>
+DGCS_HD void arm_moving_box_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, int body_mask, T opening,
+                                Vec3<T> half, const T* p, T margin, T* f, T* J, int ld, int c_r, int c_q, int c_p) {
+  (void)ld;
+  // the box frame: u = R(q_p)^T (c - pos_p), R the polynomial rotation of the (near-unit) q_p
+  const Quat<T> q{p[3], p[4], p[5], p[6]};
+  const Mat3<T> R = to_matrix(q);
+  const Vec3<T> pos{p[0], p[1], p[2]};
+  T dmin = T(1e30);
+  Vec3<T> gmin{0, 0, 0}, cmin{0, 0, 0};
+  int fmin = 0;
+  for (int b = 0; b < panda::kNumBodies; ++b) {
+    if (!(body_mask & (1 << b))) continue;
+    for (int s = A.body_begin[b]; s < A.body_begin[b + 1]; ++s) {
+      const Vec3<T> c = arm_sphere_world(A, k, s, opening);
+      Vec3<T> g;
+      const T d = detail::local_box_distance(mul_transpose(R, c - pos), half, g) - A.sphere_r[s];
+      if (d < dmin) { dmin = d; gmin = g; cmin = c; fmin = A.sphere_frame[s]; }
+    }
+  }
+  f[0] = margin - dmin;
+  if (!J) return;
+  // d(distance)/dc = R g_local, d/dpos = -R g_local, d/dq_k = (dR/dq_k g_local) . (c - pos)
+  const Vec3<T> gW = R * gmin;
+  Vec3<T> cols[panda::kMaxDof];
+  point_jacobian(k, fmin, cmin, cols);
+  detail::add_dof_row(k, cols, gW, T(-1), J, c_r, c_q);
+  if (c_p < 0) return;
+  Vec3<T> dR[4];
+  rotate_derivative(q, gmin, dR);
+  for (int c = 0; c < 3; ++c) J[c_p + c] += gW[c];
+  for (int c = 0; c < 4; ++c) J[c_p + 3 + c] -= dot(dR[c], cmin - pos);
+}
+
+// The nearest pair of spheres of two arms (bodies in mask_a of arm a, mask_b of arm b).
+template <class T>
+DGCS_HD void arm_arm_row(const ArmGeom<T>& A, const panda::Kinematics<T>& ka, int mask_a, T opening_a,
+                         const ArmGeom<T>& B, const panda::Kinematics<T>& kb, int mask_b, T opening_b, T margin, T* f,
+                         T* J, int ld, int c_ra, int c_qa, int c_rb, int c_qb) {
+  (void)ld;
+  // the centres of b's spheres once (at most kNumSpheres)
+  Vec3<T> cb[panda::kNumSpheres];
+  for (int s = 0; s < panda::kNumSpheres; ++s)
+    if (mask_b & (1 << B.sphere_body[s])) cb[s] = arm_sphere_world(B, kb, s, opening_b);
+  T dmin = T(1e30);
+  int sa_min = -1, sb_min = -1;
+  Vec3<T> ca_min{0, 0, 0};
+  for (int sa = 0; sa < panda::kNumSpheres; ++sa) {
+    if (!(mask_a & (1 << A.sphere_body[sa]))) continue;
+    const Vec3<T> ca = arm_sphere_world(A, ka, sa, opening_a);
+    for (int sb = 0; sb < panda::kNumSpheres; ++sb) {
+      if (!(mask_b & (1 << B.sphere_body[sb]))) continue;
+      const Vec3<T> d = ca - cb[sb];
+      const T rr = A.sphere_r[sa] + B.sphere_r[sb];
+      const T bound = dmin + rr;  // skip the square root when the pair cannot be nearer
+      const T d2 = dot(d, d);
+      if (bound > 0 && d2 >= bound * bound) continue;
+      const T dist = std::sqrt(d2) - rr;
+      if (dist < dmin) { dmin = dist; sa_min = sa; sb_min = sb; ca_min = ca; }
+    }
+  }
+  if (sa_min < 0) {  // empty masks: nothing to keep apart
+    f[0] = margin - T(1e30);
+    return;
+  }
+  f[0] = margin - dmin;
+  if (!J) return;
+  Vec3<T> n = ca_min - cb[sb_min];
+  const T len = norm(n);
+  n = len > T(0) ? T(1) / len * n : Vec3<T>{0, 0, 1};
+  Vec3<T> cols[panda::kMaxDof];
+  point_jacobian(ka, A.sphere_frame[sa_min], ca_min, cols);
+  detail::add_dof_row(ka, cols, n, T(-1), J, c_ra, c_qa);
+  point_jacobian(kb, B.sphere_frame[sb_min], cb[sb_min], cols);
+  detail::add_dof_row(kb, cols, n, T(1), J, c_rb, c_qb);
+}
+
+// The object's spheres at the variable pose p against a fixed box.
+template <class T>
+DGCS_HD void object_box_row(const ObjectGeom<T>& O, const T* p, const BoxGeom<T>& box, T margin, T* f, T* J, int ld,
+                            int c_p) {
+  (void)ld;
+  const Quat<T> q{p[3], p[4], p[5], p[6]};
+  const Mat3<T> R = to_matrix(q);
+  const Vec3<T> pos{p[0], p[1], p[2]};
+  T dmin = T(1e30);
+  Vec3<T> gmin{0, 0, 0}, cmin{0, 0, 0};
+  for (int s = 0; s < O.n_spheres; ++s) {
+    Vec3<T> g;
+    const T d = point_box_distance(box, R * O.sphere_c[s] + pos, g) - O.sphere_r;
+    if (d < dmin) { dmin = d; gmin = g; cmin = O.sphere_c[s]; }
+  }
+  f[0] = margin - dmin;
+  if (!J) return;
+  Vec3<T> dc[4];
+  rotate_derivative(q, cmin, dc);
+  for (int c = 0; c < 3; ++c) J[c_p + c] -= gmin[c];
+  for (int c = 0; c < 4; ++c) J[c_p + 3 + c] -= dot(gmin, dc[c]);
+}
+
+// The base's disc (radius, at the base's x, y) outside the box's footprint (the table).
+// The footprint is the box's x-y rectangle (the box is taken upright: its z axis vertical).
+template <class T>
+DGCS_HD void base_box_row(const T* r, T radius, const BoxGeom<T>& box, T margin, T* f, T* J, int ld, int c_r) {
+  (void)ld;
+  const Vec3<T> d{r[0] - box.X_WB.p.x, r[1] - box.X_WB.p.y, T(0)};
+  // the footprint frame: the box's x axis projected on the plane
+  Vec3<T> ex{box.X_WB.R.m[0][0], box.X_WB.R.m[1][0], T(0)};
+  const T lx = norm(ex);
+  ex = lx > T(0) ? T(1) / lx * ex : Vec3<T>{1, 0, 0};
+  const Vec3<T> ey{-ex.y, ex.x, T(0)};
+  const T u[2] = {dot(ex, d), dot(ey, d)};
+  const T h[2] = {box.half_size.x, box.half_size.y};
+  T s[2], q[2];
+  for (int i = 0; i < 2; ++i) {
+    s[i] = u[i] >= 0 ? T(1) : T(-1);
+    q[i] = s[i] * u[i] - h[i];
+  }
+  T dist, g[2] = {0, 0};
+  if (q[0] > 0 || q[1] > 0) {
+    const T m0 = q[0] > 0 ? q[0] : T(0), m1 = q[1] > 0 ? q[1] : T(0);
+    dist = std::sqrt(m0 * m0 + m1 * m1);
+    g[0] = s[0] * m0 / dist;
+    g[1] = s[1] * m1 / dist;
+  } else {
+    const int k = q[1] > q[0] ? 1 : 0;
+    dist = q[k];
+    g[k] = s[k];
+  }
+  f[0] = margin + radius - dist;
+  if (!J) return;
+  J[c_r + 0] -= g[0] * ex.x + g[1] * ey.x;
+  J[c_r + 1] -= g[0] * ex.y + g[1] * ey.y;
+}
+
+// Two bases' discs apart.
+template <class T>
+DGCS_HD void base_base_row(const T* ra, const T* rb, T radius, T margin, T* f, T* J, int ld, int c_ra, int c_rb) {
+  (void)ld;
+  const T dx = ra[0] - rb[0], dy = ra[1] - rb[1];
+  const T len = std::sqrt(dx * dx + dy * dy);
+  f[0] = margin + 2 * radius - len;
+  if (!J) return;
+  const T nx = len > T(0) ? dx / len : T(1), ny = len > T(0) ? dy / len : T(0);
+  if (c_ra >= 0) { J[c_ra] -= nx; J[c_ra + 1] -= ny; }
+  if (c_rb >= 0) { J[c_rb] += nx; J[c_rb + 1] += ny; }
+}
+
+// Host helpers: an arm's geometry for a mount, an object's geometry from its full sides
+// (core/src/mobile_rows.cpp; instantiated for float and double). make_object_geom: an axis is
+// graspable when the side along it is at most kMaxOpening - opening_clearance and the other
+// two sides exceed 2 finger_inset (as Pick-and-Place); the spheres as Pick-and-Place's (radius
+// half the smallest side, a grid inset by it, spacing at most the radius, <= kMaxObjectSpheres).
+template <class T>
+ArmGeom<T> make_arm_geom(const Pose<T>& X_mount);
+template <class T>
+ObjectGeom<T> make_object_geom(const Vec3<T>& size, T opening_clearance, T finger_inset);
+
+// Whether any axis of an object geometry fits the gripper.
+template <class T>
+inline bool any_graspable(const ObjectGeom<T>& O) {
+  return O.graspable[0] || O.graspable[1] || O.graspable[2];
+}
+
+}  // namespace dgcs::mobile

@@ -1,0 +1,223 @@
+#include "dgcs/problem/handover_problem.h"
+
+#include <cmath>
+
+#include "dgcs/error.h"
+
+namespace dgcs {
+
+namespace ho = handover;
+
+namespace {
+
+BoxGeom<double> box_geom(const Box& b) { return {b.pose.to_pose(), {b.size.x / 2, b.size.y / 2, b.size.z / 2}}; }
+
+template <class U, class T> Vec3<U> cast(Vec3<T> v) { return {U(v.x), U(v.y), U(v.z)}; }
+template <class U, class T> Pose<U> cast(const Pose<T>& X) {
+  Pose<U> Y;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Y.R.m[i][j] = U(X.R.m[i][j]);
+  Y.p = cast<U>(X.p);
+  return Y;
+}
+template <class U, class T> BoxGeom<U> cast(const BoxGeom<T>& b) { return {cast<U>(b.X_WB), cast<U>(b.half_size)}; }
+
+ho::Params<float> to_float(const ho::Params<double>& P, const Scene& scene, const HandoverOptions& opt) {
+  ho::Params<float> F;
+  for (int a = 0; a < 2; ++a) F.arm[a] = mobile::make_arm_geom<float>(cast<float>(P.arm[a].X_mount));
+  const Vec3d size = scene.objects[0].size;
+  F.object = mobile::make_object_geom<float>(cast<float>(size), float(opt.opening_clearance), float(opt.finger_inset));
+  F.table = cast<float>(P.table);
+  F.n_obstacles = P.n_obstacles;
+  for (int i = 0; i < P.n_obstacles; ++i) F.obstacles[i] = cast<float>(P.obstacles[i]);
+  F.object_init = cast<float>(P.object_init);
+  F.X_WG = cast<float>(P.X_WG);
+  F.goal_half[0] = float(P.goal_half[0]);
+  F.goal_half[1] = float(P.goal_half[1]);
+  F.table_top_z = float(P.table_top_z);
+  F.collision_margin = float(P.collision_margin);
+  F.finger_inset = float(P.finger_inset);
+  F.base_radius = float(P.base_radius);
+  return F;
+}
+
+struct LayoutSink {
+  struct Entry { int kind, index, rows, mask; };
+  std::vector<Entry> entries;
+  std::vector<double> f, J;
+  double* begin(int kind, int index, int rows, int mask, double*& Jout) {
+    entries.push_back({kind, index, rows, mask});
+    f.assign(rows, 0.0);
+    J.assign(rows * ho::block_cols(mask), 0.0);
+    Jout = J.data();
+    return f.data();
+  }
+};
+
+const char* kFamily[ho::kNumBlockKinds] = {
+    "quat_norm",           "place_upright",        "place_height",          "place_in_goal",
+    "grasp_axis",          "grasp_center",         "grasp_on_face",         "grasp_palm_clear",
+    "pick_position",       "pick_orientation",     "handover_position",     "handover_orientation",
+    "place_position",      "place_orientation",    "collision_pick",        "collision_handover_a",
+    "collision_handover_b", "collision_place",     "collision_pick_object", "collision_arms",
+    "collision_handover_object", "collision_place_object", "object_handover_clear", "object_place_clear",
+    "base_table",          "base_base"};
+
+bool is_inequality(int kind) {
+  switch (kind) {
+    case ho::kPlaceInGoal: case ho::kGraspOnFace: case ho::kGraspPalmClear: case ho::kCollisionPick:
+    case ho::kCollisionHandoverA: case ho::kCollisionHandoverB: case ho::kCollisionPlace:
+    case ho::kCollisionPickObject: case ho::kCollisionArms: case ho::kCollisionHandoverObject:
+    case ho::kCollisionPlaceObject: case ho::kObjectHandoverClear: case ho::kObjectPlaceClear:
+    case ho::kBaseTable: case ho::kBaseBase:
+      return true;
+    default:
+      return false;
+  }
+}
+
+const char* const kVarNames[ho::kNumVars] = {"p_h", "p", "r_a", "r_b", "t_a", "t_b", "q_a1", "q_a2", "q_b2", "q_b3"};
+
+}  // namespace
+
+ho::Params<double> make_handover_params(const Scene& scene, const HandoverOptions& opt) {
+  DGCS_CHECK(scene.task == "handover", "the scene's task is '" + scene.task + "', not handover");
+  if (scene.robots.size() != 2 || scene.objects.size() != 1 || scene.goals.size() != 1)
+    throw Error("a handover scene needs exactly two robots, one object and one goal region");
+  for (int a = 0; a < 2; ++a) {
+    if (!scene.robots[a].mobile) throw Error("handover: robot " + std::to_string(a) + " ('" + scene.robots[a].name + "') must be mobile");
+    if (scene.robots[a].model != "panda")
+      throw Error("handover: robot model '" + scene.robots[a].model + "' is not known (known: panda)");
+  }
+  if (int(scene.obstacles.size()) > ho::kMaxObstacles)
+    throw Error("handover: at most " + std::to_string(ho::kMaxObstacles) + " obstacles, the scene has " +
+                std::to_string(scene.obstacles.size()));
+  if (!(opt.collision_margin >= 0 && opt.finger_inset >= 0 && opt.opening_clearance >= 0 && opt.base_radius >= 0))
+    throw Error("handover options must be non-negative");
+  ho::Params<double> P;
+  for (int a = 0; a < 2; ++a) {
+    // link0 on the base at the nominal base's height (the table top's plane: z = 0)
+    const Posed X_mount{Mat3d::identity(), {0, 0, scene.robots[a].base.position.z}};
+    P.arm[a] = mobile::make_arm_geom<double>(X_mount);
+  }
+  const Box& obj = scene.objects[0];
+  P.object = mobile::make_object_geom<double>(obj.size, opt.opening_clearance, opt.finger_inset);
+  if (!mobile::any_graspable(P.object))
+    throw Error("handover: the object '" + obj.name + "' fits the gripper on no axis (sides must be <= " +
+                std::to_string(panda::kMaxOpening - opt.opening_clearance) + " m)");
+  P.table = box_geom(scene.table);
+  P.table_top_z = P.table.X_WB.p.z + P.table.half_size.z;
+  P.n_obstacles = int(scene.obstacles.size());
+  for (int i = 0; i < P.n_obstacles; ++i) P.obstacles[i] = box_geom(scene.obstacles[i]);
+  P.object_init = box_geom(obj);
+  P.X_WG = scene.goals[0].pose.to_pose();
+  P.goal_half[0] = scene.goals[0].size[0] / 2;
+  P.goal_half[1] = scene.goals[0].size[1] / 2;
+  P.collision_margin = opt.collision_margin;
+  P.finger_inset = opt.finger_inset;
+  P.base_radius = opt.base_radius;
+  return P;
+}
+
+HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& options)
+    : options_(options), params_(make_handover_params(scene, options)), params_f_(to_float(params_, scene, options)) {
+  for (int a = 0; a < 2; ++a) {
+    const PoseWxyz& b = scene.robots[a].base;
+    const Mat3d R = b.to_pose().R;
+    nominal_base_[a][0] = b.position.x;
+    nominal_base_[a][1] = b.position.y;
+    nominal_base_[a][2] = std::atan2(R.m[1][0], R.m[0][0]);
+  }
+  const char* meaning[ho::kNumVars] = {
+      "X_WH: the object at the handover (position, quat_wxyz)",
+      "X_WP: the object's placement in the world (position, quat_wxyz)",
+      "robot A's base (x, y, yaw) [m, m, rad]",
+      "robot B's base (x, y, yaw) [m, m, rad]",
+      "X_OGa: A's grasp, its TCP in the object's frame (position, quat_wxyz)",
+      "X_OGb: B's grasp, its TCP in the object's frame (position, quat_wxyz)",
+      "robot A's 7 joints at the pick [rad]",
+      "robot A's 7 joints at the handover [rad]",
+      "robot B's 7 joints at the handover [rad]",
+      "robot B's 7 joints at the place [rad]"};
+  for (int v = 0; v < ho::kNumVars; ++v) {
+    const char* kind = v == ho::kRa || v == ho::kRb ? "base_se2" : (v >= ho::kQa1 ? "joints" : "pose_wxyz");
+    variables_.push_back({kVarNames[v], kind, meaning[v], 0, ho::var_size(v)});
+  }
+  // bounds: object poses over the table's footprint +- 0.5 m, grasps near the object, bases
+  // around the table, joint limits
+  const Vec3d tc = params_.table.X_WB.p;
+  const double tx = params_.table.half_size.x + 0.5, ty = params_.table.half_size.y + 0.5, tz = params_.table_top_z;
+  const double kPi = panda::kPi;
+  for (int v = 0; v < ho::kNumVars; ++v) {
+    if (v == ho::kPh || v == ho::kP) {
+      lower_.insert(lower_.end(), {tc.x - tx, tc.y - ty, tz - 0.1, -1, -1, -1, -1});
+      upper_.insert(upper_.end(), {tc.x + tx, tc.y + ty, tz + 1.2, 1, 1, 1, 1});
+    } else if (v == ho::kRa || v == ho::kRb) {
+      lower_.insert(lower_.end(), {-1.2, -1.5, -2 * kPi});
+      upper_.insert(upper_.end(), {1.2, 1.5, 2 * kPi});
+    } else if (v == ho::kTa || v == ho::kTb) {
+      lower_.insert(lower_.end(), {-0.3, -0.3, -0.3, -1, -1, -1, -1});
+      upper_.insert(upper_.end(), {0.3, 0.3, 0.3, 1, 1, 1, 1});
+    } else {
+      lower_.insert(lower_.end(), std::begin(panda::kJointLower), std::end(panda::kJointLower));
+      upper_.insert(upper_.end(), std::begin(panda::kJointUpper), std::end(panda::kJointUpper));
+    }
+  }
+  sampling_order_ = {{"p_h", {}},
+                     {"p", {}},
+                     {"r_a", {"p_h"}},
+                     {"r_b", {"p_h", "p"}},
+                     {"t_a", {"p_h", "r_a"}},
+                     {"t_b", {"p_h", "r_b", "t_a"}},
+                     {"q_a1", {"r_a", "t_a"}},
+                     {"q_a2", {"r_a", "t_a", "p_h"}},
+                     {"q_b2", {"r_b", "t_b", "p_h", "q_a2"}},
+                     {"q_b3", {"r_b", "t_b", "p"}}};
+
+  // the blocks, recorded from one evaluation at a neutral point
+  std::vector<double> x0(ho::kNumX, 0.0);
+  for (int v : {ho::kPh, ho::kP, ho::kTa, ho::kTb}) x0[ho::var_offset(v) + 3] = 1.0;
+  for (int v : {ho::kQa1, ho::kQa2, ho::kQb2, ho::kQb3})
+    for (int i = 0; i < 7; ++i) x0[ho::var_offset(v) + i] = panda::kReady[i];
+  LayoutSink sink;
+  ho::evaluate(params_, x0.data(), sink);
+  auto box_name = [&](int box) -> std::string { return box == 0 ? "table" : scene.obstacles[box - 1].name; };
+  for (const auto& e : sink.entries) {
+    BlockInfo b;
+    b.family = kFamily[e.kind];
+    b.name = b.family;
+    switch (e.kind) {
+      case ho::kQuatNorm: b.name += std::string("[") + kVarNames[e.index] + "]"; break;
+      case ho::kGraspAxis: case ho::kGraspCenter: case ho::kGraspOnFace: case ho::kGraspPalmClear:
+      case ho::kHandoverPosition: case ho::kHandoverOrientation: case ho::kCollisionHandoverObject:
+      case ho::kBaseTable:
+        b.name += e.index == 0 ? "[a]" : "[b]";
+        break;
+      case ho::kCollisionPick: case ho::kCollisionHandoverA: case ho::kCollisionHandoverB:
+      case ho::kCollisionPlace: case ho::kObjectHandoverClear:
+        b.name += "[" + box_name(e.index) + "]";
+        break;
+      case ho::kObjectPlaceClear: b.name += "[" + scene.obstacles[e.index].name + "]"; break;
+      case ho::kCollisionPickObject: b.name += "[" + scene.objects[0].name + "]"; break;
+      default: break;
+    }
+    b.type = is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality;
+    b.rows = e.rows;
+    for (int v = 0; v < ho::kNumVars; ++v)
+      if (e.mask & (1 << v)) b.vars.push_back(v);
+    blocks_.push_back(b);
+  }
+  finalize_layout();
+}
+
+void HandoverProblem::evaluate(const double* x, double* f, double* jac) const {
+  ho::ArraySink<double> sink{f, jac};
+  ho::evaluate(params_, x, sink);
+}
+
+void HandoverProblem::evaluate(const float* x, float* f, float* jac) const {
+  ho::ArraySink<float> sink{f, jac};
+  ho::evaluate(params_f_, x, sink);
+}
+
+}  // namespace dgcs

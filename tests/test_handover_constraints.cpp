@@ -1,0 +1,287 @@
+// The Handover constraints (handover_eval.h, HandoverProblem): the layout (variables, bounds,
+// sampling order, which variables each block touches), every block's Jacobian against central
+// differences at random points and at a feasible solution, float against double, a feasible
+// solution made by projecting a mode seed, and perturbations of it that break the expected block.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "dgcs/error.h"
+#include "dgcs/math/philox.h"
+#include "dgcs/problem/handover_problem.h"
+#include "dgcs/projection/projector.h"
+#include "dgcs/scenes/handover_sampler.h"
+#include "dgcs/scenes/handover_task.h"
+
+using namespace dgcs;
+namespace ho = dgcs::handover;
+
+namespace {
+
+struct Fd {
+  int entries = 0, kinks = 0;
+  double worst = 0;
+  std::string where;
+};
+
+// Central differences (h = 1e-6; 1e-5 absolute + 1e-5 relative); where the function switches
+// branch (nearest sphere or pair, face region, grasp axis) inside [x - h, x + h] a one-sided
+// difference must match instead, and the entry counts as a kink.
+Fd check_fd(const Problem& P, const std::vector<double>& x) {
+  const int m = P.num_constraints(), nnz = P.jacobian_nnz();
+  std::vector<double> f(m), J(nnz), fp(m), fm(m);
+  std::vector<int> rows(nnz), cols(nnz);
+  P.jacobian_structure(rows.data(), cols.data());
+  P.evaluate(x.data(), f.data(), J.data());
+  std::vector<std::vector<int>> by_col(P.num_variables());
+  for (int e = 0; e < nnz; ++e) by_col[cols[e]].push_back(e);
+  Fd res;
+  const double h = 1e-6;
+  for (int j = 0; j < P.num_variables(); ++j) {
+    auto xp = x, xm = x;
+    xp[j] += h;
+    xm[j] -= h;
+    P.evaluate(xp.data(), fp.data(), nullptr);
+    P.evaluate(xm.data(), fm.data(), nullptr);
+    for (int e : by_col[j]) {
+      const int r = rows[e];
+      const double fd = (fp[r] - fm[r]) / (2 * h);
+      ++res.entries;
+      double err = std::abs(fd - J[e]);
+      if (err > 1e-5 + 1e-5 * std::abs(J[e])) {
+        const double one = std::min(std::abs((fp[r] - f[r]) / h - J[e]), std::abs((f[r] - fm[r]) / h - J[e]));
+        if (one <= 1e-4 + 1e-4 * std::abs(J[e])) {
+          ++res.kinks;
+          continue;
+        }
+        err = one;
+      }
+      if (err > res.worst) {
+        res.worst = err;
+        for (const auto& b : P.blocks())
+          if (r >= b.row && r < b.row + b.rows) res.where = b.name + " / column " + std::to_string(j);
+      }
+    }
+  }
+  return res;
+}
+
+Quatd random_quat(PhiloxStream& rng) { return normalized(Quatd{rng.normal(), rng.normal(), rng.normal(), rng.normal()}); }
+
+// A random point: the object poses around the handover region and the goal, bases near their
+// nominal poses, grasps near the object, joints uniform, quaternions slightly off unit.
+std::vector<double> random_x(PhiloxStream& rng, const HandoverProblem& P) {
+  std::vector<double> x(ho::kNumX);
+  auto pose = [&](int v, Vec3d c, double spread) {
+    double* o = x.data() + ho::var_offset(v);
+    for (int i = 0; i < 3; ++i) o[i] = c[i] + rng.uniform(-spread, spread);
+    const Quatd q = random_quat(rng);
+    const double s = rng.uniform(0.95, 1.05);
+    o[3] = s * q.w; o[4] = s * q.x; o[5] = s * q.y; o[6] = s * q.z;
+  };
+  pose(ho::kPh, {0, 0, 0.3}, 0.3);
+  pose(ho::kP, P.params().X_WG.p + Vec3d{0, 0, 0.05}, 0.1);
+  pose(ho::kTa, {0, 0, 0}, 0.05);
+  pose(ho::kTb, {0, 0, 0}, 0.05);
+  for (int a = 0; a < 2; ++a) {
+    double* r = x.data() + ho::var_offset(a == 0 ? ho::kRa : ho::kRb);
+    for (int i = 0; i < 3; ++i) r[i] = P.nominal_base(a)[i] + rng.uniform(-0.3, 0.3);
+  }
+  for (int v : {ho::kQa1, ho::kQa2, ho::kQb2, ho::kQb3})
+    for (int i = 0; i < 7; ++i) x[ho::var_offset(v) + i] = rng.uniform(panda::kJointLower[i], panda::kJointUpper[i]);
+  return x;
+}
+
+// One feasible solution of scene `seed`: the first of a few mode seeds that projects (Ipopt
+// without a time budget: deterministic).
+std::vector<double> feasible_solution(const HandoverProblem& P, int* tried = nullptr) {
+  ProjectionOptions opt;
+  opt.time_budget_ms = 0;
+  Projector proj(opt);
+  const auto modes = handover_modes(P);
+  for (int i = 0; i < 12; ++i) {
+    PhiloxStream rng(5, std::uint64_t(i));
+    const auto r = proj.project(P, sample_handover_seed(P, modes[size_t(i) % modes.size()], rng));
+    if (tried) *tried = i + 1;
+    if (r.feasible) return r.x;
+  }
+  return {};
+}
+
+std::set<std::string> violated(const Problem& P, const std::vector<double>& x) {
+  std::set<std::string> fams;
+  const auto rep = check_violation(P, x.data());
+  for (const auto& b : rep.blocks)
+    if (b.max_violation > 1e-6) fams.insert(b.family);
+  if (rep.max_bound > 1e-6) fams.insert("bounds");
+  return fams;
+}
+
+}  // namespace
+
+TEST(HandoverConstraints, LayoutNamesVariablesBoundsAndSamplingOrder) {
+  const Scene scene = sample_handover_scene(3);
+  const HandoverProblem P(scene);
+  EXPECT_EQ(P.task(), "handover");
+  EXPECT_EQ(P.num_variables(), 62);
+  const std::vector<std::string> names = {"p_h", "p", "r_a", "r_b", "t_a", "t_b", "q_a1", "q_a2", "q_b2", "q_b3"};
+  ASSERT_EQ(P.variables().size(), names.size());
+  for (size_t v = 0; v < names.size(); ++v) {
+    EXPECT_EQ(P.variables()[v].name, names[v]);
+    EXPECT_EQ(P.variables()[v].offset, ho::var_offset(int(v)));
+  }
+  EXPECT_EQ(P.variable("r_b").kind, "base_se2");
+  EXPECT_EQ(P.variable("r_b").size, 3);
+  EXPECT_EQ(P.variable("t_b").kind, "pose_wxyz");
+  EXPECT_EQ(P.variable("q_b3").kind, "joints");
+  EXPECT_EQ(P.variable("q_b3").offset, 55);
+  // bounds: bases, joint limits, quaternion components
+  const int ra = P.variable("r_a").offset;
+  EXPECT_EQ(P.lower()[ra], -1.2);
+  EXPECT_EQ(P.upper()[ra + 1], 1.5);
+  EXPECT_NEAR(P.upper()[ra + 2], 2 * panda::kPi, 1e-15);
+  EXPECT_EQ(P.lower()[P.variable("q_a2").offset + 3], panda::kJointLower[3]);
+  EXPECT_EQ(P.upper()[P.variable("p_h").offset + 3], 1.0);
+  // the sampling order p -> r -> t -> q
+  const std::vector<std::pair<std::string, std::vector<std::string>>> order = {
+      {"p_h", {}}, {"p", {}}, {"r_a", {"p_h"}}, {"r_b", {"p_h", "p"}}, {"t_a", {"p_h", "r_a"}},
+      {"t_b", {"p_h", "r_b", "t_a"}}, {"q_a1", {"r_a", "t_a"}}, {"q_a2", {"r_a", "t_a", "p_h"}},
+      {"q_b2", {"r_b", "t_b", "p_h", "q_a2"}}, {"q_b3", {"r_b", "t_b", "p"}}};
+  ASSERT_EQ(P.sampling_order().size(), order.size());
+  for (size_t i = 0; i < order.size(); ++i) {
+    EXPECT_EQ(P.sampling_order()[i].variable, order[i].first);
+    EXPECT_EQ(P.sampling_order()[i].parents, order[i].second);
+  }
+  // every family, and the variables each block touches
+  std::map<std::string, std::vector<int>> vars;
+  std::map<std::string, int> count;
+  for (const auto& b : P.blocks()) {
+    vars[b.name] = b.vars;
+    ++count[b.family];
+  }
+  EXPECT_EQ(count.size(), size_t(ho::kNumBlockKinds));
+  const int n_obs = int(scene.obstacles.size());
+  EXPECT_EQ(count["quat_norm"], 4);
+  EXPECT_EQ(count["collision_pick"], n_obs + 1);
+  EXPECT_EQ(count["collision_place"], n_obs + 1);
+  EXPECT_EQ(count["object_handover_clear"], n_obs + 1);
+  EXPECT_EQ(count["object_place_clear"], n_obs);
+  EXPECT_EQ(count["collision_arms"], 1);
+  EXPECT_EQ(vars["pick_position"], (std::vector<int>{ho::kRa, ho::kTa, ho::kQa1}));
+  EXPECT_EQ(vars["handover_orientation[b]"], (std::vector<int>{ho::kPh, ho::kRb, ho::kTb, ho::kQb2}));
+  EXPECT_EQ(vars["place_position"], (std::vector<int>{ho::kP, ho::kRb, ho::kTb, ho::kQb3}));
+  EXPECT_EQ(vars["collision_arms"], (std::vector<int>{ho::kRa, ho::kRb, ho::kQa2, ho::kQb2}));
+  EXPECT_EQ(vars["collision_handover_object[a]"], (std::vector<int>{ho::kPh, ho::kRa, ho::kQa2}));
+  EXPECT_EQ(vars["collision_handover_b[table]"], (std::vector<int>{ho::kRb, ho::kQb2}));
+  EXPECT_EQ(vars["collision_pick_object[object]"], (std::vector<int>{ho::kRa, ho::kQa1}));
+  EXPECT_EQ(vars["base_base"], (std::vector<int>{ho::kRa, ho::kRb}));
+  EXPECT_EQ(vars["grasp_palm_clear[b]"], (std::vector<int>{ho::kTb}));
+  EXPECT_EQ(vars["quat_norm[t_a]"], (std::vector<int>{ho::kTa}));
+  EXPECT_EQ(vars["object_place_clear[" + scene.obstacles[0].name + "]"], (std::vector<int>{ho::kP}));
+  // the Jacobian is sparse
+  EXPECT_LT(P.jacobian_nnz(), P.num_constraints() * P.num_variables() / 4);
+  // bad scenes are refused, naming why
+  Scene s = scene;
+  s.robots[1].mobile = false;
+  EXPECT_THROW(HandoverProblem{s}, Error);
+  s = scene;
+  s.objects[0].size = {0.09, 0.09, 0.09};
+  EXPECT_THROW(HandoverProblem{s}, Error);
+  s = scene;
+  s.task = "pick-place";
+  EXPECT_THROW(HandoverProblem{s}, Error);
+}
+
+TEST(HandoverConstraints, JacobianMatchesCentralDifferencesAtRandomPoints) {
+  int entries = 0, kinks = 0;
+  for (std::uint64_t seed : {1, 2}) {
+    const HandoverProblem P(sample_handover_scene(seed));
+    PhiloxStream rng(31 + seed, 0);
+    for (int trial = 0; trial < 15; ++trial) {
+      const Fd r = check_fd(P, random_x(rng, P));
+      EXPECT_LE(r.worst, 1e-5) << r.where;
+      entries += r.entries;
+      kinks += r.kinks;
+    }
+  }
+  EXPECT_LT(kinks, entries / 100) << kinks << " of " << entries << " entries at a kink";
+}
+
+TEST(HandoverConstraints, FloatAgreesWithDouble) {
+  const HandoverProblem P(sample_handover_scene(4));
+  PhiloxStream rng(41, 0);
+  const int m = P.num_constraints(), nnz = P.jacobian_nnz();
+  for (int trial = 0; trial < 10; ++trial) {
+    const auto x = random_x(rng, P);
+    std::vector<float> xf(x.begin(), x.end());
+    std::vector<double> f(m), J(nnz);
+    std::vector<float> ff(m), Jf(nnz);
+    P.evaluate(x.data(), f.data(), J.data());
+    P.evaluate(xf.data(), ff.data(), Jf.data());
+    for (int i = 0; i < m; ++i) EXPECT_NEAR(ff[i], f[i], 2e-4 * (1 + std::abs(f[i]))) << "row " << i;
+    int off = 0;
+    for (int e = 0; e < nnz; ++e) off += std::abs(Jf[e] - J[e]) > 1e-3 * (1 + std::abs(J[e]));
+    EXPECT_LE(off, nnz / 100) << off << " Jacobian entries differ (a nearest sphere switching between float and double)";
+  }
+}
+
+TEST(HandoverConstraints, ProjectedModeSeedIsFeasibleAndPerturbationsBreakTheRightBlock) {
+  const Scene scene = sample_handover_scene(2);
+  const HandoverProblem P(scene);
+  const auto x = feasible_solution(P);
+  ASSERT_FALSE(x.empty()) << "no mode seed of scene 2 projected";
+  const auto rep = check_violation(P, x.data());
+  EXPECT_LE(rep.max_violation(), kFeasibilityTolerance);
+  // the Jacobian at the solution (collision rows near contact)
+  const Fd r = check_fd(P, x);
+  EXPECT_LE(r.worst, 1e-5) << r.where;
+
+  auto at = [&](const char* var) { return P.variable(var).offset; };
+  auto v = x;
+  v[at("q_a1") + 3] += 0.05;  // bend A's elbow at the pick
+  EXPECT_TRUE(violated(P, v).count("pick_position"));
+  v = x;
+  v[at("q_b2") + 6] += 0.3;  // turn B's wrist at the handover
+  EXPECT_TRUE(violated(P, v).count("handover_orientation"));
+  v = x;
+  v[at("r_a") + 2] += 0.05;  // turn A's base: the TCP moves at pick and handover
+  EXPECT_TRUE(violated(P, v).count("pick_position"));
+  EXPECT_TRUE(violated(P, v).count("handover_position"));
+  v = x;
+  v[at("r_b")] = 0.3;  // B's base under the table
+  EXPECT_TRUE(violated(P, v).count("base_table"));
+  v = x;
+  v[at("r_b")] = v[at("r_a")] + 0.1;  // the bases on top of each other
+  v[at("r_b") + 1] = v[at("r_a") + 1];
+  EXPECT_TRUE(violated(P, v).count("base_base"));
+  v = x;
+  v[at("p")] += 0.4;  // the placement out of the goal region
+  EXPECT_TRUE(violated(P, v).count("place_in_goal"));
+  v = x;
+  v[at("p_h") + 2] = 0.0;  // the object at the handover sunk into the table
+  EXPECT_TRUE(violated(P, v).count("object_handover_clear"));
+  v = x;
+  v[at("t_b") + 3] *= 1.01;  // not a unit quaternion
+  EXPECT_TRUE(violated(P, v).count("quat_norm"));
+  v = x;
+  for (int i = 0; i < 3; ++i) v[at("r_b") + i] = x[at("r_a") + i];  // B where A is, in A's pose
+  for (int i = 0; i < 7; ++i) v[at("q_b2") + i] = x[at("q_a2") + i];
+  EXPECT_TRUE(violated(P, v).count("collision_arms"));
+  v = x;
+  v[at("q_a1") + 1] = 2.0;  // beyond joint 2's limit
+  EXPECT_TRUE(violated(P, v).count("bounds"));
+  // an obstacle where the object is handed over, one where it is placed
+  Scene s2 = scene;
+  s2.obstacles[0].pose.position = {x[at("p_h")], x[at("p_h") + 1], x[at("p_h") + 2]};
+  s2.obstacles[1].pose.position = {x[at("p")] + 0.01, x[at("p") + 1], 0.05};
+  const HandoverProblem P2(s2);
+  const auto fams = violated(P2, x);
+  EXPECT_TRUE(fams.count("object_handover_clear"));
+  EXPECT_TRUE(fams.count("object_place_clear"));
+  EXPECT_TRUE(fams.count("collision_place_object") || fams.count("collision_place"));
+}

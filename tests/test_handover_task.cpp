@@ -1,0 +1,213 @@
+// The Handover scene distribution (handover_sampler.h) and sampling sequence (handover_task.h):
+// determinism and golden values, the documented properties over many seeds (the numbers of
+// docs/handover.md written out here on purpose), the modes a problem admits, seeds inside their
+// mode, the Rand reference, and mode seeds of a fixed scene that project to feasible solutions.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "dgcs/error.h"
+#include "dgcs/io/scene_json.h"
+#include "dgcs/problem/handover_problem.h"
+#include "dgcs/projection/projector.h"
+#include "dgcs/scenes/handover_sampler.h"
+#include "dgcs/scenes/handover_task.h"
+
+using namespace dgcs;
+namespace ho = dgcs::handover;
+
+namespace {
+
+std::vector<Vec3d> corners(const PoseWxyz& pose, double sx, double sy) {
+  const Posed X = pose.to_pose();
+  std::vector<Vec3d> c;
+  for (double ex : {-0.5, 0.5})
+    for (double ey : {-0.5, 0.5}) c.push_back(X * Vec3d{ex * sx, ey * sy, 0});
+  return c;
+}
+bool on_table(const std::vector<Vec3d>& pts) {
+  for (const auto& p : pts)
+    if (std::fabs(p.x) > 0.4 + 1e-12 || std::fabs(p.y) > 0.8 + 1e-12) return false;
+  return true;
+}
+double dist_xy(const Vec3d& a, const Vec3d& b) { return std::hypot(a.x - b.x, a.y - b.y); }
+
+}  // namespace
+
+TEST(HandoverSampler, SameSeedSameSceneAndGoldenValues) {
+  for (std::uint64_t seed : {0ull, 1ull, 99ull, 0xFFFFFFFFFFFFFFFFull})
+    EXPECT_EQ(scene_to_json(sample_handover_scene(seed)), scene_to_json(sample_handover_scene(seed))) << seed;
+  EXPECT_NE(scene_to_json(sample_handover_scene(1)), scene_to_json(sample_handover_scene(2)));
+  // golden values: a change in the order of the draws changes these
+  const Scene s = sample_handover_scene(0);
+  EXPECT_DOUBLE_EQ(s.objects[0].size.x, 0.050660120546825324);
+  EXPECT_DOUBLE_EQ(s.objects[0].pose.position.y, 0.55515995327472956);
+  EXPECT_DOUBLE_EQ(s.goals[0].pose.position.x, 0.19853007470312262);
+  EXPECT_EQ(s.obstacles.size(), 3u);
+  EXPECT_DOUBLE_EQ(s.obstacles[0].pose.position.y, -0.085641412456774146);
+  const Scene s1 = sample_handover_scene(1);
+  EXPECT_DOUBLE_EQ(s1.objects[0].pose.position.x, -0.15133023714472105);
+  EXPECT_EQ(s1.obstacles.size(), 5u);
+}
+
+TEST(HandoverSampler, DocumentedPropertiesHoldOverManySeeds) {
+  std::set<int> sides, counts;
+  for (std::uint64_t seed = 0; seed < 300; ++seed) {
+    const Scene s = sample_handover_scene(seed);
+    ASSERT_EQ(s.task, "handover");
+    EXPECT_EQ(s.seed, seed);
+    ASSERT_EQ(s.robots.size(), 2u);
+    ASSERT_EQ(s.objects.size(), 1u);
+    ASSERT_EQ(s.goals.size(), 1u);
+    EXPECT_EQ(s.robots[0].name, "robot_a");
+    EXPECT_EQ(s.robots[1].name, "robot_b");
+    for (const auto& r : s.robots) {
+      EXPECT_TRUE(r.mobile);
+      EXPECT_EQ(r.model, "panda");
+      EXPECT_EQ(r.base.position.z, 0.0);
+    }
+    const Box& o = s.objects[0];
+    const Vec3d po = o.pose.position, pg = s.goals[0].pose.position;
+    // the object on A's side in one half, the goal on B's side in the other
+    EXPECT_GE(po.x, -0.28);
+    EXPECT_LE(po.x, -0.05);
+    EXPECT_GE(std::fabs(po.y), 0.30);
+    EXPECT_LE(std::fabs(po.y), 0.65);
+    EXPECT_GE(pg.x, 0.05);
+    EXPECT_LE(pg.x, 0.25);
+    EXPECT_GE(std::fabs(pg.y), 0.30);
+    EXPECT_LE(std::fabs(pg.y), 0.60);
+    EXPECT_LT(po.y * pg.y, 0);
+    sides.insert(po.y > 0);
+    EXPECT_GE(dist_xy(po, pg), 0.6);
+    EXPECT_DOUBLE_EQ(po.z, o.size.z / 2);  // upright on the table
+    EXPECT_TRUE(on_table(corners(o.pose, o.size.x, o.size.y)));
+    EXPECT_TRUE(on_table(corners(s.goals[0].pose, s.goals[0].size[0], s.goals[0].size[1])));
+    // the nominal bases: A at x = -0.7 level with the object facing +x, B at 0.7 level with the goal
+    EXPECT_DOUBLE_EQ(s.robots[0].base.position.x, -0.70);
+    EXPECT_DOUBLE_EQ(s.robots[0].base.position.y, po.y);
+    EXPECT_DOUBLE_EQ(s.robots[1].base.position.x, 0.70);
+    EXPECT_DOUBLE_EQ(s.robots[1].base.position.y, pg.y);
+    EXPECT_NEAR(s.robots[1].base.quat_wxyz.z, 1.0, 1e-15);
+    counts.insert(int(s.obstacles.size()));
+    for (size_t i = 0; i < s.obstacles.size(); ++i) {
+      const Box& b = s.obstacles[i];
+      EXPECT_TRUE(on_table(corners(b.pose, b.size.x, b.size.y)));
+      const double rb = std::hypot(b.size.x, b.size.y) / 2;
+      EXPECT_GE(dist_xy(b.pose.position, po) - rb - std::hypot(o.size.x, o.size.y) / 2, 0.05 - 1e-12);
+      EXPECT_GE(dist_xy(b.pose.position, pg) - rb - std::hypot(s.goals[0].size[0], s.goals[0].size[1]) / 2, 0.03 - 1e-12);
+      for (size_t j = 0; j < i; ++j)
+        EXPECT_GE(dist_xy(b.pose.position, s.obstacles[j].pose.position) - rb -
+                      std::hypot(s.obstacles[j].size.x, s.obstacles[j].size.y) / 2,
+                  0.01 - 1e-12);
+    }
+    if (seed < 40) {
+      EXPECT_EQ(scene_to_json(parse_scene_json(scene_to_json(s))), scene_to_json(s));  // the loader's rules
+      EXPECT_NO_THROW(HandoverProblem{s});
+    }
+  }
+  EXPECT_EQ(sides.size(), 2u);
+  EXPECT_EQ(counts, (std::set<int>{3, 4, 5}));
+}
+
+TEST(HandoverModes, CodesLabelsAndAdmittedModes) {
+  std::set<std::string> labels;
+  for (int c = 0; c < kHandoverModeCodes; ++c) {
+    const HandoverMode m = decode_handover_mode(c);
+    EXPECT_EQ(m.code(), c);
+    EXPECT_TRUE(labels.insert(m.label()).second);
+  }
+  EXPECT_THROW(decode_handover_mode(kHandoverModeCodes), Error);
+  EXPECT_EQ(decode_handover_mode(HandoverMode{{1, 2, -1}, {0, 1, 1}}.code()).label(),
+            "A: grasp=y approach=-z  B: grasp=x approach=+y");
+  for (std::uint64_t seed : {0, 1, 2, 3, 7}) {
+    const HandoverProblem P(sample_handover_scene(seed));
+    const auto modes = handover_modes(P);
+    EXPECT_GE(modes.size(), 20u) << seed;
+    std::set<int> codes;
+    for (const auto& m : modes) {
+      EXPECT_TRUE(codes.insert(m.code()).second);
+      for (const HandoverGrasp& g : {m.a, m.b}) {
+        EXPECT_LT(g.grasp_axis, 2);  // fingers never close along the object's vertical
+        EXPECT_TRUE(P.params().object.graspable[g.grasp_axis]);
+        EXPECT_NE(g.approach_axis, g.grasp_axis);
+      }
+      EXPECT_FALSE(m.a.approach_axis == 2 && m.a.approach_sign > 0);  // not from below at the pick
+      EXPECT_FALSE(m.a.same_side(m.b));
+    }
+  }
+  // a flat object that fits the gripper only along its z: z-closing modes are all there is
+  Scene flat = sample_handover_scene(0);
+  flat.objects[0].size = {0.10, 0.12, 0.05};
+  flat.objects[0].pose.position.z = 0.025;
+  const HandoverProblem F(flat);
+  const auto modes = handover_modes(F);
+  ASSERT_FALSE(modes.empty());
+  for (const auto& m : modes) {
+    EXPECT_EQ(m.a.grasp_axis, 2);
+    EXPECT_EQ(m.b.grasp_axis, 2);
+  }
+}
+
+TEST(HandoverModes, SeedsAreInsideTheirModeAndTheBoundsAndTheReferenceIsValid) {
+  const HandoverProblem P(sample_handover_scene(6));
+  const auto modes = handover_modes(P);
+  auto inside = [&](const std::vector<double>& x, const std::string& what) {
+    ASSERT_EQ(int(x.size()), P.num_variables());
+    for (int k = 0; k < P.num_variables(); ++k) {
+      EXPECT_GE(x[k], P.lower()[k]) << what << " [" << k << "]";
+      EXPECT_LE(x[k], P.upper()[k]) << what << " [" << k << "]";
+    }
+    for (int v : {ho::kPh, ho::kP, ho::kTa, ho::kTb}) {
+      const double* q = x.data() + ho::var_offset(v) + 3;
+      EXPECT_NEAR(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3], 1.0, 1e-12) << what;
+    }
+  };
+  for (size_t i = 0; i < modes.size(); ++i) {
+    PhiloxStream r1(3, i), r2(3, i);
+    const auto x = sample_handover_seed(P, modes[i], r1);
+    EXPECT_EQ(x, sample_handover_seed(P, modes[i], r2));
+    inside(x, modes[i].label());
+    EXPECT_EQ(classify_handover_mode(P, x.data()).code(), modes[i].code()) << modes[i].label();
+    // the seed satisfies the grasp and placement rows exactly (only kinematics and collisions are left)
+    const std::set<std::string> exact = {"quat_norm", "grasp_axis", "grasp_center", "grasp_on_face",
+                                         "place_upright", "place_height", "place_in_goal"};
+    for (const auto& b : check_violation(P, x.data()).blocks) {
+      if (exact.count(b.family)) {
+        EXPECT_LE(b.max_violation, 1e-9) << modes[i].label() << ": " << b.name;
+      }
+    }
+  }
+  const auto ref = handover_reference(P);
+  inside(ref, "reference");
+  EXPECT_EQ(ref[ho::var_offset(ho::kRa)], P.nominal_base(0)[0]);
+  EXPECT_NEAR(ref[ho::var_offset(ho::kRb) + 2], panda::kPi, 1e-12);
+  PhiloxStream rng(1, 1);
+  EXPECT_THROW(sample_handover_seed(P, HandoverMode{{1, 1, -1}, {1, 0, 1}}, rng), Error);  // approach = grasp axis
+}
+
+TEST(HandoverModes, ModeSeedsOfAFixedSceneProjectToFeasibleSolutions) {
+  // 8 seeds over different modes of scene 0, Ipopt without a time budget (deterministic); on the
+  // 2-core dev machine 10 scenes x 16 seeds gave 123/160 feasible (docs/handover.md)
+  const HandoverProblem P(sample_handover_scene(0));
+  const auto modes = handover_modes(P);
+  ProjectionOptions opt;
+  opt.time_budget_ms = 0;
+  Projector proj(opt);
+  int feasible = 0, same_mode = 0;
+  for (int i = 0; i < 8; ++i) {
+    PhiloxStream rng(11, std::uint64_t(i));
+    const HandoverMode m = modes[size_t(i * 3) % modes.size()];
+    const auto r = proj.project(P, sample_handover_seed(P, m, rng));
+    if (!r.feasible) continue;
+    ++feasible;
+    EXPECT_LE(check_violation(P, r.x.data()).max_violation(), kFeasibilityTolerance);
+    same_mode += classify_handover_mode(P, r.x.data()).code() == m.code();
+  }
+  RecordProperty("feasible_of_8", feasible);
+  EXPECT_GE(feasible, 3);
+  EXPECT_GE(same_mode, feasible - 1) << "projection should mostly stay in the seed's mode";
+}

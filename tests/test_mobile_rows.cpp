@@ -1,0 +1,443 @@
+// The rows shared by the two-robot tasks (mobile_rows.h): every function's Jacobian against
+// central differences in double at random points (the mobile base's columns included), values
+// against a direct computation, float against double.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "dgcs/math/philox.h"
+#include "dgcs/problem/mobile_rows.h"
+
+using namespace dgcs;
+using namespace dgcs::mobile;
+
+namespace {
+
+// The test's variable vector: r_a (3), q_a (7), r_b (3), q_b (7), t (7), p (7).
+constexpr int kRa = 0, kQa = 3, kRb = 10, kQb = 13, kT = 20, kP = 27, kN = 34;
+
+Quatd random_quat(PhiloxStream& rng) { return normalized(Quatd{rng.normal(), rng.normal(), rng.normal(), rng.normal()}); }
+
+std::vector<double> random_x(PhiloxStream& rng, double quat_scale_spread = 0.05) {
+  std::vector<double> x(kN);
+  x[kRa + 0] = rng.uniform(-0.9, -0.5);
+  x[kRa + 1] = rng.uniform(-0.5, 0.5);
+  x[kRa + 2] = rng.uniform(-3.0, 3.0);
+  x[kRb + 0] = rng.uniform(0.5, 0.9);
+  x[kRb + 1] = rng.uniform(-0.5, 0.5);
+  x[kRb + 2] = rng.uniform(-3.0, 3.0);
+  for (int i = 0; i < 7; ++i) {
+    x[kQa + i] = rng.uniform(panda::kJointLower[i], panda::kJointUpper[i]);
+    x[kQb + i] = rng.uniform(panda::kJointLower[i], panda::kJointUpper[i]);
+  }
+  for (int i = 0; i < 3; ++i) x[kT + i] = rng.uniform(-0.04, 0.04);
+  for (int v : {kT, kP}) {
+    const Quatd q = random_quat(rng);
+    const double s = rng.uniform(1 - quat_scale_spread, 1 + quat_scale_spread);
+    x[v + 3] = s * q.w; x[v + 4] = s * q.x; x[v + 5] = s * q.y; x[v + 6] = s * q.z;
+  }
+  x[kP + 0] = rng.uniform(-0.3, 0.3);
+  x[kP + 1] = rng.uniform(-0.3, 0.3);
+  x[kP + 2] = rng.uniform(0.1, 0.5);
+  return x;
+}
+
+template <class T>
+struct Arms {
+  ArmGeom<T> A = make_arm_geom<T>(Pose<T>::identity());
+  ArmGeom<T> B = make_arm_geom<T>(Pose<T>{rot_z(T(0.3)), {T(0.02), T(-0.01), T(0.05)}});  // a non-trivial mount
+  ObjectGeom<T> O = make_object_geom<T>(Vec3<T>{T(0.05), T(0.06), T(0.12)}, T(0.005), T(0.008));
+};
+
+BoxGeom<double> some_box() {
+  return {Posed{to_matrix(quat_from_yaw(0.4)), {0.1, -0.05, 0.2}}, {0.15, 0.1, 0.2}};
+}
+BoxGeom<double> table() { return {Posed{Mat3d::identity(), {0, 0, -0.025}}, {0.4, 0.8, 0.025}}; }
+
+// Every function under test as rows(x) -> f, J (ld = kN, zeroed by the caller).
+using RowFn = std::function<void(const double* x, double* f, double* J)>;
+struct Case {
+  std::string name;
+  int rows;
+  RowFn fn;
+};
+
+std::vector<Case> cases(const Arms<double>& G) {
+  const double op = 0.05, mg = 0.01;
+  const BoxGeom<double> box = some_box(), tab = table();
+  auto fk = [&G](const double* x, int arm, panda::Kinematics<double>& k) {
+    mobile_fk(arm == 0 ? G.A : G.B, x + (arm == 0 ? kRa : kRb), x + (arm == 0 ? kQa : kQb), k);
+  };
+  const Posed X_WO{to_matrix(quat_from_yaw(-0.7)), {0.1, 0.2, 0.3}};
+  std::vector<Case> c;
+  c.push_back({"grasp_axis_rows", 2, [&G](const double* x, double* f, double* J) {
+                 grasp_axis_rows(G.O, x + kT, f, J, kN, kT);
+               }});
+  c.push_back({"grasp_center_row", 1, [&G](const double* x, double* f, double* J) {
+                 grasp_center_row(G.O, x + kT, f, J, kN, kT);
+               }});
+  c.push_back({"grasp_on_face_rows", 2, [&G](const double* x, double* f, double* J) {
+                 grasp_on_face_rows(G.O, 0.008, x + kT, f, J, kN, kT);
+               }});
+  c.push_back({"grasp_palm_clear_row", 1, [&G, mg](const double* x, double* f, double* J) {
+                 grasp_palm_clear_row(G.O, G.A, mg, x + kT, f, J, kN, kT);
+               }});
+  for (int arm = 0; arm < 2; ++arm) {
+    const int cr = arm == 0 ? kRa : kRb, cq = arm == 0 ? kQa : kQb;
+    const std::string s = arm == 0 ? "[A]" : "[B]";
+    c.push_back({"tcp_position_rows(p)" + s, 3, [=](const double* x, double* f, double* J) {
+                   panda::Kinematics<double> k;
+                   fk(x, arm, k);
+                   tcp_position_rows(k, x + kP, Posed::identity(), x + kT, f, J, kN, cr, cq, kT, kP);
+                 }});
+    c.push_back({"tcp_position_rows(X_WO)" + s, 3, [=](const double* x, double* f, double* J) {
+                   panda::Kinematics<double> k;
+                   fk(x, arm, k);
+                   tcp_position_rows(k, static_cast<const double*>(nullptr), X_WO, x + kT, f, J, kN, cr, cq, kT, -1);
+                 }});
+    c.push_back({"tcp_orientation_rows(p)" + s, 3, [=](const double* x, double* f, double* J) {
+                   panda::Kinematics<double> k;
+                   fk(x, arm, k);
+                   tcp_orientation_rows(k, x + kP, Posed::identity(), x + kT, f, J, kN, cr, cq, kT, kP);
+                 }});
+    c.push_back({"tcp_orientation_rows(X_WO)" + s, 3, [=](const double* x, double* f, double* J) {
+                   panda::Kinematics<double> k;
+                   fk(x, arm, k);
+                   tcp_orientation_rows(k, static_cast<const double*>(nullptr), X_WO, x + kT, f, J, kN, cr, cq, kT, -1);
+                 }});
+    for (int mask : {kAllBodies, kArmOnlyBodies}) {
+      const std::string m = mask == kAllBodies ? "all" : "arm";
+      c.push_back({"arm_box_row[" + m + "]" + s, 1, [=, &G](const double* x, double* f, double* J) {
+                     panda::Kinematics<double> k;
+                     fk(x, arm, k);
+                     arm_box_row(arm == 0 ? G.A : G.B, k, mask, op, box, mg, f, J, kN, cr, cq);
+                   }});
+      c.push_back({"arm_moving_box_row[" + m + "]" + s, 1, [=, &G](const double* x, double* f, double* J) {
+                     panda::Kinematics<double> k;
+                     fk(x, arm, k);
+                     arm_moving_box_row(arm == 0 ? G.A : G.B, k, mask, op, Vec3d{0.1, 0.15, 0.2}, x + kP, mg, f, J,
+                                        kN, cr, cq, kP);
+                   }});
+    }
+  }
+  for (int mask : {kAllBodies, kArmOnlyBodies}) {
+    c.push_back({std::string("arm_arm_row") + (mask == kAllBodies ? "[all]" : "[arm]"), 1,
+                 [=, &G](const double* x, double* f, double* J) {
+                   panda::Kinematics<double> ka, kb;
+                   fk(x, 0, ka);
+                   fk(x, 1, kb);
+                   arm_arm_row(G.A, ka, mask, op, G.B, kb, kAllBodies, 0.03, mg, f, J, kN, kRa, kQa, kRb, kQb);
+                 }});
+  }
+  c.push_back({"object_box_row", 1, [=, &G](const double* x, double* f, double* J) {
+                 object_box_row(G.O, x + kP, box, mg, f, J, kN, kP);
+               }});
+  c.push_back({"base_box_row[A]", 1, [=](const double* x, double* f, double* J) {
+                 base_box_row(x + kRa, kBaseRadius, tab, mg, f, J, kN, kRa);
+               }});
+  c.push_back({"base_box_row[B, rotated box]", 1, [=](const double* x, double* f, double* J) {
+                 base_box_row(x + kRb, kBaseRadius, box, mg, f, J, kN, kRb);
+               }});
+  c.push_back({"base_base_row", 1, [=](const double* x, double* f, double* J) {
+                 base_base_row(x + kRa, x + kRb, kBaseRadius, mg, f, J, kN, kRa, kRb);
+               }});
+  return c;
+}
+
+struct FdStats {
+  int entries = 0, kinks = 0, nonzero_base = 0;
+  double worst = 0;
+  std::string where;
+};
+
+// Central differences (h = 1e-6; 1e-5 absolute + 1e-5 relative); where the function switches
+// (nearest sphere, face region, grasp axis) between x - h and x + h, a one-sided difference
+// must match instead and the entry counts as a kink.
+void check_case(const Case& c, const std::vector<double>& x, FdStats& st) {
+  const int m = c.rows;
+  std::vector<double> f(m), J(m * kN, 0.0), fp(m), fm(m);
+  c.fn(x.data(), f.data(), J.data());
+  const double h = 1e-6;
+  for (int j = 0; j < kN; ++j) {
+    auto xp = x, xm = x;
+    xp[j] += h;
+    xm[j] -= h;
+    std::vector<double> Jd(m * kN, 0.0);
+    c.fn(xp.data(), fp.data(), Jd.data());
+    c.fn(xm.data(), fm.data(), Jd.data());
+    for (int r = 0; r < m; ++r) {
+      const double a = J[r * kN + j];
+      const double fd = (fp[r] - fm[r]) / (2 * h);
+      ++st.entries;
+      if ((j == kRa || j == kRa + 1 || j == kRa + 2 || j == kRb || j == kRb + 1 || j == kRb + 2) && a != 0)
+        ++st.nonzero_base;
+      double err = std::abs(fd - a);
+      if (err > 1e-5 + 1e-5 * std::abs(a)) {
+        const double one = std::min(std::abs((fp[r] - f[r]) / h - a), std::abs((f[r] - fm[r]) / h - a));
+        if (one <= 1e-4 + 1e-4 * std::abs(a)) {
+          ++st.kinks;
+          continue;
+        }
+        err = one;
+      }
+      if (err > st.worst) {
+        st.worst = err;
+        st.where = c.name + " row " + std::to_string(r) + " column " + std::to_string(j);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+TEST(MobileRows, JacobiansMatchCentralDifferencesAtRandomPoints) {
+  const Arms<double> G;
+  const auto cs = cases(G);
+  PhiloxStream rng(71, 0);
+  for (const Case& c : cs) {
+    FdStats st;
+    for (int trial = 0; trial < 30; ++trial) check_case(c, random_x(rng), st);
+    EXPECT_LE(st.worst, 1e-5) << st.where;
+    EXPECT_LE(st.kinks, st.entries / 50 + 1) << c.name << ": " << st.kinks << " of " << st.entries << " at a kink";
+    // the base columns are really exercised where a row depends on a base
+    if (c.name.rfind("grasp", 0) != 0 && c.name != "object_box_row") {
+      EXPECT_GT(st.nonzero_base, 0) << c.name << ": no base derivative was ever non-zero";
+    }
+  }
+}
+
+TEST(MobileRows, JacobiansMatchNearContact) {
+  // bases close to each other and to the table, arms near each other and the boxes: the
+  // nearest-pair rows switch often here, the one-sided rule must hold everywhere
+  const Arms<double> G;
+  const auto cs = cases(G);
+  PhiloxStream rng(72, 0);
+  for (const Case& c : cs) {
+    if (c.name.rfind("arm_arm", 0) != 0 && c.name.rfind("base", 0) != 0 && c.name.rfind("arm_moving", 0) != 0) continue;
+    FdStats st;
+    for (int trial = 0; trial < 30; ++trial) {
+      auto x = random_x(rng);
+      x[kRa + 0] = rng.uniform(-0.45, -0.1);
+      x[kRb + 0] = x[kRa + 0] + rng.uniform(0.2, 0.6);
+      x[kRb + 1] = x[kRa + 1] + rng.uniform(-0.2, 0.2);
+      x[kP + 0] = x[kRa + 0] + rng.uniform(-0.2, 0.4);
+      x[kP + 1] = x[kRa + 1] + rng.uniform(-0.2, 0.2);
+      check_case(c, x, st);
+    }
+    EXPECT_LE(st.worst, 1e-5) << st.where;
+  }
+}
+
+TEST(MobileRows, ForwardKinematicsIsTheFixedArmOnTheMovedBase) {
+  const Arms<double> G;
+  PhiloxStream rng(73, 0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto x = random_x(rng);
+    panda::Kinematics<double> km, kf;
+    mobile_fk(G.B, x.data() + kRb, x.data() + kQb, km);
+    EXPECT_EQ(km.n_base, 3);
+    const Posed X_W_B{rot_z(x[kRb + 2]), {x[kRb], x[kRb + 1], 0.0}};
+    forward_kinematics(x.data() + kQb, static_cast<const double*>(nullptr), X_W_B * G.B.X_mount, kf);
+    for (int fr = 0; fr < panda::kNumFrames; ++fr)
+      for (int i = 0; i < 3; ++i) {
+        EXPECT_NEAR(km.X_W[fr].p[i], kf.X_W[fr].p[i], 1e-12);
+        for (int j = 0; j < 3; ++j) EXPECT_NEAR(km.X_W[fr].R.m[i][j], kf.X_W[fr].R.m[i][j], 1e-12);
+      }
+    // a sphere: the table entry moved by the frame (fingers by half the opening)
+    for (int s : {0, 20, panda::kNumSpheres - 1}) {
+      const panda::Sphere& sp = panda::kSpheres[s];
+      const Vec3d c = kf.X_W[sp.frame] * panda::sphere_center_local(sp, 0.04);
+      const Vec3d w = arm_sphere_world(G.B, km, s, 0.04);
+      for (int i = 0; i < 3; ++i) EXPECT_NEAR(w[i], c[i], 1e-12);
+    }
+  }
+}
+
+TEST(MobileRows, CollisionValuesMatchABruteForceComputation) {
+  const Arms<double> G;
+  PhiloxStream rng(74, 0);
+  const BoxGeom<double> box = some_box();
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto x = random_x(rng);
+    panda::Kinematics<double> ka, kb;
+    mobile_fk(G.A, x.data() + kRa, x.data() + kQa, ka);
+    mobile_fk(G.B, x.data() + kRb, x.data() + kQb, kb);
+    auto world = [](const panda::Kinematics<double>& k, int s, double op) {
+      return k.X_W[panda::kSpheres[s].frame] * panda::sphere_center_local(panda::kSpheres[s], op);
+    };
+    // arm vs fixed box, arm links only
+    double best = 1e30;
+    for (int s = 0; s < panda::kNumSpheres; ++s) {
+      if (panda::kSpheres[s].body >= panda::kBodyHand) continue;
+      Vec3d g;
+      best = std::min(best, point_box_distance(box, world(ka, s, 0.05), g) - panda::kSpheres[s].radius);
+    }
+    double f;
+    arm_box_row(G.A, ka, kArmOnlyBodies, 0.05, box, 0.01, &f, static_cast<double*>(nullptr), kN, kRa, kQa);
+    EXPECT_NEAR(f, 0.01 - best, 1e-12);
+    // arm vs moving box (unit quaternion: the box at pose_from(p))
+    Quatd qp = normalized(Quatd{x[kP + 3], x[kP + 4], x[kP + 5], x[kP + 6]});
+    std::vector<double> p = {x[kP], x[kP + 1], x[kP + 2], qp.w, qp.x, qp.y, qp.z};
+    const BoxGeom<double> moving{pose_from(Vec3d{p[0], p[1], p[2]}, qp), {0.1, 0.15, 0.2}};
+    best = 1e30;
+    for (int s = 0; s < panda::kNumSpheres; ++s) {
+      Vec3d g;
+      best = std::min(best, point_box_distance(moving, world(kb, s, 0.02), g) - panda::kSpheres[s].radius);
+    }
+    arm_moving_box_row(G.B, kb, kAllBodies, 0.02, Vec3d{0.1, 0.15, 0.2}, p.data(), 0.01, &f,
+                       static_cast<double*>(nullptr), kN, kRb, kQb, kP);
+    EXPECT_NEAR(f, 0.01 - best, 1e-12);
+    // arm vs arm: every pair
+    best = 1e30;
+    for (int i = 0; i < panda::kNumSpheres; ++i)
+      for (int j = 0; j < panda::kNumSpheres; ++j)
+        best = std::min(best, norm(world(ka, i, 0.05) - world(kb, j, 0.03)) - panda::kSpheres[i].radius -
+                                  panda::kSpheres[j].radius);
+    arm_arm_row(G.A, ka, kAllBodies, 0.05, G.B, kb, kAllBodies, 0.03, 0.01, &f, static_cast<double*>(nullptr), kN,
+                kRa, kQa, kRb, kQb);
+    EXPECT_NEAR(f, 0.01 - best, 1e-12);
+    // object vs box
+    best = 1e30;
+    for (int s = 0; s < G.O.n_spheres; ++s) {
+      Vec3d g;
+      best = std::min(best, point_box_distance(box, pose_from(Vec3d{p[0], p[1], p[2]}, qp) * G.O.sphere_c[s], g) -
+                                G.O.sphere_r);
+    }
+    object_box_row(G.O, p.data(), box, 0.01, &f, static_cast<double*>(nullptr), kN, kP);
+    EXPECT_NEAR(f, 0.01 - best, 1e-12);
+  }
+}
+
+TEST(MobileRows, BaseRowsByHand) {
+  const BoxGeom<double> tab = table();
+  double f;
+  const double r1[3] = {-0.7, 0.1, 1.0};  // 0.3 from the long edge
+  base_box_row(r1, 0.25, tab, 0.01, &f, static_cast<double*>(nullptr), 1, 0);
+  EXPECT_NEAR(f, 0.01 + 0.25 - 0.3, 1e-15);
+  const double r2[3] = {0.7, 1.2, 0.0};  // beyond a corner: (0.3, 0.4) away
+  base_box_row(r2, 0.25, tab, 0.01, &f, static_cast<double*>(nullptr), 1, 0);
+  EXPECT_NEAR(f, 0.26 - 0.5, 1e-15);
+  const double r3[3] = {0.1, 0.0, 0.0};  // under the table: 0.3 inside the nearest edge
+  base_box_row(r3, 0.25, tab, 0.01, &f, static_cast<double*>(nullptr), 1, 0);
+  EXPECT_NEAR(f, 0.26 + 0.3, 1e-15);
+  const double ra[3] = {0, 0, 0}, rb[3] = {0.3, 0.4, 2.0};
+  base_base_row(ra, rb, 0.25, 0.01, &f, static_cast<double*>(nullptr), 1, 0, 3);
+  EXPECT_NEAR(f, 0.51 - 0.5, 1e-15);
+}
+
+TEST(MobileRows, KinematicRowsVanishAtAConsistentGraspAndObjectGeometryIsPickPlaces) {
+  const Arms<double> G;
+  PhiloxStream rng(75, 0);
+  for (int trial = 0; trial < 20; ++trial) {
+    auto x = random_x(rng, 0.0);
+    panda::Kinematics<double> k;
+    mobile_fk(G.A, x.data() + kRa, x.data() + kQa, k);
+    const Posed X_OG = pose_from(Vec3d{x[kT], x[kT + 1], x[kT + 2]}, Quatd{x[kT + 3], x[kT + 4], x[kT + 5], x[kT + 6]});
+    const Posed X_WO = k.X_W[panda::kTcp] * inverse(X_OG);
+    Quatd q = to_quat(X_WO.R);
+    if (rng.uniform() < 0.5) q = Quatd{-q.w, -q.x, -q.y, -q.z};  // either sign
+    const double p[7] = {X_WO.p.x, X_WO.p.y, X_WO.p.z, q.w, q.x, q.y, q.z};
+    double f[3];
+    tcp_position_rows(k, p, Posed::identity(), x.data() + kT, f, static_cast<double*>(nullptr), kN, kRa, kQa, kT, kP);
+    for (double v : f) EXPECT_NEAR(v, 0.0, 1e-12);
+    tcp_orientation_rows(k, p, Posed::identity(), x.data() + kT, f, static_cast<double*>(nullptr), kN, kRa, kQa, kT, kP);
+    for (double v : f) EXPECT_NEAR(v, 0.0, 1e-12);
+    tcp_position_rows(k, static_cast<const double*>(nullptr), X_WO, x.data() + kT, f, static_cast<double*>(nullptr), kN,
+                      kRa, kQa, kT, -1);
+    for (double v : f) EXPECT_NEAR(v, 0.0, 1e-12);
+    tcp_orientation_rows(k, static_cast<const double*>(nullptr), X_WO, x.data() + kT, f, static_cast<double*>(nullptr),
+                         kN, kRa, kQa, kT, -1);
+    for (double v : f) EXPECT_NEAR(v, 0.0, 1e-12);
+    // a wrong yaw of the base breaks both
+    x[kRa + 2] += 0.01;
+    mobile_fk(G.A, x.data() + kRa, x.data() + kQa, k);
+    tcp_orientation_rows(k, p, Posed::identity(), x.data() + kT, f, static_cast<double*>(nullptr), kN, kRa, kQa, kT, kP);
+    EXPECT_GT(std::abs(f[2]), 1e-3 * 0.5 * 0.5);
+  }
+  // the object: 0.05 x 0.06 x 0.12; graspable along x and y (<= 0.075), not z
+  EXPECT_EQ(G.O.graspable[0], 1);
+  EXPECT_EQ(G.O.graspable[1], 1);
+  EXPECT_EQ(G.O.graspable[2], 0);
+  EXPECT_DOUBLE_EQ(G.O.sphere_r, 0.025);
+  EXPECT_GT(G.O.n_spheres, 1);
+  for (int s = 0; s < G.O.n_spheres; ++s)
+    for (int i = 0; i < 3; ++i) EXPECT_LE(std::abs(G.O.sphere_c[s][i]) + G.O.sphere_r, G.O.half[i] + 1e-12);
+  // a top grasp: fingers closing along y, TCP at the middle, 15 mm below the top
+  const Mat3d R_OG{{{1, 0, 0}, {0, -1, 0}, {0, 0, -1}}};  // x, -y, -z: TCP z pointing down
+  const Quatd qt = to_quat(R_OG);
+  const double t[7] = {0.01, 0.0, 0.06 - 0.015, qt.w, qt.x, qt.y, qt.z};
+  EXPECT_EQ(grasp_axis(G.O, t), 1);
+  double f[2];
+  grasp_axis_rows(G.O, t, f, static_cast<double*>(nullptr), kN, 0);
+  EXPECT_NEAR(f[0], 0, 1e-15);
+  EXPECT_NEAR(f[1], 0, 1e-15);
+  grasp_center_row(G.O, t, f, static_cast<double*>(nullptr), kN, 0);
+  EXPECT_EQ(f[0], 0.0);
+  grasp_on_face_rows(G.O, 0.008, t, f, static_cast<double*>(nullptr), kN, 0);
+  EXPECT_LT(f[0], 0);
+  EXPECT_LT(f[1], 0);
+  grasp_palm_clear_row(G.O, G.A, 0.01, t, f, static_cast<double*>(nullptr), kN, 0);
+  EXPECT_LT(f[0], 0);  // the palm (~0.1 m above the TCP) clears the top
+}
+
+TEST(MobileRows, FloatAgreesWithDouble) {
+  const Arms<double> G;
+  const Arms<float> F;
+  PhiloxStream rng(76, 0);
+  const BoxGeom<double> box = some_box();
+  BoxGeom<float> boxf;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) boxf.X_WB.R.m[i][j] = float(box.X_WB.R.m[i][j]);
+    boxf.X_WB.p[i] = float(box.X_WB.p[i]);
+    boxf.half_size[i] = float(box.half_size[i]);
+  }
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto x = random_x(rng);
+    std::vector<float> xf(x.begin(), x.end());
+    std::vector<double> fd(16), Jd(16 * kN, 0.0);
+    std::vector<float> ff(16), Jf(16 * kN, 0.f);
+    panda::Kinematics<double> ka, kb;
+    panda::Kinematics<float> kfa, kfb;
+    mobile_fk(G.A, x.data() + kRa, x.data() + kQa, ka);
+    mobile_fk(G.B, x.data() + kRb, x.data() + kQb, kb);
+    mobile_fk(F.A, xf.data() + kRa, xf.data() + kQa, kfa);
+    mobile_fk(F.B, xf.data() + kRb, xf.data() + kQb, kfb);
+    int r = 0;
+    auto both = [&](auto fn_d, auto fn_f, int rows) {
+      fn_d(fd.data() + r, Jd.data() + r * kN);
+      fn_f(ff.data() + r, Jf.data() + r * kN);
+      r += rows;
+    };
+    both([&](double* f, double* J) { grasp_axis_rows(G.O, x.data() + kT, f, J, kN, kT); },
+         [&](float* f, float* J) { grasp_axis_rows(F.O, xf.data() + kT, f, J, kN, kT); }, 2);
+    both([&](double* f, double* J) { grasp_palm_clear_row(G.O, G.A, 0.01, x.data() + kT, f, J, kN, kT); },
+         [&](float* f, float* J) { grasp_palm_clear_row(F.O, F.A, 0.01f, xf.data() + kT, f, J, kN, kT); }, 1);
+    both([&](double* f, double* J) { grasp_on_face_rows(G.O, 0.008, x.data() + kT, f, J, kN, kT); },
+         [&](float* f, float* J) { grasp_on_face_rows(F.O, 0.008f, xf.data() + kT, f, J, kN, kT); }, 2);
+    both([&](double* f, double* J) { grasp_center_row(G.O, x.data() + kT, f, J, kN, kT); },
+         [&](float* f, float* J) { grasp_center_row(F.O, xf.data() + kT, f, J, kN, kT); }, 1);
+    both([&](double* f, double* J) { tcp_position_rows(ka, x.data() + kP, Posed::identity(), x.data() + kT, f, J, kN, kRa, kQa, kT, kP); },
+         [&](float* f, float* J) { tcp_position_rows(kfa, xf.data() + kP, Pose<float>::identity(), xf.data() + kT, f, J, kN, kRa, kQa, kT, kP); }, 3);
+    both([&](double* f, double* J) { tcp_orientation_rows(kb, x.data() + kP, Posed::identity(), x.data() + kT, f, J, kN, kRb, kQb, kT, kP); },
+         [&](float* f, float* J) { tcp_orientation_rows(kfb, xf.data() + kP, Pose<float>::identity(), xf.data() + kT, f, J, kN, kRb, kQb, kT, kP); }, 3);
+    both([&](double* f, double* J) { arm_box_row(G.A, ka, kAllBodies, 0.05, box, 0.01, f, J, kN, kRa, kQa); },
+         [&](float* f, float* J) { arm_box_row(F.A, kfa, kAllBodies, 0.05f, boxf, 0.01f, f, J, kN, kRa, kQa); }, 1);
+    both([&](double* f, double* J) { arm_moving_box_row(G.B, kb, kArmOnlyBodies, 0.05, Vec3d{0.1, 0.1, 0.1}, x.data() + kP, 0.01, f, J, kN, kRb, kQb, kP); },
+         [&](float* f, float* J) { arm_moving_box_row(F.B, kfb, kArmOnlyBodies, 0.05f, Vec3<float>{0.1f, 0.1f, 0.1f}, xf.data() + kP, 0.01f, f, J, kN, kRb, kQb, kP); }, 1);
+    both([&](double* f, double* J) { arm_arm_row(G.A, ka, kAllBodies, 0.05, G.B, kb, kAllBodies, 0.03, 0.01, f, J, kN, kRa, kQa, kRb, kQb); },
+         [&](float* f, float* J) { arm_arm_row(F.A, kfa, kAllBodies, 0.05f, F.B, kfb, kAllBodies, 0.03f, 0.01f, f, J, kN, kRa, kQa, kRb, kQb); }, 1);
+    both([&](double* f, double* J) { object_box_row(G.O, x.data() + kP, box, 0.01, f, J, kN, kP); },
+         [&](float* f, float* J) { object_box_row(F.O, xf.data() + kP, boxf, 0.01f, f, J, kN, kP); }, 1);
+    ASSERT_LE(r, 16);
+    // float rounding of ~1e-7 relative, amplified through ~10 chained rotations; a switch of
+    // the nearest sphere between float and double changes derivatives, not the value much
+    for (int i = 0; i < r; ++i) EXPECT_NEAR(ff[i], fd[i], 2e-4) << "row " << i;
+    int big = 0;
+    for (int i = 0; i < r * kN; ++i) big += std::abs(Jf[i] - Jd[i]) > 1e-3 * (1 + std::abs(Jd[i]));
+    EXPECT_LE(big, 14) << big << " Jacobian entries differ";
+  }
+}
