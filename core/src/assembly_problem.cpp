@@ -1,0 +1,260 @@
+#include "dgcs/problem/assembly_problem.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "dgcs/error.h"
+
+namespace dgcs {
+
+namespace as = assembly;
+
+namespace {
+
+BoxGeom<double> box_geom(const Box& b) { return {b.pose.to_pose(), {b.size.x / 2, b.size.y / 2, b.size.z / 2}}; }
+
+template <class U, class T> Vec3<U> cast(Vec3<T> v) { return {U(v.x), U(v.y), U(v.z)}; }
+template <class U, class T> Pose<U> cast(const Pose<T>& X) {
+  Pose<U> Y;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Y.R.m[i][j] = U(X.R.m[i][j]);
+  Y.p = cast<U>(X.p);
+  return Y;
+}
+template <class U, class T> BoxGeom<U> cast(const BoxGeom<T>& b) { return {cast<U>(b.X_WB), cast<U>(b.half_size)}; }
+
+mobile::ArmGeom<float> cast_arm(const mobile::ArmGeom<double>& A) {
+  mobile::ArmGeom<float> F;
+  F.X_mount = cast<float>(A.X_mount);
+  for (int s = 0; s < panda::kNumSpheres; ++s) {
+    F.sphere_body[s] = A.sphere_body[s];
+    F.sphere_frame[s] = A.sphere_frame[s];
+    F.sphere_c[s] = cast<float>(A.sphere_c[s]);
+    F.sphere_r[s] = float(A.sphere_r[s]);
+    F.sphere_finger[s] = A.sphere_finger[s];
+  }
+  for (int b = 0; b <= panda::kNumBodies; ++b) F.body_begin[b] = A.body_begin[b];
+  return F;
+}
+
+mobile::ObjectGeom<float> cast_object(const mobile::ObjectGeom<double>& O) {
+  mobile::ObjectGeom<float> F;
+  F.half = cast<float>(O.half);
+  for (int k = 0; k < 3; ++k) F.graspable[k] = O.graspable[k];
+  F.n_spheres = O.n_spheres;
+  for (int s = 0; s < O.n_spheres; ++s) F.sphere_c[s] = cast<float>(O.sphere_c[s]);
+  F.sphere_r = float(O.sphere_r);
+  return F;
+}
+
+// Records the layout of the blocks (their kinds, indices, rows, variables) by one evaluation.
+struct LayoutSink {
+  struct Entry { int kind, index, rows, mask; };
+  std::vector<Entry> entries;
+  std::vector<double> f, J;
+  double* begin(int kind, int index, int rows, int mask, double*& Jout) {
+    entries.push_back({kind, index, rows, mask});
+    f.assign(rows, 0.0);
+    J.assign(rows * as::block_cols(mask), 0.0);
+    Jout = J.data();
+    return f.data();
+  }
+};
+
+const char* kFamily[as::kNumBlockKinds] = {
+    "quat_norm",        "assembly_axis",      "assembly_axis_sign", "assembly_contact", "assembly_on_face",
+    "assembly_height",  "grasp_axis",         "grasp_center",       "grasp_on_face",    "grasp_palm_clear",
+    "pick_position",    "pick_orientation",   "hold_position",      "hold_orientation", "collision_pick",
+    "collision_assembly", "collision_arms",   "object_clear",       "base_table",       "base_base"};
+
+bool is_inequality(int kind) {
+  switch (kind) {
+    case as::kAssemblyAxisSign: case as::kAssemblyOnFace: case as::kAssemblyHeight: case as::kGraspOnFace:
+    case as::kGraspPalmClear: case as::kCollisionPick: case as::kCollisionAssembly: case as::kCollisionArms:
+    case as::kObjectClear: case as::kBaseTable: case as::kBaseBase:
+      return true;
+    default:
+      return false;
+  }
+}
+
+}  // namespace
+
+as::Params<float> to_float(const as::Params<double>& P) {
+  as::Params<float> F;
+  for (int a = 0; a < 2; ++a) {
+    F.arm[a] = cast_arm(P.arm[a]);
+    F.object[a] = cast_object(P.object[a]);
+    F.object_init[a] = cast<float>(P.object_init[a]);
+  }
+  F.table = cast<float>(P.table);
+  F.n_obstacles = P.n_obstacles;
+  for (int i = 0; i < P.n_obstacles; ++i) F.obstacles[i] = cast<float>(P.obstacles[i]);
+  F.table_top_z = float(P.table_top_z);
+  F.collision_margin = float(P.collision_margin);
+  F.finger_inset = float(P.finger_inset);
+  F.contact_half_x = float(P.contact_half_x);
+  F.contact_half_z = float(P.contact_half_z);
+  F.height_min = float(P.height_min);
+  F.height_max = float(P.height_max);
+  F.base_radius = float(P.base_radius);
+  return F;
+}
+
+as::Params<double> make_assembly_params(const Scene& scene, const AssemblyOptions& opt) {
+  DGCS_CHECK(scene.task == "assembly", "the scene's task is '" + scene.task + "', not assembly");
+  if (scene.robots.size() != 2 || scene.objects.size() != 2 || !scene.goals.empty())
+    throw Error("an assembly scene needs exactly two robots, two objects and no goal region (it has " +
+                std::to_string(scene.robots.size()) + ", " + std::to_string(scene.objects.size()) + ", " +
+                std::to_string(scene.goals.size()) + ")");
+  for (const auto& r : scene.robots) {
+    if (r.model != "panda") throw Error("assembly: robot '" + r.name + "' is a '" + r.model + "', not a panda");
+    if (!r.mobile) throw Error("assembly: robot '" + r.name + "' must be mobile");
+  }
+  if (int(scene.obstacles.size()) > as::kMaxObstacles)
+    throw Error("assembly: at most " + std::to_string(as::kMaxObstacles) + " obstacles, the scene has " +
+                std::to_string(scene.obstacles.size()));
+  if (!(opt.collision_margin >= 0 && opt.finger_inset >= 0 && opt.opening_clearance >= 0 && opt.contact_inset >= 0 &&
+        opt.middle_fraction > 0 && opt.middle_fraction <= 1 && opt.height_min <= opt.height_max && opt.base_radius > 0))
+    throw Error("assembly options: margins and insets must be non-negative, middle_fraction in (0, 1], "
+                "height_min <= height_max, base_radius > 0");
+  as::Params<double> P;
+  for (int a = 0; a < 2; ++a) {
+    // link0 on the base frame B (whose z = 0 plane is the floor plane of the base: the table top's
+    // plane by default), at the nominal base's height
+    Posed mount = Posed::identity();
+    mount.p.z = scene.robots[a].base.position.z;
+    P.arm[a] = mobile::make_arm_geom<double>(mount);
+    const Box& obj = scene.objects[a];
+    P.object[a] = mobile::make_object_geom<double>(obj.size, opt.opening_clearance, opt.finger_inset);
+    P.object_init[a] = box_geom(obj);
+    const auto& g = P.object[a].graspable;
+    if (!(g[0] || g[1] || g[2]))
+      throw Error("assembly: the object '" + obj.name + "' fits the gripper on no axis (sides must be <= " +
+                  std::to_string(panda::kMaxOpening - opt.opening_clearance) + " m)");
+  }
+  P.table = box_geom(scene.table);
+  P.table_top_z = P.table.X_WB.p.z + P.table.half_size.z;
+  P.n_obstacles = int(scene.obstacles.size());
+  for (int i = 0; i < P.n_obstacles; ++i) P.obstacles[i] = box_geom(scene.obstacles[i]);
+  P.collision_margin = opt.collision_margin;
+  P.finger_inset = opt.finger_inset;
+  const Vec3d h1 = P.object[0].half;
+  P.contact_half_x = std::min(h1.x - opt.contact_inset, opt.middle_fraction * h1.x);
+  P.contact_half_z = h1.z - opt.contact_inset;
+  if (!(P.contact_half_x > 0 && P.contact_half_z > 0))
+    throw Error("assembly: object '" + scene.objects[0].name +
+                "' is too small for the contact: its x and z sides must exceed twice contact_inset (" +
+                std::to_string(2 * opt.contact_inset) + " m)");
+  P.height_min = opt.height_min;
+  P.height_max = opt.height_max;
+  P.base_radius = opt.base_radius;
+  return P;
+}
+
+AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& options)
+    : options_(options), scene_(scene), params_(make_assembly_params(scene, options)), params_f_(to_float(params_)) {
+  const char* pose = "pose_wxyz";
+  variables_ = {
+      {"p_1", pose, "X_W1: object 1 at the assembly, in the world (position, quat_wxyz)", 0, 7},
+      {"p_2", pose, "X_W2: object 2 at the assembly, in the world (position, quat_wxyz)", 0, 7},
+      {"r_a", "base_se2", "robot A's base (x, y, yaw) in the world [m, m, rad]", 0, 3},
+      {"r_b", "base_se2", "robot B's base (x, y, yaw) in the world [m, m, rad]", 0, 3},
+      {"t_a", pose, "X_1Ga: A's TCP in object 1's frame (position, quat_wxyz)", 0, 7},
+      {"t_b", pose, "X_2Gb: B's TCP in object 2's frame (position, quat_wxyz)", 0, 7},
+      {"q_a1", "joints", "A's 7 arm joints at its pick [rad]", 0, 7},
+      {"q_b1", "joints", "B's 7 arm joints at its pick [rad]", 0, 7},
+      {"q_a2", "joints", "A's 7 arm joints at the assembly [rad]", 0, 7},
+      {"q_b2", "joints", "B's 7 arm joints at the assembly [rad]", 0, 7}};
+  // bounds: poses within 0.5 m of the table's footprint, up to 1.2 m above it; bases around the
+  // table; grasps within 0.3 m of the object's centre; joint limits
+  const Box& table = scene.table;
+  const double tx = table.size.x / 2 + 0.5, ty = table.size.y / 2 + 0.5, tz = params_.table_top_z;
+  const Vec3d tc = table.pose.position;
+  for (int k = 0; k < 2; ++k) {
+    const double lo[7] = {tc.x - tx, tc.y - ty, tz - 0.1, -1, -1, -1, -1};
+    const double hi[7] = {tc.x + tx, tc.y + ty, tz + 1.2, 1, 1, 1, 1};
+    lower_.insert(lower_.end(), lo, lo + 7);
+    upper_.insert(upper_.end(), hi, hi + 7);
+  }
+  for (int k = 0; k < 2; ++k) {
+    const double lo[3] = {-1.2, -1.5, -2 * panda::kPi}, hi[3] = {1.2, 1.5, 2 * panda::kPi};
+    lower_.insert(lower_.end(), lo, lo + 3);
+    upper_.insert(upper_.end(), hi, hi + 3);
+  }
+  for (int k = 0; k < 2; ++k) {
+    const double lo[7] = {-0.3, -0.3, -0.3, -1, -1, -1, -1}, hi[7] = {0.3, 0.3, 0.3, 1, 1, 1, 1};
+    lower_.insert(lower_.end(), lo, lo + 7);
+    upper_.insert(upper_.end(), hi, hi + 7);
+  }
+  for (int rep = 0; rep < 4; ++rep)
+    for (int i = 0; i < panda::kArmDof; ++i) {
+      lower_.push_back(panda::kJointLower[i]);
+      upper_.push_back(panda::kJointUpper[i]);
+    }
+  sampling_order_ = {{"p_1", {}},
+                     {"p_2", {"p_1"}},
+                     {"r_a", {"p_1"}},
+                     {"r_b", {"p_2", "r_a"}},
+                     {"t_a", {"p_1", "r_a"}},
+                     {"t_b", {"p_2", "r_b"}},
+                     {"q_a1", {"r_a", "t_a"}},
+                     {"q_b1", {"r_b", "t_b"}},
+                     {"q_a2", {"r_a", "t_a", "p_1"}},
+                     {"q_b2", {"r_b", "t_b", "p_2", "q_a2"}}};
+
+  // the blocks, recorded from one evaluation at a neutral point
+  std::vector<double> x0(as::kNumX, 0.0);
+  for (int v : {as::kP1, as::kP2, as::kTA, as::kTB}) x0[as::var_offset(v) + 3] = 1.0;
+  for (int v : {as::kQA1, as::kQB1, as::kQA2, as::kQB2})
+    for (int i = 0; i < 7; ++i) x0[as::var_offset(v) + i] = panda::kReady[i];
+  LayoutSink sink;
+  as::evaluate(params_, x0.data(), sink);
+  const int n_box = params_.n_obstacles + 1;
+  auto box_name = [&](int box) -> std::string {
+    if (box == 0) return "table";
+    if (box < n_box) return scene.obstacles[box - 1].name;
+    return scene.objects[box - n_box].name;
+  };
+  const char* arm_name[2] = {"a", "b"};
+  const char* quat_name[4] = {"p_1", "p_2", "t_a", "t_b"};
+  for (const auto& e : sink.entries) {
+    BlockInfo b;
+    b.family = kFamily[e.kind];
+    b.name = b.family;
+    switch (e.kind) {
+      case as::kQuatNorm: b.name += std::string("[") + quat_name[e.index] + "]"; break;
+      case as::kGraspAxis: case as::kGraspCenter: case as::kGraspOnFace: case as::kGraspPalmClear:
+      case as::kPickPosition: case as::kPickOrientation: case as::kHoldPosition: case as::kHoldOrientation:
+      case as::kBaseTable:
+        b.name += std::string("[") + arm_name[e.index] + "]";
+        break;
+      case as::kCollisionPick: case as::kCollisionAssembly:
+        b.name += std::string("[") + arm_name[e.index / as::kMaxBoxes] + "," + box_name(e.index % as::kMaxBoxes) + "]";
+        break;
+      case as::kObjectClear:
+        b.name += "[" + scene.objects[e.index / as::kMaxBoxes].name + "," + box_name(e.index % as::kMaxBoxes) + "]";
+        break;
+      default: break;
+    }
+    b.type = is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality;
+    b.rows = e.rows;
+    for (int v = 0; v < as::kNumVars; ++v)
+      if (e.mask & (1 << v)) b.vars.push_back(v);
+    blocks_.push_back(b);
+  }
+  finalize_layout();
+}
+
+void AssemblyProblem::evaluate(const double* x, double* f, double* jac) const {
+  as::ArraySink<double> sink{f, jac};
+  as::evaluate(params_, x, sink);
+}
+
+void AssemblyProblem::evaluate(const float* x, float* f, float* jac) const {
+  as::ArraySink<float> sink{f, jac};
+  as::evaluate(params_f_, x, sink);
+}
+
+}  // namespace dgcs

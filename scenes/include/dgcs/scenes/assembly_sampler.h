@@ -1,0 +1,50 @@
+// Random Assembly instances (paper, section 6.2): the table of Pick-and-Place, two mobile Pandas
+// at its long sides (robot_a at x < 0, robot_b at x > 0; their `base` is a nominal pose, the
+// problem's base variables may move them), two box objects upright on the table (object_1, the
+// T's bar, on A's half; object_2, the T's stem, on B's half), no goal region, 3-5 box obstacles.
+// The distribution and the order of the random draws are documented in docs/assembly.md
+// ("Scene distribution"); the same seed gives the same scene on every machine.
+#pragma once
+
+#include <cstdint>
+
+#include "dgcs/scene.h"
+
+namespace dgcs {
+
+struct AssemblyDistribution {
+  static constexpr std::uint64_t kStream = 0x5CE7E002;  // PhiloxStream(seed, kStream)
+  static constexpr double kPi = 3.141592653589793;
+
+  static constexpr double kTableSize[3] = {0.8, 1.6, 0.05};  // as Pick-and-Place, top at z = 0
+  // Nominal bases: (-kBaseX, y_a, yaw 0) and (+kBaseX, y_b, yaw pi), y uniform in +-kBaseYRange.
+  static constexpr double kBaseX = 0.70;  // the disc 0.05 m off the table edge
+  static constexpr double kBaseYRange = 0.45;
+
+  // Objects: the long side along the object's x, the other two fit the gripper (<= 0.075 m).
+  static constexpr double kLongMin = 0.12, kLongMax = 0.22;
+  static constexpr double kShortMin = 0.035, kShortMax = 0.06;
+  // Object centres: |x| in [kObjectXMin, kObjectXMax] on its robot's half, y within
+  // kObjectYRange of its robot's nominal base y, yaw uniform; the footprint at least
+  // kObjectEdgeInset inside the table's edges.
+  static constexpr double kObjectXMin = 0.08, kObjectXMax = 0.32;
+  static constexpr double kObjectYRange = 0.35;
+  static constexpr double kObjectEdgeInset = 0.02;
+
+  // Obstacles: as Pick-and-Place's, anywhere on the table.
+  static constexpr int kObstaclesMin = 3, kObstaclesMax = 5;
+  static constexpr double kObstacleSideMin = 0.04, kObstacleSideMax = 0.12;  // x and y
+  static constexpr double kObstacleHeightMin = 0.05, kObstacleHeightMax = 0.25;
+  // Clearances between bounding circles (half the footprint diagonal).
+  static constexpr double kClearObject = 0.05, kClearObstacle = 0.01;
+
+  // After this many rejected attempts for one item, its draws restart from a fresh stream
+  // (kStream + k); after kMaxFreshStreams in one scene, sampling fails with dgcs::Error.
+  static constexpr int kMaxRejections = 1000;
+  static constexpr int kMaxFreshStreams = 64;
+};
+
+// One instance. Deterministic: a function of `seed` only.
+Scene sample_assembly_scene(std::uint64_t seed);
+
+}  // namespace dgcs

@@ -1,0 +1,159 @@
+// The Assembly instance distribution (docs/assembly.md, "Scene distribution"). Every random
+// number comes from one PhiloxStream and is used in plain double arithmetic in the documented
+// order, so a seed gives the same scene everywhere. Changing the order of the draws changes every
+// scene: the golden values in tests/test_assembly_sampler.cpp catch that.
+#include "dgcs/scenes/assembly_sampler.h"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "dgcs/error.h"
+#include "dgcs/math/philox.h"
+
+namespace dgcs {
+namespace {
+
+using D = AssemblyDistribution;
+
+struct Circle {
+  double x, y, r;
+};
+
+double half_diagonal(double sx, double sy) { return std::sqrt(sx * sx + sy * sy) / 2; }
+double distance(double ax, double ay, double bx, double by) {
+  const double dx = ax - bx, dy = ay - by;
+  return std::sqrt(dx * dx + dy * dy);
+}
+
+// Whether the four corners of a footprint (centre, full sides, yaw) lie on the table top, at
+// least `inset` inside its edges.
+bool footprint_on_table(double cx, double cy, double sx, double sy, double yaw, double inset) {
+  const double c = std::cos(yaw), s = std::sin(yaw), hx = sx / 2, hy = sy / 2;
+  const double tx = D::kTableSize[0] / 2 - inset, ty = D::kTableSize[1] / 2 - inset;
+  for (const double ex : {-hx, hx})
+    for (const double ey : {-hy, hy}) {
+      const double x = cx + c * ex - s * ey, y = cy + s * ex + c * ey;
+      if (!(std::fabs(x) <= tx && std::fabs(y) <= ty)) return false;
+    }
+  return true;
+}
+
+// The random source of one scene (as Pick-and-Place's sampler): the main stream, replaced by a
+// fresh one (stream kStream + k) whenever an item is rejected kMaxRejections times in a row.
+class Draws {
+ public:
+  explicit Draws(std::uint64_t seed) : seed_(seed), stream_(seed, D::kStream) {}
+  double uniform(double lo, double hi) { return stream_.uniform(lo, hi); }
+  std::uint32_t below(std::uint32_t n) { return stream_.below(n); }
+  void fresh_stream(const std::string& what) {
+    if (++fresh_ > D::kMaxFreshStreams)
+      throw Error("sample_assembly_scene(seed " + std::to_string(seed_) + "): cannot place " + what + " after " +
+                  std::to_string(D::kMaxFreshStreams) + " fresh streams");
+    stream_ = PhiloxStream(seed_, D::kStream + std::uint64_t(fresh_));
+  }
+
+ private:
+  std::uint64_t seed_;
+  PhiloxStream stream_;
+  int fresh_ = 0;
+};
+
+PoseWxyz pose_at(double x, double y, double z, double yaw) {
+  PoseWxyz p;
+  p.position = {x, y, z};
+  p.quat_wxyz = quat_from_yaw(yaw);
+  return p;
+}
+
+}  // namespace
+
+Scene sample_assembly_scene(std::uint64_t seed) {
+  Scene scene;
+  scene.version = Scene::kFormatVersion;
+  scene.task = "assembly";
+  scene.seed = seed;
+
+  scene.table.name = "table";
+  scene.table.pose = pose_at(0, 0, -D::kTableSize[2] / 2, 0);
+  scene.table.size = {D::kTableSize[0], D::kTableSize[1], D::kTableSize[2]};
+
+  Draws rng(seed);
+
+  // 1. The nominal bases: y of robot_a, then y of robot_b.
+  const double base_y[2] = {rng.uniform(-D::kBaseYRange, D::kBaseYRange), rng.uniform(-D::kBaseYRange, D::kBaseYRange)};
+  for (int a = 0; a < 2; ++a) {
+    RobotPlacement robot;
+    robot.name = a == 0 ? "robot_a" : "robot_b";
+    robot.model = "panda";
+    robot.base = pose_at(a == 0 ? -D::kBaseX : D::kBaseX, base_y[a], 0, a == 0 ? 0.0 : D::kPi);
+    robot.mobile = true;
+    scene.robots.push_back(robot);
+  }
+
+  // 2. The objects, object_1 then object_2: sizes (long, short, short), then (|x|, y offset, yaw)
+  //    until the footprint lies on the table (and object_2 is clear of object_1).
+  std::vector<Circle> object_circles;
+  for (int o = 0; o < 2; ++o) {
+    Box box;
+    box.name = o == 0 ? "object_1" : "object_2";
+    const double sx = rng.uniform(D::kLongMin, D::kLongMax);
+    const double sy = rng.uniform(D::kShortMin, D::kShortMax);
+    const double sz = rng.uniform(D::kShortMin, D::kShortMax);
+    const double side = o == 0 ? -1.0 : 1.0;
+    for (bool placed = false; !placed;) {
+      for (int attempt = 0; attempt < D::kMaxRejections && !placed; ++attempt) {
+        const double x = side * rng.uniform(D::kObjectXMin, D::kObjectXMax);
+        const double y = base_y[o] + rng.uniform(-D::kObjectYRange, D::kObjectYRange);
+        const double yaw = rng.uniform(-D::kPi, D::kPi);
+        const Circle c{x, y, half_diagonal(sx, sy)};
+        bool ok = footprint_on_table(x, y, sx, sy, yaw, D::kObjectEdgeInset);
+        for (const Circle& other : object_circles)
+          ok = ok && distance(c.x, c.y, other.x, other.y) - c.r - other.r >= D::kClearObject;
+        if (ok) {
+          box.size = {sx, sy, sz};
+          box.pose = pose_at(x, y, sz / 2, yaw);
+          object_circles.push_back(c);
+          placed = true;
+        }
+      }
+      if (!placed) rng.fresh_stream(box.name);
+    }
+    scene.objects.push_back(box);
+  }
+
+  // 3. The number of obstacles, then each obstacle: (sizes, x, y, yaw) until its footprint lies
+  //    on the table, clear of both objects and of the obstacles before it.
+  const int n_obstacles = D::kObstaclesMin + int(rng.below(std::uint32_t(D::kObstaclesMax - D::kObstaclesMin + 1)));
+  std::vector<Circle> obstacle_circles;
+  for (int i = 0; i < n_obstacles; ++i) {
+    Box box;
+    box.name = "obstacle_" + std::to_string(i);
+    for (bool placed = false; !placed;) {
+      for (int attempt = 0; attempt < D::kMaxRejections && !placed; ++attempt) {
+        const double sx = rng.uniform(D::kObstacleSideMin, D::kObstacleSideMax);
+        const double sy = rng.uniform(D::kObstacleSideMin, D::kObstacleSideMax);
+        const double sz = rng.uniform(D::kObstacleHeightMin, D::kObstacleHeightMax);
+        const double x = rng.uniform(-D::kTableSize[0] / 2, D::kTableSize[0] / 2);
+        const double y = rng.uniform(-D::kTableSize[1] / 2, D::kTableSize[1] / 2);
+        const double yaw = rng.uniform(-D::kPi, D::kPi);
+        const Circle c{x, y, half_diagonal(sx, sy)};
+        bool ok = footprint_on_table(x, y, sx, sy, yaw, 0.0);
+        for (const Circle& o : object_circles) ok = ok && distance(c.x, c.y, o.x, o.y) - c.r - o.r >= D::kClearObject;
+        for (const Circle& o : obstacle_circles)
+          ok = ok && distance(c.x, c.y, o.x, o.y) - c.r - o.r >= D::kClearObstacle;
+        if (ok) {
+          box.size = {sx, sy, sz};
+          box.pose = pose_at(x, y, sz / 2, yaw);
+          obstacle_circles.push_back(c);
+          placed = true;
+        }
+      }
+      if (!placed) rng.fresh_stream(box.name);
+    }
+    scene.obstacles.push_back(box);
+  }
+  return scene;
+}
+
+}  // namespace dgcs

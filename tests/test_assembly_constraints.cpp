@@ -1,0 +1,345 @@
+// The Assembly constraints (core/include/dgcs/problem/assembly_eval.h, AssemblyProblem): the
+// layout (variables, blocks and what they touch, the sampling order), every block's Jacobian
+// against central differences at random points and around a feasible solution, float against
+// double, a feasible solution (a mode seed projected by Ipopt) and perturbations of it that
+// break the expected blocks, and the scenes the problem refuses.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "dgcs/error.h"
+#include "dgcs/io/variables_json.h"
+#include "dgcs/problem/assembly_problem.h"
+#include "dgcs/projection/projector.h"
+#include "dgcs/scenes/assembly_sampler.h"
+#include "dgcs/scenes/assembly_task.h"
+
+using namespace dgcs;
+namespace as = dgcs::assembly;
+
+namespace {
+
+struct FdResult {
+  int entries = 0, kinks = 0;
+  double worst = 0;
+  std::string worst_where;
+};
+
+// Analytic Jacobian against central differences (h = 1e-6, tolerance 1e-5 absolute + 1e-5
+// relative). The rows are piecewise differentiable (nearest spheres, box faces, grasp axes):
+// where central differences straddle a switch, a one-sided difference must agree instead; such
+// entries are counted as kinks (as tests/test_pick_place_constraints.cpp).
+FdResult check_fd(const Problem& P, const std::vector<double>& x) {
+  const int m = P.num_constraints(), nnz = P.jacobian_nnz();
+  std::vector<double> f(m), J(nnz), fp(m), fm(m);
+  std::vector<int> rows(nnz), cols(nnz);
+  P.jacobian_structure(rows.data(), cols.data());
+  P.evaluate(x.data(), f.data(), J.data());
+  FdResult res;
+  const double h = 1e-6;
+  for (int j = 0; j < P.num_variables(); ++j) {
+    auto xp = x, xm = x;
+    xp[j] += h;
+    xm[j] -= h;
+    P.evaluate(xp.data(), fp.data(), nullptr);
+    P.evaluate(xm.data(), fm.data(), nullptr);
+    for (int e = 0; e < nnz; ++e) {
+      if (cols[e] != j) continue;
+      const int r = rows[e];
+      const double fd = (fp[r] - fm[r]) / (2 * h);
+      const double tol = 1e-5 + 1e-5 * std::abs(J[e]);
+      ++res.entries;
+      double err = std::abs(fd - J[e]);
+      if (err > tol) {
+        const double fwd = (fp[r] - f[r]) / h, bwd = (f[r] - fm[r]) / h;
+        const double one_sided = std::min(std::abs(fwd - J[e]), std::abs(bwd - J[e]));
+        if (one_sided <= 1e-4 + 1e-4 * std::abs(J[e])) {
+          ++res.kinks;
+          continue;
+        }
+        err = one_sided;
+      }
+      if (err > res.worst) {
+        res.worst = err;
+        for (const auto& b : P.blocks())
+          if (r >= b.row && r < b.row + b.rows) res.worst_where = b.name + " / column " + std::to_string(j);
+      }
+    }
+  }
+  return res;
+}
+
+Quatd random_quat(PhiloxStream& rng) { return normalized(Quatd{rng.normal(), rng.normal(), rng.normal(), rng.normal()}); }
+
+// A random point: poses above the table, bases around it, grasps near the objects, joints within
+// their limits; quaternions slightly off unit.
+std::vector<double> random_x(PhiloxStream& rng) {
+  std::vector<double> x(as::kNumX);
+  auto pose = [&](double* p, double spread_xy, double z0, double z1) {
+    p[0] = rng.uniform(-spread_xy, spread_xy);
+    p[1] = rng.uniform(-spread_xy, spread_xy);
+    p[2] = rng.uniform(z0, z1);
+    const Quatd q = random_quat(rng);
+    const double s = rng.uniform(0.9, 1.1);
+    p[3] = s * q.w; p[4] = s * q.x; p[5] = s * q.y; p[6] = s * q.z;
+  };
+  pose(&x[as::var_offset(as::kP1)], 0.3, 0.0, 0.5);
+  pose(&x[as::var_offset(as::kP2)], 0.3, 0.0, 0.5);
+  for (int v : {as::kRA, as::kRB}) {
+    double* r = &x[as::var_offset(v)];
+    r[0] = (v == as::kRA ? -1 : 1) * rng.uniform(0.5, 0.8);
+    r[1] = rng.uniform(-0.6, 0.6);
+    r[2] = rng.uniform(-3.5, 3.5);
+  }
+  pose(&x[as::var_offset(as::kTA)], 0.06, -0.06, 0.06);
+  pose(&x[as::var_offset(as::kTB)], 0.06, -0.06, 0.06);
+  for (int v : {as::kQA1, as::kQB1, as::kQA2, as::kQB2})
+    for (int i = 0; i < 7; ++i) x[as::var_offset(v) + i] = rng.uniform(panda::kJointLower[i], panda::kJointUpper[i]);
+  return x;
+}
+
+constexpr std::uint64_t kSceneSeed = 7;
+
+// A feasible solution of scene kSceneSeed: the first of the task's mode seeds (modes in order,
+// PhiloxStream(1000 + i, 0)) that the projection (no time budget: deterministic) makes feasible.
+const std::vector<double>& feasible_solution(const AssemblyProblem& P) {
+  static std::vector<double> x;
+  if (!x.empty()) return x;
+  ProjectionOptions opt;
+  opt.time_budget_ms = 0;
+  const auto modes = assembly_modes(P);
+  for (int i = 0; i < 40 && x.empty(); ++i) {
+    PhiloxStream rng(1000 + i, 0);
+    const auto seed = sample_assembly_seed(P, modes[i % modes.size()], rng);
+    const auto r = project(P, seed, opt);
+    if (r.feasible) x = r.x;
+  }
+  return x;
+}
+
+std::set<std::string> violated_families(const Problem& P, const std::vector<double>& x) {
+  std::set<std::string> fams;
+  for (const auto& b : check_violation(P, x.data()).blocks)
+    if (b.max_violation > 1e-6) fams.insert(b.family);
+  return fams;
+}
+
+}  // namespace
+
+TEST(AssemblyConstraints, LayoutNamesVariablesAndSparsity) {
+  const AssemblyProblem P(sample_assembly_scene(kSceneSeed));
+  EXPECT_EQ(P.task(), "assembly");
+  EXPECT_EQ(P.num_variables(), 62);
+  ASSERT_EQ(P.variables().size(), 10u);
+  const char* names[10] = {"p_1", "p_2", "r_a", "r_b", "t_a", "t_b", "q_a1", "q_b1", "q_a2", "q_b2"};
+  for (int v = 0; v < 10; ++v) {
+    EXPECT_EQ(P.variables()[v].name, names[v]);
+    EXPECT_EQ(P.variables()[v].offset, as::var_offset(v));
+    EXPECT_EQ(P.variables()[v].size, as::var_size(v));
+  }
+  EXPECT_EQ(P.variable("r_b").kind, "base_se2");
+  EXPECT_EQ(P.variable("t_a").kind, "pose_wxyz");
+  EXPECT_EQ(P.variable("q_b2").kind, "joints");
+  EXPECT_THROW(P.variable("q"), Error);
+  const int n_obs = int(P.scene().obstacles.size());
+  std::map<std::string, int> count;
+  for (const auto& b : P.blocks()) {
+    ++count[b.family];
+    auto vars = [&](std::vector<int> v) { EXPECT_EQ(b.vars, v) << b.name; };
+    if (b.family.rfind("assembly_", 0) == 0 && b.family != "assembly_height") vars({as::kP1, as::kP2});
+    if (b.family == "assembly_height") vars({as::kP1});
+    if (b.name == "pick_position[a]") vars({as::kRA, as::kTA, as::kQA1});
+    if (b.name == "hold_orientation[b]") vars({as::kP2, as::kRB, as::kTB, as::kQB2});
+    if (b.name == "grasp_axis[b]") vars({as::kTB});
+    if (b.name == "collision_pick[b,table]") vars({as::kRB, as::kQB1});
+    if (b.name == "collision_assembly[a,object_2]") vars({as::kP2, as::kRA, as::kQA2});
+    if (b.name == "collision_assembly[b,object_2]") vars({as::kP2, as::kRB, as::kQB2});
+    if (b.family == "collision_arms") vars({as::kRA, as::kRB, as::kQA2, as::kQB2});
+    if (b.name == "object_clear[object_2,table]") vars({as::kP2});
+    if (b.family == "base_base") vars({as::kRA, as::kRB});
+  }
+  EXPECT_EQ(count.size(), size_t(as::kNumBlockKinds));
+  EXPECT_EQ(count["quat_norm"], 4);
+  EXPECT_EQ(count["collision_pick"], 2 * (n_obs + 3));      // table, obstacles, both objects
+  EXPECT_EQ(count["collision_assembly"], 2 * (n_obs + 3));
+  EXPECT_EQ(count["object_clear"], 2 * (n_obs + 1));
+  EXPECT_EQ(count["collision_arms"], 1);
+  EXPECT_EQ(count["base_table"], 2);
+  EXPECT_EQ(P.num_constraints(), 68 + 6 * n_obs);  // docs/assembly.md
+  // the Jacobian is sparse
+  EXPECT_LT(P.jacobian_nnz(), P.num_constraints() * P.num_variables() / 4);
+  // bounds: bases and joints as agreed
+  EXPECT_EQ(P.lower()[as::var_offset(as::kRA)], -1.2);
+  EXPECT_EQ(P.upper()[as::var_offset(as::kRB) + 1], 1.5);
+  EXPECT_NEAR(P.upper()[as::var_offset(as::kRB) + 2], 2 * panda::kPi, 1e-12);
+  EXPECT_EQ(P.lower()[as::var_offset(as::kQB2) + 3], panda::kJointLower[3]);
+  // the sampling order p -> r -> t -> q
+  ASSERT_EQ(P.sampling_order().size(), 10u);
+  EXPECT_EQ(P.sampling_order()[0].variable, "p_1");
+  EXPECT_EQ(P.sampling_order()[3].variable, "r_b");
+  EXPECT_EQ(P.sampling_order()[3].parents, (std::vector<std::string>{"p_2", "r_a"}));
+  EXPECT_EQ(P.sampling_order()[9].parents, (std::vector<std::string>{"r_b", "t_b", "p_2", "q_a2"}));
+}
+
+TEST(AssemblyConstraints, ProjectedModeSeedIsFeasibleAndPerturbationsBreakTheRightBlock) {
+  const AssemblyProblem P(sample_assembly_scene(kSceneSeed));
+  const auto& x0 = feasible_solution(P);
+  ASSERT_FALSE(x0.empty()) << "no mode seed of scene " << kSceneSeed << " projected to a feasible solution";
+  const auto rep = check_violation(P, x0.data());
+  EXPECT_LE(rep.max_violation(), kFeasibilityTolerance);
+  EXPECT_TRUE(violated_families(P, x0).empty());
+  // as `dgcs check` reads it: the variables by name, round-tripped exactly
+  EXPECT_EQ(parse_variables_json(variables_to_json(P, x0.data()), P), x0);
+  auto x = x0;
+  x[as::var_offset(as::kQA1) + 3] += 0.05;  // A's elbow at its pick: the TCP leaves object 1
+  EXPECT_TRUE(violated_families(P, x).count("pick_position"));
+  x = x0;
+  x[as::var_offset(as::kQB2) + 6] += 0.3;  // B's wrist at the assembly: orientation disagrees
+  EXPECT_TRUE(violated_families(P, x).count("hold_orientation"));
+  x = x0;
+  x[as::var_offset(as::kRA)] += 0.05;  // A's base moves: both its keyframes' TCPs move
+  EXPECT_TRUE(violated_families(P, x).count("pick_position"));
+  EXPECT_TRUE(violated_families(P, x).count("hold_position"));
+  {
+    // object 2 slides off the contact along object 1's face normal: the T breaks, and B's hand
+    // no longer holds it
+    x = x0;
+    const double* p1 = &x0[as::var_offset(as::kP1)];
+    const Vec3d n = to_matrix(Quatd{p1[3], p1[4], p1[5], p1[6]}).col(1);
+    for (int i = 0; i < 3; ++i) x[as::var_offset(as::kP2) + i] += 0.02 * n[i];
+    const auto f = violated_families(P, x);
+    EXPECT_TRUE(f.count("assembly_contact"));
+    EXPECT_TRUE(f.count("hold_position"));
+    EXPECT_FALSE(f.count("assembly_axis"));
+  }
+  {
+    // object 2 rotated about object 1's z: no longer perpendicular to the face
+    x = x0;
+    const double* p1 = &x0[as::var_offset(as::kP1)];
+    double* p2 = &x[as::var_offset(as::kP2)];
+    const Quatd q2 = quat_axis_angle(to_matrix(Quatd{p1[3], p1[4], p1[5], p1[6]}).col(2), 0.1) *
+                     Quatd{p2[3], p2[4], p2[5], p2[6]};
+    p2[3] = q2.w; p2[4] = q2.x; p2[5] = q2.y; p2[6] = q2.z;
+    EXPECT_TRUE(violated_families(P, x).count("assembly_axis"));
+  }
+  x = x0;
+  for (int c = 3; c < 7; ++c) x[as::var_offset(as::kTA) + c] *= 1.01;  // t_a's quaternion not unit
+  EXPECT_TRUE(violated_families(P, x).count("quat_norm"));
+  x = x0;
+  x[as::var_offset(as::kRB)] = 0.2;  // B's base onto the table
+  EXPECT_TRUE(violated_families(P, x).count("base_table"));
+  x = x0;
+  x[as::var_offset(as::kRB)] = x[as::var_offset(as::kRA)] + 0.1;  // both bases in one place
+  x[as::var_offset(as::kRB) + 1] = x[as::var_offset(as::kRA) + 1];
+  EXPECT_TRUE(violated_families(P, x).count("base_base"));
+  // both arms' assembly configurations swapped onto one base: the arms overlap
+  x = x0;
+  for (int i = 0; i < 3; ++i) x[as::var_offset(as::kRB) + i] = x[as::var_offset(as::kRA) + i];
+  for (int i = 0; i < 7; ++i) x[as::var_offset(as::kQB2) + i] = x[as::var_offset(as::kQA2) + i];
+  EXPECT_TRUE(violated_families(P, x).count("collision_arms"));
+  // a small obstacle at the assembled object 1's centre: object_clear; one at A's TCP at the
+  // assembly: collision_assembly (A's hand and fingers are there)
+  auto scene = P.scene();
+  scene.obstacles[0].pose.position = Vec3d{x0[0], x0[1], x0[2]};
+  scene.obstacles[0].size = {0.02, 0.02, 0.02};
+  EXPECT_TRUE(violated_families(AssemblyProblem(scene), x0).count("object_clear"));
+  panda::Kinematics<double> k;
+  forward_kinematics(&x0[as::var_offset(as::kQA2)], &x0[as::var_offset(as::kRA)], P.params().arm[0].X_mount, k);
+  scene.obstacles[0].pose.position = k.X_W[panda::kTcp].p;
+  scene.obstacles[0].size = {0.1, 0.1, 0.1};  // wider than the gap between the fingers
+  EXPECT_TRUE(violated_families(AssemblyProblem(scene), x0).count("collision_assembly"));
+  // a pillar under B's elbow at its pick: collision_pick
+  scene = P.scene();
+  forward_kinematics(&x0[as::var_offset(as::kQB1)], &x0[as::var_offset(as::kRB)], P.params().arm[1].X_mount, k);
+  const Vec3d elbow = k.X_W[4].p;
+  scene.obstacles[0].pose.position = {elbow.x, elbow.y, elbow.z / 2};
+  scene.obstacles[0].size = {0.05, 0.05, elbow.z};
+  const AssemblyProblem P3(scene);
+  EXPECT_TRUE(violated_families(P3, x0).count("collision_pick"));
+}
+
+TEST(AssemblyConstraints, JacobianMatchesCentralDifferencesAtRandomPoints) {
+  const AssemblyProblem P(sample_assembly_scene(kSceneSeed));
+  PhiloxStream rng(41, 0);
+  int entries = 0, kinks = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const auto r = check_fd(P, random_x(rng));
+    EXPECT_LE(r.worst, 1e-5) << r.worst_where;
+    entries += r.entries;
+    kinks += r.kinks;
+  }
+  EXPECT_LT(kinks, entries / 100) << kinks << " of " << entries << " entries at a kink";
+}
+
+TEST(AssemblyConstraints, JacobianMatchesCentralDifferencesAroundAFeasibleSolutionAndNearLimits) {
+  const AssemblyProblem P(sample_assembly_scene(kSceneSeed));
+  const auto& x0 = feasible_solution(P);
+  ASSERT_FALSE(x0.empty());
+  PhiloxStream rng(42, 0);
+  int entries = 0, kinks = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    auto x = x0;
+    if (trial > 0)
+      for (auto& v : x) v += rng.uniform(-0.005, 0.005);
+    if (trial % 3 == 2) {  // a joint within 1e-3 of its limit
+      const int i = int(rng.below(7));
+      x[as::var_offset(as::kQA1) + i] = panda::kJointLower[i] + 1e-3;
+      x[as::var_offset(as::kQB2) + i] = panda::kJointUpper[i] - 1e-3;
+    }
+    const auto r = check_fd(P, x);
+    EXPECT_LE(r.worst, 1e-5) << r.worst_where;
+    entries += r.entries;
+    kinks += r.kinks;
+  }
+  EXPECT_LT(kinks, entries / 100) << kinks << " of " << entries << " entries at a kink";
+}
+
+TEST(AssemblyConstraints, FloatEvaluationAgreesWithDouble) {
+  const AssemblyProblem P(sample_assembly_scene(kSceneSeed));
+  PhiloxStream rng(43, 0);
+  const int m = P.num_constraints(), nnz = P.jacobian_nnz();
+  std::vector<double> f(m), J(nnz);
+  std::vector<float> ff(m), Jf(nnz);
+  long jac_off = 0, jac_total = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto x = random_x(rng);
+    std::vector<float> xf(x.begin(), x.end());
+    P.evaluate(x.data(), f.data(), J.data());
+    P.evaluate(xf.data(), ff.data(), Jf.data());
+    // float FK over a base and 7 joints: errors of a few 1e-6 m (values); Jacobian entries may
+    // differ where the nearest sphere or face switched between the precisions: counted
+    for (int i = 0; i < m; ++i) ASSERT_NEAR(ff[i], f[i], 2e-5 * (1 + std::abs(f[i]))) << "row " << i;
+    for (int e = 0; e < nnz; ++e) jac_off += !(std::abs(Jf[e] - J[e]) <= 1e-3 * (1 + std::abs(J[e])));
+    jac_total += nnz;
+  }
+  EXPECT_LE(jac_off, jac_total / 1000) << jac_off << " of " << jac_total << " float Jacobian entries differ";
+}
+
+TEST(AssemblyConstraints, RefusesScenesItCannotModel) {
+  const Scene good = sample_assembly_scene(kSceneSeed);
+  EXPECT_NO_THROW(AssemblyProblem{good});
+  auto s = good;
+  s.task = "handover";
+  EXPECT_THROW(AssemblyProblem{s}, Error);
+  s = good;
+  s.robots[1].mobile = false;
+  EXPECT_THROW(AssemblyProblem{s}, Error);
+  s = good;
+  s.objects.pop_back();
+  EXPECT_THROW(AssemblyProblem{s}, Error);
+  s = good;
+  s.goals.push_back(GoalRegion{});
+  EXPECT_THROW(AssemblyProblem{s}, Error);
+  s = good;
+  s.objects[1].size = {0.2, 0.1, 0.09};  // fits the gripper on no axis
+  EXPECT_THROW(AssemblyProblem{s}, Error);
+  s = good;
+  s.objects[0].size.z = 0.015;  // object 1's face too thin for the contact inset
+  EXPECT_THROW(AssemblyProblem{s}, Error);
+  s = good;
+  s.obstacles.resize(as::kMaxObstacles + 1, s.obstacles[0]);
+  EXPECT_THROW(AssemblyProblem{s}, Error);
+}
