@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # THE main job (README): installs what is missing, builds the `dgcs` program, and runs the
-# pipeline as far as it exists, on its built-in default (Pick-and-Place, seed 1), into out/demo/.
+# pipeline as far as it exists, on its built-in default (Pick-and-Place, seed 1; then Handover and
+# Assembly, seed 1), into out/demo/.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -33,6 +34,16 @@ step "a picture of a few solutions: the arm's spheres at pick (faint) and place 
   "$dgcs" render "$out/scene.json" --solutions "$out/solutions.npz" --max-solutions 3 --out "$out/solutions.png"
 step "the constraint check of the first feasible solution: each constraint's violation (feasible: exit 0)" \
   "$dgcs" check "$out/scene.json" "$out/solutions.npz" --row 0
+
+# The two-robot tasks, the same pipeline: two mobile Pandas (their bases are variables too).
+for task in handover assembly; do
+  step "a random $task scene (seed 1): two mobile Pandas, 3-5 obstacles" \
+    "$dgcs" scene new --task "$task" --seed 1 --out "$out/$task.json"
+  step "project 16 Rand seeds of the $task problem (62 variables)" \
+    "$dgcs" solve "$out/$task.json" --seeder rand --n 16 --seed 1 --out "$out/$task-solutions.npz" --report "$out/$task-report.json"
+  step "a picture of its solutions: both arms at every keyframe" \
+    "$dgcs" render "$out/$task.json" --solutions "$out/$task-solutions.npz" --max-solutions 2 --out "$out/$task-solutions.png"
+done
 
 # ---- Later: `dgcs sample` (the trained generator's seeds + projection) goes here. --------------
 

@@ -45,7 +45,7 @@ int render(const std::vector<std::string>& args) {
     }
     picture.add_note(std::to_string(drawn) + " of " + std::to_string(rows.size()) + " feasible solutions drawn");
     picture.add_note(scene.task == "pick-place" ? "arm at pick: faint, at place: strong"
-                                                : "arms at the first keyframe faint, later ones stronger");
+                                                : "arms: first keyframe faint, later strong");
   }
   picture.save_png(out);
   std::cout << "wrote " << out << " (" << picture.width() << " x " << picture.height() << ")";

@@ -300,8 +300,8 @@ ScenePicture::ScenePicture(const Scene& scene, const ScenePictureOptions& opt) :
       text(C, "(0 to " + fmt("%.0f", h_max * 100) + " cm)", {x + 36, y + 13}, 0.45, kFaint);
       y += 26;
     }
-    swatch(kObject, darker(kObject, 0.5), "object (initial pose)");
-    swatch(kGoal, kGoal, "goal region", true);
+    swatch(kObject, darker(kObject, 0.5), scene.objects.size() > 1 ? "objects (initial poses)" : "object (initial pose)");
+    if (!scene.goals.empty()) swatch(kGoal, kGoal, "goal region", true);
     {
       cv::circle(C, {x + 13, y + 8}, 8, kRobot, cv::FILLED, cv::LINE_AA);
       cv::arrowedLine(C, {x + 13, y + 8}, {x + 13, y - 4}, cv::Scalar(255, 215, 60), 2, cv::LINE_AA, 0, 0.35);
@@ -337,7 +337,9 @@ ScenePicture::ScenePicture(const Scene& scene, const ScenePictureOptions& opt) :
     const double d_far = cam.height, d_near = cam.height - h_max;
     text(C, "tau: 4 x 64 x 128 (depth + 3 masks), the camera looks straight down, same orientation as the top view",
          {kMargin, tau_head_y}, 0.5, kInk);
-    const char* names[4] = {"0 depth", "1 object mask", "2 goal mask", "3 obstacle mask"};
+    const bool assembly = scene.task == "assembly";  // channel 2 holds the second object (docs/tau.md)
+    const char* names[4] = {"0 depth", assembly ? "1 object 1 mask" : "1 object mask",
+                            assembly ? "2 object 2 mask" : "2 goal mask", "3 obstacle mask"};
     for (int c = 0; c < 4; ++c) {
       const int x0 = kMargin + c * (pw + gap);
       cv::Mat small(Tau::kHeight, Tau::kWidth, CV_8UC3);

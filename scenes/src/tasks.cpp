@@ -3,6 +3,8 @@
 #include <algorithm>
 
 #include "dgcs/error.h"
+#include "dgcs/scenes/assembly_task.h"
+#include "dgcs/scenes/handover_task.h"
 #include "dgcs/scenes/pick_place_task.h"
 #include "dgcs/scenes/task.h"
 
@@ -12,6 +14,8 @@ namespace {
 // Every task's TaskSpec, in the order of known_tasks(); nullptr where it is not implemented.
 const TaskSpec* spec_of(const std::string& task) {
   if (task == "pick-place") return &pick_place_task();
+  if (task == "assembly") return &assembly_task();
+  if (task == "handover") return &handover_task();
   return nullptr;
 }
 }  // namespace

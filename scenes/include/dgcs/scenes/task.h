@@ -39,7 +39,9 @@ class TaskSpec {
   // The diversity-ensuring sampling sequence of the datasets (section 6.2): discrete modes,
   // coded as integers in [0, num_mode_codes()), and a seed drawn inside a mode.
   virtual int num_mode_codes() const = 0;
-  virtual std::string mode_label(int code) const = 0;  // e.g. "grasp=y approach=-z upright"
+  // e.g. "grasp=y approach=-z upright"; "unknown(c)" for a code outside [0, num_mode_codes())
+  // (a damaged dataset's), never a throw.
+  virtual std::string mode_label(int code) const = 0;
   // The modes this problem admits, in the order the dataset's round-robin visits them.
   virtual std::vector<int> modes(const Problem& problem) const = 0;
   // A seed inside mode `code`, drawn from rng only (deterministic).
