@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -87,26 +88,42 @@ int run(int argc, char** argv) {
   long long solves = 0, feasible = 0;
   double solve_ms = 0;
   const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::unique_ptr<dgcs::Problem>> problems;
+  std::vector<const dgcs::Problem*> problem_ptrs;
+  for (long long j = 0; j < M; ++j) {
+    problems.push_back(task.make_problem(test.scenes[size_t(j)]));
+    problem_ptrs.push_back(problems.back().get());
+  }
   for (int r = 0; r < repeats; ++r) {
+    // every instance's trials in one pool: the workers stay busy across instances
+    std::vector<std::vector<double>> seeds;
+    std::vector<int> problem_of;
+    for (long long j = 0; j < M; ++j) {
+      const dgcs::Problem& problem = *problems[size_t(j)];
+      const std::uint64_t s = (std::uint64_t(seed) << 40) ^ (std::uint64_t(r) << 24) ^ std::uint64_t(j);
+      const auto sj = seeder == "rand-data" ? dgcs::rand_data_seeds(train.x, problem.num_variables(), s, trials)
+                                            : dgcs::rand_seeds(problem, task.reference_point(problem), s, trials);
+      for (const auto& x : sj) {
+        seeds.push_back(x);
+        problem_of.push_back(int(j));
+      }
+    }
+    const auto results = dgcs::project_all(problem_ptrs, problem_of, seeds, opt, pool);
     int solved = 0;
     double trials_sum = 0;
     for (long long j = 0; j < M; ++j) {
-      const auto problem = task.make_problem(test.scenes[size_t(j)]);
-      const std::uint64_t s = (std::uint64_t(seed) << 40) ^ (std::uint64_t(r) << 24) ^ std::uint64_t(j);
-      const auto seeds = seeder == "rand-data"
-                             ? dgcs::rand_data_seeds(train.x, problem->num_variables(), s, trials)
-                             : dgcs::rand_seeds(*problem, task.reference_point(*problem), s, trials);
-      const auto results = dgcs::project_all(*problem, seeds, opt, pool);
       int first = trials;  // unsolved counts as `trials`
+      bool ok = false;
       for (int k = 0; k < trials; ++k) {
+        const auto& res = results[size_t(j * trials + k)];
         ++solves;
-        solve_ms += results[size_t(k)].wall_ms;
-        if (results[size_t(k)].feasible) {
+        solve_ms += res.wall_ms;
+        if (res.feasible) {
           ++feasible;
-          first = std::min(first, k + 1);
+          if (!ok) first = k + 1;
+          ok = true;
         }
       }
-      const bool ok = std::any_of(results.begin(), results.end(), [](const auto& x) { return x.feasible; });
       solved += ok;
       trials_sum += first;
       per_instance_trials[size_t(j)].push_back(first);

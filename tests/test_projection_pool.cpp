@@ -5,6 +5,7 @@
 
 #include <cstring>
 
+#include "dgcs/error.h"
 #include "dgcs/problem/pick_place_problem.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
@@ -89,6 +90,47 @@ TEST(ProjectionPool, PickPlaceStressTwoThousandSeedsIdenticalToSerial) {
   EXPECT_EQ(st.watchdog_killed, 0);
   EXPECT_GE(feasible, 1000) << "of 2000";
   std::printf("[          ] 2000 pick-place solves: %d feasible, 4 workers %.0f ms\n", feasible, st.wall_ms);
+}
+
+TEST(ProjectionPool, SeedsOfSeveralProblemsInOnePoolMatchOneCallPerProblem) {
+  // three different problems (pick-place, and spheres in R^4 and R^28), seeds interleaved
+  const auto hm = test::hand_made_pick_place();
+  const PickPlaceProblem P(hm.scene);
+  const test::SphereProblem S1(4), S2(28);
+  const std::vector<const Problem*> problems{&S1, &P, &S2};
+  const auto pp = rand_seeds(P, 11, 6);
+  const auto s1 = sphere_seeds(6, 4, 3), s2 = sphere_seeds(6, 28, 4);
+  std::vector<std::vector<double>> seeds;
+  std::vector<int> of;
+  for (int i = 0; i < 6; ++i) {
+    seeds.push_back(s1[size_t(i)]); of.push_back(0);
+    seeds.push_back(pp[size_t(i)]); of.push_back(1);
+    seeds.push_back(s2[size_t(i)]); of.push_back(2);
+  }
+  ProjectionOptions opt;
+  opt.time_budget_ms = 0;
+  opt.max_iter = 100;
+  PoolOptions pool;
+  pool.workers = 3;
+  const auto all = project_all(problems, of, seeds, opt, pool);
+  const auto a = project_all(S1, s1, 0, opt), b = project_all(P, pp, 0, opt), c = project_all(S2, s2, 0, opt);
+  std::vector<ProjectionResult> expected;
+  for (int i = 0; i < 6; ++i) {
+    expected.push_back(a[size_t(i)]);
+    expected.push_back(b[size_t(i)]);
+    expected.push_back(c[size_t(i)]);
+  }
+  expect_identical(all, expected);
+  // mismatched indices are refused, naming the seed
+  of[4] = 3;
+  try {
+    project_all(problems, of, seeds, opt, pool);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("seed 4 names problem 3 of 3"), std::string::npos) << e.what();
+  }
+  of.pop_back();
+  EXPECT_THROW(project_all(problems, of, seeds, opt, pool), Error);
 }
 
 TEST(ProjectionPool, PickPlaceRandSeedsIdenticalToSerial) {

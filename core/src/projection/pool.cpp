@@ -104,8 +104,9 @@ bool decode(const std::string& p, std::int64_t& index, ProjectionResult& r) {
 }
 
 // The child: solve the indices the parent sends until it closes the socket.
-[[noreturn]] void worker_main(int fd, const Problem& problem, const std::vector<std::vector<double>>& seeds,
-                              const ProjectionOptions& options) {
+// Seed i belongs to problems[problem_of[i]].
+[[noreturn]] void worker_main(int fd, const std::vector<const Problem*>& problems, const std::vector<int>& problem_of,
+                              const std::vector<std::vector<double>>& seeds, const ProjectionOptions& options) {
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // die with the parent
   int code = 0;
   try {
@@ -117,7 +118,7 @@ bool decode(const std::string& p, std::int64_t& index, ProjectionResult& r) {
       if (index >= std::int64_t(seeds.size())) {
         r.error = "bad seed index";
       } else {
-        r = projector.project(problem, seeds[size_t(index)]);
+        r = projector.project(*problems[size_t(problem_of[size_t(index)])], seeds[size_t(index)]);
       }
       const std::string msg = encode(index, r);
       if (!write_all(fd, msg.data(), msg.size())) break;
@@ -148,9 +149,11 @@ std::string describe_exit(int wstatus) {
 
 class Pool {
  public:
-  Pool(const Problem& problem, const std::vector<std::vector<double>>& seeds, const ProjectionOptions& options,
-       int n_workers, double watchdog_ms)
-      : problem_(problem), seeds_(seeds), options_(options), watchdog_ms_(watchdog_ms), workers_(size_t(n_workers)) {}
+  Pool(const std::vector<const Problem*>& problems, const std::vector<int>& problem_of,
+       const std::vector<std::vector<double>>& seeds, const ProjectionOptions& options, int n_workers,
+       double watchdog_ms)
+      : problems_(problems), problem_of_(problem_of), seeds_(seeds), options_(options), watchdog_ms_(watchdog_ms),
+        workers_(size_t(n_workers)) {}
 
   ~Pool() {  // whatever happened: no child outlives the call
     for (auto& w : workers_) stop(w, true);
@@ -264,7 +267,7 @@ class Pool {
       ::close(sv[0]);
       for (auto& o : workers_)
         if (o.fd >= 0) ::close(o.fd);
-      worker_main(sv[1], problem_, seeds_, options_);
+      worker_main(sv[1], problems_, problem_of_, seeds_, options_);
     }
     ::close(sv[1]);
     w.pid = pid;
@@ -330,7 +333,8 @@ class Pool {
     next = results.size();
   }
 
-  const Problem& problem_;
+  const std::vector<const Problem*>& problems_;
+  const std::vector<int>& problem_of_;
   const std::vector<std::vector<double>>& seeds_;
   const ProjectionOptions& options_;
   double watchdog_ms_;
@@ -345,10 +349,18 @@ int online_cpus() {
   return n > 0 ? int(n) : 1;
 }
 
-std::vector<ProjectionResult> project_all(const Problem& problem, const std::vector<std::vector<double>>& seeds,
+std::vector<ProjectionResult> project_all(const std::vector<const Problem*>& problems, const std::vector<int>& problem_of,
+                                          const std::vector<std::vector<double>>& seeds,
                                           const ProjectionOptions& options, const PoolOptions& pool,
                                           PoolStats* stats_out) {
   validate(options);
+  if (problem_of.size() != seeds.size())
+    throw Error("project_all: " + std::to_string(problem_of.size()) + " problem indices for " +
+                std::to_string(seeds.size()) + " seeds");
+  for (size_t i = 0; i < problem_of.size(); ++i)
+    if (problem_of[i] < 0 || size_t(problem_of[i]) >= problems.size() || !problems[size_t(problem_of[i])])
+      throw Error("project_all: seed " + std::to_string(i) + " names problem " + std::to_string(problem_of[i]) +
+                  " of " + std::to_string(problems.size()));
   const auto t0 = Clock::now();
   PoolStats stats;
   std::vector<ProjectionResult> results;
@@ -358,17 +370,24 @@ std::vector<ProjectionResult> project_all(const Problem& problem, const std::vec
   if (workers == 0) {
     Projector projector(options);
     results.reserve(seeds.size());
-    for (const auto& s : seeds) results.push_back(projector.project(problem, s));
+    for (size_t i = 0; i < seeds.size(); ++i) results.push_back(projector.project(*problems[size_t(problem_of[i])], seeds[i]));
   } else {
     { Projector check(options); }  // invalid Ipopt options fail here, in the caller's process
     double watchdog = pool.watchdog_ms;
     if (watchdog == 0) watchdog = options.time_budget_ms > 0 ? 4 * options.time_budget_ms + 2000 : -1;
-    Pool p(problem, seeds, options, workers, watchdog);
+    Pool p(problems, problem_of, seeds, options, workers, watchdog);
     results = p.run(stats);
   }
   stats.wall_ms = ms_between(t0, Clock::now());
   if (stats_out) *stats_out = stats;
   return results;
+}
+
+std::vector<ProjectionResult> project_all(const Problem& problem, const std::vector<std::vector<double>>& seeds,
+                                          const ProjectionOptions& options, const PoolOptions& pool,
+                                          PoolStats* stats_out) {
+  return project_all(std::vector<const Problem*>{&problem}, std::vector<int>(seeds.size(), 0), seeds, options, pool,
+                     stats_out);
 }
 
 }  // namespace dgcs

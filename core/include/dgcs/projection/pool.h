@@ -51,6 +51,14 @@ std::vector<ProjectionResult> project_all(const Problem& problem, const std::vec
                                           const ProjectionOptions& options, const PoolOptions& pool = {},
                                           PoolStats* stats = nullptr);
 
+// Seeds of several problems in one pool (e.g. many instances, a few seeds each): seed i is
+// projected onto problems[problem_of[i]]. Same guarantees as above. Throws dgcs::Error when
+// problem_of does not match the seeds or names a missing problem.
+std::vector<ProjectionResult> project_all(const std::vector<const Problem*>& problems, const std::vector<int>& problem_of,
+                                          const std::vector<std::vector<double>>& seeds,
+                                          const ProjectionOptions& options, const PoolOptions& pool = {},
+                                          PoolStats* stats = nullptr);
+
 // Convenience: project_all with PoolOptions{workers}.
 inline std::vector<ProjectionResult> project_all(const Problem& problem, const std::vector<std::vector<double>>& seeds,
                                                  int workers, const ProjectionOptions& options) {
