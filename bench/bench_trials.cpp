@@ -9,12 +9,15 @@
 // family); rand: the task's reference point plus noise (seeders.h). Ipopt as in datasets: no
 // wall-clock budget, max_iter I (default 150, the projector's default).
 // Reports per repeat: instances solved within the trials, mean trials over instances; over the
-// repeats their mean and standard deviation; a histogram of per-instance mean trials.
+// repeats their mean; the standard deviation over instances of their mean trials (the paper's
+// "+-"), that over repeats of the mean (its noise); a histogram of per-instance mean trials.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cerrno>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
@@ -44,6 +47,15 @@ double stddev(const std::vector<double>& v) {
   return std::sqrt(s / double(v.size() - 1));
 }
 
+long long parse_int(const std::string& opt, const std::string& v, long long lo) {
+  char* end = nullptr;
+  errno = 0;
+  const long long x = std::strtoll(v.c_str(), &end, 10);
+  if (v.empty() || *end || errno || x < lo)
+    throw dgcs::Error(opt + " must be an integer >= " + std::to_string(lo) + ", got '" + v + "'");
+  return x;
+}
+
 int run(int argc, char** argv) {
   using nlohmann::json;
   std::string data, seeder = "rand-data", json_out;
@@ -52,22 +64,25 @@ int run(int argc, char** argv) {
   unsigned long long seed = 0;
   for (int i = 1; i < argc; i += 2) {
     const std::string a = argv[i];
-    if (i + 1 >= argc) throw dgcs::Error("bench_trials: " + a + " needs a value");
+    if (i + 1 >= argc) throw dgcs::Error(a + " needs a value");
     const std::string v = argv[i + 1];
     if (a == "--data") data = v;
     else if (a == "--seeder") seeder = v;
-    else if (a == "--trials") trials = std::atoi(v.c_str());
-    else if (a == "--repeats") repeats = std::atoi(v.c_str());
-    else if (a == "--test-problems") test_problems = std::atoll(v.c_str());
-    else if (a == "--workers") workers = std::atoi(v.c_str());
-    else if (a == "--seed") seed = std::strtoull(v.c_str(), nullptr, 10);
-    else if (a == "--max-iter") max_iter = std::atoi(v.c_str());
+    else if (a == "--trials") trials = int(parse_int(a, v, 1));
+    else if (a == "--repeats") repeats = int(parse_int(a, v, 1));
+    else if (a == "--test-problems") test_problems = parse_int(a, v, 1);
+    else if (a == "--workers") workers = int(parse_int(a, v, 0));
+    else if (a == "--seed") seed = (unsigned long long)parse_int(a, v, 0);
+    else if (a == "--max-iter") max_iter = int(parse_int(a, v, 1));
     else if (a == "--json") json_out = v;
-    else throw dgcs::Error("bench_trials: unknown option " + a);
+    else throw dgcs::Error("unknown option " + a);
   }
-  if (data.empty()) throw dgcs::Error("bench_trials: --data DIR (a dataset with train and test splits) is required");
-  if (seeder != "rand-data" && seeder != "rand") throw dgcs::Error("bench_trials: --seeder must be rand-data or rand");
-  if (trials < 1 || repeats < 1 || max_iter < 1) throw dgcs::Error("bench_trials: --trials, --repeats, --max-iter must be >= 1");
+  if (data.empty()) throw dgcs::Error("--data DIR (a dataset with train and test splits) is required");
+  if (seeder != "rand-data" && seeder != "rand") throw dgcs::Error("--seeder must be rand-data or rand");
+  if (!json_out.empty()) {  // fail now, not after the run
+    const auto parent = std::filesystem::absolute(json_out).parent_path();
+    if (!std::filesystem::is_directory(parent)) throw dgcs::Error("--json: the folder " + parent.string() + " does not exist");
+  }
 
   const dgcs::DatasetSplitRows train = dgcs::read_dataset_split(data, "train");
   const dgcs::DatasetSplitRows test = dgcs::read_dataset_split(data, "test");
@@ -135,7 +150,11 @@ int run(int argc, char** argv) {
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::map<int, int> hist;  // per-instance mean trials, rounded to the nearest integer
-  for (const auto& v : per_instance_trials) ++hist[int(std::lround(mean(v)))];
+  std::vector<double> instance_means;
+  for (const auto& v : per_instance_trials) {
+    instance_means.push_back(mean(v));
+    ++hist[int(std::lround(mean(v)))];
+  }
   json h = json::object();
   for (const auto& [k, n] : hist) h[std::to_string(k)] = n;
   const json report = {{"task", train.task},
@@ -150,7 +169,10 @@ int run(int argc, char** argv) {
                        {"solved_within_trials_mean", mean(solved_frac)},
                        {"solved_within_trials_std", stddev(solved_frac)},
                        {"mean_trials", mean(mean_trials)},
-                       {"mean_trials_std", stddev(mean_trials)},
+                       // the paper's "3.86 +- 1.29": the spread over instances of their mean trials
+                       {"mean_trials_std_over_instances", stddev(instance_means)},
+                       // the spread of the mean over the repeats (its run-to-run noise)
+                       {"mean_trials_std_over_repeats", stddev(mean_trials)},
                        {"per_seed_success_rate", solves ? double(feasible) / double(solves) : 0.0},
                        {"solves", solves},
                        {"mean_solve_ms", solves ? solve_ms / double(solves) : 0.0},

@@ -18,7 +18,7 @@ for task in pick-place handover assembly; do
   for seeder in rand-data rand; do
     "$bin/bench_trials" --data "$data" --seeder "$seeder" --trials 10 --repeats "$repeats" \
       --workers "$workers" --json "$out/trials_${task}_${seeder}.json" > /dev/null
-    python3 -c "import json,sys; r=json.load(open(sys.argv[1])); print(r['task'], r['seeder'], 'solved', round(r['solved_within_trials_mean'],3), 'mean trials', round(r['mean_trials'],2), '+-', round(r['mean_trials_std'],2), 'per-seed', round(r['per_seed_success_rate'],3), 'wall', round(r['wall_s'],1), 's')" "$out/trials_${task}_${seeder}.json"
+    python3 -c "import json,sys; r=json.load(open(sys.argv[1])); print(r['task'], r['seeder'], 'solved', round(r['solved_within_trials_mean'],3), 'mean trials', round(r['mean_trials'],2), '+-', round(r['mean_trials_std_over_instances'],2), '(over instances)', 'per-seed', round(r['per_seed_success_rate'],3), 'wall', round(r['wall_s'],1), 's')" "$out/trials_${task}_${seeder}.json"
   done
   rm -rf "$(dirname "$data")"
 done

@@ -102,7 +102,7 @@ int run_dataset(const std::vector<std::string>& argv) {
 
 const bool registered = dgcs::cli::register_command(
     {"dataset", "make (resumably, in checksummed shards, optionally over MPI) or inspect a dataset of diverse solutions",
-     "dgcs dataset generate --out DIR [--task pick-place] [--problems N] [--solutions K] [--test-problems M]\n"
+     "dgcs dataset generate --out DIR [--task pick-place|handover|assembly] [--problems N] [--solutions K] [--test-problems M]\n"
      "       [--test-solutions R] [--seed S] [--workers W] [--shard-size B] [--max-attempts A] [--max-iter I]\n"
      "       [--watchdog-ms T] [--progress auto|bar|log] [--quiet]\n"
      "   or: dgcs dataset inspect DIR [--json]\n"

@@ -45,8 +45,11 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-constexpr int kFormatVersion = 1;
+// 2: each instance's round-robin over its modes starts at a mode drawn from the scene seed
+// (version 1 started every instance at modes[0]: a K = 1 dataset aimed at few modes).
+constexpr int kFormatVersion = 2;
 constexpr std::uint64_t kAttemptStreamBase = 0xDA7A5E7000000000ull;  // attempt j: stream base + j
+constexpr std::uint64_t kModeStartStream = 0xDA7A5E6F00000000ull;    // the round-robin's first mode
 const char* kDataFiles[] = {"scenes.json", "tau.npy", "solutions.npz", "stats.json"};
 
 double ms_since(Clock::time_point t0) {
@@ -165,6 +168,9 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
   const std::vector<int> modes = task.modes(problem);
   if (modes.empty()) throw Error("instance " + std::to_string(i) + " of " + split + ": the object admits no grasp mode");
   out.n_modes = int(modes.size());
+  // Where this instance's round-robin starts: instances with few solutions (K = 1) still spread
+  // over every mode the distribution admits.
+  const long long mode_start = (long long)PhiloxStream(scene_seed, kModeStartStream).below(std::uint32_t(modes.size()));
   const int dim = problem.num_variables();
   const long long want = split == "test" ? spec.test_solutions : spec.solutions;
   const long long cap = dataset_attempt_cap(spec, split);
@@ -190,7 +196,7 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
     const auto ts = Clock::now();
     for (long long b = 0; b < batch; ++b) {
       const long long j = next + b;
-      const int m = modes[size_t(j % (long long)modes.size())];
+      const int m = modes[size_t((j + mode_start) % (long long)modes.size())];
       seed_modes[size_t(b)] = m;
       PhiloxStream rng(scene_seed, kAttemptStreamBase + std::uint64_t(j));
       seeds[size_t(b)] = task.mode_seed(problem, m, rng);
@@ -590,6 +596,10 @@ void check_or_init_manifest(const DatasetSpec& spec, const std::string& dir) {
     }
     if (j.value("format", "") != "dgcs-dataset")
       throw Error(m.string() + ": not a dgcs dataset manifest");
+    if (j.value("version", 0) != kFormatVersion)
+      throw Error(m.string() + ": a dataset of format version " + std::to_string(j.value("version", 0)) +
+                  "; this program writes version " + std::to_string(kFormatVersion) +
+                  " (another seed sequence): it cannot resume it; choose another --out");
     const json want = spec_json(spec), have = j.value("spec", json::object());
     if (want != have) {
       std::string diff;

@@ -1,5 +1,6 @@
 #include "dgcs/dataset/dataset_reader.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -34,21 +35,42 @@ DatasetSplitRows read_dataset_split(const std::string& dir, const std::string& s
   try {
     manifest = json::parse(read_file(mpath.string()));
     out.spec = dataset_detail::spec_from_json(manifest.at("spec"));
+    (void)manifest.value("complete", false);
   } catch (const json::exception& e) {
     throw Error(mpath.string() + ": unreadable manifest (" + e.what() + ")");
   }
   if (!manifest.value("complete", false))
     throw Error(mpath.string() + ": the dataset is incomplete; run `dgcs dataset generate` again with its arguments");
   out.task = out.spec.task;
-  std::vector<std::pair<int, json>> shards;
-  for (const auto& r : manifest.at("shards"))
-    if (r.value("split", "") == split) shards.push_back({r.at("shard").get<int>(), r});
-  std::sort(shards.begin(), shards.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (const auto& [shard, r] : shards) {
+  // the shards of the split, in order, covering its instances without gap or overlap
+  struct ShardRef { int shard; long long first, count; };
+  std::vector<ShardRef> shards;
+  try {
+    for (const auto& r : manifest.at("shards"))
+      if (r.at("split").get<std::string>() == split)
+        shards.push_back({r.at("shard").get<int>(), r.at("first_instance").get<long long>(), r.at("instances").get<long long>()});
+  } catch (const json::exception& e) {
+    throw Error(mpath.string() + ": a malformed shard list (" + e.what() + ")");
+  }
+  std::sort(shards.begin(), shards.end(), [](const ShardRef& a, const ShardRef& b) { return a.shard < b.shard; });
+  const long long want = split == "train" ? out.spec.problems : out.spec.test_problems;
+  long long covered = 0;
+  for (size_t k = 0; k < shards.size(); ++k) {
+    if (shards[k].shard != int(k) || shards[k].first != covered || shards[k].count < 0)
+      throw Error(mpath.string() + ": the " + split + " shards do not cover its instances in order (shard " +
+                  std::to_string(shards[k].shard) + " starts at instance " + std::to_string(shards[k].first) +
+                  ", expected shard " + std::to_string(k) + " at " + std::to_string(covered) + ")");
+    covered += shards[k].count;
+  }
+  if (covered != want)
+    throw Error(mpath.string() + ": its " + split + " shards hold " + std::to_string(covered) + " instances, the spec " +
+                std::to_string(want) + ": incomplete or damaged");
+  for (const ShardRef& ref : shards) {
+    const int shard = ref.shard;
     const std::string why = verify_shard(dir, split, shard);
     if (!why.empty()) throw Error(dir + ": " + split + " shard " + std::to_string(shard) + " fails its checks: " + why);
     const std::string base = dataset_detail::shard_base(dir, split, shard);
-    const long long first = r.at("first_instance").get<long long>(), count = r.at("instances").get<long long>();
+    const long long first = ref.first, count = ref.count;
     json scenes_j;
     try {
       scenes_j = json::parse(read_file(base + ".scenes.json"));
