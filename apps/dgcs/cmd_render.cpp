@@ -44,8 +44,7 @@ int render(const std::vector<std::string>& args) {
       ++drawn;
     }
     picture.add_note(std::to_string(drawn) + " of " + std::to_string(rows.size()) + " feasible solutions drawn");
-    picture.add_note(scene.task == "pick-place" ? "arm at pick: faint, at place: strong"
-                                                : "arms: first keyframe faint, later strong");
+    picture.add_note(task.solution_legend());
   }
   picture.save_png(out);
   std::cout << "wrote " << out << " (" << picture.width() << " x " << picture.height() << ")";

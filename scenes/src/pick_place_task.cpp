@@ -60,6 +60,7 @@ class PickPlaceTask final : public TaskSpec {
   void draw_solution(ScenePicture& picture, const Problem& problem, const double* x, Rgb color) const override {
     draw_pick_place_solution(picture, as_pick_place(problem), x, color);
   }
+  std::string solution_legend() const override { return "arm at pick: faint, at place: strong"; }
 };
 
 }  // namespace

@@ -52,6 +52,8 @@ class TaskSpec {
   // Draws a solution x over the scene's top view (the robots' spheres at each keyframe, the
   // objects where x puts them), in `color`.
   virtual void draw_solution(ScenePicture& picture, const Problem& problem, const double* x, Rgb color) const = 0;
+  // One line under the picture's legend saying how draw_solution draws (which keyframe is faint).
+  virtual std::string solution_legend() const { return "the robots' spheres at each keyframe"; }
 };
 
 // The task of that name; throws dgcs::Error listing the known tasks otherwise.
