@@ -16,60 +16,24 @@
 #include "dgcs/projection/projector.h"
 #include "dgcs/scenes/assembly_sampler.h"
 #include "dgcs/scenes/assembly_task.h"
+#include "jacobian_check.h"
 
 using namespace dgcs;
 namespace as = dgcs::assembly;
 
 namespace {
 
-struct FdResult {
-  int entries = 0, kinks = 0;
-  double worst = 0;
-  std::string worst_where;
-};
+// Jacobians against central differences: tests/jacobian_check.h (kinks only where the two
+// one-sided differences disagree and the analytic value matches one of them).
+using test::check_fd;
 
-// Analytic Jacobian against central differences (h = 1e-6, tolerance 1e-5 absolute + 1e-5
-// relative). The rows are piecewise differentiable (nearest spheres, box faces, grasp axes):
-// where central differences straddle a switch, a one-sided difference must agree instead; such
-// entries are counted as kinks (as tests/test_pick_place_constraints.cpp).
-FdResult check_fd(const Problem& P, const std::vector<double>& x) {
-  const int m = P.num_constraints(), nnz = P.jacobian_nnz();
-  std::vector<double> f(m), J(nnz), fp(m), fm(m);
-  std::vector<int> rows(nnz), cols(nnz);
+// The index of Jacobian entry (row, col) in P's structure (-1: not in it).
+int entry_of(const Problem& P, int row, int col) {
+  std::vector<int> rows(P.jacobian_nnz()), cols(P.jacobian_nnz());
   P.jacobian_structure(rows.data(), cols.data());
-  P.evaluate(x.data(), f.data(), J.data());
-  FdResult res;
-  const double h = 1e-6;
-  for (int j = 0; j < P.num_variables(); ++j) {
-    auto xp = x, xm = x;
-    xp[j] += h;
-    xm[j] -= h;
-    P.evaluate(xp.data(), fp.data(), nullptr);
-    P.evaluate(xm.data(), fm.data(), nullptr);
-    for (int e = 0; e < nnz; ++e) {
-      if (cols[e] != j) continue;
-      const int r = rows[e];
-      const double fd = (fp[r] - fm[r]) / (2 * h);
-      const double tol = 1e-5 + 1e-5 * std::abs(J[e]);
-      ++res.entries;
-      double err = std::abs(fd - J[e]);
-      if (err > tol) {
-        const double fwd = (fp[r] - f[r]) / h, bwd = (f[r] - fm[r]) / h;
-        const double one_sided = std::min(std::abs(fwd - J[e]), std::abs(bwd - J[e]));
-        if (one_sided <= 1e-4 + 1e-4 * std::abs(J[e])) {
-          ++res.kinks;
-          continue;
-        }
-        err = one_sided;
-      }
-      if (err > res.worst) {
-        res.worst = err;
-        for (const auto& b : P.blocks())
-          if (r >= b.row && r < b.row + b.rows) res.worst_where = b.name + " / column " + std::to_string(j);
-      }
-    }
-  }
-  return res;
+  for (int e = 0; e < P.jacobian_nnz(); ++e)
+    if (rows[e] == row && cols[e] == col) return e;
+  return -1;
 }
 
 Quatd random_quat(PhiloxStream& rng) { return normalized(Quatd{rng.normal(), rng.normal(), rng.normal(), rng.normal()}); }
@@ -160,6 +124,13 @@ TEST(AssemblyConstraints, LayoutNamesVariablesAndSparsity) {
     if (b.family == "collision_arms") vars({as::kRA, as::kRB, as::kQA2, as::kQB2});
     if (b.name == "object_clear[object_2,table]") vars({as::kP2});
     if (b.family == "base_base") vars({as::kRA, as::kRB});
+    if (b.name == "arm_above_base_plane[a,pick]") vars({as::kRA, as::kQA1});
+    if (b.name == "arm_above_base_plane[b,pick]") vars({as::kRB, as::kQB1});
+    if (b.name == "arm_above_base_plane[a,assembly]") vars({as::kRA, as::kQA2});
+    if (b.name == "arm_above_base_plane[b,assembly]") vars({as::kRB, as::kQB2});
+    if (b.family == "arm_above_base_plane") {
+      EXPECT_EQ(b.type, ConstraintType::kInequality);
+    }
   }
   EXPECT_EQ(count.size(), size_t(as::kNumBlockKinds));
   EXPECT_EQ(count["quat_norm"], 4);
@@ -168,7 +139,8 @@ TEST(AssemblyConstraints, LayoutNamesVariablesAndSparsity) {
   EXPECT_EQ(count["object_clear"], 2 * (n_obs + 1));
   EXPECT_EQ(count["collision_arms"], 1);
   EXPECT_EQ(count["base_table"], 2);
-  EXPECT_EQ(P.num_constraints(), 68 + 6 * n_obs);  // docs/assembly.md
+  EXPECT_EQ(count["arm_above_base_plane"], 4);  // one per arm configuration
+  EXPECT_EQ(P.num_constraints(), 72 + 6 * n_obs);  // docs/assembly.md
   // the Jacobian is sparse
   EXPECT_LT(P.jacobian_nnz(), P.num_constraints() * P.num_variables() / 4);
   // bounds: bases and joints as agreed
@@ -235,6 +207,23 @@ TEST(AssemblyConstraints, ProjectedModeSeedIsFeasibleAndPerturbationsBreakTheRig
   x[as::var_offset(as::kRB)] = x[as::var_offset(as::kRA)] + 0.1;  // both bases in one place
   x[as::var_offset(as::kRB) + 1] = x[as::var_offset(as::kRA) + 1];
   EXPECT_TRUE(violated_families(P, x).count("base_base"));
+  // B at its pick folded down in front of its base (shoulder forward at its limit, elbow
+  // down): forearm and wrist below the table top's plane, inside B's own base; only that
+  // block of the four arm_above_base_plane blocks breaks
+  x = x0;
+  {
+    const double q_down[7] = {0, panda::kJointUpper[1], 0, -1.6, 0, 1.0, 0};
+    std::copy(q_down, q_down + 7, x.begin() + as::var_offset(as::kQB1));
+    EXPECT_TRUE(violated_families(P, x).count("arm_above_base_plane"));
+    for (const auto& b : check_violation(P, x.data()).blocks)
+      if (b.family == "arm_above_base_plane") {
+        if (b.name == "arm_above_base_plane[b,pick]") {
+          EXPECT_GT(b.max_violation, 0.05) << b.name;
+        } else {
+          EXPECT_LE(b.max_violation, 1e-6) << b.name;
+        }
+      }
+  }
   // both arms' assembly configurations swapped onto one base: the arms overlap
   x = x0;
   for (int i = 0; i < 3; ++i) x[as::var_offset(as::kRB) + i] = x[as::var_offset(as::kRA) + i];
@@ -263,11 +252,25 @@ TEST(AssemblyConstraints, ProjectedModeSeedIsFeasibleAndPerturbationsBreakTheRig
 
 TEST(AssemblyConstraints, JacobianMatchesCentralDifferencesAtRandomPoints) {
   const AssemblyProblem P(sample_assembly_scene(kSceneSeed));
+  {
+    // a smooth entry planted 5e-5 off (hold_position[b]'s x row, B's joint 2) is caught
+    PhiloxStream r0(40, 0);
+    const auto x = random_x(r0);
+    int row = -1;
+    for (const auto& b : P.blocks())
+      if (b.name == "hold_position[b]") row = b.row;
+    const int col = as::var_offset(as::kQB2) + 1, e = entry_of(P, row, col);
+    ASSERT_GE(e, 0);
+    EXPECT_LE(check_fd(P, x).worst, 1e-5);
+    const auto planted = check_fd(P, x, [e](std::vector<double>& J) { J[e] += 5e-5; });
+    EXPECT_GT(planted.worst, 4e-5);
+    EXPECT_EQ(planted.where, "hold_position[b] / column " + std::to_string(col));
+  }
   PhiloxStream rng(41, 0);
   int entries = 0, kinks = 0;
   for (int trial = 0; trial < 40; ++trial) {
     const auto r = check_fd(P, random_x(rng));
-    EXPECT_LE(r.worst, 1e-5) << r.worst_where;
+    EXPECT_LE(r.worst, 1e-5) << r.where;
     entries += r.entries;
     kinks += r.kinks;
   }
@@ -290,13 +293,22 @@ TEST(AssemblyConstraints, JacobianMatchesCentralDifferencesAroundAFeasibleSoluti
       x[as::var_offset(as::kQB2) + i] = panda::kJointUpper[i] - 1e-3;
     }
     const auto r = check_fd(P, x);
-    EXPECT_LE(r.worst, 1e-5) << r.worst_where;
+    EXPECT_LE(r.worst, 1e-5) << r.where;
     entries += r.entries;
     kinks += r.kinks;
   }
   EXPECT_LT(kinks, entries / 100) << kinks << " of " << entries << " entries at a kink";
 }
 
+// Float against double: the same code in float rounds at ~6e-8 relative; through the mobile
+// FK (a base and 7 joints: ~10 chained rotations, lever arms up to ~1 m) that grows to a few
+// 1e-7 relative in values and Jacobian entries (measured: at most 2.3e-7 in values, 2.1e-6 in
+// Jacobian entries over these points). The tolerances below (1e-5 values, 2e-5 Jacobian
+// entries, relative to 1 + |double|) leave ~10x headroom over that and allow no exceptions: an
+// entry can only be off by more where float and double take different branches (nearest
+// sphere or pair, face region, grasp axis), which needs two candidates within float rounding
+// (~1e-6 m) of each other: a ~1e-4 chance per row at a random point, met by none of these
+// points; the old budget (about 1 % of entries) would have hidden a real float-only error.
 TEST(AssemblyConstraints, FloatEvaluationAgreesWithDouble) {
   const AssemblyProblem P(sample_assembly_scene(kSceneSeed));
   PhiloxStream rng(43, 0);
@@ -309,13 +321,12 @@ TEST(AssemblyConstraints, FloatEvaluationAgreesWithDouble) {
     std::vector<float> xf(x.begin(), x.end());
     P.evaluate(x.data(), f.data(), J.data());
     P.evaluate(xf.data(), ff.data(), Jf.data());
-    // float FK over a base and 7 joints: errors of a few 1e-6 m (values); Jacobian entries may
-    // differ where the nearest sphere or face switched between the precisions: counted
-    for (int i = 0; i < m; ++i) ASSERT_NEAR(ff[i], f[i], 2e-5 * (1 + std::abs(f[i]))) << "row " << i;
-    for (int e = 0; e < nnz; ++e) jac_off += !(std::abs(Jf[e] - J[e]) <= 1e-3 * (1 + std::abs(J[e])));
+    // the tolerances: see the comment above the test
+    for (int i = 0; i < m; ++i) ASSERT_NEAR(ff[i], f[i], 1e-5 * (1 + std::abs(f[i]))) << "row " << i;
+    for (int e = 0; e < nnz; ++e) jac_off += !(std::abs(Jf[e] - J[e]) <= 2e-5 * (1 + std::abs(J[e])));
     jac_total += nnz;
   }
-  EXPECT_LE(jac_off, jac_total / 1000) << jac_off << " of " << jac_total << " float Jacobian entries differ";
+  EXPECT_EQ(jac_off, 0) << jac_off << " of " << jac_total << " float Jacobian entries differ";
 }
 
 TEST(AssemblyConstraints, RefusesScenesItCannotModel) {
@@ -342,4 +353,18 @@ TEST(AssemblyConstraints, RefusesScenesItCannotModel) {
   s = good;
   s.obstacles.resize(as::kMaxObstacles + 1, s.obstacles[0]);
   EXPECT_THROW(AssemblyProblem{s}, Error);
+}
+
+TEST(AssemblyConstraints, FloatGeometryIsTheDoubleOneAtTheGraspableBoundary) {
+  // a side of exactly kMaxOpening - opening_clearance = 0.075 m is graspable in double and so
+  // in float (the float geometry is the double one rounded, not rebuilt from float sides)
+  Scene s = sample_assembly_scene(kSceneSeed);
+  s.objects[1].size.z = 0.075;
+  s.objects[1].pose.position.z = 0.0375;
+  const AssemblyProblem P(s);
+  const auto& O = P.params().object[1];
+  const auto& F = P.params_float().object[1];
+  ASSERT_TRUE(O.graspable[2]);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(F.graspable[k], O.graspable[k]) << "axis " << k;
+  EXPECT_EQ(F.n_spheres, O.n_spheres);
 }

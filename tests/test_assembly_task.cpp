@@ -259,3 +259,21 @@ TEST(AssemblyTask, DISABLED_RandAndRandDataSuccessRate) {
   std::printf("Rand Data total: %d / %d feasible (%.1f %%), mean solve %.1f ms\n", ok[1], total,
               100.0 * ok[1] / total, ms[1] / total);
 }
+
+TEST(AssemblyTask, DegenerateNominalPosesGiveFiniteSeeds) {
+  // the handover seeds divided by zero vectors on such scenes; the assembly seeds use atan2 of
+  // differences only (atan2(0, 0) = 0): both nominal bases on one spot and both objects on one
+  // spot still give finite seeds and a finite reference
+  Scene s = sample_assembly_scene(3);
+  s.robots[1].base = s.robots[0].base;
+  s.objects[1].pose.position = s.objects[0].pose.position;
+  const AssemblyProblem P(s);
+  const auto modes = assembly_modes(P);
+  ASSERT_FALSE(modes.empty());
+  for (size_t i = 0; i < modes.size(); ++i) {
+    PhiloxStream rng(23, i);
+    const auto x = sample_assembly_seed(P, modes[i], rng);
+    for (int k = 0; k < P.num_variables(); ++k) ASSERT_TRUE(std::isfinite(x[k])) << modes[i].label() << " [" << k << "]";
+  }
+  for (double v : assembly_reference(P)) EXPECT_TRUE(std::isfinite(v));
+}

@@ -17,58 +17,25 @@
 #include "dgcs/projection/projector.h"
 #include "dgcs/scenes/handover_sampler.h"
 #include "dgcs/scenes/handover_task.h"
+#include "jacobian_check.h"
 
 using namespace dgcs;
 namespace ho = dgcs::handover;
 
 namespace {
 
-struct Fd {
-  int entries = 0, kinks = 0;
-  double worst = 0;
-  std::string where;
-};
+// Jacobians against central differences: tests/jacobian_check.h (kinks only where the two
+// one-sided differences disagree and the analytic value matches one of them).
+using test::check_fd;
+using Fd = test::FdResult;
 
-// Central differences (h = 1e-6; 1e-5 absolute + 1e-5 relative); where the function switches
-// branch (nearest sphere or pair, face region, grasp axis) inside [x - h, x + h] a one-sided
-// difference must match instead, and the entry counts as a kink.
-Fd check_fd(const Problem& P, const std::vector<double>& x) {
-  const int m = P.num_constraints(), nnz = P.jacobian_nnz();
-  std::vector<double> f(m), J(nnz), fp(m), fm(m);
-  std::vector<int> rows(nnz), cols(nnz);
+// The index of Jacobian entry (row, col) in P's structure (-1: not in it).
+int entry_of(const Problem& P, int row, int col) {
+  std::vector<int> rows(P.jacobian_nnz()), cols(P.jacobian_nnz());
   P.jacobian_structure(rows.data(), cols.data());
-  P.evaluate(x.data(), f.data(), J.data());
-  std::vector<std::vector<int>> by_col(P.num_variables());
-  for (int e = 0; e < nnz; ++e) by_col[cols[e]].push_back(e);
-  Fd res;
-  const double h = 1e-6;
-  for (int j = 0; j < P.num_variables(); ++j) {
-    auto xp = x, xm = x;
-    xp[j] += h;
-    xm[j] -= h;
-    P.evaluate(xp.data(), fp.data(), nullptr);
-    P.evaluate(xm.data(), fm.data(), nullptr);
-    for (int e : by_col[j]) {
-      const int r = rows[e];
-      const double fd = (fp[r] - fm[r]) / (2 * h);
-      ++res.entries;
-      double err = std::abs(fd - J[e]);
-      if (err > 1e-5 + 1e-5 * std::abs(J[e])) {
-        const double one = std::min(std::abs((fp[r] - f[r]) / h - J[e]), std::abs((f[r] - fm[r]) / h - J[e]));
-        if (one <= 1e-4 + 1e-4 * std::abs(J[e])) {
-          ++res.kinks;
-          continue;
-        }
-        err = one;
-      }
-      if (err > res.worst) {
-        res.worst = err;
-        for (const auto& b : P.blocks())
-          if (r >= b.row && r < b.row + b.rows) res.where = b.name + " / column " + std::to_string(j);
-      }
-    }
-  }
-  return res;
+  for (int e = 0; e < P.jacobian_nnz(); ++e)
+    if (rows[e] == row && cols[e] == col) return e;
+  return -1;
 }
 
 Quatd random_quat(PhiloxStream& rng) { return normalized(Quatd{rng.normal(), rng.normal(), rng.normal(), rng.normal()}); }
@@ -180,6 +147,16 @@ TEST(HandoverConstraints, LayoutNamesVariablesBoundsAndSamplingOrder) {
   EXPECT_EQ(vars["collision_handover_b[table]"], (std::vector<int>{ho::kRb, ho::kQb2}));
   EXPECT_EQ(vars["collision_pick_object[object]"], (std::vector<int>{ho::kRa, ho::kQa1}));
   EXPECT_EQ(vars["base_base"], (std::vector<int>{ho::kRa, ho::kRb}));
+  EXPECT_EQ(count["arm_above_base_plane"], 4);  // one per arm configuration
+  EXPECT_EQ(vars["arm_above_base_plane[pick]"], (std::vector<int>{ho::kRa, ho::kQa1}));
+  EXPECT_EQ(vars["arm_above_base_plane[handover_a]"], (std::vector<int>{ho::kRa, ho::kQa2}));
+  EXPECT_EQ(vars["arm_above_base_plane[handover_b]"], (std::vector<int>{ho::kRb, ho::kQb2}));
+  EXPECT_EQ(vars["arm_above_base_plane[place]"], (std::vector<int>{ho::kRb, ho::kQb3}));
+  for (const auto& b : P.blocks())
+    if (b.family == "arm_above_base_plane") {
+      EXPECT_EQ(b.type, ConstraintType::kInequality);
+      EXPECT_EQ(b.rows, 1);
+    }
   EXPECT_EQ(vars["grasp_palm_clear[b]"], (std::vector<int>{ho::kTb}));
   EXPECT_EQ(vars["quat_norm[t_a]"], (std::vector<int>{ho::kTa}));
   EXPECT_EQ(vars["object_place_clear[" + scene.obstacles[0].name + "]"], (std::vector<int>{ho::kP}));
@@ -212,6 +189,15 @@ TEST(HandoverConstraints, JacobianMatchesCentralDifferencesAtRandomPoints) {
   EXPECT_LT(kinks, entries / 100) << kinks << " of " << entries << " entries at a kink";
 }
 
+// Float against double: the same code in float rounds at ~6e-8 relative; through the mobile
+// FK (a base and 7 joints: ~10 chained rotations, lever arms up to ~1 m) that grows to a few
+// 1e-7 relative in values and Jacobian entries (measured: at most 2.3e-7 in values, 2.1e-6 in
+// Jacobian entries over these points). The tolerances below (1e-5 values, 2e-5 Jacobian
+// entries, relative to 1 + |double|) leave ~10x headroom over that and allow no exceptions: an
+// entry can only be off by more where float and double take different branches (nearest
+// sphere or pair, face region, grasp axis), which needs two candidates within float rounding
+// (~1e-6 m) of each other: a ~1e-4 chance per row at a random point, met by none of these
+// points; the old budget (about 1 % of entries) would have hidden a real float-only error.
 TEST(HandoverConstraints, FloatAgreesWithDouble) {
   const HandoverProblem P(sample_handover_scene(4));
   PhiloxStream rng(41, 0);
@@ -223,10 +209,11 @@ TEST(HandoverConstraints, FloatAgreesWithDouble) {
     std::vector<float> ff(m), Jf(nnz);
     P.evaluate(x.data(), f.data(), J.data());
     P.evaluate(xf.data(), ff.data(), Jf.data());
-    for (int i = 0; i < m; ++i) EXPECT_NEAR(ff[i], f[i], 2e-4 * (1 + std::abs(f[i]))) << "row " << i;
+    // the tolerances: see the comment above the test
+    for (int i = 0; i < m; ++i) EXPECT_NEAR(ff[i], f[i], 1e-5 * (1 + std::abs(f[i]))) << "row " << i;
     int off = 0;
-    for (int e = 0; e < nnz; ++e) off += std::abs(Jf[e] - J[e]) > 1e-3 * (1 + std::abs(J[e]));
-    EXPECT_LE(off, nnz / 100) << off << " Jacobian entries differ (a nearest sphere switching between float and double)";
+    for (int e = 0; e < nnz; ++e) off += !(std::abs(Jf[e] - J[e]) <= 2e-5 * (1 + std::abs(J[e])));
+    EXPECT_EQ(off, 0) << off << " Jacobian entries differ";
   }
 }
 
@@ -240,6 +227,17 @@ TEST(HandoverConstraints, ProjectedModeSeedIsFeasibleAndPerturbationsBreakTheRig
   // the Jacobian at the solution (collision rows near contact)
   const Fd r = check_fd(P, x);
   EXPECT_LE(r.worst, 1e-5) << r.where;
+  {
+    // a smooth entry planted 5e-5 off (pick_position's x row, A's joint 2) is caught
+    int row = -1;
+    for (const auto& b : P.blocks())
+      if (b.name == "pick_position") row = b.row;
+    const int e = entry_of(P, row, P.variable("q_a1").offset + 1);
+    ASSERT_GE(e, 0);
+    const Fd planted = check_fd(P, x, [e](std::vector<double>& J) { J[e] += 5e-5; });
+    EXPECT_GT(planted.worst, 4e-5);
+    EXPECT_EQ(planted.where, "pick_position / column " + std::to_string(P.variable("q_a1").offset + 1));
+  }
 
   auto at = [&](const char* var) { return P.variable(var).offset; };
   auto v = x;
@@ -272,6 +270,33 @@ TEST(HandoverConstraints, ProjectedModeSeedIsFeasibleAndPerturbationsBreakTheRig
   for (int i = 0; i < 3; ++i) v[at("r_b") + i] = x[at("r_a") + i];  // B where A is, in A's pose
   for (int i = 0; i < 7; ++i) v[at("q_b2") + i] = x[at("q_a2") + i];
   EXPECT_TRUE(violated(P, v).count("collision_arms"));
+  // B at the place folded down in front of its base (shoulder forward at its limit, elbow
+  // down): its wrist and forearm below the table top's plane, what the first version's
+  // feasible solutions showed (spheres 13.8 cm below z = 0 inside the own base disc)
+  v = x;
+  {
+    const double q_down[7] = {0, panda::kJointUpper[1], 0, -1.6, 0, 1.0, 0};
+    std::copy(q_down, q_down + 7, v.begin() + at("q_b3"));
+    panda::Kinematics<double> k;
+    mobile::mobile_fk(P.params().arm[1], &v[at("r_b")], &v[at("q_b3")], k);
+    double lowest = 1e30;
+    for (int s = 0; s < panda::kNumSpheres; ++s)
+      if (panda::kSpheres[s].body >= 2 && panda::kSpheres[s].body <= 7)
+        lowest = std::min(lowest, mobile::arm_sphere_world(P.params().arm[1], k, s, 0.04).z - panda::kSpheres[s].radius);
+    EXPECT_LT(lowest, P.params().table_top_z - 0.05);
+  }
+  EXPECT_TRUE(violated(P, v).count("arm_above_base_plane"));
+  {
+    const auto rep_v = check_violation(P, v.data());
+    for (const auto& b : rep_v.blocks)
+      if (b.family == "arm_above_base_plane") {
+        if (b.name == "arm_above_base_plane[place]") {
+          EXPECT_GT(b.max_violation, 0.05) << b.name;
+        } else {
+          EXPECT_LE(b.max_violation, 1e-6) << b.name;
+        }
+      }
+  }
   v = x;
   v[at("q_a1") + 1] = 2.0;  // beyond joint 2's limit
   EXPECT_TRUE(violated(P, v).count("bounds"));
@@ -284,4 +309,38 @@ TEST(HandoverConstraints, ProjectedModeSeedIsFeasibleAndPerturbationsBreakTheRig
   EXPECT_TRUE(fams.count("object_handover_clear"));
   EXPECT_TRUE(fams.count("object_place_clear"));
   EXPECT_TRUE(fams.count("collision_place_object") || fams.count("collision_place"));
+}
+
+TEST(HandoverConstraints, FloatGeometryIsTheDoubleOneAtTheGraspableBoundary) {
+  // a side of exactly kMaxOpening - opening_clearance = 0.075 m: graspable in double; the float
+  // geometry used to be built from float-rounded sides (0.075000003 > 0.075: not graspable)
+  Scene s = sample_handover_scene(3);
+  s.objects[0].size = {0.075, 0.06, 0.10};
+  s.objects[0].pose.position.z = 0.05;
+  const HandoverProblem P(s);
+  const auto& O = P.params().object;
+  const auto& F = P.params_float().object;
+  ASSERT_TRUE(O.graspable[0]);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(F.graspable[k], O.graspable[k]) << "axis " << k;
+    EXPECT_EQ(F.half[k], float(O.half[k]));
+  }
+  ASSERT_EQ(F.n_spheres, O.n_spheres);
+  EXPECT_EQ(F.sphere_r, float(O.sphere_r));
+  // so float and double agree on the rows of A's top grasp closing along x (the float rows took
+  // y, the only axis they thought graspable, for the grasp axis and disagreed by O(1))
+  auto ref = handover_reference(P);
+  const Mat3d R_OG{{{0, 1, 0}, {1, 0, 0}, {0, 0, -1}}};  // x_G = e_y, y_G = e_x (closing), z_G = -e_z
+  const Quatd qt = to_quat(R_OG);
+  const double ta[7] = {0, 0, O.half.z - 0.015, qt.w, qt.x, qt.y, qt.z};
+  std::copy(ta, ta + 7, ref.begin() + ho::var_offset(ho::kTa));
+  EXPECT_EQ(mobile::grasp_axis(O, ta), 0);
+  std::vector<float> xf(ref.begin(), ref.end());
+  const int m = P.num_constraints();
+  std::vector<double> f(m);
+  std::vector<float> ff(m);
+  P.evaluate(ref.data(), f.data(), nullptr);
+  P.evaluate(xf.data(), ff.data(), nullptr);
+  for (const auto& b : P.blocks())
+    for (int r = b.row; r < b.row + b.rows; ++r) EXPECT_NEAR(ff[r], f[r], 2e-5 * (1 + std::abs(f[r]))) << b.name;
 }

@@ -211,3 +211,63 @@ TEST(HandoverModes, ModeSeedsOfAFixedSceneProjectToFeasibleSolutions) {
   EXPECT_GE(feasible, 3);
   EXPECT_GE(same_mode, feasible - 1) << "projection should mostly stay in the seed's mode";
 }
+
+TEST(HandoverModes, DegenerateNominalPosesGiveFiniteSeedsAndAFilteredModeList) {
+  // B's nominal base on A's: the two approach directions coincide (perpendicular modes divided
+  // by a zero vector and gave NaN seeds); every mode's seed is finite now
+  Scene s = sample_handover_scene(0);
+  s.robots[1].base = s.robots[0].base;
+  const HandoverProblem P(s);
+  const auto modes = handover_modes(P);
+  ASSERT_FALSE(modes.empty());
+  for (size_t i = 0; i < modes.size(); ++i) {
+    PhiloxStream rng(21, i);
+    const auto x = sample_handover_seed(P, modes[i], rng);
+    for (int k = 0; k < P.num_variables(); ++k) ASSERT_TRUE(std::isfinite(x[k])) << modes[i].label() << " [" << k << "]";
+  }
+  // the object at A's nominal x, y: the far-side filter has no direction from A to the object
+  // and admitted every mode; A's heading stands in, so the list is the one of A 0.3 m behind
+  // the object along its heading
+  Scene on = sample_handover_scene(0), behind = on;
+  const Vec3d o = on.objects[0].pose.position;
+  on.robots[0].base.position = {o.x, o.y, 0.0};
+  behind.robots[0].base.position = {o.x - 0.3, o.y, 0.0};  // yaw 0: heading +x
+  auto codes = [](const Scene& sc) {
+    std::vector<int> c;
+    for (const auto& m : handover_modes(HandoverProblem(sc))) c.push_back(m.code());
+    return c;
+  };
+  const auto c_on = codes(on), c_behind = codes(behind);
+  EXPECT_EQ(c_on, c_behind);
+  // and it does filter: admitting A from every side would list more
+  std::set<int> sides_a;
+  for (const auto& m : handover_modes(HandoverProblem(on))) sides_a.insert(m.a.approach_axis * 2 + (m.a.approach_sign > 0));
+  EXPECT_LT(sides_a.size(), 5u);
+}
+
+TEST(HandoverModes, ReferenceGraspsCloseAlongAGraspableAxis) {
+  // an object that fits the gripper only along its z (flat and wide): the reference's grasps
+  // close along z (A used to close along y, which does not fit); and the usual objects: y
+  for (const Vec3d size : {Vec3d{0.10, 0.12, 0.05}, Vec3d{0.05, 0.06, 0.10}, Vec3d{0.05, 0.09, 0.10}}) {
+    Scene s = sample_handover_scene(0);
+    s.objects[0].size = size;
+    s.objects[0].pose.position.z = size.z / 2;
+    const HandoverProblem P(s);
+    const auto& O = P.params().object;
+    const auto ref = handover_reference(P);
+    for (int v : {ho::kTa, ho::kTb}) {
+      const double* t = ref.data() + ho::var_offset(v);
+      const int k = mobile::grasp_axis(O, t);
+      EXPECT_TRUE(O.graspable[k]);
+      // the fingers close along that axis: the closing direction is +-e_k
+      const Vec3d y = to_matrix(Quatd{t[3], t[4], t[5], t[6]}).col(1);
+      EXPECT_NEAR(std::abs(y[k]), 1.0, 1e-12) << "size " << size.x << " " << size.y << " " << size.z;
+    }
+    const int ka = mobile::grasp_axis(O, ref.data() + ho::var_offset(ho::kTa));
+    EXPECT_EQ(ka, O.graspable[1] ? 1 : (O.graspable[0] ? 0 : 2));
+    for (const auto& b : check_violation(P, ref.data()).blocks)
+      if (b.family == "grasp_axis" || b.family == "grasp_center" || b.family == "grasp_on_face") {
+        EXPECT_LE(b.max_violation, 1e-12) << b.name << " size " << size.x << " " << size.y << " " << size.z;
+      }
+  }
+}

@@ -11,6 +11,7 @@
 
 #include "dgcs/math/philox.h"
 #include "dgcs/problem/mobile_rows.h"
+#include "jacobian_check.h"
 
 using namespace dgcs;
 using namespace dgcs::mobile;
@@ -124,6 +125,17 @@ std::vector<Case> cases(const Arms<double>& G) {
                    }});
     }
   }
+  for (int arm = 0; arm < 2; ++arm)
+    for (int mask : {kAbovePlaneBodies, kAllBodies}) {
+      const int cr = arm == 0 ? kRa : kRb, cq = arm == 0 ? kQa : kQb;
+      const std::string name = std::string("arm_above_plane_row[") + (mask == kAllBodies ? "all" : "link2-7") +
+                               "]" + (arm == 0 ? "[A]" : "[B]");
+      c.push_back({name, 1, [=, &G](const double* x, double* f, double* J) {
+                     panda::Kinematics<double> k;
+                     fk(x, arm, k);
+                     arm_above_plane_row(arm == 0 ? G.A : G.B, k, mask, op, 0.02, mg, f, J, kN, cr, cq);
+                   }});
+    }
   for (int mask : {kAllBodies, kArmOnlyBodies}) {
     c.push_back({std::string("arm_arm_row") + (mask == kAllBodies ? "[all]" : "[arm]"), 1,
                  [=, &G](const double* x, double* f, double* J) {
@@ -154,41 +166,27 @@ struct FdStats {
   std::string where;
 };
 
-// Central differences (h = 1e-6; 1e-5 absolute + 1e-5 relative); where the function switches
-// (nearest sphere, face region, grasp axis) between x - h and x + h, a one-sided difference
-// must match instead and the entry counts as a kink.
+// The rule of tests/jacobian_check.h over every entry of the case's rows (zeros included).
 void check_case(const Case& c, const std::vector<double>& x, FdStats& st) {
   const int m = c.rows;
-  std::vector<double> f(m), J(m * kN, 0.0), fp(m), fm(m);
+  std::vector<double> f(m), J(m * kN, 0.0);
   c.fn(x.data(), f.data(), J.data());
-  const double h = 1e-6;
-  for (int j = 0; j < kN; ++j) {
-    auto xp = x, xm = x;
-    xp[j] += h;
-    xm[j] -= h;
-    std::vector<double> Jd(m * kN, 0.0);
-    c.fn(xp.data(), fp.data(), Jd.data());
-    c.fn(xm.data(), fm.data(), Jd.data());
-    for (int r = 0; r < m; ++r) {
-      const double a = J[r * kN + j];
-      const double fd = (fp[r] - fm[r]) / (2 * h);
-      ++st.entries;
-      if ((j == kRa || j == kRa + 1 || j == kRa + 2 || j == kRb || j == kRb + 1 || j == kRb + 2) && a != 0)
-        ++st.nonzero_base;
-      double err = std::abs(fd - a);
-      if (err > 1e-5 + 1e-5 * std::abs(a)) {
-        const double one = std::min(std::abs((fp[r] - f[r]) / h - a), std::abs((f[r] - fm[r]) / h - a));
-        if (one <= 1e-4 + 1e-4 * std::abs(a)) {
-          ++st.kinks;
-          continue;
-        }
-        err = one;
-      }
-      if (err > st.worst) {
-        st.worst = err;
-        st.where = c.name + " row " + std::to_string(r) + " column " + std::to_string(j);
-      }
+  std::vector<int> rows, cols;
+  for (int r = 0; r < m; ++r)
+    for (int j = 0; j < kN; ++j) {
+      rows.push_back(r);
+      cols.push_back(j);
+      const bool base = (j >= kRa && j < kRa + 3) || (j >= kRb && j < kRb + 3);
+      if (base && J[r * kN + j] != 0) ++st.nonzero_base;
     }
+  const auto res = test::check_fd_entries(
+      [&c](const double* xx, double* ff) { c.fn(xx, ff, static_cast<double*>(nullptr)); },
+      x, m, rows, cols, J);
+  st.entries += res.entries;
+  st.kinks += res.kinks;
+  if (res.worst > st.worst) {
+    st.worst = res.worst;
+    st.where = c.name + " row " + std::to_string(res.worst_row) + " column " + std::to_string(res.worst_col);
   }
 }
 
@@ -203,8 +201,10 @@ TEST(MobileRows, JacobiansMatchCentralDifferencesAtRandomPoints) {
     for (int trial = 0; trial < 30; ++trial) check_case(c, random_x(rng), st);
     EXPECT_LE(st.worst, 1e-5) << st.where;
     EXPECT_LE(st.kinks, st.entries / 50 + 1) << c.name << ": " << st.kinks << " of " << st.entries << " at a kink";
-    // the base columns are really exercised where a row depends on a base
-    if (c.name.rfind("grasp", 0) != 0 && c.name != "object_box_row") {
+    // the base columns are really exercised where a row depends on a base (not a height: the
+    // planar base moves no point up or down, arm_above_plane_row's base columns are zero, and
+    // checked to be by the differences above)
+    if (c.name.rfind("grasp", 0) != 0 && c.name != "object_box_row" && c.name.rfind("arm_above_plane", 0) != 0) {
       EXPECT_GT(st.nonzero_base, 0) << c.name << ": no base derivative was ever non-zero";
     }
   }
@@ -312,6 +312,110 @@ TEST(MobileRows, CollisionValuesMatchABruteForceComputation) {
   }
 }
 
+TEST(MobileRows, ArmAbovePlaneRowIsTheLowestSphereOfLinks2To7) {
+  const Arms<double> G;
+  PhiloxStream rng(77, 0);
+  int below = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const auto x = random_x(rng);
+    panda::Kinematics<double> k;
+    mobile_fk(G.B, x.data() + kRb, x.data() + kQb, k);
+    const double z_plane = 0.05, margin = 0.01;
+    double worst = -1e30;
+    for (int s = 0; s < panda::kNumSpheres; ++s) {
+      const int body = panda::kSpheres[s].body;
+      if (body < 2 || body > 7) continue;  // link2..link7 only
+      const Vec3d c = k.X_W[panda::kSpheres[s].frame] * panda::sphere_center_local(panda::kSpheres[s], 0.04);
+      worst = std::max(worst, margin + panda::kSpheres[s].radius - (c.z - z_plane));
+    }
+    double f;
+    arm_above_plane_row(G.B, k, kAbovePlaneBodies, 0.04, z_plane, margin, &f, static_cast<double*>(nullptr), kN, kRb,
+                        kQb);
+    EXPECT_NEAR(f, worst, 1e-12);
+    below += f > 0;
+  }
+  EXPECT_GT(below, 0) << "no random configuration reached below the plane: the test shows nothing";
+  // by hand: the ready pose on a base at the origin keeps every link well above link0's plane;
+  // folding the shoulder forward (joint 2 at its limit) and the elbow down takes forearm, wrist
+  // and hand below it, the hand inside the base's disc
+  const ArmGeom<double> A = make_arm_geom<double>(Posed::identity());
+  const double r[3] = {0, 0, 0};
+  panda::Kinematics<double> k;
+  double f;
+  mobile_fk(A, r, panda::kReady, k);
+  arm_above_plane_row(A, k, kAbovePlaneBodies, 0.04, 0.0, 0.01, &f, static_cast<double*>(nullptr), kN, 0, 3);
+  EXPECT_LT(f, -0.1);
+  const double q_down[7] = {0, panda::kJointUpper[1], 0, -1.6, 0, 1.0, 0};
+  mobile_fk(A, r, q_down, k);
+  arm_above_plane_row(A, k, kAbovePlaneBodies, 0.04, 0.0, 0.01, &f, static_cast<double*>(nullptr), kN, 0, 3);
+  EXPECT_GT(f, 0.2);
+  EXPECT_LT(std::hypot(k.X_W[panda::kTcp].p.x, k.X_W[panda::kTcp].p.y), kBaseRadius);
+  EXPECT_LT(k.X_W[panda::kTcp].p.z, -0.05);
+  // an empty mask keeps nothing up
+  arm_above_plane_row(A, k, 0, 0.04, 0.0, 0.01, &f, static_cast<double*>(nullptr), kN, 0, 3);
+  EXPECT_LT(f, -1e20);
+  // the mask: links 2-7, not link0/link1 (on the base) or hand/fingers (at the table top)
+  EXPECT_EQ(kAbovePlaneBodies, 0xFC);
+}
+
+// The Jacobian check itself (tests/jacobian_check.h): a smooth entry off by 5e-5 is a mismatch,
+// not a kink (the old rule, "a one-sided difference matches within 1e-4", let it pass); a real
+// kink inside [x - h, x + h] is a kink.
+TEST(MobileRows, JacobianCheckCatchesAPlantedErrorAndKnowsAKink) {
+  const Arms<double> G;
+  PhiloxStream rng(78, 0);
+  const Case pos{"tcp_position_rows", 3, [&G](const double* x, double* f, double* J) {
+                   panda::Kinematics<double> k;
+                   mobile_fk(G.A, x + kRa, x + kQa, k);
+                   tcp_position_rows(k, x + kP, Posed::identity(), x + kT, f, J, kN, kRa, kQa, kT, kP);
+                 }};
+  int caught = 0, loophole = 0, trials = 0;
+  for (int trial = 0; trial < 10; ++trial) {
+    const auto x = random_x(rng);
+    std::vector<double> f(3), J(3 * kN, 0.0);
+    pos.fn(x.data(), f.data(), J.data());
+    std::vector<int> rows, cols;
+    for (int r = 0; r < 3; ++r)
+      for (int j = 0; j < kN; ++j) {
+        rows.push_back(r);
+        cols.push_back(j);
+      }
+    auto values = [&pos](const double* xx, double* ff) { pos.fn(xx, ff, static_cast<double*>(nullptr)); };
+    const auto clean = test::check_fd_entries(values, x, 3, rows, cols, J);
+    EXPECT_LE(clean.worst, 1e-5);
+    const int e = 1 * kN + kQa + 1;  // d tcp_y / d q_2: smooth
+    J[e] += 5e-5;
+    const auto planted = test::check_fd_entries(values, x, 3, rows, cols, J);
+    ++trials;
+    caught += planted.worst > 4e-5 && planted.worst_row == 1 && planted.worst_col == kQa + 1;
+    // the old rule: a one-sided difference within 1e-4 + 1e-4 |a| would have called it a kink
+    const double h = 1e-6;
+    auto xp = x, xm = x;
+    xp[kQa + 1] += h;
+    xm[kQa + 1] -= h;
+    std::vector<double> fp(3), fm(3);
+    values(xp.data(), fp.data());
+    values(xm.data(), fm.data());
+    const double one = std::min(std::abs((fp[1] - f[1]) / h - J[e]), std::abs((f[1] - fm[1]) / h - J[e]));
+    loophole += one <= 1e-4 + 1e-4 * std::abs(J[e]);
+  }
+  EXPECT_EQ(caught, trials);
+  EXPECT_EQ(loophole, trials) << "the planted error is in the band the old rule let through";
+  // a kink: |x - c| with c inside (x, x + h), the analytic value the left side's slope
+  double err;
+  const double x0 = 0.3, c = 0.3 + 0.4e-6, h = 1e-6;
+  auto kinked = [c](double v) { return std::abs(v - c); };
+  EXPECT_EQ(test::fd_verdict(-1.0, kinked(x0), kinked(x0 + h), kinked(x0 - h), {}, &err), test::FdVerdict::kKink);
+  // the wrong slope at the same kink matches neither side
+  EXPECT_EQ(test::fd_verdict(0.5, kinked(x0), kinked(x0 + h), kinked(x0 - h), {}, &err), test::FdVerdict::kMismatch);
+  // smooth: sin, the right and a wrong (5e-5) derivative
+  EXPECT_EQ(test::fd_verdict(std::cos(x0), std::sin(x0), std::sin(x0 + h), std::sin(x0 - h), {}, &err),
+            test::FdVerdict::kMatch);
+  EXPECT_EQ(test::fd_verdict(std::cos(x0) + 5e-5, std::sin(x0), std::sin(x0 + h), std::sin(x0 - h), {}, &err),
+            test::FdVerdict::kMismatch);
+  EXPECT_NEAR(err, 5e-5, 1e-7);
+}
+
 TEST(MobileRows, BaseRowsByHand) {
   const BoxGeom<double> tab = table();
   double f;
@@ -384,6 +488,15 @@ TEST(MobileRows, KinematicRowsVanishAtAConsistentGraspAndObjectGeometryIsPickPla
   EXPECT_LT(f[0], 0);  // the palm (~0.1 m above the TCP) clears the top
 }
 
+// Float against double: the same code in float rounds at ~6e-8 relative; through the mobile
+// FK (a base and 7 joints: ~10 chained rotations, lever arms up to ~1 m) that grows to a few
+// 1e-7 relative in values and Jacobian entries (measured: at most 2.3e-7 in values, 2.1e-6 in
+// Jacobian entries over these points). The tolerances below (1e-5 values, 2e-5 Jacobian
+// entries, relative to 1 + |double|) leave ~10x headroom over that and allow no exceptions: an
+// entry can only be off by more where float and double take different branches (nearest
+// sphere or pair, face region, grasp axis), which needs two candidates within float rounding
+// (~1e-6 m) of each other: a ~1e-4 chance per row at a random point, met by none of these
+// points; the old budget (about 1 % of entries) would have hidden a real float-only error.
 TEST(MobileRows, FloatAgreesWithDouble) {
   const Arms<double> G;
   const Arms<float> F;
@@ -398,8 +511,8 @@ TEST(MobileRows, FloatAgreesWithDouble) {
   for (int trial = 0; trial < 20; ++trial) {
     const auto x = random_x(rng);
     std::vector<float> xf(x.begin(), x.end());
-    std::vector<double> fd(16), Jd(16 * kN, 0.0);
-    std::vector<float> ff(16), Jf(16 * kN, 0.f);
+    std::vector<double> fd(20), Jd(20 * kN, 0.0);
+    std::vector<float> ff(20), Jf(20 * kN, 0.f);
     panda::Kinematics<double> ka, kb;
     panda::Kinematics<float> kfa, kfb;
     mobile_fk(G.A, x.data() + kRa, x.data() + kQa, ka);
@@ -432,12 +545,13 @@ TEST(MobileRows, FloatAgreesWithDouble) {
          [&](float* f, float* J) { arm_arm_row(F.A, kfa, kAllBodies, 0.05f, F.B, kfb, kAllBodies, 0.03f, 0.01f, f, J, kN, kRa, kQa, kRb, kQb); }, 1);
     both([&](double* f, double* J) { object_box_row(G.O, x.data() + kP, box, 0.01, f, J, kN, kP); },
          [&](float* f, float* J) { object_box_row(F.O, xf.data() + kP, boxf, 0.01f, f, J, kN, kP); }, 1);
-    ASSERT_LE(r, 16);
-    // float rounding of ~1e-7 relative, amplified through ~10 chained rotations; a switch of
-    // the nearest sphere between float and double changes derivatives, not the value much
-    for (int i = 0; i < r; ++i) EXPECT_NEAR(ff[i], fd[i], 2e-4) << "row " << i;
+    both([&](double* f, double* J) { arm_above_plane_row(G.A, ka, kAbovePlaneBodies, 0.05, 0.02, 0.01, f, J, kN, kRa, kQa); },
+         [&](float* f, float* J) { arm_above_plane_row(F.A, kfa, kAbovePlaneBodies, 0.05f, 0.02f, 0.01f, f, J, kN, kRa, kQa); }, 1);
+    ASSERT_LE(r, 20);
+    // the tolerances: see the comment above the test
+    for (int i = 0; i < r; ++i) EXPECT_NEAR(ff[i], fd[i], 1e-5 * (1 + std::abs(fd[i]))) << "row " << i;
     int big = 0;
-    for (int i = 0; i < r * kN; ++i) big += std::abs(Jf[i] - Jd[i]) > 1e-3 * (1 + std::abs(Jd[i]));
-    EXPECT_LE(big, 14) << big << " Jacobian entries differ";
+    for (int i = 0; i < r * kN; ++i) big += !(std::abs(Jf[i] - Jd[i]) <= 2e-5 * (1 + std::abs(Jd[i])));
+    EXPECT_EQ(big, 0) << big << " Jacobian entries differ";
   }
 }

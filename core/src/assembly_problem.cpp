@@ -14,40 +14,6 @@ namespace {
 
 BoxGeom<double> box_geom(const Box& b) { return {b.pose.to_pose(), {b.size.x / 2, b.size.y / 2, b.size.z / 2}}; }
 
-template <class U, class T> Vec3<U> cast(Vec3<T> v) { return {U(v.x), U(v.y), U(v.z)}; }
-template <class U, class T> Pose<U> cast(const Pose<T>& X) {
-  Pose<U> Y;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) Y.R.m[i][j] = U(X.R.m[i][j]);
-  Y.p = cast<U>(X.p);
-  return Y;
-}
-template <class U, class T> BoxGeom<U> cast(const BoxGeom<T>& b) { return {cast<U>(b.X_WB), cast<U>(b.half_size)}; }
-
-mobile::ArmGeom<float> cast_arm(const mobile::ArmGeom<double>& A) {
-  mobile::ArmGeom<float> F;
-  F.X_mount = cast<float>(A.X_mount);
-  for (int s = 0; s < panda::kNumSpheres; ++s) {
-    F.sphere_body[s] = A.sphere_body[s];
-    F.sphere_frame[s] = A.sphere_frame[s];
-    F.sphere_c[s] = cast<float>(A.sphere_c[s]);
-    F.sphere_r[s] = float(A.sphere_r[s]);
-    F.sphere_finger[s] = A.sphere_finger[s];
-  }
-  for (int b = 0; b <= panda::kNumBodies; ++b) F.body_begin[b] = A.body_begin[b];
-  return F;
-}
-
-mobile::ObjectGeom<float> cast_object(const mobile::ObjectGeom<double>& O) {
-  mobile::ObjectGeom<float> F;
-  F.half = cast<float>(O.half);
-  for (int k = 0; k < 3; ++k) F.graspable[k] = O.graspable[k];
-  F.n_spheres = O.n_spheres;
-  for (int s = 0; s < O.n_spheres; ++s) F.sphere_c[s] = cast<float>(O.sphere_c[s]);
-  F.sphere_r = float(O.sphere_r);
-  return F;
-}
-
 // Records the layout of the blocks (their kinds, indices, rows, variables) by one evaluation.
 struct LayoutSink {
   struct Entry { int kind, index, rows, mask; };
@@ -66,13 +32,14 @@ const char* kFamily[as::kNumBlockKinds] = {
     "quat_norm",        "assembly_axis",      "assembly_axis_sign", "assembly_contact", "assembly_on_face",
     "assembly_height",  "grasp_axis",         "grasp_center",       "grasp_on_face",    "grasp_palm_clear",
     "pick_position",    "pick_orientation",   "hold_position",      "hold_orientation", "collision_pick",
-    "collision_assembly", "collision_arms",   "object_clear",       "base_table",       "base_base"};
+    "collision_assembly", "collision_arms",   "object_clear",       "base_table",       "base_base",
+    "arm_above_base_plane"};
 
 bool is_inequality(int kind) {
   switch (kind) {
     case as::kAssemblyAxisSign: case as::kAssemblyOnFace: case as::kAssemblyHeight: case as::kGraspOnFace:
     case as::kGraspPalmClear: case as::kCollisionPick: case as::kCollisionAssembly: case as::kCollisionArms:
-    case as::kObjectClear: case as::kBaseTable: case as::kBaseBase:
+    case as::kObjectClear: case as::kBaseTable: case as::kBaseBase: case as::kArmAboveBasePlane:
       return true;
     default:
       return false;
@@ -84,13 +51,13 @@ bool is_inequality(int kind) {
 as::Params<float> to_float(const as::Params<double>& P) {
   as::Params<float> F;
   for (int a = 0; a < 2; ++a) {
-    F.arm[a] = cast_arm(P.arm[a]);
-    F.object[a] = cast_object(P.object[a]);
-    F.object_init[a] = cast<float>(P.object_init[a]);
+    F.arm[a] = mobile::to_float(P.arm[a]);
+    F.object[a] = mobile::to_float(P.object[a]);
+    F.object_init[a] = mobile::to_float(P.object_init[a]);
   }
-  F.table = cast<float>(P.table);
+  F.table = mobile::to_float(P.table);
   F.n_obstacles = P.n_obstacles;
-  for (int i = 0; i < P.n_obstacles; ++i) F.obstacles[i] = cast<float>(P.obstacles[i]);
+  for (int i = 0; i < P.n_obstacles; ++i) F.obstacles[i] = mobile::to_float(P.obstacles[i]);
   F.table_top_z = float(P.table_top_z);
   F.collision_margin = float(P.collision_margin);
   F.finger_inset = float(P.finger_inset);
@@ -235,6 +202,9 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
         break;
       case as::kObjectClear:
         b.name += "[" + scene.objects[e.index / as::kMaxBoxes].name + "," + box_name(e.index % as::kMaxBoxes) + "]";
+        break;
+      case as::kArmAboveBasePlane:
+        b.name += std::string("[") + arm_name[e.index / 2] + (e.index % 2 == 0 ? ",pick]" : ",assembly]");
         break;
       default: break;
     }

@@ -12,26 +12,17 @@ namespace {
 
 BoxGeom<double> box_geom(const Box& b) { return {b.pose.to_pose(), {b.size.x / 2, b.size.y / 2, b.size.z / 2}}; }
 
-template <class U, class T> Vec3<U> cast(Vec3<T> v) { return {U(v.x), U(v.y), U(v.z)}; }
-template <class U, class T> Pose<U> cast(const Pose<T>& X) {
-  Pose<U> Y;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) Y.R.m[i][j] = U(X.R.m[i][j]);
-  Y.p = cast<U>(X.p);
-  return Y;
-}
-template <class U, class T> BoxGeom<U> cast(const BoxGeom<T>& b) { return {cast<U>(b.X_WB), cast<U>(b.half_size)}; }
-
-ho::Params<float> to_float(const ho::Params<double>& P, const Scene& scene, const HandoverOptions& opt) {
+// The float parameters: the double ones rounded (the geometry too, so that graspability and the
+// object's spheres are decided once, in double, and float agrees at the boundaries).
+ho::Params<float> to_float(const ho::Params<double>& P) {
   ho::Params<float> F;
-  for (int a = 0; a < 2; ++a) F.arm[a] = mobile::make_arm_geom<float>(cast<float>(P.arm[a].X_mount));
-  const Vec3d size = scene.objects[0].size;
-  F.object = mobile::make_object_geom<float>(cast<float>(size), float(opt.opening_clearance), float(opt.finger_inset));
-  F.table = cast<float>(P.table);
+  for (int a = 0; a < 2; ++a) F.arm[a] = mobile::to_float(P.arm[a]);
+  F.object = mobile::to_float(P.object);
+  F.table = mobile::to_float(P.table);
   F.n_obstacles = P.n_obstacles;
-  for (int i = 0; i < P.n_obstacles; ++i) F.obstacles[i] = cast<float>(P.obstacles[i]);
-  F.object_init = cast<float>(P.object_init);
-  F.X_WG = cast<float>(P.X_WG);
+  for (int i = 0; i < P.n_obstacles; ++i) F.obstacles[i] = mobile::to_float(P.obstacles[i]);
+  F.object_init = mobile::to_float(P.object_init);
+  F.X_WG = mobile::to_float(P.X_WG);
   F.goal_half[0] = float(P.goal_half[0]);
   F.goal_half[1] = float(P.goal_half[1]);
   F.table_top_z = float(P.table_top_z);
@@ -61,7 +52,7 @@ const char* kFamily[ho::kNumBlockKinds] = {
     "place_position",      "place_orientation",    "collision_pick",        "collision_handover_a",
     "collision_handover_b", "collision_place",     "collision_pick_object", "collision_arms",
     "collision_handover_object", "collision_place_object", "object_handover_clear", "object_place_clear",
-    "base_table",          "base_base"};
+    "base_table",          "base_base",            "arm_above_base_plane"};
 
 bool is_inequality(int kind) {
   switch (kind) {
@@ -69,7 +60,7 @@ bool is_inequality(int kind) {
     case ho::kCollisionHandoverA: case ho::kCollisionHandoverB: case ho::kCollisionPlace:
     case ho::kCollisionPickObject: case ho::kCollisionArms: case ho::kCollisionHandoverObject:
     case ho::kCollisionPlaceObject: case ho::kObjectHandoverClear: case ho::kObjectPlaceClear:
-    case ho::kBaseTable: case ho::kBaseBase:
+    case ho::kBaseTable: case ho::kBaseBase: case ho::kArmAboveBasePlane:
       return true;
     default:
       return false;
@@ -120,7 +111,7 @@ ho::Params<double> make_handover_params(const Scene& scene, const HandoverOption
 }
 
 HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& options)
-    : options_(options), params_(make_handover_params(scene, options)), params_f_(to_float(params_, scene, options)) {
+    : options_(options), params_(make_handover_params(scene, options)), params_f_(to_float(params_)) {
   for (int a = 0; a < 2; ++a) {
     const PoseWxyz& b = scene.robots[a].base;
     const Mat3d R = b.to_pose().R;
@@ -199,6 +190,11 @@ HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& opti
         break;
       case ho::kObjectPlaceClear: b.name += "[" + scene.obstacles[e.index].name + "]"; break;
       case ho::kCollisionPickObject: b.name += "[" + scene.objects[0].name + "]"; break;
+      case ho::kArmAboveBasePlane: {
+        const char* config[4] = {"[pick]", "[handover_a]", "[handover_b]", "[place]"};
+        b.name += config[e.index];
+        break;
+      }
       default: break;
     }
     b.type = is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality;

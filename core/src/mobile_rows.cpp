@@ -60,6 +60,44 @@ ObjectGeom<T> make_object_geom(const Vec3<T>& size, T opening_clearance, T finge
   return O;
 }
 
+namespace {
+Vec3<float> to_float3(const Vec3<double>& v) { return {float(v.x), float(v.y), float(v.z)}; }
+}  // namespace
+
+Pose<float> to_float(const Pose<double>& X) {
+  Pose<float> Y;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Y.R.m[i][j] = float(X.R.m[i][j]);
+  Y.p = to_float3(X.p);
+  return Y;
+}
+
+BoxGeom<float> to_float(const BoxGeom<double>& b) { return {to_float(b.X_WB), to_float3(b.half_size)}; }
+
+ArmGeom<float> to_float(const ArmGeom<double>& A) {
+  ArmGeom<float> F;
+  F.X_mount = to_float(A.X_mount);
+  for (int s = 0; s < panda::kNumSpheres; ++s) {
+    F.sphere_body[s] = A.sphere_body[s];
+    F.sphere_frame[s] = A.sphere_frame[s];
+    F.sphere_c[s] = to_float3(A.sphere_c[s]);
+    F.sphere_r[s] = float(A.sphere_r[s]);
+    F.sphere_finger[s] = A.sphere_finger[s];
+  }
+  for (int b = 0; b <= panda::kNumBodies; ++b) F.body_begin[b] = A.body_begin[b];
+  return F;
+}
+
+ObjectGeom<float> to_float(const ObjectGeom<double>& O) {
+  ObjectGeom<float> F;
+  F.half = to_float3(O.half);
+  for (int k = 0; k < 3; ++k) F.graspable[k] = O.graspable[k];
+  F.n_spheres = O.n_spheres;
+  for (int s = 0; s < O.n_spheres; ++s) F.sphere_c[s] = to_float3(O.sphere_c[s]);
+  F.sphere_r = float(O.sphere_r);
+  return F;
+}
+
 template ArmGeom<double> make_arm_geom<double>(const Pose<double>&);
 template ArmGeom<float> make_arm_geom<float>(const Pose<float>&);
 template ObjectGeom<double> make_object_geom<double>(const Vec3<double>&, double, double);

@@ -10,75 +10,21 @@
 
 #include "dgcs/error.h"
 #include "dgcs/math/philox.h"
+#include "scene_sampling.h"
 
 namespace dgcs {
 namespace {
 
 using D = AssemblyDistribution;
 
-struct Circle {
-  double x, y, r;
-};
-
-double half_diagonal(double sx, double sy) { return std::sqrt(sx * sx + sy * sy) / 2; }
-double distance(double ax, double ay, double bx, double by) {
-  const double dx = ax - bx, dy = ay - by;
-  return std::sqrt(dx * dx + dy * dy);
-}
-
-// Whether the four corners of a footprint (centre, full sides, yaw) lie on the table top, at
-// least `inset` inside its edges.
-bool footprint_on_table(double cx, double cy, double sx, double sy, double yaw, double inset) {
-  const double c = std::cos(yaw), s = std::sin(yaw), hx = sx / 2, hy = sy / 2;
-  const double tx = D::kTableSize[0] / 2 - inset, ty = D::kTableSize[1] / 2 - inset;
-  for (const double ex : {-hx, hx})
-    for (const double ey : {-hy, hy}) {
-      const double x = cx + c * ex - s * ey, y = cy + s * ex + c * ey;
-      if (!(std::fabs(x) <= tx && std::fabs(y) <= ty)) return false;
-    }
-  return true;
-}
-
-// The random source of one scene (as Pick-and-Place's sampler): the main stream, replaced by a
-// fresh one (stream kStream + k) whenever an item is rejected kMaxRejections times in a row.
-class Draws {
- public:
-  explicit Draws(std::uint64_t seed) : seed_(seed), stream_(seed, D::kStream) {}
-  double uniform(double lo, double hi) { return stream_.uniform(lo, hi); }
-  std::uint32_t below(std::uint32_t n) { return stream_.below(n); }
-  void fresh_stream(const std::string& what) {
-    if (++fresh_ > D::kMaxFreshStreams)
-      throw Error("sample_assembly_scene(seed " + std::to_string(seed_) + "): cannot place " + what + " after " +
-                  std::to_string(D::kMaxFreshStreams) + " fresh streams");
-    stream_ = PhiloxStream(seed_, D::kStream + std::uint64_t(fresh_));
-  }
-
- private:
-  std::uint64_t seed_;
-  PhiloxStream stream_;
-  int fresh_ = 0;
-};
-
-PoseWxyz pose_at(double x, double y, double z, double yaw) {
-  PoseWxyz p;
-  p.position = {x, y, z};
-  p.quat_wxyz = quat_from_yaw(yaw);
-  return p;
-}
+using namespace scene_sampling;  // Circle, distance, ..., Draws, table_scene
 
 }  // namespace
 
 Scene sample_assembly_scene(std::uint64_t seed) {
-  Scene scene;
-  scene.version = Scene::kFormatVersion;
-  scene.task = "assembly";
-  scene.seed = seed;
+  Scene scene = table_scene<D>("assembly", seed);
 
-  scene.table.name = "table";
-  scene.table.pose = pose_at(0, 0, -D::kTableSize[2] / 2, 0);
-  scene.table.size = {D::kTableSize[0], D::kTableSize[1], D::kTableSize[2]};
-
-  Draws rng(seed);
+  auto rng = Draws::of<D>("sample_assembly_scene", seed);
 
   // 1. The nominal bases: y of robot_a, then y of robot_b.
   const double base_y[2] = {rng.uniform(-D::kBaseYRange, D::kBaseYRange), rng.uniform(-D::kBaseYRange, D::kBaseYRange)};
@@ -107,7 +53,7 @@ Scene sample_assembly_scene(std::uint64_t seed) {
         const double y = base_y[o] + rng.uniform(-D::kObjectYRange, D::kObjectYRange);
         const double yaw = rng.uniform(-D::kPi, D::kPi);
         const Circle c{x, y, half_diagonal(sx, sy)};
-        bool ok = footprint_on_table(x, y, sx, sy, yaw, D::kObjectEdgeInset);
+        bool ok = footprint_on_table<D>(x, y, sx, sy, yaw, D::kObjectEdgeInset);
         for (const Circle& other : object_circles)
           ok = ok && distance(c.x, c.y, other.x, other.y) - c.r - other.r >= D::kClearObject;
         if (ok) {
@@ -138,7 +84,7 @@ Scene sample_assembly_scene(std::uint64_t seed) {
         const double y = rng.uniform(-D::kTableSize[1] / 2, D::kTableSize[1] / 2);
         const double yaw = rng.uniform(-D::kPi, D::kPi);
         const Circle c{x, y, half_diagonal(sx, sy)};
-        bool ok = footprint_on_table(x, y, sx, sy, yaw, 0.0);
+        bool ok = footprint_on_table<D>(x, y, sx, sy, yaw, 0.0);
         for (const Circle& o : object_circles) ok = ok && distance(c.x, c.y, o.x, o.y) - c.r - o.r >= D::kClearObject;
         for (const Circle& o : obstacle_circles)
           ok = ok && distance(c.x, c.y, o.x, o.y) - c.r - o.r >= D::kClearObstacle;

@@ -5,9 +5,9 @@
 
 #include "dgcs/error.h"
 #include "dgcs/robot/panda.h"
-#include "dgcs/robot/panda_ik.h"
 #include "dgcs/scenes/assembly_sampler.h"
 #include "dgcs/scenes/scene_picture.h"
+#include "scene_sampling.h"
 
 namespace dgcs {
 
@@ -115,30 +115,6 @@ Posed sample_grasp(const mobile::ObjectGeom<double>& O, double finger_inset, con
   const double u = rng.uniform();
   p[b] = (b == 0 && side_b != 0) ? side_b * (0.3 + 0.7 * u) * hb : (2 * u - 1) * hb;
   return {R, p};
-}
-
-// IK of one TCP pose from a base: the ready pose turned towards the target, then random starts;
-// the first that converges, else the closest.
-void solve_ik(const Posed& X_W_link0, const Posed& target, PhiloxStream& rng, double* q_out) {
-  panda::IkResult best{};
-  double best_err = 1e30;
-  for (int attempt = 0; attempt < 6; ++attempt) {
-    double start[7];
-    for (int i = 0; i < 7; ++i)
-      start[i] = attempt == 0 ? panda::kReady[i] : rng.uniform(panda::kJointLower[i], panda::kJointUpper[i]);
-    if (attempt == 0) {
-      const Vec3d d = inverse(X_W_link0) * target.p;
-      start[0] = std::atan2(d.y, d.x);
-    }
-    const panda::IkResult r = panda::solve_tcp_ik(X_W_link0, target, start);
-    const double err = r.position_error + r.rotation_error;
-    if (err < best_err) {
-      best = r;
-      best_err = err;
-    }
-    if (r.converged) break;
-  }
-  for (int i = 0; i < 7; ++i) q_out[i] = best.q[i];
 }
 
 class AssemblyTask final : public TaskSpec {
@@ -297,7 +273,7 @@ std::vector<double> sample_assembly_seed(const AssemblyProblem& problem, const A
   const int q_var[4] = {as::kQA1, as::kQB1, as::kQA2, as::kQB2};
   for (int c = 0; c < 4; ++c) {
     const int a = c % 2;
-    solve_ik(base_frame(r[a], P.arm[a].X_mount), targets[c], rng, x.data() + as::var_offset(q_var[c]));
+    scene_sampling::seed_ik(base_frame(r[a], P.arm[a].X_mount), targets[c], rng, x.data() + as::var_offset(q_var[c]));
   }
   put_pose(x.data() + as::var_offset(as::kP1), X_W1.p, q1);
   put_pose(x.data() + as::var_offset(as::kP2), X_W2.p, to_quat(X_W2.R));

@@ -1,7 +1,8 @@
 // The Handover instance distribution (docs/handover.md, "Scene distribution"). Every random
 // number comes from one PhiloxStream and is used in plain double arithmetic in the documented
 // order, so a seed gives the same scene everywhere; changing the order changes every scene
-// (tests/test_handover_sampler.cpp has golden values).
+// (tests/test_handover_task.cpp, HandoverSampler.SameSeedSameSceneAndGoldenValues, has golden
+// values).
 #include "dgcs/scenes/handover_sampler.h"
 
 #include <cmath>
@@ -10,72 +11,21 @@
 
 #include "dgcs/error.h"
 #include "dgcs/math/philox.h"
+#include "scene_sampling.h"
 
 namespace dgcs {
 namespace {
 
 using D = HandoverDistribution;
 
-struct Circle {
-  double x, y, r;
-};
-
-double half_diagonal(double sx, double sy) { return std::sqrt(sx * sx + sy * sy) / 2; }
-double distance(double ax, double ay, double bx, double by) {
-  const double dx = ax - bx, dy = ay - by;
-  return std::sqrt(dx * dx + dy * dy);
-}
-
-bool footprint_on_table(double cx, double cy, double sx, double sy, double yaw) {
-  const double c = std::cos(yaw), s = std::sin(yaw), hx = sx / 2, hy = sy / 2;
-  const double tx = D::kTableSize[0] / 2, ty = D::kTableSize[1] / 2;
-  for (const double ex : {-hx, hx})
-    for (const double ey : {-hy, hy}) {
-      const double x = cx + c * ex - s * ey, y = cy + s * ex + c * ey;
-      if (!(std::fabs(x) <= tx && std::fabs(y) <= ty)) return false;
-    }
-  return true;
-}
-
-// The main stream, replaced by a fresh one (stream kStream + k) after kMaxRejections rejected
-// attempts at one item.
-class Draws {
- public:
-  explicit Draws(std::uint64_t seed) : seed_(seed), stream_(seed, D::kStream) {}
-  double uniform(double lo, double hi) { return stream_.uniform(lo, hi); }
-  std::uint32_t below(std::uint32_t n) { return stream_.below(n); }
-  void fresh_stream(const char* what) {
-    if (++fresh_ > D::kMaxFreshStreams)
-      throw Error("sample_handover_scene(seed " + std::to_string(seed_) + "): cannot place " + what + " after " +
-                  std::to_string(D::kMaxFreshStreams) + " fresh streams");
-    stream_ = PhiloxStream(seed_, D::kStream + std::uint64_t(fresh_));
-  }
-
- private:
-  std::uint64_t seed_;
-  PhiloxStream stream_;
-  int fresh_ = 0;
-};
-
-PoseWxyz pose_at(double x, double y, double z, double yaw) {
-  PoseWxyz p;
-  p.position = {x, y, z};
-  p.quat_wxyz = quat_from_yaw(yaw);
-  return p;
-}
+using namespace scene_sampling;  // Circle, distance, ..., Draws, table_scene
 
 }  // namespace
 
 Scene sample_handover_scene(std::uint64_t seed) {
-  Scene scene;
-  scene.version = Scene::kFormatVersion;
-  scene.task = "handover";
-  scene.seed = seed;
-  scene.table.name = "table";
-  scene.table.pose = pose_at(0, 0, -D::kTableSize[2] / 2, 0);
-  scene.table.size = {D::kTableSize[0], D::kTableSize[1], D::kTableSize[2]};
+  Scene scene = table_scene<D>("handover", seed);
 
-  Draws rng(seed);
+  auto rng = Draws::of<D>("sample_handover_scene", seed);
   // 1. The half of the table the object is in: side = +1 (y > 0) or -1.
   const double side = rng.below(2) == 0 ? 1.0 : -1.0;
 
@@ -90,7 +40,7 @@ Scene sample_handover_scene(std::uint64_t seed) {
       const double x = rng.uniform(D::kObjectXMin, D::kObjectXMax);
       const double y = side * rng.uniform(D::kObjectAbsYMin, D::kObjectAbsYMax);
       const double yaw = rng.uniform(-D::kPi, D::kPi);
-      if (footprint_on_table(x, y, sx, sy, yaw)) {
+      if (footprint_on_table<D>(x, y, sx, sy, yaw)) {
         object.size = {sx, sy, sz};
         object.pose = pose_at(x, y, sz / 2, yaw);
         placed = true;
@@ -110,7 +60,7 @@ Scene sample_handover_scene(std::uint64_t seed) {
       const double x = rng.uniform(D::kGoalXMin, D::kGoalXMax);
       const double y = -side * rng.uniform(D::kGoalAbsYMin, D::kGoalAbsYMax);
       const double yaw = rng.uniform(-D::kPi, D::kPi);
-      if (footprint_on_table(x, y, sx, sy, yaw)) {
+      if (footprint_on_table<D>(x, y, sx, sy, yaw)) {
         goal.pose = pose_at(x, y, 0, yaw);
         goal.size = {sx, sy};
         placed = true;
@@ -147,7 +97,7 @@ Scene sample_handover_scene(std::uint64_t seed) {
         const double y = rng.uniform(-D::kObstacleYMax, D::kObstacleYMax);
         const double yaw = rng.uniform(-D::kPi, D::kPi);
         const Circle c{x, y, half_diagonal(sx, sy)};
-        bool ok = footprint_on_table(x, y, sx, sy, yaw) &&
+        bool ok = footprint_on_table<D>(x, y, sx, sy, yaw) &&
                   distance(x, y, object_circle.x, object_circle.y) - c.r - object_circle.r >= D::kClearObject &&
                   distance(x, y, goal_circle.x, goal_circle.y) - c.r - goal_circle.r >= D::kClearGoal;
         for (const Circle& o : circles) ok = ok && distance(x, y, o.x, o.y) - c.r - o.r >= D::kClearObstacle;

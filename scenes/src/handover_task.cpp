@@ -4,9 +4,9 @@
 #include <cmath>
 
 #include "dgcs/error.h"
-#include "dgcs/robot/panda_ik.h"
 #include "dgcs/scenes/handover_sampler.h"
 #include "dgcs/scenes/scene_picture.h"
+#include "scene_sampling.h"
 
 namespace dgcs {
 
@@ -18,7 +18,14 @@ const double kPi = panda::kPi;
 const char kAxis[3] = {'x', 'y', 'z'};
 
 Vec3d unit(int axis, double sign = 1) { return {axis == 0 ? sign : 0.0, axis == 1 ? sign : 0.0, axis == 2 ? sign : 0.0}; }
-Vec3d normalized3(Vec3d v) { return (1.0 / norm(v)) * v; }
+// v / |v|, or `fallback` (a unit vector) where v is too short to have a direction: a nominal base
+// on the object or on the handover point, both bases on one spot (a hand-made scene).
+Vec3d normalized3(Vec3d v, Vec3d fallback) {
+  const double n = norm(v);
+  return n > 1e-9 ? (1.0 / n) * v : fallback;
+}
+// The horizontal unit vector of a yaw.
+Vec3d heading(double yaw) { return {std::cos(yaw), std::sin(yaw), 0.0}; }
 Mat3d from_columns(Vec3d a, Vec3d b, Vec3d c) { return {{{a.x, b.x, c.x}, {a.y, b.y, c.y}, {a.z, b.z, c.z}}}; }
 
 std::string grasp_label(const HandoverGrasp& g) {
@@ -72,27 +79,6 @@ HandoverGrasp classify_grasp(const ho::Params<double>& P, const double* t) {
   return g;
 }
 
-// Damped least squares IK from the ready pose turned towards the target, then from random
-// starts: the first that converges, else the closest.
-void ik_into(const Posed& X_W_base, const Posed& target, PhiloxStream& rng, double* q) {
-  panda::IkResult best{};
-  double best_err = 1e30;
-  for (int attempt = 0; attempt < 6; ++attempt) {
-    double start[7];
-    for (int i = 0; i < 7; ++i)
-      start[i] = attempt == 0 ? panda::kReady[i] : rng.uniform(panda::kJointLower[i], panda::kJointUpper[i]);
-    if (attempt == 0) {
-      const Vec3d d = inverse(X_W_base) * target.p;
-      start[0] = std::atan2(d.y, d.x);
-    }
-    const panda::IkResult r = panda::solve_tcp_ik(X_W_base, target, start);
-    const double err = r.position_error + r.rotation_error;
-    if (err < best_err) { best = r; best_err = err; }
-    if (r.converged) break;
-  }
-  std::copy(best.q, best.q + 7, q);
-}
-
 }  // namespace
 
 std::string HandoverMode::label() const { return "A: " + grasp_label(a) + "  B: " + grasp_label(b); }
@@ -114,7 +100,9 @@ std::vector<HandoverMode> handover_modes(const HandoverProblem& problem) {
   // the direction from A's nominal base to the object, in the object's frame
   const Vec3d obj = P.object_init.X_WB.p;
   const double* rA = problem.nominal_base(0);
-  const Vec3d to_obj = mul_transpose(P.object_init.X_WB.R, normalized3(Vec3d{obj.x - rA[0], obj.y - rA[1], 0.0}));
+  // (A's heading where the object stands at A's nominal x, y)
+  const Vec3d to_obj =
+      mul_transpose(P.object_init.X_WB.R, normalized3(Vec3d{obj.x - rA[0], obj.y - rA[1], 0.0}, heading(rA[2])));
   std::vector<HandoverGrasp> grasps;
   // closing along the object's z only where neither x nor y fits (see handover_task.h)
   const bool horizontal = P.object.graspable[0] || P.object.graspable[1];
@@ -178,13 +166,14 @@ std::vector<double> sample_handover_seed(const HandoverProblem& problem, const H
   //    it at random); perpendicular ones both from above, 45 degrees off the vertical.
   const Vec3d pos_h{rng.uniform(-0.1, 0.1), (obj.y + pos_p.y) / 2 + rng.uniform(-0.1, 0.1),
                     P.table_top_z + rng.uniform(0.25, 0.45)};
-  const Vec3d u_a = normalized3(Vec3d{pos_h.x - nomA[0], pos_h.y - nomA[1], 0.0});
-  const Vec3d u_b = normalized3(Vec3d{pos_h.x - nomB[0], pos_h.y - nomB[1], 0.0});
+  //    (A nominal base on p_h: its heading stands in for the direction, likewise B's)
+  const Vec3d u_a = normalized3(Vec3d{pos_h.x - nomA[0], pos_h.y - nomA[1], 0.0}, heading(nomA[2]));
+  const Vec3d u_b = normalized3(Vec3d{pos_h.x - nomB[0], pos_h.y - nomB[1], 0.0}, heading(nomB[2]));
   Mat3d R_h;
   if (dot(d_a, d_b) < -0.5) {  // opposite sides
     const double tilt = rng.uniform(0.0, 25.0) * kPi / 180;
-    const Vec3d w_a = normalized3(std::cos(tilt) * u_a - std::sin(tilt) * zW);
-    const Vec3d side0 = normalized3(cross(zW, u_a));
+    const Vec3d w_a = normalized3(std::cos(tilt) * u_a - std::sin(tilt) * zW, u_a);
+    const Vec3d side0 = normalized3(cross(zW, u_a), Vec3d{1, 0, 0});
     const Vec3d up0 = cross(w_a, side0);
     const double psi = rng.uniform(-kPi, kPi);
     const Vec3d w_e = std::cos(psi) * side0 + std::sin(psi) * up0;  // a unit vector normal to w_a
@@ -192,9 +181,11 @@ std::vector<double> sample_handover_seed(const HandoverProblem& problem, const H
     R_h = from_columns(w_a, w_e, cross(w_a, w_e)) * transpose(from_columns(d_a, e, cross(d_a, e)));
   } else {  // perpendicular
     const double c = std::sqrt(0.5);
-    const Vec3d w_a = normalized3(c * u_a - c * zW);
+    const Vec3d w_a = normalized3(c * u_a - c * zW, -1.0 * zW);
     Vec3d w_b = c * u_b - c * zW;
-    w_b = normalized3(w_b - dot(w_b, w_a) * w_a);
+    // B coming from A's direction (B's nominal base on A's, or in line with it): w_b would be
+    // w_a; the horizontal normal to w_a stands in
+    w_b = normalized3(w_b - dot(w_b, w_a) * w_a, normalized3(cross(zW, w_a), Vec3d{1, 0, 0}));
     R_h = from_columns(w_a, w_b, cross(w_a, w_b)) * transpose(from_columns(d_a, d_b, cross(d_a, d_b)));
   }
   const Quatd q_h = to_quat(R_h);
@@ -235,10 +226,10 @@ std::vector<double> sample_handover_seed(const HandoverProblem& problem, const H
   // 5. q: IK of the four TCP poses from the bases
   const Posed X_WH = pose_from(pos_h, q_h), X_WP = pose_from(pos_p, q_p);
   double q[4][7];
-  ik_into(base_pose(P, 0, r[0]), P.object_init.X_WB * X_OG[0], rng, q[0]);
-  ik_into(base_pose(P, 0, r[0]), X_WH * X_OG[0], rng, q[1]);
-  ik_into(base_pose(P, 1, r[1]), X_WH * X_OG[1], rng, q[2]);
-  ik_into(base_pose(P, 1, r[1]), X_WP * X_OG[1], rng, q[3]);
+  scene_sampling::seed_ik(base_pose(P, 0, r[0]), P.object_init.X_WB * X_OG[0], rng, q[0]);
+  scene_sampling::seed_ik(base_pose(P, 0, r[0]), X_WH * X_OG[0], rng, q[1]);
+  scene_sampling::seed_ik(base_pose(P, 1, r[1]), X_WH * X_OG[1], rng, q[2]);
+  scene_sampling::seed_ik(base_pose(P, 1, r[1]), X_WP * X_OG[1], rng, q[3]);
 
   put_pose(x, ho::kPh, pos_h, q_h);
   put_pose(x, ho::kP, pos_p, q_p);
@@ -262,10 +253,12 @@ std::vector<double> handover_reference(const HandoverProblem& problem) {
   put_pose(x, ho::kP, Vec3d{goal.x, goal.y, P.table_top_z + P.object.half.z}, to_quat(P.X_WG.R));
   put(x, ho::kRa, problem.nominal_base(0));
   put(x, ho::kRb, problem.nominal_base(1));
-  // t_a: a top grasp 15 mm below the top; t_b: from the object's +x side (towards B at the
-  // handover when p_h is unrotated), 15 mm deep; fingers on y when it fits, else x (A) / z (B)
-  const int ka = P.object.graspable[1] || !P.object.graspable[0] ? 1 : 0;
-  const Posed ta = grasp_pose(P, {ka, 2, -1}, 1.0, 0.0, 0.015, 0.0);
+  // t_a: a top grasp 15 mm below the top, fingers on y when it fits, else x; where only z fits,
+  // from the object's -x side (towards A), 15 mm deep. t_b: from the object's +x side (towards
+  // B at the handover when p_h is unrotated), 15 mm deep; fingers on y, else z, else x (then
+  // from +y). Both close along a graspable axis.
+  const int ka = P.object.graspable[1] ? 1 : (P.object.graspable[0] ? 0 : 2);
+  const Posed ta = ka == 2 ? grasp_pose(P, {2, 0, 1}, 1.0, 0.0, 0.015, 0.0) : grasp_pose(P, {ka, 2, -1}, 1.0, 0.0, 0.015, 0.0);
   const int kb = P.object.graspable[1] ? 1 : (P.object.graspable[2] ? 2 : 0);
   const Posed tb = kb == 0 ? grasp_pose(P, {0, 1, -1}, 1.0, 0.0, 0.015, 0.0) : grasp_pose(P, {kb, 0, -1}, 1.0, 0.0, 0.015, 0.0);
   put_pose(x, ho::kTa, ta.p, to_quat(ta.R));

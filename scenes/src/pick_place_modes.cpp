@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "dgcs/error.h"
-#include "dgcs/robot/panda_ik.h"
+#include "scene_sampling.h"
 
 namespace dgcs {
 
@@ -81,24 +81,7 @@ std::vector<double> sample_pick_place_seed(const PickPlaceProblem& problem, cons
   // q1, q2: IK of the TCP at pick and place
   const Posed X_WP = pose_from(pos, q_p);
   const Posed targets[2] = {P.object_init.X_WB * X_OG, X_WP * X_OG};
-  for (int c = 0; c < 2; ++c) {
-    panda::IkResult best{};
-    double best_err = 1e30;
-    for (int attempt = 0; attempt < 6; ++attempt) {
-      double start[7];
-      for (int i = 0; i < 7; ++i)
-        start[i] = attempt == 0 ? panda::kReady[i] : rng.uniform(panda::kJointLower[i], panda::kJointUpper[i]);
-      if (attempt == 0) {  // turn the ready pose towards the target
-        const Vec3d d = inverse(P.X_W_base) * targets[c].p;
-        start[0] = std::atan2(d.y, d.x);
-      }
-      const panda::IkResult r = panda::solve_tcp_ik(P.X_W_base, targets[c], start);
-      const double err = r.position_error + r.rotation_error;
-      if (err < best_err) { best = r; best_err = err; }
-      if (r.converged) break;
-    }
-    for (int i = 0; i < 7; ++i) x[14 + 7 * c + i] = best.q[i];
-  }
+  for (int c = 0; c < 2; ++c) scene_sampling::seed_ik(P.X_W_base, targets[c], rng, x.data() + 14 + 7 * c);
   x[0] = pos.x; x[1] = pos.y; x[2] = pos.z;
   x[3] = q_p.w; x[4] = q_p.x; x[5] = q_p.y; x[6] = q_p.z;
   x[7] = p_OG.x; x[8] = p_OG.y; x[9] = p_OG.z;

@@ -10,61 +10,14 @@
 
 #include "dgcs/error.h"
 #include "dgcs/math/philox.h"
+#include "scene_sampling.h"
 
 namespace dgcs {
 namespace {
 
 using D = PickPlaceDistribution;
 
-struct Circle {
-  double x, y, r;
-};
-
-// sqrt is correctly rounded (IEEE 754); std::hypot is not required to be.
-double half_diagonal(double sx, double sy) { return std::sqrt(sx * sx + sy * sy) / 2; }
-double distance(double ax, double ay, double bx, double by) {
-  const double dx = ax - bx, dy = ay - by;
-  return std::sqrt(dx * dx + dy * dy);
-}
-
-// Whether the four corners of a footprint (centre, full sides, yaw) lie on the table top.
-bool footprint_on_table(double cx, double cy, double sx, double sy, double yaw) {
-  const double c = std::cos(yaw), s = std::sin(yaw), hx = sx / 2, hy = sy / 2;
-  const double tx = D::kTableSize[0] / 2, ty = D::kTableSize[1] / 2;
-  for (const double ex : {-hx, hx})
-    for (const double ey : {-hy, hy}) {
-      const double x = cx + c * ex - s * ey, y = cy + s * ex + c * ey;
-      if (!(std::fabs(x) <= tx && std::fabs(y) <= ty)) return false;
-    }
-  return true;
-}
-
-// The random source of one scene: the main stream, replaced by a fresh one (stream number
-// kStream + k, k = 1, 2, ...) whenever an item is rejected kMaxRejections times in a row.
-class Draws {
- public:
-  explicit Draws(std::uint64_t seed) : seed_(seed), stream_(seed, D::kStream) {}
-  double uniform(double lo, double hi) { return stream_.uniform(lo, hi); }
-  std::uint32_t below(std::uint32_t n) { return stream_.below(n); }
-  void fresh_stream(const char* what) {
-    if (++fresh_ > D::kMaxFreshStreams)
-      throw Error("sample_pick_place_scene(seed " + std::to_string(seed_) + "): cannot place " + what + " after " +
-                  std::to_string(D::kMaxFreshStreams) + " fresh streams");
-    stream_ = PhiloxStream(seed_, D::kStream + std::uint64_t(fresh_));
-  }
-
- private:
-  std::uint64_t seed_;
-  PhiloxStream stream_;
-  int fresh_ = 0;
-};
-
-PoseWxyz pose_at(double x, double y, double z, double yaw) {
-  PoseWxyz p;
-  p.position = {x, y, z};
-  p.quat_wxyz = quat_from_yaw(yaw);
-  return p;
-}
+using namespace scene_sampling;  // Circle, distance, ..., Draws, table_scene
 
 }  // namespace
 
@@ -72,14 +25,7 @@ Scene sample_pick_place_scene(std::uint64_t seed) { return detail::sample_pick_p
 
 Scene detail::sample_pick_place_scene(std::uint64_t seed, int max_rejections) {
   DGCS_CHECK(max_rejections >= 1, "sample_pick_place_scene: max_rejections must be >= 1");
-  Scene scene;
-  scene.version = Scene::kFormatVersion;
-  scene.task = "pick-place";
-  scene.seed = seed;
-
-  scene.table.name = "table";
-  scene.table.pose = pose_at(0, 0, -D::kTableSize[2] / 2, 0);
-  scene.table.size = {D::kTableSize[0], D::kTableSize[1], D::kTableSize[2]};
+  Scene scene = table_scene<D>("pick-place", seed);
 
   RobotPlacement robot;
   robot.name = "panda";
@@ -88,7 +34,7 @@ Scene detail::sample_pick_place_scene(std::uint64_t seed, int max_rejections) {
   robot.mobile = false;
   scene.robots.push_back(robot);
 
-  Draws rng(seed);
+  auto rng = Draws::of<D>("sample_pick_place_scene", seed);
 
   // 1. The object: sizes, then its centre (r, a) and yaw. Always on the table (the reach zone
   //    keeps every footprint corner at least 0.0005 m inside the edges).
@@ -119,7 +65,7 @@ Scene detail::sample_pick_place_scene(std::uint64_t seed, int max_rejections) {
       const double yaw = rng.uniform(-D::kPi, D::kPi);
       const double x = D::kBaseX + r * std::cos(a), y = r * std::sin(a);
       if (distance(x, y, object_circle.x, object_circle.y) >= D::kGoalObjectDistance &&
-          footprint_on_table(x, y, sx, sy, yaw)) {
+          footprint_on_table<D>(x, y, sx, sy, yaw)) {
         goal.pose = pose_at(x, y, 0, yaw);
         goal.size = {sx, sy};
         placed = true;
@@ -145,7 +91,7 @@ Scene detail::sample_pick_place_scene(std::uint64_t seed, int max_rejections) {
         const double a = rng.uniform(-D::kObstacleAngle, D::kObstacleAngle);
         const double yaw = rng.uniform(-D::kPi, D::kPi);
         const Circle c{D::kBaseX + r * std::cos(a), r * std::sin(a), half_diagonal(sx, sy)};
-        bool ok = footprint_on_table(c.x, c.y, sx, sy, yaw) &&
+        bool ok = footprint_on_table<D>(c.x, c.y, sx, sy, yaw) &&
                   distance(c.x, c.y, object_circle.x, object_circle.y) - c.r - object_circle.r >= D::kClearObject &&
                   distance(c.x, c.y, goal_circle.x, goal_circle.y) - c.r - goal_circle.r >= D::kClearGoal;
         for (const Circle& o : obstacle_circles)

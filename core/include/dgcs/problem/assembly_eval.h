@@ -35,7 +35,9 @@
 //     (moving; again links only against the arm's own object),
 //   I collision_arms: A against B at the assembly, all bodies,
 //   I object_clear[object,box]: each object at the assembly against the table and the obstacles,
-//   I base_table[arm]: the base's disc outside the table, I base_base: the two discs apart.
+//   I base_table[arm]: the base's disc outside the table, I base_base: the two discs apart,
+//   I arm_above_base_plane[arm,pick|assembly]: the lowest sphere of link2..link7 above the table
+//     top's plane (the bases' top), so that no arm reaches into its own base or the floor.
 // Each block's Jacobian is dense over the variables it touches (its var_mask), row-major, columns
 // in variable order. The shared rows (grasps, kinematics, collisions, bases) are mobile_rows.h's.
 #pragma once
@@ -71,6 +73,7 @@ enum BlockKind {
   kObjectClear,                                                       // index: object * kMaxBoxes + box
   kBaseTable,                                                         // index: arm
   kBaseBase,
+  kArmAboveBasePlane,                                                 // index: arm * 2 + (0 pick, 1 assembly)
   kNumBlockKinds
 };
 
@@ -371,6 +374,16 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     mobile::base_base_row(xr[0], xr[1], P.base_radius, P.collision_margin, f, J, block_cols(m), col_of(m, kRA),
                           col_of(m, kRB));
   }
+  // --- every configuration's links 2-7 above the table top's plane (out of its own base, the floor)
+  for (int a = 0; a < 2; ++a)
+    for (int c = 0; c < 2; ++c) {
+      const int vq = c == 0 ? vq1[a] : vq2[a];
+      const int m = (1 << vr[a]) | (1 << vq);
+      f = sink.begin(kArmAboveBasePlane, a * 2 + c, 1, m, J);
+      mobile::arm_above_plane_row(P.arm[a], c == 0 ? k1[a] : k2[a], mobile::kAbovePlaneBodies, opening[a],
+                                  P.table_top_z, P.collision_margin, f, J, block_cols(m), col_of(m, vr[a]),
+                                  col_of(m, vq));
+    }
 }
 
 // A sink that writes f and J of every block consecutively (the layout of Problem's

@@ -27,7 +27,9 @@
 //     against B at the handover, all bodies; I collision_handover_object[a], [b]: each arm's
 //     links against the object at p_h; I collision_place_object: B's links against the placed
 //     object; I object_handover_clear[box]: the object at p_h against table and obstacles;
-//     I object_place_clear[obstacle]; I base_table[a], [b]; I base_base.
+//     I object_place_clear[obstacle]; I base_table[a], [b]; I base_base;
+//   I arm_above_base_plane[pick, handover_a, handover_b, place]: each configuration's lowest
+//     sphere of link2..link7 above the table top's plane (the bases' top), out of its own base.
 #pragma once
 
 #include "dgcs/math/box_distance.h"
@@ -59,6 +61,7 @@ enum BlockKind {
   kCollisionPickObject, kCollisionArms, kCollisionHandoverObject /* index: robot */, kCollisionPlaceObject,
   kObjectHandoverClear /* index: box */, kObjectPlaceClear /* index: obstacle */,
   kBaseTable /* index: robot */, kBaseBase,
+  kArmAboveBasePlane /* index: configuration (0 pick, 1 handover a, 2 handover b, 3 place) */,
   kNumBlockKinds
 };
 
@@ -248,6 +251,17 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   }
   f = sink.begin(kBaseBase, 0, 1, bit(kRa) | bit(kRb), J);
   base_base_row(X[kRa], X[kRb], P.base_radius, P.collision_margin, f, J, 6, 0, 3);
+  // every configuration's links 2-7 above the table top's plane (out of its own base and the floor)
+  {
+    const panda::Kinematics<T>* ks[4] = {&k_a1, &k_a2, &k_b2, &k_b3};
+    const int rv[4] = {kRa, kRa, kRb, kRb}, qv[4] = {kQa1, kQa2, kQb2, kQb3};
+    for (int c = 0; c < 4; ++c) {
+      const int arm = c < 2 ? 0 : 1;
+      f = sink.begin(kArmAboveBasePlane, c, 1, bit(rv[c]) | bit(qv[c]), J);
+      arm_above_plane_row(P.arm[arm], *ks[c], kAbovePlaneBodies, arm == 0 ? open_a : open_b, P.table_top_z,
+                          P.collision_margin, f, J, 10, 0, 3);
+    }
+  }
 }
 
 // A sink that writes f and J of every block consecutively (Problem's jacobian_structure).

@@ -54,6 +54,10 @@ struct ObjectGeom {
 // Bit masks of panda bodies (bit b = body b).
 constexpr int kAllBodies = (1 << panda::kNumBodies) - 1;
 constexpr int kArmOnlyBodies = (1 << panda::kBodyHand) - 1;  // link0..link7: not hand, fingers
+// link2..link7: the bodies that arm_above_plane_row keeps above the base's top plane (link0 and
+// link1 stand on the base; hand and fingers reach objects just above the table top and are
+// covered by the table rows).
+constexpr int kAbovePlaneBodies = kArmOnlyBodies & ~((1 << 2) - 1);
 
 namespace detail {
 
@@ -372,6 +376,37 @@ DGCS_HD void object_box_row(const ObjectGeom<T>& O, const T* p, const BoxGeom<T>
   for (int c = 0; c < 4; ++c) J[c_p + 3 + c] -= dot(gmin, dc[c]);
 }
 
+// The lowest sphere of the bodies in `body_mask` at least `margin` above the plane z = z_plane
+// (the table top's plane: the mobile base's top, link0's height): margin + r_s - (c_z(s) -
+// z_plane) for the sphere s of largest value. It keeps the arm out of its own base and out of
+// the floor below the table top, which no box row covers. The base (x, y, yaw) does not change a
+// height, so its columns are zero (written, as the other rows' are).
+template <class T>
+DGCS_HD void arm_above_plane_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, int body_mask, T opening,
+                                 T z_plane, T margin, T* f, T* J, int ld, int c_r, int c_q) {
+  (void)ld;
+  T vmax = T(-1e30);
+  Vec3<T> cmax{0, 0, 0};
+  int fmax = -1;
+  for (int b = 0; b < panda::kNumBodies; ++b) {
+    if (!(body_mask & (1 << b))) continue;
+    for (int s = A.body_begin[b]; s < A.body_begin[b + 1]; ++s) {
+      const Vec3<T> c = arm_sphere_world(A, k, s, opening);
+      const T v = A.sphere_r[s] - (c.z - z_plane);
+      if (v > vmax) { vmax = v; cmax = c; fmax = A.sphere_frame[s]; }
+    }
+  }
+  if (fmax < 0) {  // an empty mask: nothing to keep up
+    f[0] = margin - T(1e30);
+    return;
+  }
+  f[0] = margin + vmax;
+  if (!J) return;
+  Vec3<T> cols[panda::kMaxDof];
+  point_jacobian(k, fmax, cmax, cols);
+  detail::add_dof_row(k, cols, Vec3<T>{0, 0, 1}, T(-1), J, c_r, c_q);
+}
+
 // The base's disc (radius, at the base's x, y) outside the box's footprint (the table).
 // The footprint is the box's x-y rectangle (the box is taken upright: its z axis vertical).
 template <class T>
@@ -429,6 +464,14 @@ template <class T>
 ArmGeom<T> make_arm_geom(const Pose<T>& X_mount);
 template <class T>
 ObjectGeom<T> make_object_geom(const Vec3<T>& size, T opening_clearance, T finger_inset);
+
+// The float copies of double geometries: every number rounded once, every decision (which axes
+// are graspable, how many spheres) the double one's, so that float and double agree at the
+// boundaries (a side of exactly kMaxOpening - opening_clearance is graspable in both).
+ArmGeom<float> to_float(const ArmGeom<double>& A);
+ObjectGeom<float> to_float(const ObjectGeom<double>& O);
+Pose<float> to_float(const Pose<double>& X);
+BoxGeom<float> to_float(const BoxGeom<double>& b);
 
 // Whether any axis of an object geometry fits the gripper.
 template <class T>
