@@ -515,6 +515,16 @@ TEST(SceneJsonCli, ValidateReportsTheField) {
   EXPECT_NE(v.out.find(path + ": objects[0].pose.quat_wxyz: must be a unit quaternion"), std::string::npos) << v.out;
 }
 
+TEST(SceneJsonCli, ValidateAlsoAsksTheTaskModel) {
+  // a valid file whose object fits the gripper on no axis: the pick-place model refuses it
+  const std::string path = temp_path("cli_wide.json");
+  dgcs::write_file_atomic(path, with([](ojson& j) { j["objects"][0]["size"] = {0.2, 0.2, 0.2}; }));
+  const CliResult v = run_cli("scene validate '" + path + "'");
+  EXPECT_EQ(v.code, 1) << v.out;
+  EXPECT_NE(v.out.find(path + ": a valid scene file, but the pick-place model refuses it: "), std::string::npos) << v.out;
+  EXPECT_NE(v.out.find("fits the gripper on no axis"), std::string::npos) << v.out;
+}
+
 TEST(SceneJsonCli, RefusesBadArguments) {
   const std::string path = temp_path("cli_never.json");
   std::remove(path.c_str());

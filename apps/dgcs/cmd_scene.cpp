@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -77,9 +78,17 @@ int scene_validate(const std::vector<std::string>& args) {
   a.expect_positional(1, "a scene file");
   const std::string path = a.positional()[0];
   const dgcs::Scene s = dgcs::load_scene(path);  // dgcs::Error: main prints it, exit 1
+  // The file is valid; the task's model must also accept it (what solve, check, datasets need).
+  std::unique_ptr<dgcs::Problem> problem;
+  try {
+    problem = dgcs::task_spec(s.task).make_problem(s);
+  } catch (const dgcs::Error& e) {
+    throw dgcs::Error(path + ": a valid scene file, but the " + s.task + " model refuses it: " + e.what());
+  }
   std::cout << "OK " << path << ": " << s.task << ", version " << s.version << ", seed " << s.seed << ": "
             << plural(s.robots.size(), "robot") << ", " << plural(s.obstacles.size(), "obstacle") << ", "
-            << plural(s.objects.size(), "object") << ", " << plural(s.goals.size(), "goal") << "\n";
+            << plural(s.objects.size(), "object") << ", " << plural(s.goals.size(), "goal") << "; problem "
+            << problem->num_variables() << " variables, " << problem->num_constraints() << " constraints\n";
   return 0;
 }
 
