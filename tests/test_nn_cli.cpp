@@ -4,11 +4,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "cli_runner.h"
 #include "dgcs/io/atomic_file.h"
@@ -23,6 +25,21 @@ namespace fs = std::filesystem;
 
 using dgcs::test::CliRun;
 using dgcs::test::run_cli;
+
+// The CSV's rows as cells (header first).
+std::vector<std::vector<std::string>> csv_cells(const std::string& path) {
+  std::istringstream in(dgcs::read_file(path));
+  std::string line;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    rows.emplace_back();
+    std::istringstream ls(line);
+    std::string cell;
+    while (std::getline(ls, cell, ',')) rows.back().push_back(cell);
+  }
+  return rows;
+}
 
 int csv_rows(const std::string& path) {
   std::istringstream in(dgcs::read_file(path));
@@ -42,8 +59,11 @@ class NnCli : public ::testing::Test {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     const CliRun g = run_cli("dataset generate --out '" + (dir_ / "data").string() +
-                             "' --problems 4 --solutions 2 --test-problems 0 --shard-size 4 --workers 1 --progress log");
+                             "' --problems 4 --solutions 2 --test-problems 1 --test-solutions 1 --shard-size 4 --workers 1 --progress log");
     ASSERT_EQ(g.status, 0) << g.out;
+    const CliRun g2 = run_cli("dataset generate --out '" + (dir_ / "data-notest").string() +
+                              "' --problems 4 --solutions 2 --test-problems 0 --shard-size 4 --workers 1 --progress log");
+    ASSERT_EQ(g2.status, 0) << g2.out;
     // the first training scene, as a scene file
     const auto scenes = nlohmann::json::parse(dgcs::read_file((dir_ / "data/train/shard-00000.scenes.json").string()));
     dgcs::write_file_atomic((dir_ / "scene.json").string(), scenes.at(0).dump());
@@ -61,10 +81,10 @@ TEST_F(NnCli, TrainsResumesAndSamples) {
   ASSERT_EQ(r.status, 0) << r.out;
   const dgcs::PngImage png = dgcs::decode_png(dgcs::read_file(p("loss.png")));
   EXPECT_EQ(png.width, 640);
-  EXPECT_EQ(png.height, 480);
+  EXPECT_EQ(png.height, 800);
   EXPECT_NE(r.out.find("step 3/3"), std::string::npos) << r.out;
   ASSERT_TRUE(fs::exists(model));
-  EXPECT_EQ(csv_rows(log), 3);
+  EXPECT_EQ(csv_rows(log), 4);  // step 0 (the held-out metric before training) and 1 .. 3
   dgcs::nn::Checkpoint ck = dgcs::nn::load_checkpoint(model);
   EXPECT_EQ(ck.iteration, 3);
   EXPECT_TRUE(ck.has_training_state);
@@ -76,7 +96,7 @@ TEST_F(NnCli, TrainsResumesAndSamples) {
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("resuming"), std::string::npos) << r.out;
   EXPECT_EQ(dgcs::nn::load_checkpoint(model).iteration, 5);
-  EXPECT_EQ(csv_rows(log), 5);
+  EXPECT_EQ(csv_rows(log), 6);
   // ... and is the run an uninterrupted one would have made, byte for byte
   const std::string model2 = p("m2.safetensors"), log2 = p("loss2.csv");
   r = run_cli("train --data '" + data + "' --model joint --beta 0.1 --device cpu --out '" + model2 + "' --log '" + log2 + "' --steps 5" + kTiny);
@@ -115,6 +135,115 @@ TEST_F(NnCli, TrainsResumesAndSamples) {
   r = run_cli("sample --model '" + model + "' --scene '" + p("scene.json") + "' --n 3 --out '" + p("raw.npz") + "'");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_EQ(dgcs::decode_npy(*dgcs::read_npz(p("raw.npz")).find("x")).shape[0], 3u);
+}
+
+TEST_F(NnCli, LogsTheHeldOutMetric) {
+  // The test split's scene, every 2 steps: at step 0 (before training), 2 and 4; the metric moves
+  // with the parameters; without a test split the last train instances are held out.
+  const std::string log = p("held.csv");
+  CliRun r = run_cli("train --data '" + p("data") + "' --beta 1 --out '" + p("held.safetensors") + "' --log '" + log +
+                     "' --steps 4 --eval-every 2 --eval-seeds 8" + kTiny);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("held-out metric every 2 steps on the first 1 scenes of the test split"), std::string::npos) << r.out;
+  const auto rows = csv_cells(log);
+  ASSERT_EQ(rows.size(), 6u);
+  ASSERT_EQ(rows[0].size(), 12u);
+  EXPECT_EQ(rows[0][9], "heldout_mean_sq");
+  EXPECT_EQ(rows[0][10], "heldout_median_max_violation");
+  EXPECT_EQ(rows[1][0], "0");
+  EXPECT_EQ(rows[1][1], "nan");  // no losses before the first step
+  for (int i : {1, 3, 5}) {
+    ASSERT_EQ(rows[size_t(i)].size(), 12u);
+    const double sq = std::stod(rows[size_t(i)][9]), med = std::stod(rows[size_t(i)][10]);
+    EXPECT_TRUE(std::isfinite(sq) && sq > 0) << i;
+    EXPECT_TRUE(std::isfinite(med) && med > 0) << i;
+  }
+  for (int i : {2, 4}) EXPECT_EQ(rows[size_t(i)][9], "nan") << i;
+  EXPECT_NE(rows[1][9], rows[5][9]) << "the metric must move with the model";
+  EXPECT_NE(rows[1][10], rows[5][10]);
+  // the same run gives the same metric (fixed z per scene)
+  r = run_cli("train --data '" + p("data") + "' --beta 1 --out '" + p("held2.safetensors") + "' --log '" + p("held2.csv") +
+              "' --steps 4 --eval-every 2 --eval-seeds 8" + kTiny);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(dgcs::read_file(p("held2.csv")), dgcs::read_file(log));
+  // no test split: the last train instance is held out (and not trained on)
+  r = run_cli("train --data '" + p("data-notest") + "' --out '" + p("held3.safetensors") + "' --steps 1 --eval-scenes 1" + kTiny);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("the last 1 train instances (no test split)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("6 solutions of 3 instances"), std::string::npos) << r.out;
+  r = run_cli("train --data '" + p("data-notest") + "' --out '" + p("held4.safetensors") + "' --steps 1 --eval-scenes 4" + kTiny);
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("too few to hold out --eval-scenes 4"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(p("held4.safetensors")));
+}
+
+TEST_F(NnCli, RefusesBadDataNumbersAndOutputs) {
+  const std::string data = p("data"), out = p("bad.safetensors");
+  auto train = [&](const std::string& extra) { return run_cli("train --out '" + out + "' --steps 1" + std::string(kTiny) + " " + extra); };
+  auto expect = [&](const CliRun& r, int status, const std::string& text) {
+    EXPECT_EQ(r.status, status) << r.out;
+    EXPECT_NE(r.out.find(text), std::string::npos) << "expected '" << text << "' in: " << r.out;
+    EXPECT_FALSE(fs::exists(out)) << "nothing may be written: " << r.out;
+  };
+  // the data
+  expect(train("--data '" + p("scene.json") + "'"), 1, "not a folder");
+  fs::create_directories(p("empty"));
+  expect(train("--data '" + p("empty") + "'"), 1, "no manifest.json");
+  fs::create_directories(p("broken"));
+  dgcs::write_file_atomic(p("broken/manifest.json"), "{\"format\": \"dgcs-dataset\", \"shards\": [");
+  expect(train("--data '" + p("broken") + "'"), 1, "not JSON");
+  dgcs::write_file_atomic(p("broken/manifest.json"), "{\"format\": \"dgcs-dataset\", \"shards\": [{\"split\": 3}]}");
+  expect(train("--data '" + p("broken") + "'"), 1, "malformed manifest");
+  dgcs::write_file_atomic(p("broken/manifest.json"), "{\"format\": \"dgcs-dataset\", \"spec\": {\"task\": \"mobile\"}, \"shards\": []}");
+  expect(train("--data '" + p("broken") + "'"), 1, "knows the pick-place task only");
+  // a damaged shard: one byte of tau changed
+  fs::copy(data, p("damaged"), fs::copy_options::recursive);
+  {
+    std::string bytes = dgcs::read_file(p("damaged/train/shard-00000.tau.npy"));
+    bytes[bytes.size() / 2] ^= 0x40;
+    dgcs::write_file_atomic(p("damaged/train/shard-00000.tau.npy"), bytes);
+  }
+  expect(train("--data '" + p("damaged") + "'"), 1, "fails its checksums");
+  // numbers
+  expect(train("--data '" + data + "' --beta -1"), 2, "--beta must be >= 0");
+  expect(train("--data '" + data + "' --beta nan"), 2, "not a finite number");
+  const std::string bare = "train --data '" + data + "' --out '" + out + "' --steps 1 --encoder-channels 2 --feature-dim 8 --hidden 16 ";
+  expect(run_cli(bare + "--batch 0"), 2, "--batch must be in");
+  expect(run_cli(bare + "--critic-steps 0"), 2, "--critic-steps must be in");
+  expect(run_cli(bare + "--z-dim 0"), 2, "--z-dim must be in");
+  expect(train("--data '" + data + "' --eval-every -1"), 2, "--eval-every must be >= 0");
+  expect(train("--data '" + data + "' --threads 0"), 2, "--threads must be in");
+  expect(train("--data '" + data + "' --hidden 16,0"), 2, "--hidden");
+  // outputs
+  expect(run_cli("train --data '" + data + "' --out '" + p("no-dir/m.safetensors") + "' --steps 1" + kTiny), 1, "does not exist");
+  expect(run_cli("train --data '" + data + "' --out '" + p("empty") + "' --steps 1" + kTiny), 1, "is a folder");
+  expect(train("--data '" + data + "' --log '" + out + "'"), 2, "three different files");
+  // an --out that is not a checkpoint is refused and left as it was
+  dgcs::write_file_atomic(p("notes.txt"), "my notes");
+  CliRun r = run_cli("train --data '" + data + "' --out '" + p("notes.txt") + "' --steps 1" + kTiny);
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("is not a dgcs checkpoint to resume"), std::string::npos) << r.out;
+  EXPECT_EQ(dgcs::read_file(p("notes.txt")), "my notes");
+
+  // dgcs sample
+  const std::string s = p("bad.npz");
+  auto sample = [&](const std::string& args) { return run_cli("sample " + args); };
+  auto expect_s = [&](const CliRun& rr, int status, const std::string& text) {
+    EXPECT_EQ(rr.status, status) << rr.out;
+    EXPECT_NE(rr.out.find(text), std::string::npos) << "expected '" << text << "' in: " << rr.out;
+    EXPECT_FALSE(fs::exists(s)) << rr.out;
+  };
+  expect_s(sample("--model '" + p("notes.txt") + "' --scene '" + p("scene.json") + "' --out '" + s + "'"), 1, "not a usable dgcs checkpoint");
+  expect_s(sample("--model '" + p("nothing.safetensors") + "' --scene '" + p("scene.json") + "' --out '" + s + "'"), 1, "no such file");
+  ASSERT_EQ(run_cli("train --data '" + data + "' --out '" + p("ok.safetensors") + "' --steps 1 --eval-every 0" + kTiny).status, 0);
+  expect_s(sample("--model '" + p("ok.safetensors") + "' --scene '" + p("scene.json") + "' --out '" + s + "' --n 0"), 2, "--n must be in");
+  expect_s(sample("--model '" + p("ok.safetensors") + "' --scene '" + p("notes.txt") + "' --out '" + s + "'"), 1, "notes.txt");
+  expect_s(sample("--model '" + p("ok.safetensors") + "' --scene '" + p("scene.json") + "' --out '" + p("no-dir/s.npz") + "'"), 1, "does not exist");
+  const std::string before = dgcs::read_file(p("ok.safetensors"));
+  r = sample("--model '" + p("ok.safetensors") + "' --scene '" + p("scene.json") + "' --out '" + p("ok.safetensors") + "'");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("would be overwritten"), std::string::npos) << r.out;
+  EXPECT_EQ(dgcs::read_file(p("ok.safetensors")), before);
 }
 
 TEST_F(NnCli, RefusesBadInputs) {

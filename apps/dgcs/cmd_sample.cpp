@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include "cli.h"
@@ -59,16 +61,31 @@ int run_sample(const std::vector<std::string>& argv) {
     if (opt.time_budget_ms < 0) throw UsageError{"--time-budget-ms must be >= 0 (0: no budget)"};
   }
   {
-    const std::filesystem::path parent = std::filesystem::path(out).parent_path();
-    if (!parent.empty() && !std::filesystem::is_directory(parent))
-      throw Error("--out '" + out + "': the folder '" + parent.string() + "' does not exist");
+    namespace fs = std::filesystem;
+    const fs::path parent = fs::path(out).parent_path().empty() ? fs::path(".") : fs::path(out).parent_path();
+    if (!fs::is_directory(parent)) throw Error("--out '" + out + "': the folder '" + parent.string() + "' does not exist");
+    if (fs::is_directory(out)) throw Error("--out '" + out + "': is a folder");
+    if (::access(parent.c_str(), W_OK) != 0) throw Error("--out '" + out + "': the folder '" + parent.string() + "' is not writable");
+    std::error_code ec;
+    for (const std::string& in : {model_path, scene_path})
+      if (fs::exists(out) && fs::equivalent(out, in, ec)) throw UsageError{"--out '" + out + "' is an input (--model or --scene): it would be overwritten"};
   }
 
-  const nn::Checkpoint ck = nn::load_checkpoint(model_path);
+  if (!std::filesystem::is_regular_file(model_path)) throw Error("--model '" + model_path + "': no such file");
+  nn::Checkpoint ck;
+  try {
+    ck = nn::load_checkpoint(model_path);
+  } catch (const Error& e) {
+    throw Error("--model '" + model_path + "': not a usable dgcs checkpoint: " + e.what());
+  }
   const Scene scene = load_scene(scene_path);
   if (scene.task != "pick-place") throw Error(scene_path + ": dgcs sample knows the pick-place task only, not '" + scene.task + "'");
   const PickPlaceProblem problem(scene);
-  nn::check_checkpoint_matches(ck, problem.task(), problem.variables());
+  try {
+    nn::check_checkpoint_matches(ck, problem.task(), problem.variables());
+  } catch (const Error& e) {
+    throw Error("--model '" + model_path + "' does not fit --scene '" + scene_path + "': " + e.what());
+  }
   const int dim = problem.num_variables();
   const Tau tau = render_tau(scene);
   if (nn::numel(ck.model.tau_shape) != std::int64_t(tau.data.size()))
@@ -80,7 +97,10 @@ int run_sample(const std::vector<std::string>& argv) {
   nn::sample_generator(backend, ck.model, ck.generator.data(), tau.data.data(), int(n), std::uint64_t(seed), 0, xs.data());
   std::vector<std::vector<double>> seeds(static_cast<size_t>(n), std::vector<double>(static_cast<size_t>(dim)));
   for (size_t i = 0; i < size_t(n); ++i)
-    for (int k = 0; k < dim; ++k) seeds[i][size_t(k)] = xs[i * size_t(dim) + size_t(k)];
+    for (int k = 0; k < dim; ++k) {
+      seeds[i][size_t(k)] = xs[i * size_t(dim) + size_t(k)];
+      if (!std::isfinite(seeds[i][size_t(k)])) throw Error(model_path + ": the generator gave a non-finite seed (row " + std::to_string(i) + ")");
+    }
 
   std::vector<ProjectionResult> results;
   PoolStats stats;

@@ -13,10 +13,13 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include "cli.h"
 #include "dgcs/cpu/nn_backend.h"
+#include "dgcs/cpu/nn_parallel.h"
 #include "dgcs/dataset/dataset.h"
 #include "dgcs/error.h"
 #include "dgcs/io/atomic_file.h"
@@ -25,7 +28,9 @@
 #include "dgcs/io/scene_json.h"
 #include "dgcs/nn/checkpoint.h"
 #include "dgcs/nn/gan_trainer.h"
+#include "dgcs/problem/pick_place_eval.h"
 #include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
 #include "dgcs/scenes/tau.h"
 
@@ -36,10 +41,11 @@ using dgcs::cli::UsageError;
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-// The train split of a dataset: every scene, its tau and its solutions.
-struct TrainSplit {
+// A split of a dataset: every scene, its tau and its solutions.
+struct Split {
   std::vector<dgcs::Scene> scenes;
   dgcs::nn::GanDataset data;
+  std::int64_t flipped = 0;  // quaternions made w >= 0 (train split, after loading)
 };
 
 const std::string& npz_entry(const dgcs::NpzFile& z, const std::string& name, const std::string& path) {
@@ -48,65 +54,137 @@ const std::string& npz_entry(const dgcs::NpzFile& z, const std::string& name, co
   return *e;
 }
 
-TrainSplit load_train_split(const std::string& dir) {
-  using namespace dgcs;
-  if (!fs::is_directory(dir)) throw Error("--data '" + dir + "': no such folder");
-  const std::string mpath = (fs::path(dir) / "manifest.json").string();
-  if (!fs::exists(mpath)) throw Error("--data '" + dir + "': no manifest.json (not a dgcs dataset)");
-  json manifest;
-  try {
-    manifest = json::parse(read_file(mpath));
-  } catch (const json::exception& e) {
-    throw Error(mpath + ": not JSON (" + e.what() + ")");
+struct Manifest {
+  std::string path;
+  json j;
+  std::vector<json> shards(const std::string& split) const {
+    std::vector<json> out;
+    for (const auto& r : j.at("shards"))
+      if (r.at("split").get<std::string>() == split) out.push_back(r);
+    std::sort(out.begin(), out.end(), [](const json& a, const json& b) { return a.at("shard").get<int>() < b.at("shard").get<int>(); });
+    return out;
   }
-  if (manifest.value("format", std::string()) != "dgcs-dataset") throw Error(mpath + ": not a dgcs dataset manifest");
-  if (manifest.contains("spec") && manifest["spec"].value("task", std::string("pick-place")) != "pick-place")
-    throw Error(mpath + ": dgcs train knows the pick-place task only");
-  std::vector<json> shards;
-  for (const auto& r : manifest.at("shards"))
-    if (r.at("split").get<std::string>() == "train") shards.push_back(r);
-  std::sort(shards.begin(), shards.end(), [](const json& a, const json& b) { return a.at("shard").get<int>() < b.at("shard").get<int>(); });
-  if (shards.empty()) throw Error(dir + ": the dataset has no committed train shard");
-  if (!manifest.value("complete", false))
-    std::fprintf(stderr, "dgcs train: warning: %s is not complete; training on its %zu committed train shard(s)\n", dir.c_str(), shards.size());
+};
 
-  TrainSplit t;
+Manifest load_manifest(const std::string& dir) {
+  using namespace dgcs;
+  if (!fs::exists(dir)) throw Error("--data '" + dir + "': no such folder");
+  if (!fs::is_directory(dir)) throw Error("--data '" + dir + "': not a folder (a dataset is a folder with a manifest.json)");
+  Manifest m;
+  m.path = (fs::path(dir) / "manifest.json").string();
+  if (!fs::exists(m.path)) throw Error("--data '" + dir + "': no manifest.json (not a dgcs dataset)");
+  try {
+    m.j = json::parse(read_file(m.path));
+  } catch (const json::exception& e) {
+    throw Error(m.path + ": not JSON (" + e.what() + ")");
+  }
+  try {
+    if (!m.j.is_object() || m.j.value("format", std::string()) != "dgcs-dataset") throw Error(m.path + ": not a dgcs dataset manifest");
+    const std::string task = m.j.contains("spec") ? m.j.at("spec").value("task", std::string("pick-place")) : std::string("pick-place");
+    if (task != "pick-place") throw Error(m.path + ": a dataset of task '" + task + "'; dgcs train knows the pick-place task only");
+    (void)m.shards("train");  // every record has a split and a shard number
+  } catch (const json::exception& e) {
+    throw Error(m.path + ": a malformed manifest (" + e.what() + ")");
+  }
+  return m;
+}
+
+Split load_split(const std::string& dir, const Manifest& m, const std::string& split_name, int x_dim) {
+  using namespace dgcs;
+  Split t;
   std::vector<float> tau, x;
+  std::vector<json> shards;
+  try {
+    shards = m.shards(split_name);
+  } catch (const json::exception& e) {
+    throw Error(m.path + ": a malformed manifest (" + e.what() + ")");
+  }
   for (const auto& r : shards) {
-    const int shard = r.at("shard").get<int>();
-    const std::string why = verify_shard(dir, "train", shard);
-    if (!why.empty()) throw Error("train shard " + std::to_string(shard) + " fails its checksums: " + why);
+    int shard = 0;
+    long long first = 0, count = 0;
+    try {
+      shard = r.at("shard").get<int>();
+      first = r.at("first_instance").get<long long>();
+      count = r.at("instances").get<long long>();
+    } catch (const json::exception& e) {
+      throw Error(m.path + ": a malformed " + split_name + " shard record (" + e.what() + ")");
+    }
+    const std::string why = verify_shard(dir, split_name, shard);
+    if (!why.empty()) throw Error(split_name + " shard " + std::to_string(shard) + " fails its checksums: " + why);
     char name[64];
     std::snprintf(name, sizeof name, "shard-%05d", shard);
-    const std::string base = (fs::path(dir) / "train" / name).string();
-    const long long first = r.at("first_instance").get<long long>();
-    const long long count = r.at("instances").get<long long>();
-    const json scenes_j = json::parse(read_file(base + ".scenes.json"));
-    if ((long long)scenes_j.size() != count) throw Error(base + ".scenes.json: " + std::to_string(scenes_j.size()) + " scenes, the record says " + std::to_string(count));
+    const std::string base = (fs::path(dir) / split_name / name).string();
+    json scenes_j;
+    try {
+      scenes_j = json::parse(read_file(base + ".scenes.json"));
+    } catch (const json::exception& e) {
+      throw Error(base + ".scenes.json: not JSON (" + e.what() + ")");
+    }
+    if (!scenes_j.is_array() || (long long)scenes_j.size() != count)
+      throw Error(base + ".scenes.json: " + std::to_string(scenes_j.size()) + " scenes, the record says " + std::to_string(count));
     const size_t row0 = t.scenes.size();
-    for (const auto& sj : scenes_j) t.scenes.push_back(parse_scene_json(sj.dump()));
+    for (const auto& sj : scenes_j) {
+      t.scenes.push_back(parse_scene_json(sj.dump()));
+      if (t.scenes.back().task != "pick-place")
+        throw Error(base + ".scenes.json: a scene of task '" + t.scenes.back().task + "'; dgcs train knows the pick-place task only");
+    }
     const NpyArray ta = load_npy(base + ".tau.npy");
-    if (ta.shape.size() != 4 || (long long)ta.shape[0] != count) throw Error(base + ".tau.npy: wrong shape");
+    if (ta.shape != std::vector<std::size_t>{size_t(count), size_t(Tau::kChannels), size_t(Tau::kHeight), size_t(Tau::kWidth)})
+      throw Error(base + ".tau.npy: wrong shape (expected (" + std::to_string(count) + ", 4, 64, 128))");
     const auto tv = ta.values<float>();
+    for (float v : tv)
+      if (!std::isfinite(v)) throw Error(base + ".tau.npy: a non-finite value");
     tau.insert(tau.end(), tv.begin(), tv.end());
     const NpzFile z = read_npz(base + ".solutions.npz");
     const NpyArray xa = decode_npy(npz_entry(z, "x", base + ".solutions.npz"));
     const auto inst = decode_npy(npz_entry(z, "instance", base + ".solutions.npz")).values<std::int32_t>();
-    if (xa.shape.size() != 2 || xa.shape[0] != inst.size()) throw Error(base + ".solutions.npz: x has the wrong shape");
+    if (xa.shape.size() != 2 || xa.shape[0] != inst.size() || xa.shape[1] != size_t(x_dim))
+      throw Error(base + ".solutions.npz: x has the wrong shape (expected (" + std::to_string(inst.size()) + ", " + std::to_string(x_dim) +
+                  "): the problem's variables)");
     const auto xv = xa.values<double>();
-    for (double v : xv) x.push_back(float(v));
+    std::vector<double> row(static_cast<size_t>(x_dim));
+    for (size_t i = 0; i < inst.size(); ++i) {
+      for (int k = 0; k < x_dim; ++k) {
+        row[size_t(k)] = xv[i * size_t(x_dim) + size_t(k)];
+        if (!std::isfinite(row[size_t(k)])) throw Error(base + ".solutions.npz: x[" + std::to_string(i) + "] has a non-finite value");
+      }
+      for (double v : row) x.push_back(float(v));
+    }
     for (std::int32_t i : inst) {
       if (i < first || i >= first + count) throw Error(base + ".solutions.npz: instance index " + std::to_string(i) + " is outside the shard");
       t.data.instance.push_back(int(row0 + size_t(i - first)));
     }
   }
   const std::int64_t n = std::int64_t(t.data.instance.size());
-  if (n == 0) throw Error(dir + ": the train split holds no solution");
-  const std::int64_t inst_n = std::int64_t(t.scenes.size());
-  const std::int64_t xdim = std::int64_t(x.size()) / n;
-  t.data.x = nn::Tensor({n, xdim}, std::move(x));
-  t.data.tau = nn::Tensor({inst_n, Tau::kChannels, Tau::kHeight, Tau::kWidth}, std::move(tau));
+  t.data.x = nn::Tensor({n, x_dim}, std::move(x));
+  t.data.tau = nn::Tensor({std::int64_t(t.scenes.size()), Tau::kChannels, Tau::kHeight, Tau::kWidth}, std::move(tau));
   return t;
+}
+
+// Moves the last k instances of `train` (with their solutions) into a held-out split.
+Split hold_out_last(Split& train, std::int64_t k) {
+  const std::int64_t n = train.data.instances(), keep = n - k, tau_n = train.data.tau.size() / std::max<std::int64_t>(1, n);
+  const std::int64_t d = train.data.x.dim(1);
+  Split held;
+  held.scenes.assign(train.scenes.begin() + keep, train.scenes.end());
+  train.scenes.resize(size_t(keep));
+  std::vector<float> xs, tau_keep(train.data.tau.data(), train.data.tau.data() + keep * tau_n),
+      tau_held(train.data.tau.data() + keep * tau_n, train.data.tau.data() + n * tau_n);
+  std::vector<int> inst;
+  for (std::int64_t i = 0; i < train.data.size(); ++i)
+    if (train.data.instance[size_t(i)] < keep) {
+      inst.push_back(train.data.instance[size_t(i)]);
+      xs.insert(xs.end(), train.data.x.data() + i * d, train.data.x.data() + (i + 1) * d);
+    }
+  const std::int64_t rows = std::int64_t(inst.size());
+  train.data.x = dgcs::nn::Tensor({rows, d}, std::move(xs));
+  train.data.instance = std::move(inst);
+  dgcs::nn::Shape ts = train.data.tau.shape();
+  ts[0] = keep;
+  train.data.tau = dgcs::nn::Tensor(ts, std::move(tau_keep));
+  ts[0] = k;
+  held.data.tau = dgcs::nn::Tensor(ts, std::move(tau_held));
+  return held;
 }
 
 // beta's term for Pick-and-Place: ||phi(x; scene of the instance)||^2 from each instance's problem.
@@ -118,12 +196,15 @@ class PickPlaceTerm final : public dgcs::nn::AnalyticTerm {
   const dgcs::PickPlaceProblem& problem(size_t i) const { return *problems_[i]; }
   void evaluate(const float* x, const int* instance, int batch, float* sq, float* grad) const override {
     const int n = problems_[0]->num_variables();
-    std::vector<double> xd(static_cast<size_t>(n)), gd(static_cast<size_t>(n));
-    for (int b = 0; b < batch; ++b) {
-      for (int k = 0; k < n; ++k) xd[size_t(k)] = x[size_t(b) * n + k];
-      sq[b] = float(dgcs::nn::problem_violation_sq(*problems_[size_t(instance[b])], xd.data(), gd.data()));
-      for (int k = 0; k < n; ++k) grad[size_t(b) * n + k] = float(gd[size_t(k)]);
-    }
+    // Rows are independent (each writes its own sq and grad): the ops' threads, same bits.
+    dgcs::cpu::nn::parallel_for(batch, 4, [&](std::int64_t b0, std::int64_t b1) {
+      std::vector<double> xd(static_cast<size_t>(n)), gd(static_cast<size_t>(n));
+      for (std::int64_t b = b0; b < b1; ++b) {
+        for (int k = 0; k < n; ++k) xd[size_t(k)] = x[size_t(b) * n + k];
+        sq[b] = float(dgcs::nn::problem_violation_sq(*problems_[size_t(instance[b])], xd.data(), gd.data()));
+        for (int k = 0; k < n; ++k) grad[size_t(b) * n + k] = float(gd[size_t(k)]);
+      }
+    });
   }
 
  private:
@@ -140,18 +221,28 @@ std::vector<int> parse_int_list(const std::string& text, const std::string& what
   return out;
 }
 
-std::string csv_row(const dgcs::nn::GanStepLog& l) {
-  char buf[512];
-  std::snprintf(buf, sizeof buf, "%lld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", (long long)l.iteration, l.critic.loss,
-                l.critic.d_real, l.critic.d_fake, l.critic.gp, l.critic.grad_norm, l.gen_loss, l.gen_adversarial, l.gen_analytic);
-  return buf;
+// One CSV row: the step's losses (nan on row 0, before training) and the held-out metric (nan
+// on the steps without an evaluation).
+std::string csv_row(long long step, const dgcs::nn::GanStepLog* l, const dgcs::nn::HeldOutMetric* h) {
+  char a[512] = "nan,nan,nan,nan,nan,nan,nan,nan", b[128] = "nan,nan,nan";
+  if (l)
+    std::snprintf(a, sizeof a, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", l->critic.loss, l->critic.d_real, l->critic.d_fake, l->critic.gp,
+                  l->critic.grad_norm, l->gen_loss, l->gen_adversarial, l->gen_analytic);
+  if (h) std::snprintf(b, sizeof b, "%.9g,%.9g,%.9g", h->mean_sq, h->median_max_violation, h->feasible_fraction);
+  return std::to_string(step) + "," + a + "," + b + "\n";
 }
-constexpr const char* kCsvHeader = "step,critic_loss,d_real,d_fake,gp,grad_norm,gen_loss,gen_adversarial,gen_analytic\n";
+constexpr const char* kCsvHeader =
+    "step,critic_loss,d_real,d_fake,gp,grad_norm,gen_loss,gen_adversarial,gen_analytic,heldout_mean_sq,heldout_median_max_violation,"
+    "heldout_feasible\n";
 
-// The loss log as a picture: three panels stacked (critic loss red, generator adversarial term
-// blue, analytic term green), each over its own range (no labels: the CSV has the numbers).
+// The loss log as a picture: five panels stacked, each over its own range (no labels: the CSV has
+// the numbers), x = the CSV row: critic loss (red), generator adversarial term (blue), the training
+// batches' analytic term (green), the held-out mean ||phi||^2 (purple) and median max violation
+// (orange), the last two drawn through their evaluation steps only.
 void plot_losses(const std::string& path, const std::string& csv) {
-  std::vector<std::vector<double>> series(3);
+  constexpr int kPanels = 5;
+  const int columns[kPanels] = {1, 7, 8, 9, 10};
+  std::vector<std::vector<double>> series(kPanels);
   std::istringstream in(csv);
   std::string line;
   std::getline(in, line);
@@ -161,19 +252,19 @@ void plot_losses(const std::string& path, const std::string& csv) {
     std::string cell;
     while (std::getline(ls, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
     if (v.size() < 9) continue;
-    series[0].push_back(v[1]);
-    series[1].push_back(v[7]);
-    series[2].push_back(v[8]);
+    v.resize(12, std::nan(""));
+    for (int k = 0; k < kPanels; ++k) series[size_t(k)].push_back(v[size_t(columns[k])]);
   }
-  const int W = 640, P = 160, H = 3 * P;
+  const int W = 640, P = 160, H = kPanels * P;
   std::vector<std::uint8_t> px(size_t(W) * H * 3, 255);
   auto put = [&](int x, int y, const std::uint8_t* c) {
     if (x < 0 || x >= W || y < 0 || y >= H) return;
     std::uint8_t* q = &px[(size_t(y) * W + size_t(x)) * 3];
     q[0] = c[0]; q[1] = c[1]; q[2] = c[2];
   };
-  const std::uint8_t colors[3][3] = {{200, 30, 30}, {30, 60, 200}, {20, 150, 40}}, frame[3] = {160, 160, 160};
-  for (int k = 0; k < 3; ++k) {
+  const std::uint8_t colors[kPanels][3] = {{200, 30, 30}, {30, 60, 200}, {20, 150, 40}, {130, 40, 170}, {230, 120, 0}},
+                     frame[3] = {160, 160, 160};
+  for (int k = 0; k < kPanels; ++k) {
     const int top = k * P + 6, bottom = (k + 1) * P - 6, left = 6, right = W - 7;
     for (int x = left; x <= right; ++x) { put(x, top, frame); put(x, bottom, frame); }
     for (int y = top; y <= bottom; ++y) { put(left, y, frame); put(right, y, frame); }
@@ -196,6 +287,9 @@ void plot_losses(const std::string& path, const std::string& csv) {
       } else {
         put(x, y, colors[k]);
       }
+      if (k >= 3)  // the sparse held-out points, as dots
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) put(x + dx, y + dy, colors[k]);
       px_prev = x;
       py_prev = y;
     }
@@ -203,10 +297,21 @@ void plot_losses(const std::string& path, const std::string& csv) {
   dgcs::write_png(path, W, H, 3, px.data());
 }
 
+// A path we are about to write: its folder must exist and be writable, and it must not be a folder.
+void check_writable(const std::string& option, const std::string& p) {
+  using dgcs::Error;
+  if (p.empty()) throw dgcs::cli::UsageError{option + ": an empty path"};
+  const fs::path parent = fs::path(p).parent_path().empty() ? fs::path(".") : fs::path(p).parent_path();
+  if (!fs::is_directory(parent)) throw Error(option + " '" + p + "': the folder '" + parent.string() + "' does not exist");
+  if (fs::is_directory(p)) throw Error(option + " '" + p + "': is a folder");
+  if (::access(parent.c_str(), W_OK) != 0) throw Error(option + " '" + p + "': the folder '" + parent.string() + "' is not writable");
+}
+
 int run_train(const std::vector<std::string>& argv) {
   using namespace dgcs;
   Args args(argv, {"data", "model", "beta", "device", "out", "steps", "batch", "seed", "log", "plot", "save-every", "print-every",
-                   "z-dim", "encoder-channels", "feature-dim", "hidden", "critic-steps"});
+                   "z-dim", "encoder-channels", "feature-dim", "hidden", "critic-steps", "eval-every", "eval-scenes", "eval-seeds",
+                   "threads"});
   args.expect_positional(0, "no positional argument");
   const std::string data_dir = args.require("data");
   const std::string out = args.require("out");
@@ -217,54 +322,114 @@ int run_train(const std::vector<std::string>& argv) {
   if (device == "cuda") throw Error("--device cuda: cuda training not implemented yet");
   if (device != "cpu") throw UsageError{"--device must be cpu (cuda training not implemented yet), got '" + device + "'"};
   const long long steps = cli::parse_int(args.get("steps").value_or("1000"), "--steps");
-  if (steps < 1 || steps > 100000000) throw UsageError{"--steps must be in 1 .. 1e8"};
+  if (steps < 1 || steps > 100000000) throw UsageError{"--steps must be in 1 .. 1e8, got " + std::to_string(steps)};
   const long long save_every = cli::parse_int(args.get("save-every").value_or("100"), "--save-every");
   if (save_every < 1) throw UsageError{"--save-every must be >= 1"};
   const long long print_every = cli::parse_int(args.get("print-every").value_or(std::to_string(std::max(1LL, steps / 20))), "--print-every");
   if (print_every < 1) throw UsageError{"--print-every must be >= 1"};
+  const long long eval_every = cli::parse_int(args.get("eval-every").value_or(std::to_string(std::max(1LL, steps / 20))), "--eval-every");
+  if (eval_every < 0) throw UsageError{"--eval-every must be >= 0 (0: no held-out evaluation)"};
+  const long long eval_scenes = cli::parse_int(args.get("eval-scenes").value_or("8"), "--eval-scenes");
+  if (eval_scenes < 0 || eval_scenes > 100000) throw UsageError{"--eval-scenes must be in 0 .. 100000"};
+  const long long eval_seeds = cli::parse_int(args.get("eval-seeds").value_or("16"), "--eval-seeds");
+  if (eval_seeds < 1 || eval_seeds > 100000) throw UsageError{"--eval-seeds must be in 1 .. 100000"};
+  const long long threads = cli::parse_int(args.get("threads").value_or(std::to_string(online_cpus())), "--threads");
+  if (threads < 1 || threads > 256) throw UsageError{"--threads must be in 1 .. 256"};
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
   if (seed < 0) throw UsageError{"--seed must be >= 0"};
   nn::GanTrainConfig config;
   config.seed = std::uint64_t(seed);
-  config.batch = int(cli::parse_int(args.get("batch").value_or("64"), "--batch"));
+  const long long batch = cli::parse_int(args.get("batch").value_or("64"), "--batch");
+  if (batch < 1 || batch > 65536) throw UsageError{"--batch must be in 1 .. 65536, got " + std::to_string(batch)};
+  config.batch = int(batch);
   config.beta = cli::parse_double(args.get("beta").value_or("0"), "--beta");
-  if (auto c = args.get("critic-steps")) config.critic_steps = int(cli::parse_int(*c, "--critic-steps"));
+  if (config.beta < 0) throw UsageError{"--beta must be >= 0"};
+  if (auto c = args.get("critic-steps")) {
+    const long long cs = cli::parse_int(*c, "--critic-steps");
+    if (cs < 1 || cs > 1000) throw UsageError{"--critic-steps must be in 1 .. 1000"};
+    config.critic_steps = int(cs);
+  }
   try {
     nn::validate_train_config(config);
   } catch (const Error& e) {
     throw UsageError{e.what()};
   }
   nn::GanModelConfig mc;
-  if (auto v = args.get("z-dim")) mc.z_dim = int(cli::parse_int(*v, "--z-dim"));
+  auto dim_option = [&](const char* name, int& to) {
+    if (auto v = args.get(name)) {
+      const long long k = cli::parse_int(*v, std::string("--") + name);
+      if (k < 1 || k > 65536) throw UsageError{std::string("--") + name + " must be in 1 .. 65536"};
+      to = int(k);
+    }
+  };
+  dim_option("z-dim", mc.z_dim);
+  dim_option("feature-dim", mc.feature_dim);
   if (auto v = args.get("encoder-channels")) mc.encoder_channels = parse_int_list(*v, "--encoder-channels");
-  if (auto v = args.get("feature-dim")) mc.feature_dim = int(cli::parse_int(*v, "--feature-dim"));
   if (auto v = args.get("hidden")) mc.generator_hidden = mc.critic_hidden = parse_int_list(*v, "--hidden");
-  if (mc.z_dim < 1 || mc.feature_dim < 1) throw UsageError{"--z-dim and --feature-dim must be >= 1"};
   if (mc.encoder_channels.empty()) throw UsageError{"--encoder-channels: tau is an image, the model needs an encoder"};
+  if (mc.encoder_channels.size() > 6) throw UsageError{"--encoder-channels: at most 6 layers (each halves 64 x 128)"};
   const auto log = args.get("log");
   const auto plot = args.get("plot");
   if (plot && !log) throw UsageError{"--plot P.png draws the loss log: it needs --log L.csv"};
-  for (const std::string& p : {out, log.value_or(std::string()), plot.value_or(std::string())}) {
-    const fs::path parent = fs::path(p).parent_path();
-    if (!p.empty() && !parent.empty() && !fs::is_directory(parent)) throw Error("'" + p + "': the folder '" + parent.string() + "' does not exist");
-  }
+  check_writable("--out", out);
+  if (log) check_writable("--log", *log);
+  if (plot) check_writable("--plot", *plot);
+  if ((log && *log == out) || (plot && (*plot == out || *plot == *log)))
+    throw UsageError{"--out, --log and --plot must be three different files"};
+  cpu::nn::set_num_threads(int(threads));
 
-  const TrainSplit split = load_train_split(data_dir);
+  // The data: train split; the held-out scenes from the test split, else the last train instances.
+  const Manifest manifest = load_manifest(data_dir);
+  const int x_dim = pick_place::kNumX;
+  Split split = load_split(data_dir, manifest, "train", x_dim);
+  if (split.scenes.empty()) throw Error(data_dir + ": the dataset has no committed train shard");
+  if (!manifest.j.value("complete", false))
+    std::fprintf(stderr, "dgcs train: warning: %s is not complete; training on its committed shards\n", data_dir.c_str());
+  Split held;
+  std::string held_from;
+  if (eval_scenes > 0) {
+    Split test = load_split(data_dir, manifest, "test", x_dim);
+    if (test.data.instances() > 0) {
+      const std::int64_t k = std::min<std::int64_t>(eval_scenes, test.data.instances());
+      held = hold_out_last(test, test.data.instances() - k);  // the last (n - k) ...
+      std::swap(held, test);                                  // ... so `held` is the first k
+      held_from = "the first " + std::to_string(k) + " scenes of the test split";
+    } else {
+      if (split.data.instances() <= eval_scenes)
+        throw Error(data_dir + ": no test split, and its " + std::to_string(split.data.instances()) +
+                    " train instances are too few to hold out --eval-scenes " + std::to_string(eval_scenes) +
+                    " and train on the rest (use fewer, or --eval-scenes 0 for no held-out metric)");
+      held = hold_out_last(split, eval_scenes);
+      held_from = "the last " + std::to_string(eval_scenes) + " train instances (no test split), held out of training";
+    }
+  }
+  if (split.data.size() == 0) throw Error(data_dir + ": the train split holds no solution");
+
   const PickPlaceTerm phi(split.scenes);
+  const PickPlaceTerm held_problems(held.scenes);
   const PickPlaceProblem& problem0 = phi.problem(0);
-  if (split.data.x.dim(1) != problem0.num_variables())
-    throw Error(data_dir + ": solutions have " + std::to_string(split.data.x.dim(1)) + " values, the problem " + std::to_string(problem0.num_variables()));
-  mc.x_dim = problem0.num_variables();
+  if (problem0.num_variables() != x_dim) throw Error("dgcs train: the Pick-and-Place problem has " + std::to_string(problem0.num_variables()) + " variables, expected " + std::to_string(x_dim));
+  // q and -q are the same rotation: the critic must not see the sign the projection ended at.
+  split.flipped = nn::canonicalize_quaternions(split.data.x, problem0.variables());
+  mc.x_dim = x_dim;
   mc.tau_shape = {Tau::kChannels, Tau::kHeight, Tau::kWidth};
   mc.head = nn::head_for_variables(problem0.variables(), problem0.lower(), problem0.upper());
   const nn::GanModel model = nn::make_gan_model(mc);
   split.data.validate(model);
+  nn::HeldOutSet held_set;
+  held_set.tau = held.data.tau;
+  for (size_t i = 0; i < held.scenes.size(); ++i) held_set.problems.push_back(&held_problems.problem(i));
 
   cpu::CpuNnBackend backend;
   std::unique_ptr<nn::GanTrainer> trainer;
   std::string csv = kCsvHeader;
   if (fs::exists(out)) {
-    const nn::Checkpoint ck = nn::load_checkpoint(out);
+    nn::Checkpoint ck;
+    try {
+      ck = nn::load_checkpoint(out);
+    } catch (const Error& e) {
+      throw Error("--out '" + out + "' exists and is not a dgcs checkpoint to resume (" + e.what() + "); remove it or choose another --out");
+    }
     nn::check_checkpoint_matches(ck, problem0.task(), problem0.variables());
     if (!ck.has_training_state) throw Error(out + ": a model without training state; cannot resume (choose another --out)");
     if (nn::model_to_json(ck.model) != nn::model_to_json(model))
@@ -279,29 +444,61 @@ int run_train(const std::vector<std::string>& argv) {
       std::istringstream in(read_file(*log));
       std::string line;
       std::getline(in, line);
-      while (std::getline(in, line))
-        if (!line.empty() && std::stoll(line) <= ck.iteration) csv += line + "\n";
+      while (std::getline(in, line)) {
+        char* end = nullptr;
+        const long long st = std::strtoll(line.c_str(), &end, 10);
+        if (line.empty() || end == line.c_str() || *end != ',') throw Error(*log + ": not a dgcs train log (a row without a step)");
+        if (st <= ck.iteration) csv += line + "\n";
+      }
     }
     std::fprintf(stderr, "dgcs train: resuming %s at step %lld of %lld\n", out.c_str(), (long long)ck.iteration, steps);
   } else {
     trainer = std::make_unique<nn::GanTrainer>(model, config, backend, split.data, &phi);
   }
-  std::fprintf(stderr, "dgcs train: %lld solutions of %zu instances from %s, joint model (%lld + %lld parameters), beta %g, batch %d, cpu\n",
-               (long long)split.data.size(), split.scenes.size(), data_dir.c_str(),
-               (long long)nn::conditional_param_count(model.generator), (long long)nn::conditional_param_count(model.critic),
-               config.beta, config.batch);
+  std::fprintf(stderr,
+               "dgcs train: %lld solutions of %zu instances from %s (%lld quaternion signs flipped to w >= 0), joint model (%lld + %lld "
+               "parameters), beta %g, batch %d, cpu, %lld thread(s)\n",
+               (long long)split.data.size(), split.scenes.size(), data_dir.c_str(), (long long)split.flipped,
+               (long long)nn::conditional_param_count(model.generator), (long long)nn::conditional_param_count(model.critic), config.beta,
+               config.batch, threads);
+  const bool evaluating = eval_every > 0 && held_set.scenes() > 0;
+  if (evaluating)
+    std::fprintf(stderr, "dgcs train: held-out metric every %lld steps on %s, %lld seeds each\n", eval_every, held_from.c_str(), eval_seeds);
+  auto evaluate = [&]() {
+    return nn::evaluate_held_out(backend, model, trainer->generator_params().data(), held_set, int(eval_seeds), config.seed);
+  };
+  auto print_eval = [&](long long step, const nn::HeldOutMetric& h) {
+    std::fprintf(stderr, "step %lld/%lld  held out: mean ||phi||^2 %.4g, median max violation %.4g, unprojected feasible %.3g\n", step,
+                 steps, h.mean_sq, h.median_max_violation, h.feasible_fraction);
+  };
+  if (evaluating && trainer->iteration() == 0) {
+    const nn::HeldOutMetric h = evaluate();
+    csv += csv_row(0, nullptr, &h);
+    print_eval(0, h);
+  }
 
   auto save = [&]() {
-    nn::save_checkpoint(out, trainer->checkpoint(problem0.task(), problem0.variables()));
+    // the log and plot first, the checkpoint last: a log never lags the checkpoint it resumes with
     if (log) write_file_atomic(*log, csv);
     if (plot) plot_losses(*plot, csv);
+    nn::save_checkpoint(out, trainer->checkpoint(problem0.task(), problem0.variables()));
   };
   while (trainer->iteration() < steps) {
     const nn::GanStepLog l = trainer->step();
-    csv += csv_row(l);
+    const bool eval_now = evaluating && l.iteration % eval_every == 0;
+    nn::HeldOutMetric h;
+    if (eval_now) h = evaluate();
+    csv += csv_row(l.iteration, &l, eval_now ? &h : nullptr);
+    if (!std::isfinite(l.critic.loss) || !std::isfinite(l.gen_loss)) {
+      // nothing written: the checkpoint, log and plot stay those of the last save
+      throw Error("step " + std::to_string(l.iteration) + ": the loss is not finite (critic " + std::to_string(l.critic.loss) +
+                  ", generator " + std::to_string(l.gen_loss) + "); " + out + " and the log hold the last save (step " +
+                  std::to_string((l.iteration - 1) / save_every * save_every) + ", if any); try a smaller --beta");
+    }
     if (l.iteration % print_every == 0 || l.iteration == steps)
       std::fprintf(stderr, "step %lld/%lld  critic %.4g (gp %.4g)  gen %.4g (adv %.4g, analytic %.4g)\n", (long long)l.iteration, steps,
                    l.critic.loss, l.critic.gp, l.gen_loss, l.gen_adversarial, l.gen_analytic);
+    if (eval_now) print_eval(l.iteration, h);
     if (l.iteration % save_every == 0 && l.iteration != steps) save();
   }
   save();
@@ -315,8 +512,12 @@ const bool registered = dgcs::cli::register_command(
      "dgcs train --data DIR --out M.safetensors [--model joint] [--beta B] [--device cpu] [--steps N]\n"
      "       [--batch B] [--seed S] [--log L.csv [--plot P.png]] [--save-every K] [--print-every K] [--critic-steps C]\n"
      "       [--z-dim Z] [--encoder-channels C1,C2,..] [--feature-dim F] [--hidden H1,H2,..]\n"
+     "       [--eval-every K] [--eval-scenes S] [--eval-seeds N] [--threads T]\n"
      "  defaults: --model joint, --beta 0, --device cpu, --steps 1000, --batch 64, --seed 0, --save-every 100,\n"
-     "  --critic-steps 5, the docs/nn.md architecture. An existing --out with the same settings is resumed.",
+     "  --critic-steps 5, the docs/nn.md architecture, --threads = online CPUs (the same bits for any count).\n"
+     "  Held-out metric (docs/nn.md) at step 0 and every K steps (default steps / 20; 0: never) on S scenes\n"
+     "  (default 8: the test split's first, else the last S train instances, then not trained on), N seeds each\n"
+     "  (default 16), into the log's heldout_* columns. An existing --out with the same settings is resumed.",
      run_train});
 
 }  // namespace

@@ -41,6 +41,80 @@ double problem_violation_sq(const Problem& problem, const double* x, double* gra
   return sq;
 }
 
+int canonicalize_quaternions(double* x, int x_dim, const std::vector<VariableInfo>& variables) {
+  int flipped = 0;
+  for (const VariableInfo& v : variables) {
+    if (v.kind != "pose_wxyz") continue;
+    DGCS_CHECK(v.size == 7 && v.offset >= 0 && v.offset + 7 <= x_dim,
+               "canonicalize_quaternions: variable " + v.name + " (pose_wxyz) does not fit x (" + std::to_string(x_dim) + " values)");
+    double* q = x + v.offset + 3;
+    bool flip = q[0] < 0;
+    if (q[0] == 0)
+      for (int i = 1; i < 4; ++i)
+        if (q[i] != 0) {
+          flip = q[i] < 0;
+          break;
+        }
+    if (flip) {
+      for (int i = 0; i < 4; ++i) q[i] = -q[i];
+      ++flipped;
+    }
+  }
+  return flipped;
+}
+
+std::int64_t canonicalize_quaternions(Tensor& x, const std::vector<VariableInfo>& variables) {
+  DGCS_CHECK(x.rank() == 2, "canonicalize_quaternions: x must be n x x_dim, got " + shape_str(x.shape()));
+  const int d = int(x.dim(1));
+  std::vector<double> row(static_cast<std::size_t>(d));
+  std::int64_t flipped = 0;
+  for (std::int64_t i = 0; i < x.dim(0); ++i) {
+    float* r = x.data() + i * d;
+    for (int k = 0; k < d; ++k) row[std::size_t(k)] = r[k];
+    const int f = canonicalize_quaternions(row.data(), d, variables);
+    if (f == 0) continue;
+    flipped += f;
+    for (int k = 0; k < d; ++k) r[k] = float(row[std::size_t(k)]);  // exact: negation of a float's value
+  }
+  return flipped;
+}
+
+HeldOutMetric evaluate_held_out(NnBackend& backend, const GanModel& model, const float* gparams, const HeldOutSet& set,
+                                int seeds_per_scene, std::uint64_t seed) {
+  DGCS_CHECK(set.scenes() >= 1 && seeds_per_scene >= 1, "evaluate_held_out: needs at least one scene and one seed per scene");
+  const std::int64_t tau_n = numel(model.tau_shape);
+  DGCS_CHECK(set.tau.rank() >= 1 && set.tau.dim(0) == set.scenes() && set.tau.size() == set.scenes() * tau_n,
+             "evaluate_held_out: tau has shape " + shape_str(set.tau.shape()) + ", expected [" + std::to_string(set.scenes()) +
+                 "] + " + shape_str(model.tau_shape));
+  const int d = model.x_dim;
+  std::vector<float> x(std::size_t(seeds_per_scene) * std::size_t(d));
+  std::vector<double> xd(static_cast<std::size_t>(d)), maxv;
+  HeldOutMetric m;
+  double sum = 0;
+  std::int64_t feasible = 0;
+  for (std::int64_t s = 0; s < set.scenes(); ++s) {
+    const Problem& p = *set.problems[std::size_t(s)];
+    DGCS_CHECK(p.num_variables() == d, "evaluate_held_out: scene " + std::to_string(s) + "'s problem has " +
+                                           std::to_string(p.num_variables()) + " variables, the model " + std::to_string(d));
+    sample_generator(backend, model, gparams, set.tau.data() + s * tau_n, seeds_per_scene, seed, kHeldOutStream + std::uint64_t(s),
+                     x.data());
+    for (int i = 0; i < seeds_per_scene; ++i) {
+      for (int k = 0; k < d; ++k) xd[std::size_t(k)] = x[std::size_t(i) * d + k];
+      sum += problem_violation_sq(p, xd.data(), nullptr);
+      const double v = check_violation(p, xd.data()).max_violation();
+      maxv.push_back(v);
+      feasible += v <= kFeasibilityTolerance;
+    }
+  }
+  m.seeds = std::int64_t(maxv.size());
+  m.mean_sq = sum / double(m.seeds);
+  m.feasible_fraction = double(feasible) / double(m.seeds);
+  std::sort(maxv.begin(), maxv.end());
+  const std::size_t h = maxv.size() / 2;
+  m.median_max_violation = maxv.size() % 2 ? maxv[h] : 0.5 * (maxv[h - 1] + maxv[h]);
+  return m;
+}
+
 GanTrainer::GanTrainer(GanModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data, const AnalyticTerm* phi)
     : model_(std::move(model)), config_(config), backend_(backend), data_(data), phi_(phi) {
   check();

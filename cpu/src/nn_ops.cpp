@@ -4,54 +4,89 @@
 #include <cmath>
 #include <cstring>
 
+#include "dgcs/cpu/nn_parallel.h"
 #include "dgcs/error.h"
 
 namespace dgcs::cpu::nn {
 
 using dgcs::nn::HeadKind;
 
+namespace {
+
+// Reusable per-thread scratch (no allocation, no zeroing per call: every user writes what it reads).
+template <class T>
+T* scratch(int slot, std::size_t n) {
+  thread_local std::vector<T> buf[3];
+  std::vector<T>& v = buf[slot];
+  if (v.size() < n) v.resize(n);
+  return v.data();
+}
+
+// Grain of the parallel loops: enough work per chunk to pay for a hand-off (~10 us).
+constexpr std::int64_t kElementGrain = 1 << 15;
+
+std::int64_t rows_grain(std::int64_t work_per_row) { return std::max<std::int64_t>(1, (1 << 16) / std::max<std::int64_t>(1, work_per_row)); }
+
+}  // namespace
+
 template <class T>
 void linear_forward(const T* x, int batch, int in, int out, const T* w, const T* b, T* y) {
-  for (int n = 0; n < batch; ++n) {
-    const T* xn = x + std::size_t(n) * in;
-    T* yn = y + std::size_t(n) * out;
-    for (int o = 0; o < out; ++o) {
-      const T* wo = w + std::size_t(o) * in;
-      // Four partial sums: independent chains the CPU can overlap (the order is fixed: deterministic).
-      T s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-      int i = 0;
-      for (; i + 4 <= in; i += 4) {
-        s0 += wo[i] * xn[i];
-        s1 += wo[i + 1] * xn[i + 1];
-        s2 += wo[i + 2] * xn[i + 2];
-        s3 += wo[i + 3] * xn[i + 3];
+  // Rows are independent: threads over the batch, each row as the serial loop computes it.
+  parallel_for(batch, rows_grain(std::int64_t(in) * out), [&](std::int64_t n0, std::int64_t n1) {
+    for (std::int64_t n = n0; n < n1; ++n) {
+      const T* xn = x + std::size_t(n) * in;
+      T* yn = y + std::size_t(n) * out;
+      for (int o = 0; o < out; ++o) {
+        const T* wo = w + std::size_t(o) * in;
+        // Four partial sums: independent chains the CPU can overlap (the order is fixed: deterministic).
+        T s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+        int i = 0;
+        for (; i + 4 <= in; i += 4) {
+          s0 += wo[i] * xn[i];
+          s1 += wo[i + 1] * xn[i + 1];
+          s2 += wo[i + 2] * xn[i + 2];
+          s3 += wo[i + 3] * xn[i + 3];
+        }
+        for (; i < in; ++i) s0 += wo[i] * xn[i];
+        yn[o] = (b ? b[o] : T(0)) + ((s0 + s1) + (s2 + s3));
       }
-      for (; i < in; ++i) s0 += wo[i] * xn[i];
-      yn[o] = (b ? b[o] : T(0)) + ((s0 + s1) + (s2 + s3));
     }
-  }
+  });
 }
 
 template <class T>
 void linear_backward(const T* x, int batch, int in, int out, const T* w, const T* dy, T* dx, T* dw, T* db) {
-  for (int n = 0; n < batch; ++n) {
-    const T* xn = x + std::size_t(n) * in;
-    const T* dyn = dy + std::size_t(n) * out;
-    T* dxn = dx ? dx + std::size_t(n) * in : nullptr;
-    if (dxn) std::fill(dxn, dxn + in, T(0));
-    for (int o = 0; o < out; ++o) {
-      const T g = dyn[o];
-      if (db) db[o] += g;
-      if (g == T(0)) continue;
-      const T* wo = w + std::size_t(o) * in;
-      if (dxn)
-        for (int i = 0; i < in; ++i) dxn[i] += g * wo[i];
-      if (dw) {
-        T* dwo = dw + std::size_t(o) * in;
-        for (int i = 0; i < in; ++i) dwo[i] += g * xn[i];
+  const std::int64_t work = std::int64_t(in) * out;
+  // dx: rows independent (threads over the batch); dx[n][i] = sum_o (o ascending) dy[n][o] w[o][i].
+  if (dx)
+    parallel_for(batch, rows_grain(work), [&](std::int64_t n0, std::int64_t n1) {
+      for (std::int64_t n = n0; n < n1; ++n) {
+        const T* dyn = dy + std::size_t(n) * out;
+        T* dxn = dx + std::size_t(n) * in;
+        std::fill(dxn, dxn + in, T(0));
+        for (int o = 0; o < out; ++o) {
+          const T g = dyn[o];
+          if (g == T(0)) continue;
+          const T* wo = w + std::size_t(o) * in;
+          for (int i = 0; i < in; ++i) dxn[i] += g * wo[i];
+        }
       }
-    }
-  }
+    });
+  // dw, db: threads over the output rows o, the batch in order inside (the serial sums' order).
+  if (dw || db)
+    parallel_for(out, std::max<std::int64_t>(1, (1 << 16) / std::max<std::int64_t>(1, std::int64_t(in) * batch)),
+                 [&](std::int64_t o0, std::int64_t o1) {
+                   for (std::int64_t o = o0; o < o1; ++o) {
+                     T* dwo = dw ? dw + std::size_t(o) * in : nullptr;
+                     for (int n = 0; n < batch; ++n) {
+                       const T g = dy[std::size_t(n) * out + std::size_t(o)];
+                       if (db) db[o] += g;
+                       if (g == T(0) || !dwo) continue;
+                       const T* xn = x + std::size_t(n) * in;
+                       for (int i = 0; i < in; ++i) dwo[i] += g * xn[i];
+                     }
+                   }
+                 });
 }
 
 namespace {
@@ -115,75 +150,187 @@ void col2im_add(const Conv2dGeom& g, const T* dcols, T* dx) {
 
 }  // namespace
 
+namespace {
+
+// The three matrix products of a convolution. Each output element is summed in exactly the
+// order of the plain loops they replace (documented per kernel), so the blocking below changes
+// the speed only, not a bit. Blocking: four output rows updated from one load of the shared
+// operand (axpy form, the inner loop along the output positions: it vectorizes), the positions
+// cut into chunks whose four rows stay in the L1 cache.
+constexpr std::size_t kPosChunk = 512;
+
+// y[o][k] = b[o] + sum_r (r ascending) w[o][r] cols[r][k], o in [0, no), k in [0, npos).
 template <class T>
-void conv2d_forward(const Conv2dGeom& g, const T* x, int batch, const T* w, const T* b, T* y) {
-  const std::size_t npos = std::size_t(g.ho()) * g.wo(), nr = std::size_t(g.c) * g.k * g.k;
-  std::vector<T> cols(nr * npos);
-  for (int n = 0; n < batch; ++n) {
-    im2col(g, x + std::size_t(n) * g.c * g.h * g.w, cols.data());
-    for (int o = 0; o < g.o; ++o) {
-      T* yo = y + (std::size_t(n) * g.o + o) * npos;
-      std::fill(yo, yo + npos, b ? b[o] : T(0));
-      const T* wo = w + std::size_t(o) * nr;
+void gemm_conv_forward(const T* w, const T* b, const T* cols, int no, std::size_t nr, std::size_t npos, T* y) {
+  int o = 0;
+  for (; o + 4 <= no; o += 4) {
+    T* __restrict y0 = y + std::size_t(o) * npos;
+    T* __restrict y1 = y0 + npos;
+    T* __restrict y2 = y1 + npos;
+    T* __restrict y3 = y2 + npos;
+    const T* w0 = w + std::size_t(o) * nr;
+    std::fill(y0, y0 + npos, b ? b[o] : T(0));
+    std::fill(y1, y1 + npos, b ? b[o + 1] : T(0));
+    std::fill(y2, y2 + npos, b ? b[o + 2] : T(0));
+    std::fill(y3, y3 + npos, b ? b[o + 3] : T(0));
+    for (std::size_t k0 = 0; k0 < npos; k0 += kPosChunk) {
+      const std::size_t k1 = std::min(npos, k0 + kPosChunk);
       for (std::size_t r = 0; r < nr; ++r) {
-        const T wv = wo[r];
-        const T* col = cols.data() + r * npos;
-        for (std::size_t k = 0; k < npos; ++k) yo[k] += wv * col[k];
+        const T a0 = w0[r], a1 = w0[nr + r], a2 = w0[2 * nr + r], a3 = w0[3 * nr + r];
+        const T* __restrict c = cols + r * npos;
+        for (std::size_t k = k0; k < k1; ++k) {
+          const T cv = c[k];
+          y0[k] += a0 * cv;
+          y1[k] += a1 * cv;
+          y2[k] += a2 * cv;
+          y3[k] += a3 * cv;
+        }
       }
     }
   }
+  for (; o < no; ++o) {
+    T* yo = y + std::size_t(o) * npos;
+    std::fill(yo, yo + npos, b ? b[o] : T(0));
+    const T* wo = w + std::size_t(o) * nr;
+    for (std::size_t r = 0; r < nr; ++r) {
+      const T wv = wo[r];
+      const T* col = cols + r * npos;
+      for (std::size_t k = 0; k < npos; ++k) yo[k] += wv * col[k];
+    }
+  }
+}
+
+// dcols[r][k] = sum_o (o ascending, from 0) w[o][r] dy[o][k].
+template <class T>
+void gemm_conv_dcols(const T* w, const T* dy, int no, std::size_t nr, std::size_t npos, T* dcols) {
+  std::fill(dcols, dcols + nr * npos, T(0));
+  std::size_t r = 0;
+  for (; r + 4 <= nr; r += 4) {
+    T* __restrict d0 = dcols + r * npos;
+    T* __restrict d1 = d0 + npos;
+    T* __restrict d2 = d1 + npos;
+    T* __restrict d3 = d2 + npos;
+    for (std::size_t k0 = 0; k0 < npos; k0 += kPosChunk) {
+      const std::size_t k1 = std::min(npos, k0 + kPosChunk);
+      for (int o = 0; o < no; ++o) {
+        const T* wo = w + std::size_t(o) * nr + r;
+        const T a0 = wo[0], a1 = wo[1], a2 = wo[2], a3 = wo[3];
+        const T* __restrict g = dy + std::size_t(o) * npos;
+        for (std::size_t k = k0; k < k1; ++k) {
+          const T gv = g[k];
+          d0[k] += a0 * gv;
+          d1[k] += a1 * gv;
+          d2[k] += a2 * gv;
+          d3[k] += a3 * gv;
+        }
+      }
+    }
+  }
+  for (; r < nr; ++r) {
+    T* dr = dcols + r * npos;
+    for (int o = 0; o < no; ++o) {
+      const T wv = w[std::size_t(o) * nr + r];
+      const T* g = dy + std::size_t(o) * npos;
+      for (std::size_t k = 0; k < npos; ++k) dr[k] += wv * g[k];
+    }
+  }
+}
+
+// dw[o][r] += dot(dy[o], cols[r]) for o in [o0, o1), each dot as four interleaved partial sums
+// s_j = sum_{k = j mod 4} (k ascending; the tail k >= 4 floor(npos / 4) into s_0), then
+// (s_0 + s_1) + (s_2 + s_3).
+template <class T>
+void gemm_conv_dw(const T* dy, const T* cols, int o0, int o1, std::size_t nr, std::size_t npos, T* dw) {
+  for (int o = o0; o < o1; ++o) {
+    const T* d = dy + std::size_t(o) * npos;
+    for (std::size_t r = 0; r < nr; ++r) {
+      const T* c = cols + r * npos;
+      T s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+      std::size_t k = 0;
+      for (; k + 4 <= npos; k += 4) {
+        s0 += d[k] * c[k];
+        s1 += d[k + 1] * c[k + 1];
+        s2 += d[k + 2] * c[k + 2];
+        s3 += d[k + 3] * c[k + 3];
+      }
+      for (; k < npos; ++k) s0 += d[k] * c[k];
+      dw[std::size_t(o) * nr + r] += (s0 + s1) + (s2 + s3);
+    }
+  }
+}
+
+}  // namespace
+
+template <class T>
+void conv2d_forward(const Conv2dGeom& g, const T* x, int batch, const T* w, const T* b, T* y) {
+  const std::size_t npos = std::size_t(g.ho()) * g.wo(), nr = std::size_t(g.c) * g.k * g.k;
+  // Samples are independent: threads over the batch, each with its own im2col buffer.
+  parallel_for(batch, 1, [&](std::int64_t n0, std::int64_t n1) {
+    T* cols = scratch<T>(0, nr * npos);
+    for (std::int64_t n = n0; n < n1; ++n) {
+      im2col(g, x + std::size_t(n) * g.c * g.h * g.w, cols);
+      gemm_conv_forward(w, b, cols, g.o, nr, npos, y + std::size_t(n) * g.o * npos);
+    }
+  });
 }
 
 template <class T>
 void conv2d_backward(const Conv2dGeom& g, const T* x, int batch, const T* w, const T* dy, T* dx, T* dw, T* db) {
   const std::size_t npos = std::size_t(g.ho()) * g.wo(), nr = std::size_t(g.c) * g.k * g.k;
-  std::vector<T> cols(dw ? nr * npos : 0), dcols(dx ? nr * npos : 0);
-  if (dx) std::fill(dx, dx + std::size_t(batch) * g.c * g.h * g.w, T(0));
-  for (int n = 0; n < batch; ++n) {
-    if (dw) im2col(g, x + std::size_t(n) * g.c * g.h * g.w, cols.data());
-    if (dx) std::fill(dcols.begin(), dcols.end(), T(0));
-    for (int o = 0; o < g.o; ++o) {
-      const T* dyo = dy + (std::size_t(n) * g.o + o) * npos;
-      if (db) {
-        T s = 0;
-        for (std::size_t k = 0; k < npos; ++k) s += dyo[k];
-        db[o] += s;
+  const std::size_t in_n = std::size_t(g.c) * g.h * g.w;
+  // dx: per sample (threads over the batch): dcols = w^T dy, then its col2im.
+  if (dx)
+    parallel_for(batch, 1, [&](std::int64_t n0, std::int64_t n1) {
+      T* dcols = scratch<T>(1, nr * npos);
+      for (std::int64_t n = n0; n < n1; ++n) {
+        gemm_conv_dcols(w, dy + std::size_t(n) * g.o * npos, g.o, nr, npos, dcols);
+        T* dxn = dx + std::size_t(n) * in_n;
+        std::fill(dxn, dxn + in_n, T(0));
+        col2im_add(g, dcols, dxn);
       }
-      const T* wo = w + std::size_t(o) * nr;
-      for (std::size_t r = 0; r < nr; ++r) {
-        if (dw) {
-          // dw[o][r] += dy[o] . cols[r], four partial sums (fixed order: deterministic).
-          const T* col = cols.data() + r * npos;
-          T s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-          std::size_t k = 0;
-          for (; k + 4 <= npos; k += 4) {
-            s0 += dyo[k] * col[k];
-            s1 += dyo[k + 1] * col[k + 1];
-            s2 += dyo[k + 2] * col[k + 2];
-            s3 += dyo[k + 3] * col[k + 3];
+    });
+  if (!dw && !db) return;
+  // dw, db: sums over the batch. Groups of samples in order: their im2cols (threads over the
+  // samples), then threads over the output channels, the group's samples in order inside: every
+  // dw[o][r] and db[o] receives its per-sample terms in the serial order (n ascending).
+  constexpr int kGroup = 16;
+  T* cols = dw ? scratch<T>(2, std::size_t(std::min(batch, kGroup)) * nr * npos) : nullptr;
+  for (int n0 = 0; n0 < batch; n0 += kGroup) {
+    const int gn = std::min(kGroup, batch - n0);
+    if (dw)
+      parallel_for(gn, 1, [&](std::int64_t a, std::int64_t e) {
+        for (std::int64_t i = a; i < e; ++i) im2col(g, x + std::size_t(n0 + i) * in_n, cols + std::size_t(i) * nr * npos);
+      });
+    const std::int64_t blocks = (g.o + 1) / 2;  // chunks of whole 2-channel blocks
+    parallel_for(blocks, 1, [&](std::int64_t b0, std::int64_t b1) {
+      const int o0 = int(2 * b0), o1 = std::min(g.o, int(2 * b1));
+      for (int i = 0; i < gn; ++i) {
+        const T* dyn = dy + std::size_t(n0 + i) * g.o * npos;
+        if (db)
+          for (int o = o0; o < o1; ++o) {
+            const T* dyo = dyn + std::size_t(o) * npos;
+            T s = 0;
+            for (std::size_t k = 0; k < npos; ++k) s += dyo[k];
+            db[o] += s;
           }
-          for (; k < npos; ++k) s0 += dyo[k] * col[k];
-          dw[std::size_t(o) * nr + r] += (s0 + s1) + (s2 + s3);
-        }
-        if (dx) {
-          const T wv = wo[r];
-          T* dcol = dcols.data() + r * npos;
-          for (std::size_t k = 0; k < npos; ++k) dcol[k] += wv * dyo[k];
-        }
+        if (dw) gemm_conv_dw(dyn, cols + std::size_t(i) * nr * npos, o0, o1, nr, npos, dw);
       }
-    }
-    if (dx) col2im_add(g, dcols.data(), dx + std::size_t(n) * g.c * g.h * g.w);
+    });
   }
 }
 
 template <class T>
 void leaky_relu_forward(const T* x, std::int64_t n, T slope, T* y) {
-  for (std::int64_t i = 0; i < n; ++i) y[i] = x[i] > T(0) ? x[i] : slope * x[i];
+  parallel_for(n, kElementGrain, [&](std::int64_t a, std::int64_t e) {
+    for (std::int64_t i = a; i < e; ++i) y[i] = x[i] > T(0) ? x[i] : slope * x[i];
+  });
 }
 
 template <class T>
 void leaky_relu_backward(const T* x, std::int64_t n, T slope, const T* dy, T* dx) {
-  for (std::int64_t i = 0; i < n; ++i) dx[i] = x[i] > T(0) ? dy[i] : slope * dy[i];
+  parallel_for(n, kElementGrain, [&](std::int64_t a, std::int64_t e) {
+    for (std::int64_t i = a; i < e; ++i) dx[i] = x[i] > T(0) ? dy[i] : slope * dy[i];
+  });
 }
 
 template <class T>
@@ -358,11 +505,13 @@ void adam_update(const dgcs::nn::AdamConfig& c, std::int64_t step, std::int64_t 
   const double bc2 = 1.0 - std::pow(c.beta2, double(step));
   const T b1 = T(c.beta1), b2 = T(c.beta2), eps = T(c.eps);
   const T step_size = T(c.lr / bc1), rbc2 = T(1.0 / std::sqrt(bc2));
-  for (std::int64_t i = 0; i < n; ++i) {
-    m[i] = b1 * m[i] + (T(1) - b1) * g[i];
-    v[i] = b2 * v[i] + (T(1) - b2) * g[i] * g[i];
-    p[i] -= step_size * m[i] / (std::sqrt(v[i]) * rbc2 + eps);
-  }
+  parallel_for(n, kElementGrain, [&](std::int64_t a, std::int64_t e) {
+    for (std::int64_t i = a; i < e; ++i) {
+      m[i] = b1 * m[i] + (T(1) - b1) * g[i];
+      v[i] = b2 * v[i] + (T(1) - b2) * g[i] * g[i];
+      p[i] -= step_size * m[i] / (std::sqrt(v[i]) * rbc2 + eps);
+    }
+  });
 }
 
 #define DGCS_NN_OPS_INSTANTIATE(T)                                                                                  \

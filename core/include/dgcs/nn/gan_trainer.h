@@ -43,6 +43,40 @@ class AnalyticTerm {
 // Jacobian. The building block of a Problem-backed AnalyticTerm. Returns the squared norm.
 double problem_violation_sq(const Problem& problem, const double* x, double* grad);
 
+// Canonical quaternion signs (docs/nn.md, "The data"): q and -q are the same rotation, and a
+// dataset's solutions carry whichever sign the projection ended at; the critic would see that
+// arbitrary sign. For every "pose_wxyz" variable (position, then quat_wxyz) of `variables`, each
+// row of x (n x x_dim) whose quaternion has w < 0 is replaced by -q; with w == 0 exactly, the first
+// non-zero of (x, y, z) is made positive. Afterwards every quaternion has w >= 0 (the hemisphere
+// the data keep). Returns the number of quaternions flipped. Throws if a variable does not fit x.
+std::int64_t canonicalize_quaternions(Tensor& x, const std::vector<VariableInfo>& variables);
+// The same for one row of doubles (x_dim values); returns the number flipped (0 .. #poses).
+int canonicalize_quaternions(double* x, int x_dim, const std::vector<VariableInfo>& variables);
+
+// The held-out metric (docs/nn.md, "The held-out metric"): the generator's seeds on fixed scenes
+// the training never sees. For scene s, n seeds G(z, tau_s) with z from
+// PhiloxStream(seed, kHeldOutStream + s) (the same z at every evaluation, so that the metric moves
+// only with the parameters):
+//   mean_sq              mean over all seeds of ||phi(x)||^2, the paper's phi (inequality rows as
+//                        max(0, phi); problem_violation_sq), the quantity beta weights in eq. (6);
+//   median_max_violation the median over all seeds of check_violation(problem, x).max_violation():
+//                        the largest row violation (equality |phi|, inequality max(0, phi), bounds),
+//                        what `dgcs sample` calls feasible when <= 1e-6.
+struct HeldOutSet {
+  Tensor tau;                             // [scenes][tau_shape...]
+  std::vector<const Problem*> problems;   // one per scene (not owned)
+  std::int64_t scenes() const { return std::int64_t(problems.size()); }
+};
+struct HeldOutMetric {
+  double mean_sq = 0;
+  double median_max_violation = 0;
+  double feasible_fraction = 0;  // seeds with max_violation <= kFeasibilityTolerance (unprojected)
+  std::int64_t seeds = 0;        // scenes x seeds per scene
+};
+constexpr std::uint64_t kHeldOutStream = std::uint64_t(3) << 62;
+HeldOutMetric evaluate_held_out(NnBackend& backend, const GanModel& model, const float* gparams, const HeldOutSet& set,
+                                int seeds_per_scene, std::uint64_t seed);
+
 // Streams of the run's draws (PhiloxStream(seed, stream)).
 constexpr std::uint64_t kInitStreamGenerator = std::uint64_t(1) << 62;
 constexpr std::uint64_t kInitStreamCritic = (std::uint64_t(1) << 62) + (std::uint64_t(1) << 32);

@@ -1,5 +1,6 @@
 // The reference network backend: dgcs::nn::NnBackend on the CPU reference ops (nn_ops.h,
-// nn_net.h, nn_gan.h), single-threaded, deterministic.
+// nn_net.h, nn_gan.h), deterministic: the ops use nn_parallel.h's threads (set_num_threads; 1 by
+// default) and give the same bits for every thread count.
 #pragma once
 
 #include "dgcs/cpu/nn_gan.h"

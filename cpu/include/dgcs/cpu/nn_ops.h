@@ -1,5 +1,7 @@
 // The reference network ops: plain loops, one forward and one backward per op, templated on the
 // scalar so that the gradient checks run them in double (instantiated for float and double).
+// Threads (nn_parallel.h) over the batch or the output channels, each output element summed in
+// one fixed order: the same bits for every thread count (docs/nn.md, "Threads and speed").
 // Layouts: batches row-major [batch][...], images NCHW, weights as in dgcs/nn/model.h.
 // Backward conventions: a `dx` output is overwritten; parameter gradients (`dw`, `db`, ...) are
 // accumulated (+=) so that several passes can add into one buffer; any of them may be nullptr
