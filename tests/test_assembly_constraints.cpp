@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
+#include <string>
 #include <map>
 #include <set>
 
@@ -153,7 +155,8 @@ TEST(AssemblyConstraints, LayoutNamesVariablesAndSparsity) {
   EXPECT_EQ(P.sampling_order()[0].variable, "p_1");
   EXPECT_EQ(P.sampling_order()[3].variable, "r_b");
   EXPECT_EQ(P.sampling_order()[3].parents, (std::vector<std::string>{"p_2", "r_a"}));
-  EXPECT_EQ(P.sampling_order()[9].parents, (std::vector<std::string>{"r_b", "t_b", "p_2", "q_a2"}));
+  EXPECT_EQ(P.sampling_order()[8].parents, (std::vector<std::string>{"r_a", "t_a", "p_1", "p_2"}));
+  EXPECT_EQ(P.sampling_order()[9].parents, (std::vector<std::string>{"r_b", "t_b", "p_2", "q_a2", "r_a", "p_1"}));
 }
 
 TEST(AssemblyConstraints, ProjectedModeSeedIsFeasibleAndPerturbationsBreakTheRightBlock) {
@@ -229,6 +232,20 @@ TEST(AssemblyConstraints, ProjectedModeSeedIsFeasibleAndPerturbationsBreakTheRig
   for (int i = 0; i < 3; ++i) x[as::var_offset(as::kRB) + i] = x[as::var_offset(as::kRA) + i];
   for (int i = 0; i < 7; ++i) x[as::var_offset(as::kQB2) + i] = x[as::var_offset(as::kQA2) + i];
   EXPECT_TRUE(violated_families(P, x).count("collision_arms"));
+  // object 1 (A's) moved onto B's elbow at the assembly: the held object hits the other arm
+  {
+    x = x0;
+    panda::Kinematics<double> kb;
+    forward_kinematics(&x0[as::var_offset(as::kQB2)], &x0[as::var_offset(as::kRB)], P.params().arm[1].X_mount, kb);
+    for (int i = 0; i < 3; ++i) x[as::var_offset(as::kP1) + i] = kb.X_W[4].p[i];
+    double before = -1, after = -1;
+    for (const auto& b : check_violation(P, x0.data()).blocks)
+      if (b.name == "collision_assembly[b,object_1]") before = b.max_violation;
+    for (const auto& b : check_violation(P, x.data()).blocks)
+      if (b.name == "collision_assembly[b,object_1]") after = b.max_violation;
+    EXPECT_LE(before, 1e-6);
+    EXPECT_GT(after, 0.02) << "collision_assembly[b,object_1] should break";
+  }
   // a small obstacle at the assembled object 1's centre: object_clear; one at A's TCP at the
   // assembly: collision_assembly (A's hand and fingers are there)
   auto scene = P.scene();
@@ -329,42 +346,105 @@ TEST(AssemblyConstraints, FloatEvaluationAgreesWithDouble) {
   EXPECT_EQ(jac_off, 0) << jac_off << " of " << jac_total << " float Jacobian entries differ";
 }
 
+// The problem refuses the scene, and the message names every one of `words` (the field).
+static void expect_refused(const Scene& s, std::initializer_list<const char*> words, const char* what) {
+  try {
+    AssemblyProblem P(s);
+    ADD_FAILURE() << what << ": accepted";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    for (const char* w : words) EXPECT_NE(m.find(w), std::string::npos) << what << ": '" << m << "' lacks '" << w << "'";
+  }
+}
+
 TEST(AssemblyConstraints, RefusesScenesItCannotModel) {
   const Scene good = sample_assembly_scene(kSceneSeed);
   EXPECT_NO_THROW(AssemblyProblem{good});
   auto s = good;
   s.task = "handover";
-  EXPECT_THROW(AssemblyProblem{s}, Error);
+  expect_refused(s, {"task is 'handover'"}, "task");
   s = good;
   s.robots[1].mobile = false;
-  EXPECT_THROW(AssemblyProblem{s}, Error);
+  expect_refused(s, {"must be mobile"}, "fixed robot");
   s = good;
   s.objects.pop_back();
-  EXPECT_THROW(AssemblyProblem{s}, Error);
+  expect_refused(s, {"two objects"}, "one object");
   s = good;
   s.goals.push_back(GoalRegion{});
-  EXPECT_THROW(AssemblyProblem{s}, Error);
+  expect_refused(s, {"no goal region"}, "a goal");
   s = good;
   s.objects[1].size = {0.2, 0.1, 0.09};  // fits the gripper on no axis
-  EXPECT_THROW(AssemblyProblem{s}, Error);
+  s.objects[1].pose.position.z = 0.045;
+  expect_refused(s, {"fits the gripper on no axis"}, "too big");
   s = good;
-  s.objects[0].size.z = 0.015;  // object 1's face too thin for the contact inset
-  EXPECT_THROW(AssemblyProblem{s}, Error);
+  s.objects[1].size = {0.2, 0.09, 0.05};  // fits the gripper on z alone: no listed mode
+  s.objects[1].pose.position.z = 0.025;
+  expect_refused(s, {"scene.objects[1].size", "only along its z axis"}, "z only");
+  s = good;
+  s.objects[0].size.z = 0.018;  // object 1's face too thin for the contact inset
+  s.objects[0].pose.position.z = 0.009;
+  expect_refused(s, {"too small for the contact"}, "thin bar");
+  s = good;
+  s.objects[1].size.y = 0.018;  // the stem's end face narrower than twice the contact inset
+  expect_refused(s, {"stem", "scene.objects[1].size", "y and z sides"}, "thin stem");
+  s = good;
+  s.objects[1].size.z = 0.018;
+  s.objects[1].pose.position.z = 0.009;
+  expect_refused(s, {"stem", "scene.objects[1].size"}, "flat stem");
   s = good;
   s.obstacles.resize(as::kMaxObstacles + 1, s.obstacles[0]);
-  EXPECT_THROW(AssemblyProblem{s}, Error);
+  expect_refused(s, {"at most 16 obstacles"}, "obstacles");
+  // what the model assumes of the scene (mobile::check_two_robot_scene)
+  s = good;
+  s.table.pose.position.x = 0.1;
+  expect_refused(s, {"scene.table.pose.position", "origin"}, "table moved");
+  s = good;
+  s.table.pose.quat_wxyz = quat_from_yaw(0.2);
+  expect_refused(s, {"scene.table.pose.quat_wxyz"}, "table rotated");
+  s = good;
+  s.objects[0].pose.quat_wxyz = s.objects[0].pose.quat_wxyz * quat_axis_angle(Vec3d{1, 0, 0}, 0.3);
+  expect_refused(s, {"scene.objects[0]", ".pose.quat_wxyz", "upright"}, "object tilted");
+  s = good;
+  s.objects[1].pose.position.z += 0.02;
+  expect_refused(s, {"scene.objects[1]", ".pose.position.z", "rests on the table top"}, "object lifted");
+  s = good;
+  s.robots[0].base.position.z = 0.1;
+  expect_refused(s, {"scene.robots[0]", ".base.position.z", "table top's height"}, "base raised");
+  s = good;  // the table lowered with its objects: the robots' mounts are no longer at its top
+  s.table.pose.position.z -= 0.3;
+  for (auto& o : s.objects) o.pose.position.z -= 0.3;
+  expect_refused(s, {"scene.robots[0]", ".base.position.z"}, "table lowered");
+  for (auto& r : s.robots) r.base.position.z -= 0.3;  // and the mounts with it: accepted
+  EXPECT_NO_THROW(AssemblyProblem{s});
+}
+
+TEST(AssemblyConstraints, ZClosingIsNotGraspableWhenAnotherAxisFits) {
+  // every sampled object fits the gripper on y and z; closing along z (a finger under the object
+  // at the pick, in no listed mode) is dropped, in double and float, so that grasp_axis never
+  // switches to z where the TCP's y crosses the 45-degree line between y and z
+  const AssemblyProblem P(sample_assembly_scene(kSceneSeed));
+  for (int o = 0; o < 2; ++o) {
+    EXPECT_TRUE(P.params().object[o].graspable[1]) << o;
+    EXPECT_FALSE(P.params().object[o].graspable[2]) << o;
+    EXPECT_FALSE(P.params_float().object[o].graspable[2]) << o;
+  }
+  // closing direction 50 degrees from y towards z: still the y grasp
+  const Quatd q = quat_axis_angle(Vec3d{1, 0, 0}, 50 * panda::kPi / 180);
+  const double t[7] = {0, 0, 0, q.w, q.x, q.y, q.z};
+  EXPECT_EQ(mobile::grasp_axis(P.params().object[1], t), 1);
+  const float tf[7] = {0, 0, 0, float(q.w), float(q.x), float(q.y), float(q.z)};
+  EXPECT_EQ(mobile::grasp_axis(P.params_float().object[1], tf), 1);
 }
 
 TEST(AssemblyConstraints, FloatGeometryIsTheDoubleOneAtTheGraspableBoundary) {
   // a side of exactly kMaxOpening - opening_clearance = 0.075 m is graspable in double and so
   // in float (the float geometry is the double one rounded, not rebuilt from float sides)
   Scene s = sample_assembly_scene(kSceneSeed);
-  s.objects[1].size.z = 0.075;
-  s.objects[1].pose.position.z = 0.0375;
+  s.objects[1].size.y = 0.075;
   const AssemblyProblem P(s);
   const auto& O = P.params().object[1];
   const auto& F = P.params_float().object[1];
-  ASSERT_TRUE(O.graspable[2]);
+  ASSERT_TRUE(O.graspable[1]);
   for (int k = 0; k < 3; ++k) EXPECT_EQ(F.graspable[k], O.graspable[k]) << "axis " << k;
   EXPECT_EQ(F.n_spheres, O.n_spheres);
 }

@@ -149,7 +149,10 @@ TEST(AssemblyTask, ModeSeedsOfAFixedSceneProjectToFeasibleSolutions) {
     EXPECT_LE(check_violation(*P, r.x.data()).max_violation(), kFeasibilityTolerance);
     modes.insert(T.classify_mode(*P, r.x.data()));
   }
-  EXPECT_GE(feasible, 3) << feasible << " of " << seeds.size() << " mode seeds projected to feasible solutions";
+  // ~80 % of mode seeds project to feasible solutions (docs/assembly.md); a threefold regression
+  // (~3 of 12) must fail here
+  RecordProperty("feasible_of_12", feasible);
+  EXPECT_GE(feasible, 7) << feasible << " of " << seeds.size() << " mode seeds projected to feasible solutions";
   EXPECT_GE(modes.size(), 2u);
 }
 
@@ -266,7 +269,8 @@ TEST(AssemblyTask, DegenerateNominalPosesGiveFiniteSeeds) {
   // spot still give finite seeds and a finite reference
   Scene s = sample_assembly_scene(3);
   s.robots[1].base = s.robots[0].base;
-  s.objects[1].pose.position = s.objects[0].pose.position;
+  s.objects[1].pose.position.x = s.objects[0].pose.position.x;  // (each still on the table top)
+  s.objects[1].pose.position.y = s.objects[0].pose.position.y;
   const AssemblyProblem P(s);
   const auto modes = assembly_modes(P);
   ASSERT_FALSE(modes.empty());

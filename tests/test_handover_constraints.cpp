@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <map>
 #include <set>
 #include <string>
@@ -116,9 +117,9 @@ TEST(HandoverConstraints, LayoutNamesVariablesBoundsAndSamplingOrder) {
   EXPECT_EQ(P.upper()[P.variable("p_h").offset + 3], 1.0);
   // the sampling order p -> r -> t -> q
   const std::vector<std::pair<std::string, std::vector<std::string>>> order = {
-      {"p_h", {}}, {"p", {}}, {"r_a", {"p_h"}}, {"r_b", {"p_h", "p"}}, {"t_a", {"p_h", "r_a"}},
+      {"p_h", {}}, {"p", {}}, {"r_a", {"p_h"}}, {"r_b", {"p_h", "p", "r_a"}}, {"t_a", {"p_h", "r_a"}},
       {"t_b", {"p_h", "r_b", "t_a"}}, {"q_a1", {"r_a", "t_a"}}, {"q_a2", {"r_a", "t_a", "p_h"}},
-      {"q_b2", {"r_b", "t_b", "p_h", "q_a2"}}, {"q_b3", {"r_b", "t_b", "p"}}};
+      {"q_b2", {"r_b", "t_b", "p_h", "q_a2", "r_a"}}, {"q_b3", {"r_b", "t_b", "p"}}};
   ASSERT_EQ(P.sampling_order().size(), order.size());
   for (size_t i = 0; i < order.size(); ++i) {
     EXPECT_EQ(P.sampling_order()[i].variable, order[i].first);
@@ -162,16 +163,72 @@ TEST(HandoverConstraints, LayoutNamesVariablesBoundsAndSamplingOrder) {
   EXPECT_EQ(vars["object_place_clear[" + scene.obstacles[0].name + "]"], (std::vector<int>{ho::kP}));
   // the Jacobian is sparse
   EXPECT_LT(P.jacobian_nnz(), P.num_constraints() * P.num_variables() / 4);
-  // bad scenes are refused, naming why
+}
+
+// The problem refuses the scene, and the message names every one of `words` (the field).
+static void expect_refused(const Scene& s, std::initializer_list<const char*> words, const char* what) {
+  try {
+    HandoverProblem P(s);
+    ADD_FAILURE() << what << ": accepted";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    for (const char* w : words) EXPECT_NE(m.find(w), std::string::npos) << what << ": '" << m << "' lacks '" << w << "'";
+  }
+}
+
+TEST(HandoverConstraints, RefusesScenesItCannotModel) {
+  const Scene scene = sample_handover_scene(3);
+  EXPECT_NO_THROW(HandoverProblem{scene});
   Scene s = scene;
   s.robots[1].mobile = false;
-  EXPECT_THROW(HandoverProblem{s}, Error);
+  expect_refused(s, {"must be mobile"}, "fixed robot");
   s = scene;
   s.objects[0].size = {0.09, 0.09, 0.09};
-  EXPECT_THROW(HandoverProblem{s}, Error);
+  s.objects[0].pose.position.z = 0.045;
+  expect_refused(s, {"fits the gripper on no axis"}, "too big");
+  s = scene;
+  s.objects[0].size = {0.09, 0.08, 0.05};  // fits on z alone: no admitted mode can be feasible
+  s.objects[0].pose.position.z = 0.025;
+  expect_refused(s, {"scene.objects[0].size", "only along its z axis"}, "z only");
   s = scene;
   s.task = "pick-place";
-  EXPECT_THROW(HandoverProblem{s}, Error);
+  expect_refused(s, {"not handover"}, "task");
+  s = scene;
+  s.table.pose.position.y = -0.05;
+  expect_refused(s, {"scene.table.pose.position", "origin"}, "table moved");
+  s = scene;
+  s.table.pose.quat_wxyz = quat_from_yaw(-0.1);
+  expect_refused(s, {"scene.table.pose.quat_wxyz"}, "table rotated");
+  s = scene;
+  s.objects[0].pose.quat_wxyz = s.objects[0].pose.quat_wxyz * quat_axis_angle(Vec3d{0, 1, 0}, 0.2);
+  expect_refused(s, {"scene.objects[0]", ".pose.quat_wxyz", "upright"}, "object tilted");
+  s = scene;
+  s.objects[0].pose.position.z -= 0.01;
+  expect_refused(s, {"scene.objects[0]", ".pose.position.z", "rests on the table top"}, "object sunk");
+  s = scene;
+  s.robots[1].base.position.z = -0.2;
+  expect_refused(s, {"scene.robots[1]", ".base.position.z", "table top's height"}, "base lowered");
+}
+
+TEST(HandoverConstraints, ZClosingIsNotGraspableWhenAnotherAxisFits) {
+  // handover_modes admit closing along z only for an object that fits on no other axis (now
+  // refused); the problem's graspable set agrees, in double and float
+  Scene s = sample_handover_scene(3);
+  s.objects[0].size = {0.05, 0.06, 0.07};  // fits on x, y and z
+  s.objects[0].pose.position.z = 0.035;
+  const HandoverProblem P(s);
+  EXPECT_TRUE(P.params().object.graspable[0]);
+  EXPECT_TRUE(P.params().object.graspable[1]);
+  EXPECT_FALSE(P.params().object.graspable[2]);
+  EXPECT_FALSE(P.params_float().object.graspable[2]);
+  for (const HandoverMode& m : handover_modes(P)) {
+    EXPECT_NE(m.a.grasp_axis, 2);
+    EXPECT_NE(m.b.grasp_axis, 2);
+  }
+  // the closing direction 50 degrees from y towards z: still the y grasp
+  const Quatd q = quat_axis_angle(Vec3d{1, 0, 0}, 50 * panda::kPi / 180);
+  const double t[7] = {0, 0, 0, q.w, q.x, q.y, q.z};
+  EXPECT_EQ(mobile::grasp_axis(P.params().object, t), 1);
 }
 
 TEST(HandoverConstraints, JacobianMatchesCentralDifferencesAtRandomPoints) {

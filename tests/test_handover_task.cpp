@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <set>
 #include <string>
 #include <vector>
@@ -12,7 +14,9 @@
 #include "dgcs/error.h"
 #include "dgcs/io/scene_json.h"
 #include "dgcs/problem/handover_problem.h"
+#include "dgcs/projection/pool.h"
 #include "dgcs/projection/projector.h"
+#include "dgcs/projection/seeders.h"
 #include "dgcs/scenes/handover_sampler.h"
 #include "dgcs/scenes/handover_task.h"
 
@@ -139,17 +143,12 @@ TEST(HandoverModes, CodesLabelsAndAdmittedModes) {
       EXPECT_FALSE(m.a.same_side(m.b));
     }
   }
-  // a flat object that fits the gripper only along its z: z-closing modes are all there is
+  // a flat object that fits the gripper only along its z (z-closing modes would be all there
+  // is, and none is feasible): refused by the problem (test_handover_constraints.cpp)
   Scene flat = sample_handover_scene(0);
   flat.objects[0].size = {0.10, 0.12, 0.05};
   flat.objects[0].pose.position.z = 0.025;
-  const HandoverProblem F(flat);
-  const auto modes = handover_modes(F);
-  ASSERT_FALSE(modes.empty());
-  for (const auto& m : modes) {
-    EXPECT_EQ(m.a.grasp_axis, 2);
-    EXPECT_EQ(m.b.grasp_axis, 2);
-  }
+  EXPECT_THROW(HandoverProblem{flat}, Error);
 }
 
 TEST(HandoverModes, SeedsAreInsideTheirModeAndTheBoundsAndTheReferenceIsValid) {
@@ -208,7 +207,8 @@ TEST(HandoverModes, ModeSeedsOfAFixedSceneProjectToFeasibleSolutions) {
     same_mode += classify_handover_mode(P, r.x.data()).code() == m.code();
   }
   RecordProperty("feasible_of_8", feasible);
-  EXPECT_GE(feasible, 3);
+  // 6 of 8 measured (docs/handover.md): a threefold regression (2) or a halving (3) fails
+  EXPECT_GE(feasible, 4);
   EXPECT_GE(same_mode, feasible - 1) << "projection should mostly stay in the seed's mode";
 }
 
@@ -246,9 +246,9 @@ TEST(HandoverModes, DegenerateNominalPosesGiveFiniteSeedsAndAFilteredModeList) {
 }
 
 TEST(HandoverModes, ReferenceGraspsCloseAlongAGraspableAxis) {
-  // an object that fits the gripper only along its z (flat and wide): the reference's grasps
-  // close along z (A used to close along y, which does not fit); and the usual objects: y
-  for (const Vec3d size : {Vec3d{0.10, 0.12, 0.05}, Vec3d{0.05, 0.06, 0.10}, Vec3d{0.05, 0.09, 0.10}}) {
+  // the usual objects: y, or x where y does not fit (an object that fits only along its z is
+  // refused now: test_handover_constraints.cpp)
+  for (const Vec3d size : {Vec3d{0.05, 0.06, 0.10}, Vec3d{0.05, 0.09, 0.10}, Vec3d{0.09, 0.05, 0.07}}) {
     Scene s = sample_handover_scene(0);
     s.objects[0].size = size;
     s.objects[0].pose.position.z = size.z / 2;
@@ -270,4 +270,56 @@ TEST(HandoverModes, ReferenceGraspsCloseAlongAGraspableAxis) {
         EXPECT_LE(b.max_violation, 1e-12) << b.name << " size " << size.x << " " << size.y << " " << size.z;
       }
   }
+}
+
+// For the docs (docs/handover.md, "Measured"): mode seeds of scenes 1000-1009 (16 a scene,
+// modes round-robin from a scene-dependent start, PhiloxStream(1000 + s, i)), the paper's Rand
+// (rand_seeds around the reference) and Rand Data (a pool of feasible mode-seed solutions of
+// scenes 2000-2009) on the same scenes; no time budget, 2 workers. DGCS_HO_SCENES overrides 10.
+TEST(HandoverModes, DISABLED_SeedRandAndRandDataSuccessRate) {
+  const char* v = std::getenv("DGCS_HO_SCENES");
+  const int n_scenes = v ? std::atoi(v) : 10, n_seeds = 16;
+  const TaskSpec& T = handover_task();
+  ProjectionOptions opt;
+  opt.time_budget_ms = 0;
+  auto mode_seeds = [&](const Problem& P, std::uint64_t scene) {
+    const auto codes = T.modes(P);
+    std::vector<std::vector<double>> seeds;
+    for (int i = 0; i < n_seeds; ++i) {
+      PhiloxStream rng(scene, std::uint64_t(i));
+      seeds.push_back(T.mode_seed(P, codes[(scene + std::uint64_t(i)) % codes.size()], rng));
+    }
+    return seeds;
+  };
+  std::vector<std::vector<double>> pool;
+  for (int s = 0; s < n_scenes; ++s) {
+    const auto P = T.make_problem(T.sample_scene(2000 + s));
+    for (const auto& r : project_all(*P, mode_seeds(*P, 2000 + s), 2, opt))
+      if (r.feasible) pool.push_back(r.x);
+  }
+  std::printf("Rand Data pool: %zu solutions of scenes 2000-%d\n", pool.size(), 1999 + n_scenes);
+  int ok[3] = {0, 0, 0}, total = 0;
+  double ms[3] = {0, 0, 0};
+  for (int s = 0; s < n_scenes; ++s) {
+    const auto P = T.make_problem(T.sample_scene(1000 + s));
+    const std::vector<std::vector<double>> sets[3] = {
+        mode_seeds(*P, 1000 + s), rand_seeds(*P, T.reference_point(*P), std::uint64_t(s), n_seeds),
+        rand_data_seeds(pool, P->num_variables(), std::uint64_t(s), n_seeds)};
+    int scene_ok[3] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+      std::fflush(stdout);
+      for (const auto& r : project_all(*P, sets[k], 2, opt)) {
+        scene_ok[k] += r.feasible;
+        ms[k] += r.wall_ms;
+      }
+      ok[k] += scene_ok[k];
+    }
+    total += n_seeds;
+    std::printf("scene %d: mode seeds %d / %d, Rand %d / %d, Rand Data %d / %d\n", 1000 + s, scene_ok[0], n_seeds,
+                scene_ok[1], n_seeds, scene_ok[2], n_seeds);
+  }
+  const char* name[3] = {"mode seeds", "Rand", "Rand Data"};
+  for (int k = 0; k < 3; ++k)
+    std::printf("%s total: %d / %d feasible (%.1f %%), mean solve %.1f ms\n", name[k], ok[k], total,
+                100.0 * ok[k] / total, ms[k] / total);
 }

@@ -145,6 +145,9 @@ std::vector<Case> cases(const Arms<double>& G) {
                    arm_arm_row(G.A, ka, mask, op, G.B, kb, kAllBodies, 0.03, mg, f, J, kN, kRa, kQa, kRb, kQb);
                  }});
   }
+  c.push_back({"object_box_row_table", 1, [=, &G](const double* x, double* f, double* J) {
+                 object_box_row(G.O, x + kP, tab, mg, f, J, kN, kP);
+               }});
   c.push_back({"object_box_row", 1, [=, &G](const double* x, double* f, double* J) {
                  object_box_row(G.O, x + kP, box, mg, f, J, kN, kP);
                }});
@@ -204,7 +207,8 @@ TEST(MobileRows, JacobiansMatchCentralDifferencesAtRandomPoints) {
     // the base columns are really exercised where a row depends on a base (not a height: the
     // planar base moves no point up or down, arm_above_plane_row's base columns are zero, and
     // checked to be by the differences above)
-    if (c.name.rfind("grasp", 0) != 0 && c.name != "object_box_row" && c.name.rfind("arm_above_plane", 0) != 0) {
+    if (c.name.rfind("grasp", 0) != 0 && c.name.rfind("object_box_row", 0) != 0 &&
+        c.name.rfind("arm_above_plane", 0) != 0) {
       EXPECT_GT(st.nonzero_base, 0) << c.name << ": no base derivative was ever non-zero";
     }
   }
@@ -230,6 +234,50 @@ TEST(MobileRows, JacobiansMatchNearContact) {
     }
     EXPECT_LE(st.worst, 1e-5) << st.where;
   }
+}
+
+TEST(MobileRows, ObjectRowMeasuresTheBoxCornerAndItsJacobianHoldsNearTheTable) {
+  // the object's body diagonal vertical, its lowest corner 4 mm into the table top: the spheres
+  // alone (radius half the smallest side) left that corner ~0.73 r outside every sphere and the
+  // row feasible with a 10 mm margin; the corner is nearest now, the row value exact
+  const Arms<double> G;
+  const BoxGeom<double> tab = table();
+  const Vec3d h = G.O.half, u = (1 / norm(h)) * h;  // the diagonal's direction (+ corner)
+  const Vec3d axis = cross(u, Vec3d{0, 0, -1});  // turns the + corner straight down
+  const Quatd q = quat_axis_angle((1 / norm(axis)) * axis, std::acos(-u.z));
+  for (const double depth : {0.004, 0.0, -0.003}) {  // into the table, touching, above it
+    const std::vector<double> p = {0.1, 0.2, norm(h) - depth, q.w, q.x, q.y, q.z};
+    for (const double margin : {0.0, 0.01}) {
+      double f;
+      object_box_row(G.O, p.data(), tab, margin, &f, static_cast<double*>(nullptr), 7, 0);
+      EXPECT_NEAR(f, margin + depth, 1e-12) << "depth " << depth << " margin " << margin;
+    }
+  }
+  {
+    const std::vector<double> p = {0.1, 0.2, norm(h) - 0.004, q.w, q.x, q.y, q.z};
+    double f;
+    object_box_row(G.O, p.data(), tab, 0.01, &f, static_cast<double*>(nullptr), 7, 0);
+    EXPECT_GT(f, 0.0) << "a corner 4 mm into the table is infeasible";
+  }
+  // the Jacobian where the nearest point switches between corners and spheres: random
+  // orientations, the object's lowest point within +-1 cm of the table top
+  Case c;
+  for (const Case& k : cases(G))
+    if (k.name == "object_box_row_table") c = k;
+  ASSERT_EQ(c.name, "object_box_row_table");
+  PhiloxStream rng(75, 0);
+  FdStats st;
+  for (int trial = 0; trial < 60; ++trial) {
+    auto x = random_x(rng);
+    const Quatd qp = normalized(Quatd{x[kP + 3], x[kP + 4], x[kP + 5], x[kP + 6]});
+    const Mat3d R = to_matrix(qp);
+    double low = 0;  // the lowest corner's height below the centre
+    for (int k = 0; k < 3; ++k) low += std::abs(R.m[2][k]) * h[k];
+    x[kP + 2] = low + rng.uniform(-0.01, 0.01);
+    check_case(c, x, st);
+  }
+  EXPECT_LE(st.worst, 1e-5) << st.where;
+  EXPECT_LE(st.kinks, st.entries / 20 + 1) << st.kinks << " of " << st.entries << " at a kink";
 }
 
 TEST(MobileRows, ForwardKinematicsIsTheFixedArmOnTheMovedBase) {
@@ -300,12 +348,17 @@ TEST(MobileRows, CollisionValuesMatchABruteForceComputation) {
     arm_arm_row(G.A, ka, kAllBodies, 0.05, G.B, kb, kAllBodies, 0.03, 0.01, &f, static_cast<double*>(nullptr), kN,
                 kRa, kQa, kRb, kQb);
     EXPECT_NEAR(f, 0.01 - best, 1e-12);
-    // object vs box
+    // object vs box: its spheres and its 8 corners
     best = 1e30;
     for (int s = 0; s < G.O.n_spheres; ++s) {
       Vec3d g;
       best = std::min(best, point_box_distance(box, pose_from(Vec3d{p[0], p[1], p[2]}, qp) * G.O.sphere_c[s], g) -
                                 G.O.sphere_r);
+    }
+    for (int i = 0; i < 8; ++i) {
+      const Vec3d h = G.O.half, corner{i & 1 ? h.x : -h.x, i & 2 ? h.y : -h.y, i & 4 ? h.z : -h.z};
+      Vec3d g;
+      best = std::min(best, point_box_distance(box, pose_from(Vec3d{p[0], p[1], p[2]}, qp) * corner, g));
     }
     object_box_row(G.O, p.data(), box, 0.01, &f, static_cast<double*>(nullptr), kN, kP);
     EXPECT_NEAR(f, 0.01 - best, 1e-12);

@@ -6,7 +6,9 @@
 // that are deterministic functions of their stream, tau masks for the objects, and a picture.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 #include <string>
 
@@ -112,6 +114,23 @@ TEST_P(TaskContract, ProblemLayoutIsConsistent) {
       EXPECT_TRUE(seen.insert(f.variable).second) << f.variable;
     }
     EXPECT_EQ(seen, names);
+    // every block can be checked when its last-sampled variable is drawn: its variables are that
+    // variable and its parents (paper 5.1: each factor learns from the constraints it completes)
+    std::map<std::string, int> order;
+    for (size_t i = 0; i < P->sampling_order().size(); ++i) order[P->sampling_order()[i].variable] = int(i);
+    for (const auto& b : P->blocks()) {
+      std::string last;
+      for (int v : b.vars) {
+        const std::string& n = P->variables()[size_t(v)].name;
+        if (last.empty() || order[n] > order[last]) last = n;
+      }
+      const auto& f = P->sampling_order()[size_t(order[last])];
+      for (int v : b.vars) {
+        const std::string& n = P->variables()[size_t(v)].name;
+        EXPECT_TRUE(n == last || std::find(f.parents.begin(), f.parents.end(), n) != f.parents.end())
+            << GetParam() << ": block " << b.name << " needs " << n << ", not a parent of " << last;
+      }
+    }
     // rows and Jacobian sizes agree with the blocks
     int rows = 0, nnz = 0;
     for (const auto& b : P->blocks()) {

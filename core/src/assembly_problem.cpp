@@ -86,6 +86,7 @@ as::Params<double> make_assembly_params(const Scene& scene, const AssemblyOption
         opt.middle_fraction > 0 && opt.middle_fraction <= 1 && opt.height_min <= opt.height_max && opt.base_radius > 0))
     throw Error("assembly options: margins and insets must be non-negative, middle_fraction in (0, 1], "
                 "height_min <= height_max, base_radius > 0");
+  mobile::check_two_robot_scene(scene, "assembly");
   as::Params<double> P;
   for (int a = 0; a < 2; ++a) {
     // link0 on the base frame B (whose z = 0 plane is the floor plane of the base: the table top's
@@ -100,6 +101,12 @@ as::Params<double> make_assembly_params(const Scene& scene, const AssemblyOption
     if (!(g[0] || g[1] || g[2]))
       throw Error("assembly: the object '" + obj.name + "' fits the gripper on no axis (sides must be <= " +
                   std::to_string(panda::kMaxOpening - opt.opening_clearance) + " m)");
+    if (!(g[0] || g[1]))
+      throw Error("assembly: the object '" + obj.name + "' (scene.objects[" + std::to_string(a) +
+                  "].size) fits the gripper only along its z axis: at the pick one finger would be under it, "
+                  "so no listed mode can be feasible");
+    // closing along z: not graspable when x or y fits (mobile::drop_z_closing; the modes agree)
+    mobile::drop_z_closing(P.object[a]);
   }
   P.table = box_geom(scene.table);
   P.table_top_z = P.table.X_WB.p.z + P.table.half_size.z;
@@ -114,6 +121,11 @@ as::Params<double> make_assembly_params(const Scene& scene, const AssemblyOption
     throw Error("assembly: object '" + scene.objects[0].name +
                 "' is too small for the contact: its x and z sides must exceed twice contact_inset (" +
                 std::to_string(2 * opt.contact_inset) + " m)");
+  const Vec3d h2 = P.object[1].half;
+  if (!(h2.y > opt.contact_inset && h2.z > opt.contact_inset))
+    throw Error("assembly: the stem '" + scene.objects[1].name + "' (scene.objects[1].size) is too thin for the "
+                "contact: its y and z sides must exceed twice contact_inset (" + std::to_string(2 * opt.contact_inset) +
+                " m), they are " + std::to_string(2 * h2.y) + " and " + std::to_string(2 * h2.z) + " m");
   P.height_min = opt.height_min;
   P.height_max = opt.height_max;
   P.base_radius = opt.base_radius;
@@ -168,8 +180,8 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
                      {"t_b", {"p_2", "r_b"}},
                      {"q_a1", {"r_a", "t_a"}},
                      {"q_b1", {"r_b", "t_b"}},
-                     {"q_a2", {"r_a", "t_a", "p_1"}},
-                     {"q_b2", {"r_b", "t_b", "p_2", "q_a2"}}};
+                     {"q_a2", {"r_a", "t_a", "p_1", "p_2"}},
+                     {"q_b2", {"r_b", "t_b", "p_2", "q_a2", "r_a", "p_1"}}};
 
   // the blocks, recorded from one evaluation at a neutral point
   std::vector<double> x0(as::kNumX, 0.0);

@@ -85,6 +85,7 @@ ho::Params<double> make_handover_params(const Scene& scene, const HandoverOption
                 std::to_string(scene.obstacles.size()));
   if (!(opt.collision_margin >= 0 && opt.finger_inset >= 0 && opt.opening_clearance >= 0 && opt.base_radius >= 0))
     throw Error("handover options must be non-negative");
+  mobile::check_two_robot_scene(scene, "handover");
   ho::Params<double> P;
   for (int a = 0; a < 2; ++a) {
     // link0 on the base at the nominal base's height (the table top's plane: z = 0)
@@ -96,6 +97,11 @@ ho::Params<double> make_handover_params(const Scene& scene, const HandoverOption
   if (!mobile::any_graspable(P.object))
     throw Error("handover: the object '" + obj.name + "' fits the gripper on no axis (sides must be <= " +
                 std::to_string(panda::kMaxOpening - opt.opening_clearance) + " m)");
+  if (!(P.object.graspable[0] || P.object.graspable[1]))
+    throw Error("handover: the object '" + obj.name + "' (scene.objects[0].size) fits the gripper only along its z "
+                "axis: the hand would reach into the table at the pick and the place, so no mode can be feasible");
+  // closing along z: not graspable when x or y fits (mobile::drop_z_closing; handover_modes agree)
+  mobile::drop_z_closing(P.object);
   P.table = box_geom(scene.table);
   P.table_top_z = P.table.X_WB.p.z + P.table.half_size.z;
   P.n_obstacles = int(scene.obstacles.size());
@@ -157,12 +163,12 @@ HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& opti
   sampling_order_ = {{"p_h", {}},
                      {"p", {}},
                      {"r_a", {"p_h"}},
-                     {"r_b", {"p_h", "p"}},
+                     {"r_b", {"p_h", "p", "r_a"}},
                      {"t_a", {"p_h", "r_a"}},
                      {"t_b", {"p_h", "r_b", "t_a"}},
                      {"q_a1", {"r_a", "t_a"}},
                      {"q_a2", {"r_a", "t_a", "p_h"}},
-                     {"q_b2", {"r_b", "t_b", "p_h", "q_a2"}},
+                     {"q_b2", {"r_b", "t_b", "p_h", "q_a2", "r_a"}},
                      {"q_b3", {"r_b", "t_b", "p"}}};
 
   // the blocks, recorded from one evaluation at a neutral point

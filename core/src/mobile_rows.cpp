@@ -3,6 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
+#include <string>
+
+#include "dgcs/error.h"
+#include "dgcs/scene.h"
 
 namespace dgcs::mobile {
 
@@ -96,6 +101,48 @@ ObjectGeom<float> to_float(const ObjectGeom<double>& O) {
   for (int s = 0; s < O.n_spheres; ++s) F.sphere_c[s] = to_float3(O.sphere_c[s]);
   F.sphere_r = float(O.sphere_r);
   return F;
+}
+
+void check_two_robot_scene(const Scene& scene, const char* task) {
+  constexpr double kTol = 1e-9;
+  auto num = [](double v) {
+    std::ostringstream s;
+    s.precision(9);
+    s << v;
+    return s.str();
+  };
+  const std::string t = task;
+  const Box& table = scene.table;
+  if (!(std::abs(table.pose.position.x) <= kTol && std::abs(table.pose.position.y) <= kTol))
+    throw Error(t + ": scene.table.pose.position must be at the origin in x and y (it is (" + num(table.pose.position.x) +
+                ", " + num(table.pose.position.y) + ")): the bounds, the seeds and the bases' rows assume a table centred "
+                "at the origin");
+  const Mat3d Rt = table.pose.to_pose().R;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (!(std::abs(Rt.m[i][j] - (i == j ? 1.0 : 0.0)) <= kTol))
+        throw Error(t + ": scene.table.pose.quat_wxyz must be the identity (the table may not be rotated)");
+  const double top = table.pose.position.z + table.size.z / 2;
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const Box& o = scene.objects[i];
+    const std::string field = "scene.objects[" + std::to_string(i) + "] ('" + o.name + "')";
+    const Mat3d R = o.pose.to_pose().R;
+    if (!(R.m[2][2] >= 1 - kTol))
+      throw Error(t + ": " + field + ".pose.quat_wxyz must turn the object about the vertical only (it must stand "
+                  "upright on the table at its initial pose)");
+    const double bottom = o.pose.position.z - o.size.z / 2;
+    if (!(std::abs(bottom - top) <= kTol))
+      throw Error(t + ": " + field + ".pose.position.z must be the table top's height + size.z / 2 = " +
+                  num(top + o.size.z / 2) + " (the object rests on the table top at its initial pose), it is " +
+                  num(o.pose.position.z));
+  }
+  for (size_t i = 0; i < scene.robots.size(); ++i) {
+    const RobotPlacement& r = scene.robots[i];
+    if (!(std::abs(r.base.position.z - top) <= kTol))
+      throw Error(t + ": scene.robots[" + std::to_string(i) + "] ('" + r.name + "').base.position.z (link0's mount "
+                  "height) must be the table top's height " + num(top) + ", it is " + num(r.base.position.z) +
+                  " (the mobile base's top is the table top's plane)");
+  }
 }
 
 template ArmGeom<double> make_arm_geom<double>(const Pose<double>&);

@@ -101,8 +101,9 @@ Posed sample_grasp(const mobile::ObjectGeom<double>& O, double finger_inset, con
   double tilt;
   if (a == 2) {
     tilt = rng.uniform(-30 * kDeg, 30 * kDeg);
-  } else {  // an end or side approach: tilted so that the hand comes from above
-    tilt = rng.uniform(20 * kDeg, 45 * kDeg);
+  } else {  // an end or side approach: tilted so that the hand comes from above, at most 40
+            // degrees (45 is the boundary with the top approach's mode: seeds stay in theirs)
+    tilt = rng.uniform(20 * kDeg, 40 * kDeg);
     if ((to_matrix(quat_axis_angle(unit(k), tilt)) * unit(a, g.approach_sign)).z > 0) tilt = -tilt;
   }
   const Vec3d z_G = to_matrix(quat_axis_angle(unit(k), tilt)) * unit(a, g.approach_sign);

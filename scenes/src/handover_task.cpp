@@ -104,7 +104,8 @@ std::vector<HandoverMode> handover_modes(const HandoverProblem& problem) {
   const Vec3d to_obj =
       mul_transpose(P.object_init.X_WB.R, normalized3(Vec3d{obj.x - rA[0], obj.y - rA[1], 0.0}, heading(rA[2])));
   std::vector<HandoverGrasp> grasps;
-  // closing along the object's z only where neither x nor y fits (see handover_task.h)
+  // closing along the object's z only where neither x nor y fits (see handover_task.h; the
+  // problem refuses such objects and drops z from the graspable axes otherwise, so this agrees)
   const bool horizontal = P.object.graspable[0] || P.object.graspable[1];
   for (int k = 0; k < 3; ++k) {
     if (!P.object.graspable[k] || (k == 2 && horizontal)) continue;
@@ -256,7 +257,8 @@ std::vector<double> handover_reference(const HandoverProblem& problem) {
   // t_a: a top grasp 15 mm below the top, fingers on y when it fits, else x; where only z fits,
   // from the object's -x side (towards A), 15 mm deep. t_b: from the object's +x side (towards
   // B at the handover when p_h is unrotated), 15 mm deep; fingers on y, else z, else x (then
-  // from +y). Both close along a graspable axis.
+  // from +y). Both close along a graspable axis. (The problem drops z when x or y fits and
+  // refuses objects that fit on z alone: the z branches are not taken; kept for safety.)
   const int ka = P.object.graspable[1] ? 1 : (P.object.graspable[0] ? 0 : 2);
   const Posed ta = ka == 2 ? grasp_pose(P, {2, 0, 1}, 1.0, 0.0, 0.015, 0.0) : grasp_pose(P, {ka, 2, -1}, 1.0, 0.0, 0.015, 0.0);
   const int kb = P.object.graspable[1] ? 1 : (P.object.graspable[2] ? 2 : 0);

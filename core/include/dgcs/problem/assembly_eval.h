@@ -34,7 +34,8 @@
 //   I collision_assembly[arm,box]: table and obstacles (fixed), object 1 at p_1 and object 2 at p_2
 //     (moving; again links only against the arm's own object),
 //   I collision_arms: A against B at the assembly, all bodies,
-//   I object_clear[object,box]: each object at the assembly against the table and the obstacles,
+//   I object_clear[object,box]: each object at the assembly against the table and the obstacles
+//     (its nearest sphere or corner: mobile::object_box_row),
 //   I base_table[arm]: the base's disc outside the table, I base_base: the two discs apart,
 //   I arm_above_base_plane[arm,pick|assembly]: the lowest sphere of link2..link7 above the table
 //     top's plane (the bases' top), so that no arm reaches into its own base or the floor.

@@ -26,7 +26,8 @@
 //     (not hand, fingers) at the pick against the object's initial box; I collision_arms: A
 //     against B at the handover, all bodies; I collision_handover_object[a], [b]: each arm's
 //     links against the object at p_h; I collision_place_object: B's links against the placed
-//     object; I object_handover_clear[box]: the object at p_h against table and obstacles;
+//     object; I object_handover_clear[box]: the object at p_h against table and obstacles (its
+//     nearest sphere or corner: mobile::object_box_row);
 //     I object_place_clear[obstacle]; I base_table[a], [b]; I base_base;
 //   I arm_above_base_plane[pick, handover_a, handover_b, place]: each configuration's lowest
 //     sphere of link2..link7 above the table top's plane (the bases' top), out of its own base.

@@ -2,8 +2,10 @@
 // picks the box, both hold it at the handover, robot B places it in the goal region. Variables
 // and constraints: handover_eval.h; docs/handover.md. The constraint graph's sampling order
 // (paper: p -> r -> t -> q):
-//   P(p_h) P(p) P(r_a|p_h) P(r_b|p_h,p) P(t_a|p_h,r_a) P(t_b|p_h,r_b,t_a)
-//   P(q_a1|r_a,t_a) P(q_a2|r_a,t_a,p_h) P(q_b2|r_b,t_b,p_h,q_a2) P(q_b3|r_b,t_b,p)
+//   P(p_h) P(p) P(r_a|p_h) P(r_b|p_h,p,r_a) P(t_a|p_h,r_a) P(t_b|p_h,r_b,t_a)
+//   P(q_a1|r_a,t_a) P(q_a2|r_a,t_a,p_h) P(q_b2|r_b,t_b,p_h,q_a2,r_a) P(q_b3|r_b,t_b,p)
+// (every block's variables are its last-sampled variable and that variable's parents: base_base
+// makes r_a a parent of r_b, collision_arms makes it one of q_b2).
 #pragma once
 
 #include <string>

@@ -13,7 +13,8 @@
 // Conventions:
 //   base r = (x, y, yaw) of the planar base frame B = Trans(x, y, 0) RotZ(yaw); the arm's link0
 //   sits at X_B_link0 = ArmGeom::X_mount (a height above the floor plane z = 0 of B, which is
-//   the table top's plane: link0 at the table top's height by default).
+//   the table top's plane: link0 at the table top's height; check_two_robot_scene refuses
+//   scenes whose mounts are elsewhere).
 //   pose variables: 7 values, position then quat_wxyz.
 //   grasp t = X_OG: the TCP frame in the object frame (as in Pick-and-Place).
 #pragma once
@@ -21,6 +22,10 @@
 #include "dgcs/math/box_distance.h"
 #include "dgcs/math/se3.h"
 #include "dgcs/robot/panda.h"
+
+namespace dgcs {
+struct Scene;
+}
 
 namespace dgcs::mobile {
 
@@ -353,7 +358,11 @@ DGCS_HD void arm_arm_row(const ArmGeom<T>& A, const panda::Kinematics<T>& ka, in
   detail::add_dof_row(kb, cols, n, T(1), J, c_rb, c_qb);
 }
 
-// The object's spheres at the variable pose p against a fixed box.
+// The object at the variable pose p against a fixed box: the nearest of its spheres and of its 8
+// corners (points of radius 0). The spheres (radius half the smallest side) leave a box corner
+// up to ~0.73 r outside every sphere; the corners make the row measure the object's true extent
+// where a corner is nearest (a box resting on or tilted into the table), the spheres cover the
+// faces and edges in between.
 template <class T>
 DGCS_HD void object_box_row(const ObjectGeom<T>& O, const T* p, const BoxGeom<T>& box, T margin, T* f, T* J, int ld,
                             int c_p) {
@@ -367,6 +376,12 @@ DGCS_HD void object_box_row(const ObjectGeom<T>& O, const T* p, const BoxGeom<T>
     Vec3<T> g;
     const T d = point_box_distance(box, R * O.sphere_c[s] + pos, g) - O.sphere_r;
     if (d < dmin) { dmin = d; gmin = g; cmin = O.sphere_c[s]; }
+  }
+  for (int c = 0; c < 8; ++c) {
+    const Vec3<T> corner{c & 1 ? O.half.x : -O.half.x, c & 2 ? O.half.y : -O.half.y, c & 4 ? O.half.z : -O.half.z};
+    Vec3<T> g;
+    const T d = point_box_distance(box, R * corner + pos, g);
+    if (d < dmin) { dmin = d; gmin = g; cmin = corner; }
   }
   f[0] = margin - dmin;
   if (!J) return;
@@ -472,6 +487,25 @@ ArmGeom<float> to_float(const ArmGeom<double>& A);
 ObjectGeom<float> to_float(const ObjectGeom<double>& O);
 Pose<float> to_float(const Pose<double>& X);
 BoxGeom<float> to_float(const BoxGeom<double>& b);
+
+// Drops closing along the object's z axis when x or y fits: at the pick (the object resting
+// upright on the table) one finger would be under the object, and the tasks' mode lists leave
+// such grasps out. Kept in the problem, grasp_axis switches to z where the TCP's y crosses the
+// 45-degree line between y and z, and Ipopt stalls there (docs/assembly.md). Applied by both
+// two-robot problem builders to the double geometry (the float one copies it).
+template <class T>
+inline void drop_z_closing(ObjectGeom<T>& O) {
+  if (O.graspable[0] || O.graspable[1]) O.graspable[2] = 0;
+}
+
+// Refuses (throws dgcs::Error naming the scene field) the scenes the two-robot models would
+// silently mis-handle (host only; `task` prefixes the message): a table not centred at the
+// origin in x, y or rotated (the bounds, the seeds and the base rows assume it); an object not
+// resting upright on the table top at its initial pose (the picks, their collision rows and the
+// mode lists assume it); a robot whose base height (robots[i].base z, link0's mount) is not the
+// table top's height (arm_above_base_plane keeps the arms above the table top's plane, which is
+// the bases' top only then). Tolerance: 1e-9 m, 1e-9 on rotation-matrix entries.
+void check_two_robot_scene(const Scene& scene, const char* task);
 
 // Whether any axis of an object geometry fits the gripper.
 template <class T>

@@ -23,8 +23,8 @@
 //        the clearance, along that side at the midpoint of its object's initial and assembled
 //        positions +- 0.2 m, facing that midpoint +- 0.3 rad;
 //   t_a, t_b  fingers closing along +-e_k (sign uniform); top approaches tilted about e_k by
-//        U(-30, 30) deg, end approaches by 20-45 deg downwards (the hand above the table at the
-//        pick); the TCP midway between the faces, 8-22 mm behind the entry face, and along the
+//        U(-30, 30) deg, end approaches by 20-40 deg downwards (the hand above the table at the
+//        pick; below 45, the boundary with the top approach's mode); the TCP midway between the faces, 8-22 mm behind the entry face, and along the
 //        third axis away from the T's contact (object 1: on the other side of the stem; object 2:
 //        towards its free end);
 //   q_*  damped-least-squares IK of the four TCP poses from each base (panda::solve_tcp_ik from
