@@ -148,6 +148,7 @@ class AssemblyTask final : public TaskSpec {
     return assembly_mode_code(classify_assembly_mode(as_assembly(problem), x));
   }
   void draw_solution(ScenePicture& picture, const Problem& problem, const double* x, Rgb color) const override;
+  std::string solution_legend() const override { return "arms at the picks faint, assembling strong"; }
 };
 
 void AssemblyTask::draw_solution(ScenePicture& picture, const Problem& problem, const double* x, Rgb color) const {

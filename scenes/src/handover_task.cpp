@@ -300,6 +300,7 @@ class HandoverTask final : public TaskSpec {
   int classify_mode(const Problem& problem, const double* x) const override {
     return classify_handover_mode(as_handover(problem), x).code();
   }
+  std::string solution_legend() const override { return "A pick, B place faint; handover strong"; }
   void draw_solution(ScenePicture& picture, const Problem& problem, const double* x, Rgb color) const override {
     const auto& P = as_handover(problem).params();
     const double* X[ho::kNumVars];
@@ -331,8 +332,9 @@ class HandoverTask final : public TaskSpec {
       picture.draw_segment_top(Vec3d{r[0], r[1], 0.0}, heading, {0, 0, 0}, 0.0);
     }
     const Vec3d size = 2.0 * P.object.half;
-    picture.draw_box_top(pose_of(X[ho::kP]), size, {40, 90, 230}, 0.8);
-    picture.draw_box_top(pose_of(X[ho::kPh]), size, {40, 90, 230}, 0.5);
+    // in the solution's colour: which solution a placed box belongs to, and not the initial pose
+    picture.draw_box_top(pose_of(X[ho::kP]), size, color, 0.9);
+    picture.draw_box_top(pose_of(X[ho::kPh]), size, color, 0.6);
     for (const auto& d : discs) picture.draw_sphere_top(d.c, d.r, d.color, d.alpha);
     for (const Vec3d& t : tcp) {
       picture.draw_segment_top(t - Vec3d{0.012, 0, 0}, t + Vec3d{0.012, 0, 0}, {0, 0, 0}, 0.0);
