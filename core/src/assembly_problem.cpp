@@ -15,19 +15,6 @@ namespace {
 BoxGeom<double> box_geom(const Box& b) { return {b.pose.to_pose(), {b.size.x / 2, b.size.y / 2, b.size.z / 2}}; }
 
 // Records the layout of the blocks (their kinds, indices, rows, variables) by one evaluation.
-struct LayoutSink {
-  struct Entry { int kind, index, rows, mask; };
-  std::vector<Entry> entries;
-  std::vector<double> f, J;
-  double* begin(int kind, int index, int rows, int mask, double*& Jout) {
-    entries.push_back({kind, index, rows, mask});
-    f.assign(rows, 0.0);
-    J.assign(rows * as::block_cols(mask), 0.0);
-    Jout = J.data();
-    return f.data();
-  }
-};
-
 const char* kFamily[as::kNumBlockKinds] = {
     "quat_norm",        "assembly_axis",      "assembly_axis_sign", "assembly_contact", "assembly_on_face",
     "assembly_height",  "grasp_axis",         "grasp_center",       "grasp_on_face",    "grasp_palm_clear",
@@ -188,7 +175,7 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
   for (int v : {as::kP1, as::kP2, as::kTA, as::kTB}) x0[as::var_offset(v) + 3] = 1.0;
   for (int v : {as::kQA1, as::kQB1, as::kQA2, as::kQB2})
     for (int i = 0; i < 7; ++i) x0[as::var_offset(v) + i] = panda::kReady[i];
-  LayoutSink sink;
+  blocks::LayoutSink<as::Vars> sink;
   as::evaluate(params_, x0.data(), sink);
   const int n_box = params_.n_obstacles + 1;
   auto box_name = [&](int box) -> std::string {
@@ -199,32 +186,27 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
   const char* arm_name[2] = {"a", "b"};
   const char* quat_name[4] = {"p_1", "p_2", "t_a", "t_b"};
   for (const auto& e : sink.entries) {
-    BlockInfo b;
-    b.family = kFamily[e.kind];
-    b.name = b.family;
+    std::string name = kFamily[e.kind];
     switch (e.kind) {
-      case as::kQuatNorm: b.name += std::string("[") + quat_name[e.index] + "]"; break;
+      case as::kQuatNorm: name += std::string("[") + quat_name[e.index] + "]"; break;
       case as::kGraspAxis: case as::kGraspCenter: case as::kGraspOnFace: case as::kGraspPalmClear:
       case as::kPickPosition: case as::kPickOrientation: case as::kHoldPosition: case as::kHoldOrientation:
       case as::kBaseTable:
-        b.name += std::string("[") + arm_name[e.index] + "]";
+        name += std::string("[") + arm_name[e.index] + "]";
         break;
       case as::kCollisionPick: case as::kCollisionAssembly:
-        b.name += std::string("[") + arm_name[e.index / as::kMaxBoxes] + "," + box_name(e.index % as::kMaxBoxes) + "]";
+        name += std::string("[") + arm_name[e.index / as::kMaxBoxes] + "," + box_name(e.index % as::kMaxBoxes) + "]";
         break;
       case as::kObjectClear:
-        b.name += "[" + scene.objects[e.index / as::kMaxBoxes].name + "," + box_name(e.index % as::kMaxBoxes) + "]";
+        name += "[" + scene.objects[e.index / as::kMaxBoxes].name + "," + box_name(e.index % as::kMaxBoxes) + "]";
         break;
       case as::kArmAboveBasePlane:
-        b.name += std::string("[") + arm_name[e.index / 2] + (e.index % 2 == 0 ? ",pick]" : ",assembly]");
+        name += std::string("[") + arm_name[e.index / 2] + (e.index % 2 == 0 ? ",pick]" : ",assembly]");
         break;
       default: break;
     }
-    b.type = is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality;
-    b.rows = e.rows;
-    for (int v = 0; v < as::kNumVars; ++v)
-      if (e.mask & (1 << v)) b.vars.push_back(v);
-    blocks_.push_back(b);
+    add_block(kFamily[e.kind], name, is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality,
+              e.rows, e.var_mask);
   }
   finalize_layout();
 }

@@ -32,19 +32,6 @@ ho::Params<float> to_float(const ho::Params<double>& P) {
   return F;
 }
 
-struct LayoutSink {
-  struct Entry { int kind, index, rows, mask; };
-  std::vector<Entry> entries;
-  std::vector<double> f, J;
-  double* begin(int kind, int index, int rows, int mask, double*& Jout) {
-    entries.push_back({kind, index, rows, mask});
-    f.assign(rows, 0.0);
-    J.assign(rows * ho::block_cols(mask), 0.0);
-    Jout = J.data();
-    return f.data();
-  }
-};
-
 const char* kFamily[ho::kNumBlockKinds] = {
     "quat_norm",           "place_upright",        "place_height",          "place_in_goal",
     "grasp_axis",          "grasp_center",         "grasp_on_face",         "grasp_palm_clear",
@@ -176,38 +163,33 @@ HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& opti
   for (int v : {ho::kPh, ho::kP, ho::kTa, ho::kTb}) x0[ho::var_offset(v) + 3] = 1.0;
   for (int v : {ho::kQa1, ho::kQa2, ho::kQb2, ho::kQb3})
     for (int i = 0; i < 7; ++i) x0[ho::var_offset(v) + i] = panda::kReady[i];
-  LayoutSink sink;
+  blocks::LayoutSink<ho::Vars> sink;
   ho::evaluate(params_, x0.data(), sink);
   auto box_name = [&](int box) -> std::string { return box == 0 ? "table" : scene.obstacles[box - 1].name; };
   for (const auto& e : sink.entries) {
-    BlockInfo b;
-    b.family = kFamily[e.kind];
-    b.name = b.family;
+    std::string name = kFamily[e.kind];
     switch (e.kind) {
-      case ho::kQuatNorm: b.name += std::string("[") + kVarNames[e.index] + "]"; break;
+      case ho::kQuatNorm: name += std::string("[") + kVarNames[e.index] + "]"; break;
       case ho::kGraspAxis: case ho::kGraspCenter: case ho::kGraspOnFace: case ho::kGraspPalmClear:
       case ho::kHandoverPosition: case ho::kHandoverOrientation: case ho::kCollisionHandoverObject:
       case ho::kBaseTable:
-        b.name += e.index == 0 ? "[a]" : "[b]";
+        name += e.index == 0 ? "[a]" : "[b]";
         break;
       case ho::kCollisionPick: case ho::kCollisionHandoverA: case ho::kCollisionHandoverB:
       case ho::kCollisionPlace: case ho::kObjectHandoverClear:
-        b.name += "[" + box_name(e.index) + "]";
+        name += "[" + box_name(e.index) + "]";
         break;
-      case ho::kObjectPlaceClear: b.name += "[" + scene.obstacles[e.index].name + "]"; break;
-      case ho::kCollisionPickObject: b.name += "[" + scene.objects[0].name + "]"; break;
+      case ho::kObjectPlaceClear: name += "[" + scene.obstacles[e.index].name + "]"; break;
+      case ho::kCollisionPickObject: name += "[" + scene.objects[0].name + "]"; break;
       case ho::kArmAboveBasePlane: {
         const char* config[4] = {"[pick]", "[handover_a]", "[handover_b]", "[place]"};
-        b.name += config[e.index];
+        name += config[e.index];
         break;
       }
       default: break;
     }
-    b.type = is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality;
-    b.rows = e.rows;
-    for (int v = 0; v < ho::kNumVars; ++v)
-      if (e.mask & (1 << v)) b.vars.push_back(v);
-    blocks_.push_back(b);
+    add_block(kFamily[e.kind], name, is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality,
+              e.rows, e.var_mask);
   }
   finalize_layout();
 }

@@ -63,19 +63,6 @@ pp::Params<float> to_float(const pp::Params<double>& P) {
 }
 
 // Records the layout of the blocks (their kinds, indices, rows, variables) by one evaluation.
-struct LayoutSink {
-  struct Entry { int kind, index, rows, mask; };
-  std::vector<Entry> entries;
-  std::vector<double> f, J;
-  double* begin(int kind, int index, int rows, int mask, double*& Jout) {
-    entries.push_back({kind, index, rows, mask});
-    f.assign(rows, 0.0);
-    J.assign(rows * pp::block_cols(mask), 0.0);
-    Jout = J.data();
-    return f.data();
-  }
-};
-
 const char* kFamily[pp::kNumBlockKinds] = {
     "p_quat_norm",    "t_quat_norm",      "place_upright",  "place_height",      "place_in_goal",
     "grasp_axis",     "grasp_center",     "grasp_on_face",  "grasp_palm_clear",  "pick_position",
@@ -185,7 +172,7 @@ PickPlaceProblem::PickPlaceProblem(const Scene& scene, const PickPlaceOptions& o
   std::vector<double> x0(pp::kNumX, 0.0);
   x0[3] = x0[10] = 1.0;
   for (int i = 0; i < 7; ++i) x0[14 + i] = x0[21 + i] = panda::kReady[i];
-  LayoutSink sink;
+  blocks::LayoutSink<pp::Vars> sink;
   pp::evaluate(params_, x0.data(), sink);
   auto box_name = [&](int box) -> std::string {
     if (box == 0) return "table";
@@ -193,18 +180,13 @@ PickPlaceProblem::PickPlaceProblem(const Scene& scene, const PickPlaceOptions& o
     return scene.objects[0].name;
   };
   for (const auto& e : sink.entries) {
-    BlockInfo b;
-    b.family = kFamily[e.kind];
-    b.name = b.family;
+    std::string name = kFamily[e.kind];
     if (e.kind == pp::kCollisionPick || e.kind == pp::kCollisionPlace)
-      b.name += std::string("[") + panda_body_name(e.index / pp::kMaxBoxes) + "," + box_name(e.index % pp::kMaxBoxes) + "]";
+      name += std::string("[") + panda_body_name(e.index / pp::kMaxBoxes) + "," + box_name(e.index % pp::kMaxBoxes) + "]";
     else if (e.kind == pp::kObjectPlaceClear)
-      b.name += "[" + scene.obstacles[e.index].name + "]";
-    b.type = is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality;
-    b.rows = e.rows;
-    for (int v = 0; v < pp::kNumVars; ++v)
-      if (e.mask & (1 << v)) b.vars.push_back(v);
-    blocks_.push_back(b);
+      name += "[" + scene.obstacles[e.index].name + "]";
+    add_block(kFamily[e.kind], name, is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality,
+              e.rows, e.var_mask);
   }
   finalize_layout();
 }

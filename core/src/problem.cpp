@@ -16,6 +16,18 @@ const VariableInfo& Problem::variable(const std::string& name) const {
   throw Error("unknown variable '" + name + "' (the " + task() + " problem has: " + known + ")");
 }
 
+void Problem::add_block(const std::string& family, const std::string& name, ConstraintType type, int rows,
+                        int var_mask) {
+  BlockInfo b;
+  b.family = family;
+  b.name = name;
+  b.type = type;
+  b.rows = rows;
+  for (int v = 0; v < int(variables_.size()) && v < 31; ++v)
+    if (var_mask & (1 << v)) b.vars.push_back(v);
+  blocks_.push_back(b);
+}
+
 void Problem::finalize_layout() {
   n_ = 0;
   for (auto& v : variables_) {

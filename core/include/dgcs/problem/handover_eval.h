@@ -34,6 +34,7 @@
 #pragma once
 
 #include "dgcs/math/box_distance.h"
+#include "dgcs/problem/block_sinks.h"
 #include "dgcs/math/se3.h"
 #include "dgcs/problem/mobile_rows.h"
 #include "dgcs/robot/panda.h"
@@ -82,18 +83,13 @@ struct Params {
   T base_radius;                    // the bases' footprint discs
 };
 
-DGCS_HD int block_cols(int var_mask) {
-  int c = 0;
-  for (int v = 0; v < kNumVars; ++v)
-    if (var_mask & (1 << v)) c += var_size(v);
-  return c;
-}
-DGCS_HD int col_of(int var_mask, int var) {
-  int c = 0;
-  for (int v = 0; v < var; ++v)
-    if (var_mask & (1 << v)) c += var_size(v);
-  return c;
-}
+// The variables as block_sinks.h describes them; block_cols / col_of: a block's columns.
+struct Vars {
+  static constexpr int kCount = kNumVars;
+  DGCS_HD static constexpr int size(int v) { return var_size(v); }
+};
+DGCS_HD int block_cols(int var_mask) { return blocks::block_cols<Vars>(var_mask); }
+DGCS_HD int col_of(int var_mask, int var) { return blocks::col_of<Vars>(var_mask, var); }  // first column of var
 
 // The finger opening of a grasp: the object's side along its grasp axis.
 template <class T>
@@ -265,25 +261,8 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   }
 }
 
-// A sink that writes f and J of every block consecutively (Problem's jacobian_structure).
+// The sink that writes f and J of every block consecutively (block_sinks.h).
 template <class T>
-struct ArraySink {
-  T* f;
-  T* J;  // nullptr: no Jacobian
-  int row = 0, nnz = 0;
-  DGCS_HD T* begin(int, int, int rows, int var_mask, T*& Jout) {
-    T* out = f + row;
-    row += rows;
-    if (J) {
-      const int n = rows * block_cols(var_mask);
-      Jout = J + nnz;
-      for (int i = 0; i < n; ++i) Jout[i] = T(0);
-      nnz += n;
-    } else {
-      Jout = nullptr;
-    }
-    return out;
-  }
-};
+using ArraySink = blocks::ArraySink<T, Vars>;
 
 }  // namespace dgcs::handover

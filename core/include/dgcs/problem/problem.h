@@ -59,6 +59,9 @@ class Problem {
   virtual void evaluate(const float* x, float* f, float* jac) const = 0;
 
  protected:
+  // Appends a block whose variables are the set bits of var_mask (bit v: variables_[v]).
+  void add_block(const std::string& family, const std::string& name, ConstraintType type, int rows, int var_mask);
+
   // Called by implementations once variables_, blocks_ (name, family, type, rows, vars),
   // bounds and the sampling order are filled: computes offsets, cols and sizes.
   void finalize_layout();

@@ -1,0 +1,76 @@
+// The block protocol of the constraint templates (pick_place_eval.h, handover_eval.h,
+// assembly_eval.h), written once. A template evaluates its blocks in order through a sink:
+//   T* Sink::begin(int kind, int index, int rows, int var_mask, T*& J)
+// returns the block's f (rows values) and sets J to its Jacobian (rows x block_cols(var_mask),
+// row-major, zeroed; columns: the variables of var_mask in ascending order), or J = nullptr when
+// the sink wants no Jacobian. A task describes its variables by a traits class Vars with
+//   static constexpr int kCount;             // number of variables (bits of a var_mask)
+//   DGCS_HD static constexpr int size(int v); // numbers in variable v
+#pragma once
+
+#include <vector>
+
+#include "dgcs/math/se3.h"  // DGCS_HD
+
+namespace dgcs::blocks {
+
+// The columns of a block over the variables of var_mask.
+template <class Vars>
+DGCS_HD int block_cols(int var_mask) {
+  int c = 0;
+  for (int v = 0; v < Vars::kCount; ++v)
+    if (var_mask & (1 << v)) c += Vars::size(v);
+  return c;
+}
+
+// The first column of `var` inside a block over var_mask.
+template <class Vars>
+DGCS_HD int col_of(int var_mask, int var) {
+  int c = 0;
+  for (int v = 0; v < var; ++v)
+    if (var_mask & (1 << v)) c += Vars::size(v);
+  return c;
+}
+
+// Writes f and J of every block consecutively: the layout of Problem::jacobian_structure.
+// Usable on the device.
+template <class T, class Vars>
+struct ArraySink {
+  T* f;
+  T* J;  // nullptr: no Jacobian
+  int row = 0, nnz = 0;
+  DGCS_HD T* begin(int, int, int rows, int var_mask, T*& Jout) {
+    T* out = f + row;
+    row += rows;
+    if (J) {
+      const int n = rows * block_cols<Vars>(var_mask);
+      Jout = J + nnz;
+      for (int i = 0; i < n; ++i) Jout[i] = T(0);
+      nnz += n;
+    } else {
+      Jout = nullptr;
+    }
+    return out;
+  }
+};
+
+// One block as a template emits it.
+struct BlockEntry {
+  int kind, index, rows, var_mask;
+};
+
+// Records the blocks of one evaluation (host only): what a Problem's layout is built from.
+template <class Vars>
+struct LayoutSink {
+  std::vector<BlockEntry> entries;
+  std::vector<double> f, J;
+  double* begin(int kind, int index, int rows, int var_mask, double*& Jout) {
+    entries.push_back({kind, index, rows, var_mask});
+    f.assign(size_t(rows), 0.0);
+    J.assign(size_t(rows * block_cols<Vars>(var_mask)), 0.0);
+    Jout = J.data();
+    return f.data();
+  }
+};
+
+}  // namespace dgcs::blocks
