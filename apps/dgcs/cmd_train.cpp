@@ -21,6 +21,7 @@
 #include "dgcs/cpu/nn_backend.h"
 #include "dgcs/cpu/nn_parallel.h"
 #include "dgcs/dataset/dataset.h"
+#include "dgcs/dataset/dataset_reader.h"
 #include "dgcs/error.h"
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/npy.h"
@@ -111,20 +112,10 @@ Split load_split(const std::string& dir, const Manifest& m, const std::string& s
     }
     const std::string why = verify_shard(dir, split_name, shard);
     if (!why.empty()) throw Error(split_name + " shard " + std::to_string(shard) + " fails its checksums: " + why);
-    char name[64];
-    std::snprintf(name, sizeof name, "shard-%05d", shard);
-    const std::string base = (fs::path(dir) / split_name / name).string();
-    json scenes_j;
-    try {
-      scenes_j = json::parse(read_file(base + ".scenes.json"));
-    } catch (const json::exception& e) {
-      throw Error(base + ".scenes.json: not JSON (" + e.what() + ")");
-    }
-    if (!scenes_j.is_array() || (long long)scenes_j.size() != count)
-      throw Error(base + ".scenes.json: " + std::to_string(scenes_j.size()) + " scenes, the record says " + std::to_string(count));
+    const std::string base = dataset_shard_base(dir, split_name, shard);
     const size_t row0 = t.scenes.size();
-    for (const auto& sj : scenes_j) {
-      t.scenes.push_back(parse_scene_json(sj.dump()));
+    for (Scene& sc : read_shard_scenes(base, count)) {
+      t.scenes.push_back(std::move(sc));
       if (t.scenes.back().task != "pick-place")
         throw Error(base + ".scenes.json: a scene of task '" + t.scenes.back().task + "'; dgcs train knows the pick-place task only");
     }

@@ -132,10 +132,7 @@ class AssemblyTask final : public TaskSpec {
     return assembly_reference(as_assembly(problem));
   }
   int num_mode_codes() const override { return kAssemblyModeCodes; }
-  std::string mode_label(int code) const override {
-    if (code < 0 || code >= kAssemblyModeCodes) return "unknown(" + std::to_string(code) + ")";
-    return assembly_mode_of_code(code).label();
-  }
+  std::string label_of_mode(int code) const override { return assembly_mode_of_code(code).label(); }
   std::vector<int> modes(const Problem& problem) const override {
     std::vector<int> codes;
     for (const AssemblyMode& m : assembly_modes(as_assembly(problem))) codes.push_back(assembly_mode_code(m));

@@ -285,10 +285,7 @@ class HandoverTask final : public TaskSpec {
     return handover_reference(as_handover(problem));
   }
   int num_mode_codes() const override { return kHandoverModeCodes; }
-  std::string mode_label(int code) const override {
-    if (code < 0 || code >= kHandoverModeCodes) return "unknown(" + std::to_string(code) + ")";
-    return decode_handover_mode(code).label();
-  }
+  std::string label_of_mode(int code) const override { return decode_handover_mode(code).label(); }
   std::vector<int> modes(const Problem& problem) const override {
     std::vector<int> codes;
     for (const HandoverMode& m : handover_modes(as_handover(problem))) codes.push_back(m.code());

@@ -44,7 +44,7 @@ class PickPlaceTask final : public TaskSpec {
     return pick_place_reference(as_pick_place(problem));
   }
   int num_mode_codes() const override { return 36; }
-  std::string mode_label(int code) const override { return pick_place_mode_code_label(code); }
+  std::string label_of_mode(int code) const override { return decode(code).label(); }
   std::vector<int> modes(const Problem& problem) const override {
     std::vector<int> codes;
     for (const PickPlaceMode& m : pick_place_modes(as_pick_place(problem))) codes.push_back(encode(m));
@@ -64,11 +64,6 @@ class PickPlaceTask final : public TaskSpec {
 };
 
 }  // namespace
-
-std::string pick_place_mode_code_label(int code) {
-  if (code < 0 || code >= 36) return "unknown(" + std::to_string(code) + ")";
-  return decode(code).label();
-}
 
 const TaskSpec& pick_place_task() {
   static const PickPlaceTask task;

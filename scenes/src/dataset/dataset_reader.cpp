@@ -26,6 +26,32 @@ const std::string& entry(const NpzFile& z, const std::string& name, const std::s
 }
 }  // namespace
 
+std::string dataset_shard_base(const std::string& dir, const std::string& split, int shard) {
+  return dataset_detail::shard_base(dir, split, shard);
+}
+
+std::vector<Scene> read_shard_scenes(const std::string& base, long long count) {
+  const std::string path = base + ".scenes.json";
+  json scenes_j;
+  try {
+    scenes_j = json::parse(read_file(path));
+  } catch (const json::exception& e) {
+    throw Error(path + ": not JSON (" + e.what() + ")");
+  }
+  if (!scenes_j.is_array() || (long long)scenes_j.size() != count)
+    throw Error(path + ": " + std::to_string(scenes_j.is_array() ? scenes_j.size() : 0) + " scenes, the record says " +
+                std::to_string(count));
+  std::vector<Scene> scenes;
+  for (size_t i = 0; i < scenes_j.size(); ++i) {
+    try {
+      scenes.push_back(parse_scene_json(scenes_j[i].dump()));
+    } catch (const Error& e) {
+      throw Error(path + ": scene " + std::to_string(i) + ": " + e.what());
+    }
+  }
+  return scenes;
+}
+
 DatasetSplitRows read_dataset_split(const std::string& dir, const std::string& split) {
   if (split != "train" && split != "test") throw Error("read_dataset_split: split must be train or test, got '" + split + "'");
   const fs::path mpath = fs::path(dir) / "manifest.json";
@@ -69,18 +95,10 @@ DatasetSplitRows read_dataset_split(const std::string& dir, const std::string& s
     const int shard = ref.shard;
     const std::string why = verify_shard(dir, split, shard);
     if (!why.empty()) throw Error(dir + ": " + split + " shard " + std::to_string(shard) + " fails its checks: " + why);
-    const std::string base = dataset_detail::shard_base(dir, split, shard);
+    const std::string base = dataset_shard_base(dir, split, shard);
     const long long first = ref.first, count = ref.count;
-    json scenes_j;
-    try {
-      scenes_j = json::parse(read_file(base + ".scenes.json"));
-    } catch (const json::exception& e) {
-      throw Error(base + ".scenes.json: not JSON (" + e.what() + ")");
-    }
-    if (!scenes_j.is_array() || (long long)scenes_j.size() != count)
-      throw Error(base + ".scenes.json: not the " + std::to_string(count) + " scenes its record says");
     const int row0 = int(out.scenes.size());
-    for (const auto& sj : scenes_j) out.scenes.push_back(parse_scene_json(sj.dump()));
+    for (Scene& sc : read_shard_scenes(base, count)) out.scenes.push_back(std::move(sc));
     const std::string zpath = base + ".solutions.npz";
     const NpzFile z = read_npz(zpath);
     const NpyArray xa = decode_npy(entry(z, "x", zpath));

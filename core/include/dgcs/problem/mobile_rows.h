@@ -98,6 +98,19 @@ DGCS_HD Vec3<T> tcp_target(const T* p, const Pose<T>& X_WO, const T* t, Mat3<T>&
   return X_WO * pt;
 }
 
+// The clearance row margin - d of a point c_local fixed in the frame of a pose variable
+// (position, quat_wxyz q at column c_pose), d its distance and g = dd/dc_world: writes f and
+// subtracts dd/dpose from the Jacobian row.
+template <class T>
+DGCS_HD void attached_point_clearance(T margin, T d, Vec3<T> g, Quat<T> q, Vec3<T> c_local, T* f, T* J, int c_pose) {
+  f[0] = margin - d;
+  if (!J) return;
+  Vec3<T> dc[4];
+  rotate_derivative(q, c_local, dc);
+  for (int c = 0; c < 3; ++c) J[c_pose + c] -= g[c];
+  for (int c = 0; c < 4; ++c) J[c_pose + 3 + c] -= dot(g, dc[c]);
+}
+
 }  // namespace detail
 
 // Forward kinematics of a mobile arm at base r (3) and joints q (7); k.n_base = 3.
@@ -183,12 +196,7 @@ DGCS_HD void grasp_palm_clear_row(const ObjectGeom<T>& O, const ArmGeom<T>& A, T
     const T d = detail::local_box_distance(R * cG + pt, O.half, g) - A.sphere_r[s];
     if (d < dmin) { dmin = d; gmin = g; cmin = cG; }
   }
-  f[0] = margin - dmin;
-  if (!J) return;
-  Vec3<T> dc[4];
-  rotate_derivative(q, cmin, dc);
-  for (int c = 0; c < 3; ++c) J[c_t + c] -= gmin[c];
-  for (int c = 0; c < 4; ++c) J[c_t + 3 + c] -= dot(gmin, dc[c]);
+  detail::attached_point_clearance(margin, dmin, gmin, q, cmin, f, J, c_t);
 }
 
 // ---- kinematic rows: the TCP at X_WO * t --------------------------------------------------
@@ -383,12 +391,7 @@ DGCS_HD void object_box_row(const ObjectGeom<T>& O, const T* p, const BoxGeom<T>
     const T d = point_box_distance(box, R * corner + pos, g);
     if (d < dmin) { dmin = d; gmin = g; cmin = corner; }
   }
-  f[0] = margin - dmin;
-  if (!J) return;
-  Vec3<T> dc[4];
-  rotate_derivative(q, cmin, dc);
-  for (int c = 0; c < 3; ++c) J[c_p + c] -= gmin[c];
-  for (int c = 0; c < 4; ++c) J[c_p + 3 + c] -= dot(gmin, dc[c]);
+  detail::attached_point_clearance(margin, dmin, gmin, q, cmin, f, J, c_p);
 }
 
 // The lowest sphere of the bodies in `body_mask` at least `margin` above the plane z = z_plane

@@ -21,6 +21,13 @@ struct DatasetSplitRows {
   std::vector<int> mode;                      // its mode code
 };
 
+// The path prefix of one shard's files: DIR/split/shard-00003 (add ".scenes.json", ...).
+std::string dataset_shard_base(const std::string& dir, const std::string& split, int shard);
+
+// The scenes of one shard (base + ".scenes.json"), which must hold `count`. Throws dgcs::Error
+// naming the file when it is not JSON, holds another count, or a scene is invalid.
+std::vector<Scene> read_shard_scenes(const std::string& base, long long count);
+
 // Throws dgcs::Error naming the folder, shard or file when the dataset is missing, incomplete,
 // damaged (a checksum) or malformed.
 DatasetSplitRows read_dataset_split(const std::string& dir, const std::string& split);

@@ -12,8 +12,8 @@ namespace dgcs {
 const TaskSpec& pick_place_task();
 
 // Mode codes of Pick-and-Place: ((grasp_axis * 3 + approach_axis) * 2 + [approach_sign > 0]) * 2
-// + [flipped], in [0, 36) (the code a dataset's mode arrays hold).
+// + [flipped], in [0, 36) (the code a dataset's mode arrays hold; pick_place_task().mode_label
+// gives its label).
 int pick_place_mode_code(int grasp_axis, int approach_axis, int approach_sign, bool flipped);
-std::string pick_place_mode_code_label(int code);  // "unknown(c)" outside [0, 36)
 
 }  // namespace dgcs

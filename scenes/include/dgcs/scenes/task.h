@@ -41,13 +41,19 @@ class TaskSpec {
   virtual int num_mode_codes() const = 0;
   // e.g. "grasp=y approach=-z upright"; "unknown(c)" for a code outside [0, num_mode_codes())
   // (a damaged dataset's), never a throw.
-  virtual std::string mode_label(int code) const = 0;
+  std::string mode_label(int code) const {
+    if (code < 0 || code >= num_mode_codes()) return "unknown(" + std::to_string(code) + ")";
+    return label_of_mode(code);
+  }
   // The modes this problem admits, in the order the dataset's round-robin visits them.
   virtual std::vector<int> modes(const Problem& problem) const = 0;
   // A seed inside mode `code`, drawn from rng only (deterministic).
   virtual std::vector<double> mode_seed(const Problem& problem, int code, PhiloxStream& rng) const = 0;
   // The mode a variable assignment x is in.
   virtual int classify_mode(const Problem& problem, const double* x) const = 0;
+
+  // mode_label of a code in [0, num_mode_codes()).
+  virtual std::string label_of_mode(int code) const = 0;
 
   // Draws a solution x over the scene's top view (the robots' spheres at each keyframe, the
   // objects where x puts them), in `color`.
