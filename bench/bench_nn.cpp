@@ -76,8 +76,11 @@ void NnGeneratorForward(benchmark::State& state) {
   dgcs::cpu::CpuNnBackend be;
   GanTrainer tr(s.model, s.config, be, s.data, nullptr);
   const int B = s.config.batch;
-  std::vector<float> z(std::size_t(B) * s.model.z_dim, 0.5f), x(std::size_t(B) * 28);
-  for (auto _ : state) be.generator_forward(s.model.generator, tr.generator_params().data(), z.data(), s.data.tau.data(), B, x.data());
+  const Array<float> z = to_backend(be, std::vector<float>(std::size_t(B) * s.model.z_dim, 0.5f));
+  const Array<float> tau = to_backend(be, s.data.tau.data(), std::int64_t(B) * numel(s.model.tau_shape));
+  auto ctx = be.make_context(s.model.generator, B);
+  auto ws = be.make_workspace();
+  for (auto _ : state) be.forward(s.model.generator, tr.generator().params.data(), z.data(), tau.data(), B, *ctx, *ws, {});
   dgcs::cpu::nn::set_num_threads(1);
 }
 
@@ -87,10 +90,13 @@ void NnCriticLossGrad(benchmark::State& state) {
   dgcs::cpu::CpuNnBackend be;
   GanTrainer tr(s.model, s.config, be, s.data, nullptr);
   const int B = s.config.batch;
-  std::vector<float> eps(std::size_t(B), 0.3f), grad(tr.critic_params().size());
-  for (auto _ : state)
-    benchmark::DoNotOptimize(be.critic_loss_grad(s.model.critic, tr.critic_params().data(), s.data.x.data(), s.data.x.data() + 28 * B,
-                                                 eps.data(), s.data.tau.data(), B, 10.f, grad.data()));
+  NetState d = make_net_state(be, tr.critic_params());
+  const Array<float> eps = to_backend(be, std::vector<float>(std::size_t(B), 0.3f));
+  const Array<float> x = to_backend(be, s.data.x.data(), std::int64_t(2 * B) * 28);
+  const Array<float> tau = to_backend(be, s.data.tau.data(), std::int64_t(B) * numel(s.model.tau_shape));
+  Array<CriticLossValues> out(be, 1);
+  auto ws = be.make_workspace();
+  for (auto _ : state) be.critic_loss_grad(s.model.critic, d, x.data(), x.data() + 28 * B, eps.data(), tau.data(), B, 10.f, out.data(), *ws, {});
   dgcs::cpu::nn::set_num_threads(1);
 }
 

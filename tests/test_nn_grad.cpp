@@ -30,6 +30,7 @@ namespace {
 
 using namespace dgcs::cpu::nn;
 using dgcs::nn::ConditionalNet;
+using dgcs::nn::CriticInput;
 using dgcs::nn::HeadKind;
 using dgcs::nn::HeadSegment;
 using dgcs::nn::Layer;
@@ -514,10 +515,11 @@ TEST(NnGrad, GeneratorLossMatchesFiniteDifferences) {
     for (double adv : {1.0, 0.0}) {
       GenData<double> ws;
       Vec grad(gp.size());
-      generator_loss_grad(G, gp.data(), D, dp.data(), z.data(), tau.data(), B, beta, adv, phi, grad.data(), ws);
+      generator_loss_grad(G, gp.data(), D, dp.data(), CriticInput{}, z.data(), tau.data(), B, beta, adv, phi, grad.data(), ws);
       auto loss = [&] {
         GenData<double> w2;
-        return generator_loss_grad(G, gp.data(), D, dp.data(), z.data(), tau.data(), B, beta, adv, phi, static_cast<double*>(nullptr), w2).loss;
+        return generator_loss_grad(G, gp.data(), D, dp.data(), CriticInput{}, z.data(), tau.data(), B, beta, adv, phi, static_cast<double*>(nullptr), w2)
+            .loss;
       };
       if (beta == 0 && adv == 0) continue;
       EXPECT_EQ(check_grad("generator loss, beta " + std::to_string(beta) + " adv " + std::to_string(adv), gp, grad, loss), 0);

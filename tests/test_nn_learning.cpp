@@ -23,6 +23,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "dgcs/backend.h"
 #include "dgcs/cpu/nn_backend.h"
 #include "dgcs/cpu/nn_gan.h"
 #include "dgcs/math/philox.h"
@@ -84,10 +85,12 @@ Toy make_toy(int instances, int points_per_instance, std::uint64_t seed) {
 }
 
 // phi = |x - c| - r; sq = phi^2, grad = 2 phi (x - c) / |x - c|.
-class CirclePhi final : public AnalyticTerm {
+class CirclePhi final : public dgcs::ProblemBatch {
  public:
   explicit CirclePhi(const std::vector<Circle>& c) : circles_(c) {}
-  void evaluate(const float* x, const int* instance, int batch, float* sq, float* grad) const override {
+  int num_variables() const override { return 2; }
+  int instances() const override { return int(circles_.size()); }
+  void violation_sq(const float* x, const int* instance, int batch, float* sq, float* grad, void*) const override {
     for (int b = 0; b < batch; ++b) {
       const Circle& c = circles_[std::size_t(instance[b])];
       const double dx = x[2 * b] - c.cx, dy = x[2 * b + 1] - c.cy;
@@ -287,36 +290,6 @@ TEST(NnTrainer, AResumedRunContinuesExactly) {
   Checkpoint no_state = c;
   no_state.has_training_state = false;
   EXPECT_THROW(GanTrainer(no_state, b3, s.toy.data, &s.phi), dgcs::Error);
-}
-
-TEST(NnTrainer, TheBackendsGeneratorStepIsTheLossGradient) {
-  // The trainer's split path (generator_forward, critic_forward, generator_backward with
-  // dx = -dD/dx / B + beta / B * 2 J^T phi) against generator_loss_grad.
-  Small s;
-  dgcs::cpu::CpuNnBackend be;
-  GanTrainer t(s.model, s.cfg, be, s.toy.data, &s.phi);
-  t.step();  // parameters away from their initialization
-  const int B = 5;
-  std::vector<float> z(std::size_t(B) * 4), tau(std::size_t(B) * kImg * kImg);
-  std::vector<int> inst(B);
-  dgcs::PhiloxStream rng(4, 4);
-  for (float& v : z) v = float(rng.normal());
-  for (int b = 0; b < B; ++b) {
-    inst[b] = b % 6;
-    std::copy(s.toy.data.tau.data() + inst[b] * kImg * kImg, s.toy.data.tau.data() + (inst[b] + 1) * kImg * kImg, tau.begin() + b * kImg * kImg);
-  }
-  const float beta = 30;
-  std::vector<float> x(2 * B), score(B), dx(2 * B), sq(B), g(2 * B), grad1(t.generator_params().size()), grad2(grad1.size());
-  be.generator_forward(s.model.generator, t.generator_params().data(), z.data(), tau.data(), B, x.data());
-  be.critic_forward(s.model.critic, t.critic_params().data(), x.data(), tau.data(), B, score.data(), dx.data());
-  s.phi.evaluate(x.data(), inst.data(), B, sq.data(), g.data());
-  for (int i = 0; i < 2 * B; ++i) dx[i] = -dx[i] / B + beta / B * g[i];
-  be.generator_backward(s.model.generator, t.generator_params().data(), dx.data(), grad1.data());
-  dgcs::cpu::nn::GenData<float> ws;
-  const dgcs::cpu::nn::AnalyticFn<float> phi = [&](const float* xx, int n, float* q, float* gg) { s.phi.evaluate(xx, inst.data(), n, q, gg); };
-  dgcs::cpu::nn::generator_loss_grad(s.model.generator, t.generator_params().data(), s.model.critic, t.critic_params().data(), z.data(),
-                                     tau.data(), B, beta, 1.f, phi, grad2.data(), ws);
-  for (std::size_t i = 0; i < grad1.size(); ++i) ASSERT_NEAR(grad1[i], grad2[i], 1e-5f * (1 + std::fabs(grad2[i]))) << i;
 }
 
 TEST(NnTrainer, SamplingIsDeterministicAndIndependentOfTheChunkSize) {

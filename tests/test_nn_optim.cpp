@@ -52,17 +52,17 @@ TEST(NnAdam, MatchesAHandComputation) {
 
 TEST(NnAdam, BackendCountsStepsAndChecksBuffers) {
   dgcs::cpu::CpuNnBackend be;
-  AdamState s;
-  s.reset(2);
   const AdamConfig c{0.1, 0.9, 0.999, 1e-8};
-  float p[2] = {1.f, -2.f};
+  NetState s = make_net_state(be, {1.f, -2.f});
   for (int t = 0; t < 3; ++t) {
     const float g[2] = {float(kGrad[t][0]), float(kGrad[t][1])};
-    be.adam_step(c, s, p, g, 2);
+    be.upload(s.grads.data(), g, sizeof g, {});
+    be.adam_step(c, s, {});
   }
-  EXPECT_EQ(s.step, 3);
-  EXPECT_NEAR(p[0], kExpected[2][0], 5e-6);
-  EXPECT_THROW(be.adam_step(c, s, p, p, 3), dgcs::Error);
+  EXPECT_EQ(adam_to_host(s).step, 3);
+  EXPECT_NEAR(params_to_host(s)[0], kExpected[2][0], 5e-6);
+  s.adam_v = Array<float>(be, 3);
+  EXPECT_THROW(be.adam_step(c, s, {}), dgcs::Error);
 }
 
 ConditionalNet init_net() {

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <vector>
 
+#include "dgcs/backend.h"
 #include "dgcs/cpu/nn_backend.h"
 #include "dgcs/math/philox.h"
 #include "dgcs/nn/gan_trainer.h"
@@ -64,10 +65,12 @@ GanDataset port_data(int instances, int rows_per_instance, std::vector<float>& c
 }
 
 // sq = (|p - c|^2 - 0.25)^2 + (j0 + j1)^2: smooth, exact gradient.
-class PortPhi final : public AnalyticTerm {
+class PortPhi final : public dgcs::ProblemBatch {
  public:
   explicit PortPhi(const std::vector<float>& c) : c_(c) {}
-  void evaluate(const float* x, const int* instance, int batch, float* sq, float* grad) const override {
+  int num_variables() const override { return kDim; }
+  int instances() const override { return int(c_.size() / 3); }
+  void violation_sq(const float* x, const int* instance, int batch, float* sq, float* grad, void*) const override {
     for (int b = 0; b < batch; ++b) {
       const float* r = x + std::size_t(b) * kDim;
       const float* c = c_.data() + 3 * instance[b];
@@ -142,7 +145,7 @@ TEST(NnPort, TrainingStepsBitIdenticalToThePrePortPath) {
   EXPECT_EQ(h.h, kGoldenTraining) << "the training path changed its bits";
 
   std::vector<float> x(std::size_t(37) * kDim);
-  sample_generator(be, tr.model(), c.generator.data(), data.tau.data() + 2 * 2 * 8 * 16, 37, 5, 3, x.data(), 8);
+  sample_generator(be, tr.model(), tr.generator().params.data(), data.tau.data() + 2 * 2 * 8 * 16, 37, 5, 3, x.data(), 8);
   Fnv hs;
   hs.add(x);
   std::printf("samples hash 0x%016llx\n", (unsigned long long)hs.h);

@@ -94,7 +94,8 @@ int run_sample(const std::vector<std::string>& argv) {
 
   cpu::CpuNnBackend backend;
   std::vector<float> xs(size_t(n) * size_t(dim));
-  nn::sample_generator(backend, ck.model, ck.generator.data(), tau.data.data(), int(n), std::uint64_t(seed), 0, xs.data());
+  const nn::Array<float> gparams = nn::to_backend(backend, ck.generator);
+  nn::sample_generator(backend, ck.model, gparams.data(), tau.data.data(), int(n), std::uint64_t(seed), 0, xs.data());
   std::vector<std::vector<double>> seeds(static_cast<size_t>(n), std::vector<double>(static_cast<size_t>(dim)));
   for (size_t i = 0; i < size_t(n); ++i)
     for (int k = 0; k < dim; ++k) {

@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.h"
+#include "dgcs/backend.h"
 #include "dgcs/cpu/nn_backend.h"
 #include "dgcs/cpu/nn_parallel.h"
 #include "dgcs/dataset/dataset.h"
@@ -179,13 +180,15 @@ Split hold_out_last(Split& train, std::int64_t k) {
 }
 
 // beta's term for Pick-and-Place: ||phi(x; scene of the instance)||^2 from each instance's problem.
-class PickPlaceTerm final : public dgcs::nn::AnalyticTerm {
+class PickPlaceTerm final : public dgcs::ProblemBatch {
  public:
   explicit PickPlaceTerm(const std::vector<dgcs::Scene>& scenes) {
     for (const auto& s : scenes) problems_.push_back(std::make_unique<dgcs::PickPlaceProblem>(s));
   }
   const dgcs::PickPlaceProblem& problem(size_t i) const { return *problems_[i]; }
-  void evaluate(const float* x, const int* instance, int batch, float* sq, float* grad) const override {
+  int num_variables() const override { return problems_.empty() ? 0 : problems_[0]->num_variables(); }
+  int instances() const override { return int(problems_.size()); }
+  void violation_sq(const float* x, const int* instance, int batch, float* sq, float* grad, void*) const override {
     const int n = problems_[0]->num_variables();
     // Rows are independent (each writes its own sq and grad): the ops' threads, same bits.
     dgcs::cpu::nn::parallel_for(batch, 4, [&](std::int64_t b0, std::int64_t b1) {
@@ -456,7 +459,7 @@ int run_train(const std::vector<std::string>& argv) {
   if (evaluating)
     std::fprintf(stderr, "dgcs train: held-out metric every %lld steps on %s, %lld seeds each\n", eval_every, held_from.c_str(), eval_seeds);
   auto evaluate = [&]() {
-    return nn::evaluate_held_out(backend, model, trainer->generator_params().data(), held_set, int(eval_seeds), config.seed);
+    return nn::evaluate_held_out(backend, model, trainer->generator().params.data(), held_set, int(eval_seeds), config.seed);
   };
   auto print_eval = [&](long long step, const nn::HeldOutMetric& h) {
     std::fprintf(stderr, "step %lld/%lld  held out: mean ||phi||^2 %.4g, median max violation %.4g, unprojected feasible %.3g\n", step,

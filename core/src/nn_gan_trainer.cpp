@@ -1,10 +1,12 @@
+// GanTrainer: eq. (6) as a sequence of backend ops (dgcs/nn/gan_trainer.h).
 #include "dgcs/nn/gan_trainer.h"
 
 #include <algorithm>
-#include <cmath>
 
+#include "dgcs/backend.h"
 #include "dgcs/error.h"
 #include "dgcs/math/philox.h"
+#include "dgcs/problem/problem.h"
 
 namespace dgcs::nn {
 
@@ -19,6 +21,26 @@ void GanDataset::validate(const GanModel& m) const {
   for (std::size_t i = 0; i < instance.size(); ++i)
     DGCS_CHECK(instance[i] >= 0 && instance[i] < instances(),
                "GanDataset: solution " + std::to_string(i) + " names instance " + std::to_string(instance[i]) + ", out of range");
+}
+
+DeviceDataset upload_dataset(NnBackend& be, const GanModel& model, const GanDataset& data, Stream s) {
+  data.validate(model);
+  DeviceDataset d;
+  d.n = data.size();
+  d.instances = data.instances();
+  d.row_dim = critic_input_dim(model.critic_input, model.x_dim);
+  d.tau_numel = numel(model.tau_shape);
+  d.instance = to_backend(be, data.instance, s);
+  d.tau = to_backend(be, data.tau.data(), data.tau.size(), s);
+  if (model.critic_input.identity()) {
+    d.rows = to_backend(be, data.x.data(), data.x.size(), s);
+  } else {
+    const Array<float> x = to_backend(be, data.x.data(), data.x.size(), s);
+    d.rows = Array<float>(be, d.n * d.row_dim);
+    be.encode_rows(model.critic_input, model.x_dim, x.data(), int(d.n), d.rows.data(), s);
+    be.synchronize(s);  // x goes out of scope
+  }
+  return d;
 }
 
 double problem_violation_sq(const Problem& problem, const double* x, double* grad) {
@@ -115,37 +137,91 @@ HeldOutMetric evaluate_held_out(NnBackend& backend, const GanModel& model, const
   return m;
 }
 
-GanTrainer::GanTrainer(GanModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data, const AnalyticTerm* phi)
-    : model_(std::move(model)), config_(config), backend_(backend), data_(data), phi_(phi) {
-  check();
-  g_.resize(std::size_t(conditional_param_count(model_.generator)));
-  d_.resize(std::size_t(conditional_param_count(model_.critic)));
-  init_params(model_.generator, config_.seed, kInitStreamGenerator, g_.data());
-  init_params(model_.critic, config_.seed, kInitStreamCritic, d_.data());
-  g_adam_.reset(std::int64_t(g_.size()));
-  d_adam_.reset(std::int64_t(d_.size()));
+NetState make_net_state(NnBackend& be, const std::vector<float>& params, Stream s) {
+  AdamState a;
+  a.reset(std::int64_t(params.size()));
+  return make_net_state(be, params, a, s);
 }
 
-GanTrainer::GanTrainer(const Checkpoint& c, NnBackend& backend, const GanDataset& data, const AnalyticTerm* phi)
-    : model_(c.model), config_(c.config), backend_(backend), data_(data), phi_(phi) {
+NetState make_net_state(NnBackend& be, const std::vector<float>& params, const AdamState& adam, Stream s) {
+  DGCS_CHECK(adam.m.size() == params.size() && adam.v.size() == params.size(), "make_net_state: Adam's moments do not fit the parameters");
+  NetState st;
+  st.params = to_backend(be, params, s);
+  st.grads = zeros<float>(be, std::int64_t(params.size()), s);
+  st.adam_m = to_backend(be, adam.m, s);
+  st.adam_v = to_backend(be, adam.v, s);
+  st.adam_step = to_backend(be, &adam.step, 1, s);
+  return st;
+}
+
+std::vector<float> params_to_host(const NetState& state, Stream s) { return to_host(state.params, s); }
+
+AdamState adam_to_host(const NetState& state, Stream s) {
+  AdamState a;
+  a.m = to_host(state.adam_m, s);
+  a.v = to_host(state.adam_v, s);
+  a.step = to_host(state.adam_step, s).at(0);
+  return a;
+}
+
+GanTrainer::GanTrainer(GanModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi)
+    : model_(std::move(model)), config_(config), backend_(backend), phi_(phi) {
+  check(data);
+  std::vector<float> g(std::size_t(conditional_param_count(model_.generator))), d(std::size_t(conditional_param_count(model_.critic)));
+  init_params(model_.generator, config_.seed, kInitStreamGenerator, g.data());
+  init_params(model_.critic, config_.seed, kInitStreamCritic, d.data());
+  g_ = make_net_state(backend_, g, stream_);
+  d_ = make_net_state(backend_, d, stream_);
+  data_ = upload_dataset(backend_, model_, data, stream_);
+  allocate();
+}
+
+GanTrainer::GanTrainer(const Checkpoint& c, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi)
+    : model_(c.model), config_(c.config), backend_(backend), phi_(phi) {
   DGCS_CHECK(c.has_training_state, "GanTrainer: the checkpoint holds no training state to resume from");
-  check();
-  g_ = c.generator;
-  d_ = c.critic;
-  g_adam_ = c.generator_adam;
-  d_adam_ = c.critic_adam;
-  iteration_ = c.iteration;
-  DGCS_CHECK(g_.size() == std::size_t(conditional_param_count(model_.generator)) && g_adam_.m.size() == g_.size() &&
-                 g_adam_.v.size() == g_.size() && d_.size() == std::size_t(conditional_param_count(model_.critic)) &&
-                 d_adam_.m.size() == d_.size() && d_adam_.v.size() == d_.size(),
+  check(data);
+  DGCS_CHECK(c.generator.size() == std::size_t(conditional_param_count(model_.generator)) && c.generator_adam.m.size() == c.generator.size() &&
+                 c.generator_adam.v.size() == c.generator.size() &&
+                 c.critic.size() == std::size_t(conditional_param_count(model_.critic)) && c.critic_adam.m.size() == c.critic.size() &&
+                 c.critic_adam.v.size() == c.critic.size(),
              "GanTrainer: the checkpoint's buffers do not fit its architecture");
+  g_ = make_net_state(backend_, c.generator, c.generator_adam, stream_);
+  d_ = make_net_state(backend_, c.critic, c.critic_adam, stream_);
+  iteration_ = c.iteration;
+  data_ = upload_dataset(backend_, model_, data, stream_);
+  allocate();
 }
 
-void GanTrainer::check() const {
+void GanTrainer::check(const GanDataset& data) const {
   validate_model(model_);
   validate_train_config(config_);
-  data_.validate(model_);
+  data.validate(model_);
   DGCS_CHECK(phi_ != nullptr || config_.beta == 0.0, "GanTrainer: beta > 0 needs an analytic term");
+  DGCS_CHECK(phi_ == nullptr || phi_->num_variables() == model_.x_dim,
+             "GanTrainer: the analytic term's problems have " + std::to_string(phi_ ? phi_->num_variables() : 0) +
+                 " variables, the model's x " + std::to_string(model_.x_dim));
+  DGCS_CHECK(phi_ == nullptr || phi_->instances() == data.instances(),
+             "GanTrainer: the analytic term has " + std::to_string(phi_ ? phi_->instances() : 0) + " problems, the data " +
+                 std::to_string(data.instances()) + " instances");
+}
+
+void GanTrainer::allocate() {
+  const int B = config_.batch;
+  const std::int64_t cd = critic_input_dim(model_.critic_input, model_.x_dim);
+  it_ = to_backend(backend_, &iteration_, 1, stream_);
+  gctx_ = backend_.make_context(model_.generator, B);
+  dctx_ = backend_.make_context(model_.critic, B);
+  ws_ = backend_.make_workspace();
+  rows_ = Array<int>(backend_, B);
+  inst_ = Array<int>(backend_, B);
+  c_real_ = Array<float>(backend_, B * cd);
+  tau_ = Array<float>(backend_, B * data_.tau_numel);
+  z_ = Array<float>(backend_, std::int64_t(B) * model_.z_dim);
+  x_fake_ = Array<float>(backend_, std::int64_t(B) * model_.x_dim);
+  c_fake_ = Array<float>(backend_, B * cd);
+  eps_ = Array<float>(backend_, B);
+  critic_values_ = zeros<CriticLossValues>(backend_, 1, stream_);
+  gen_values_ = zeros<GeneratorLossValues>(backend_, 1, stream_);
 }
 
 Checkpoint GanTrainer::checkpoint(const std::string& task, const std::vector<VariableInfo>& variables) const {
@@ -154,104 +230,83 @@ Checkpoint GanTrainer::checkpoint(const std::string& task, const std::vector<Var
   c.task = task;
   c.variables = variables;
   c.config = config_;
-  c.generator = g_;
-  c.critic = d_;
+  c.generator = params_to_host(g_, stream_);
+  c.critic = params_to_host(d_, stream_);
   c.has_training_state = true;
   c.iteration = iteration_;
-  c.generator_adam = g_adam_;
-  c.critic_adam = d_adam_;
+  c.generator_adam = adam_to_host(g_, stream_);
+  c.critic_adam = adam_to_host(d_, stream_);
   return c;
 }
 
-// Draws batch indices from stream, and z from stream + 1; gathers x_real, tau and instances.
-void GanTrainer::draw_batch(std::uint64_t stream) {
+// Draws of step `iteration` (train_stream(iteration, k)): critic update j takes k = 4j (rows),
+// 4j + 1 (z), 4j + 2 (eps); the generator update k = 252 (rows), 253 (z).
+void GanTrainer::enqueue_step() {
   const int B = config_.batch;
-  const std::int64_t tau_n = numel(model_.tau_shape);
-  idx_.resize(std::size_t(B));
-  inst_.resize(std::size_t(B));
-  x_real_.resize(std::size_t(B) * model_.x_dim);
-  tau_.resize(std::size_t(B * tau_n));
-  z_.resize(std::size_t(B) * model_.z_dim);
-  PhiloxStream pick(config_.seed, stream);
-  for (int b = 0; b < B; ++b) {
-    const int i = int(pick.below(std::uint32_t(data_.size())));
-    idx_[std::size_t(b)] = i;
-    inst_[std::size_t(b)] = data_.instance[std::size_t(i)];
-    std::copy(data_.x.data() + std::int64_t(i) * model_.x_dim, data_.x.data() + std::int64_t(i + 1) * model_.x_dim,
-              x_real_.begin() + std::int64_t(b) * model_.x_dim);
-    const float* t = data_.tau.data() + std::int64_t(inst_[std::size_t(b)]) * tau_n;
-    std::copy(t, t + tau_n, tau_.begin() + std::int64_t(b) * tau_n);
-  }
-  PhiloxStream zs(config_.seed, stream + 1);
-  for (float& v : z_) v = float(zs.normal());
-}
-
-GanStepLog GanTrainer::step() {
-  const int B = config_.batch;
-  const std::int64_t ng = std::int64_t(g_.size()), nd = std::int64_t(d_.size());
-  GanStepLog log;
-  x_fake_.resize(std::size_t(B) * model_.x_dim);
-  grad_d_.resize(std::size_t(nd));
-  grad_g_.resize(std::size_t(ng));
-  const bool adversarial = config_.adversarial_weight > 0;
-  if (adversarial) {
+  const DrawStream at{0, it_.data()};
+  const float* x_fake_for_critic = model_.critic_input.identity() ? x_fake_.data() : c_fake_.data();
+  if (config_.adversarial_weight > 0) {
     for (int j = 0; j < config_.critic_steps; ++j) {
-      const std::uint64_t s = train_stream(iteration_, 4 * j);
-      draw_batch(s);
-      backend_.generator_forward(model_.generator, g_.data(), z_.data(), tau_.data(), B, x_fake_.data());
-      eps_.resize(std::size_t(B));
-      PhiloxStream es(config_.seed, s + 2);
-      for (float& e : eps_) e = float(es.uniform());
-      log.critic = backend_.critic_loss_grad(model_.critic, d_.data(), x_real_.data(), x_fake_.data(), eps_.data(), tau_.data(), B,
-                                             float(config_.lambda_gp), grad_d_.data());
-      backend_.adam_step(config_.adam_critic, d_adam_, d_.data(), grad_d_.data(), nd);
+      backend_.draw_rows(data_, config_.seed, at, 4 * j, B, rows_.data(), inst_.data(), c_real_.data(), tau_.data(), stream_);
+      backend_.draw_normal(config_.seed, at, 4 * j + 1, 0, z_.size(), z_.data(), stream_);
+      backend_.forward(model_.generator, g_.params.data(), z_.data(), tau_.data(), B, *gctx_, *ws_, stream_);
+      // the generator's rows, copied out of the context (or encoded) for the loss
+      if (model_.critic_input.identity())
+        backend_.copy(x_fake_.data(), gctx_->output(), sizeof(float) * std::size_t(x_fake_.size()), stream_);
+      else
+        backend_.encode_rows(model_.critic_input, model_.x_dim, gctx_->output(), B, c_fake_.data(), stream_);
+      backend_.draw_uniform(config_.seed, at, 4 * j + 2, B, eps_.data(), stream_);
+      backend_.critic_loss_grad(model_.critic, d_, c_real_.data(), x_fake_for_critic, eps_.data(), tau_.data(), B,
+                                float(config_.lambda_gp), critic_values_.data(), *ws_, stream_);
+      backend_.adam_step(config_.adam_critic, d_, stream_);
     }
   }
   // The generator update: the instances (tau) drawn like the data's, z fresh.
-  draw_batch(train_stream(iteration_, 252));
-  backend_.generator_forward(model_.generator, g_.data(), z_.data(), tau_.data(), B, x_fake_.data());
-  dx_.assign(std::size_t(B) * model_.x_dim, 0.f);
-  if (adversarial) {
-    score_.resize(std::size_t(B));
-    backend_.critic_forward(model_.critic, d_.data(), x_fake_.data(), tau_.data(), B, score_.data(), dx_.data());
-    double s = 0;
-    for (float v : score_) s += v;
-    log.gen_adversarial = float(-s / B);
-    const float w = float(-config_.adversarial_weight / B);
-    for (float& v : dx_) v *= w;
-  }
-  if (phi_) {
-    sq_.resize(std::size_t(B));
-    phi_grad_.resize(std::size_t(B) * model_.x_dim);
-    phi_->evaluate(x_fake_.data(), inst_.data(), B, sq_.data(), phi_grad_.data());
-    double s = 0;
-    for (float v : sq_) s += v;
-    log.gen_analytic = float(s / B);
-    if (config_.beta > 0) {
-      const float w = float(config_.beta / B);
-      for (std::size_t i = 0; i < dx_.size(); ++i) dx_[i] += w * phi_grad_[i];
-    }
-  }
-  log.gen_loss = float(config_.adversarial_weight * log.gen_adversarial + config_.beta * log.gen_analytic);
-  backend_.generator_backward(model_.generator, g_.data(), dx_.data(), grad_g_.data());
-  backend_.adam_step(config_.adam_generator, g_adam_, g_.data(), grad_g_.data(), ng);
-  log.iteration = ++iteration_;
+  backend_.draw_rows(data_, config_.seed, at, 252, B, rows_.data(), inst_.data(), nullptr, tau_.data(), stream_);
+  backend_.draw_normal(config_.seed, at, 253, 0, z_.size(), z_.data(), stream_);
+  backend_.generator_loss_grad(model_, g_, d_.params.data(), z_.data(), tau_.data(), inst_.data(), B, phi_, config_.beta,
+                               config_.adversarial_weight, *gctx_, *dctx_, gen_values_.data(), *ws_, stream_);
+  backend_.adam_step(config_.adam_generator, g_, stream_);
+  backend_.advance(it_.data(), stream_);
+  ++iteration_;
+}
+
+GanStepLog GanTrainer::last_log() {
+  GanStepLog log;
+  log.iteration = iteration_;
+  const GeneratorLossValues g = to_host(gen_values_, stream_).at(0);
+  if (config_.adversarial_weight > 0) log.critic = to_host(critic_values_, stream_).at(0);
+  log.gen_adversarial = g.adversarial;
+  log.gen_analytic = g.analytic;
+  log.gen_loss = g.loss;
   return log;
 }
 
-void sample_generator(NnBackend& backend, const GanModel& model, const float* gparams, const float* tau, int n,
-                      std::uint64_t seed, std::uint64_t stream, float* x, int chunk) {
+GanStepLog GanTrainer::step() {
+  enqueue_step();
+  return last_log();
+}
+
+void sample_generator(NnBackend& be, const GanModel& model, const float* gparams, const float* tau, int n, std::uint64_t seed,
+                      std::uint64_t stream, float* x, int chunk) {
   DGCS_CHECK(n >= 0 && chunk >= 1, "sample_generator: n >= 0 and chunk >= 1 needed");
-  const std::int64_t tau_n = numel(model.tau_shape);
-  PhiloxStream zs(seed, stream);
-  std::vector<float> z, taus;
+  if (n == 0) return;
+  const Stream st;
+  const int rows = std::min(chunk, n);
+  const Array<float> tau_b = to_backend(be, tau, numel(model.tau_shape), st);
+  Array<float> z(be, std::int64_t(rows) * model.z_dim);
+  std::unique_ptr<Workspace> ws = be.make_workspace();
+  std::unique_ptr<NetContext> full = be.make_context(model.generator, rows), tail;
   for (int at = 0; at < n; at += chunk) {
     const int b = std::min(chunk, n - at);
-    z.resize(std::size_t(b) * model.z_dim);
-    for (float& v : z) v = float(zs.normal());
-    taus.resize(std::size_t(b * tau_n));
-    for (int k = 0; k < b; ++k) std::copy(tau, tau + tau_n, taus.begin() + std::int64_t(k) * tau_n);
-    backend.generator_forward(model.generator, gparams, z.data(), taus.data(), b, x + std::int64_t(at) * model.x_dim);
+    NetContext* ctx = full.get();
+    if (b != rows) {
+      tail = be.make_context(model.generator, b);
+      ctx = tail.get();
+    }
+    be.draw_normal(seed, DrawStream{stream, nullptr}, 0, std::int64_t(at) * model.z_dim, std::int64_t(b) * model.z_dim, z.data(), st);
+    be.forward(model.generator, gparams, z.data(), tau_b.data(), 1, *ctx, *ws, st);
+    be.download(x + std::int64_t(at) * model.x_dim, ctx->output(), sizeof(float) * std::size_t(b) * std::size_t(model.x_dim), st);
   }
 }
 

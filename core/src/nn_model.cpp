@@ -273,7 +273,12 @@ void validate_model(const GanModel& m) {
   if (m.x_dim < 1 || m.x_dim > kMaxDim) throw Error("x_dim must be in [1, 2^24]");
   if (m.z_dim < 1 || m.z_dim > kMaxDim) throw Error("z_dim must be in [1, 2^24]");
   validate_conditional(m.generator, "generator", m.tau_shape, m.z_dim, m.x_dim);
-  validate_conditional(m.critic, "critic", m.tau_shape, m.x_dim, 1);
+  try {
+    validate_critic_input(m.critic_input, m.x_dim);
+  } catch (const Error& e) {
+    throw Error(std::string("critic_input.") + e.what());
+  }
+  validate_conditional(m.critic, "critic", m.tau_shape, critic_input_dim(m.critic_input, m.x_dim), 1);
   for (std::size_t i = 0; i < m.critic.mlp.layers.size(); ++i) {
     const LayerKind k = m.critic.mlp.layers[i].kind;
     if (k != LayerKind::kLinear && k != LayerKind::kLeakyRelu)
@@ -332,10 +337,12 @@ GanModel make_gan_model(const GanModelConfig& c) {
     head.push_back(s);
   }
   m.generator.mlp.layers.push_back(Layer::make_head(head));
-  m.critic.side_dim = c.x_dim;
+  m.critic_input = c.critic_input;
+  const int cd = critic_input_dim(m.critic_input, c.x_dim);
+  m.critic.side_dim = cd;
   m.critic.encoder = encoder();
   const int fd = int(feature_dim(m.critic));
-  m.critic.mlp = mlp(c.x_dim + fd, c.critic_hidden, 1, false);
+  m.critic.mlp = mlp(cd + fd, c.critic_hidden, 1, false);
   validate_model(m);
   return m;
 }
@@ -581,6 +588,49 @@ ConditionalNet conditional_from_json(const json& j, const std::string& path) {
   return n;
 }
 
+json critic_input_to_json(const CriticInput& c) {
+  json segs = json::array();
+  for (const InputSegment& s : c.segments) {
+    json g{{"kind", input_kind_name(s.kind)}, {"offset", s.offset}, {"size", s.size}};
+    if (s.kind == InputKind::kAffine) g["center"] = s.a, g["scale"] = s.b;
+    if (s.kind == InputKind::kAngle) g["nominal"] = s.a;
+    segs.push_back(g);
+  }
+  return segs;
+}
+
+CriticInput critic_input_from_json(const json& j, const std::string& path) {
+  if (!j.is_array()) fail(path, std::string("expected an array of segments, got ") + type_name(j));
+  CriticInput c;
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    const std::string sp = path + "[" + std::to_string(i) + "]";
+    const json& sj = j[i];
+    if (!sj.is_object() || !sj.contains("kind") || !sj["kind"].is_string()) fail(sp + ".kind", "missing or not a string");
+    InputSegment g;
+    try {
+      g.kind = input_kind_from_name(sj["kind"].get<std::string>());
+    } catch (const Error& e) {
+      fail(sp + ".kind", e.what());
+    }
+    switch (g.kind) {
+      case InputKind::kAffine:
+        expect_object(sj, sp, {"kind", "offset", "size", "center", "scale"});
+        g.a = get_floats(sj["center"], sp + ".center");
+        g.b = get_floats(sj["scale"], sp + ".scale");
+        break;
+      case InputKind::kAngle:
+        expect_object(sj, sp, {"kind", "offset", "size", "nominal"});
+        g.a = get_floats(sj["nominal"], sp + ".nominal");
+        break;
+      case InputKind::kRotation: expect_object(sj, sp, {"kind", "offset", "size"}); break;
+    }
+    g.offset = int(get_int(sj["offset"], sp + ".offset", 0, kMaxDim));
+    g.size = int(get_int(sj["size"], sp + ".size", 1, kMaxDim));
+    c.segments.push_back(std::move(g));
+  }
+  return c;
+}
+
 }  // namespace
 
 std::string model_to_json(const GanModel& m) {
@@ -589,6 +639,7 @@ std::string model_to_json(const GanModel& m) {
          {"tau_shape", m.tau_shape},
          {"generator", conditional_to_json(m.generator)},
          {"critic", conditional_to_json(m.critic)}};
+  if (!m.critic_input.identity()) j["critic_input"] = critic_input_to_json(m.critic_input);
   return j.dump();
 }
 
@@ -599,8 +650,12 @@ GanModel model_from_json(const std::string& text) {
   } catch (const json::exception& e) {
     throw Error("architecture: " + json_error(e));
   }
-  expect_object(j, "architecture", {"x_dim", "z_dim", "tau_shape", "generator", "critic"});
   GanModel m;
+  if (j.is_object() && j.contains("critic_input")) {
+    m.critic_input = critic_input_from_json(j["critic_input"], "architecture.critic_input");
+    j.erase("critic_input");
+  }
+  expect_object(j, "architecture", {"x_dim", "z_dim", "tau_shape", "generator", "critic"});
   m.x_dim = int(get_int(j["x_dim"], "architecture.x_dim", 1, kMaxDim));
   m.z_dim = int(get_int(j["z_dim"], "architecture.z_dim", 1, kMaxDim));
   m.tau_shape = get_shape(j["tau_shape"], "architecture.tau_shape");

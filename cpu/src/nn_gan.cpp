@@ -143,33 +143,55 @@ CriticLoss<T> critic_loss_grad(const ConditionalNet& D, const T* params, const T
 
 template <class T>
 GenLoss<T> generator_loss_grad(const ConditionalNet& G, const T* gparams, const ConditionalNet& D, const T* dparams,
-                               const T* z, const T* tau, int batch, T beta, T adversarial_weight, const AnalyticFn<T>& phi,
-                               T* dgparams, GenData<T>& ws) {
+                               const dgcs::nn::CriticInput& enc, const T* z, const T* tau, int tau_rows, int batch, double beta,
+                               double adversarial_weight, const AnalyticFn<T>& phi, T* dgparams, CondData<T>& g, CondData<T>& d,
+                               GenScratch<T>& ws) {
   DGCS_CHECK(batch >= 1, "generator_loss_grad: batch must be >= 1");
   const int xd = int(dgcs::nn::numel(dgcs::nn::net_shapes(G.mlp).back()));
-  DGCS_CHECK(D.side_dim == xd, "generator_loss_grad: the critic's x_dim is not the generator's output size");
-  cond_forward(G, gparams, z, tau, batch, ws.g);
-  const T* x = ws.g.output();
-  GenLoss<T> r;
+  const int cd = dgcs::nn::critic_input_dim(enc, xd);
+  DGCS_CHECK(D.side_dim == cd, "generator_loss_grad: the critic's input size is not that of the generator's output form");
+  DGCS_CHECK(phi || beta == 0.0, "generator_loss_grad: beta > 0 needs an analytic term");
+  cond_forward(G, gparams, z, tau, batch, g, tau_rows);
+  const T* x = g.output();
   ws.dx.assign(std::size_t(batch) * xd, T(0));
-  if (adversarial_weight > T(0)) {
-    cond_forward(D, dparams, x, tau, batch, ws.d);
-    r.adversarial = -mean(ws.d.output(), batch);
-    ws.dd.assign(std::size_t(batch), -adversarial_weight / T(batch));
-    cond_backward(D, dparams, ws.dd.data(), ws.d, static_cast<T*>(nullptr), ws.dx.data());
+  double adversarial = 0, analytic = 0;
+  if (adversarial_weight > 0) {
+    const T* c = x;
+    if (!enc.identity()) {
+      ws.c.resize(std::size_t(batch) * cd);
+      critic_input_forward(enc, xd, x, batch, ws.c.data());
+      c = ws.c.data();
+    }
+    cond_forward(D, dparams, c, tau, batch, d, tau_rows);
+    double s = 0;
+    for (int b = 0; b < batch; ++b) s += d.output()[b];
+    adversarial = -s / batch;
+    ws.ones.assign(std::size_t(batch), T(1));
+    ws.dc.resize(std::size_t(batch) * cd);
+    cond_backward(D, dparams, ws.ones.data(), d, static_cast<T*>(nullptr), ws.dc.data());
+    const T scale = T(-adversarial_weight / batch);
+    for (T& v : ws.dc) v *= scale;
+    critic_input_backward(enc, xd, x, batch, ws.dc.data(), ws.dx.data());
   }
   if (phi) {
     ws.sq.assign(std::size_t(batch), T(0));
     ws.grad.assign(std::size_t(batch) * xd, T(0));
     phi(x, batch, ws.sq.data(), ws.grad.data());
-    r.analytic = mean(ws.sq.data(), batch);
-    if (beta > T(0))
-      for (std::size_t i = 0; i < ws.dx.size(); ++i) ws.dx[i] += beta / T(batch) * ws.grad[i];
+    double s = 0;
+    for (int b = 0; b < batch; ++b) s += ws.sq[std::size_t(b)];
+    analytic = s / batch;
+    if (beta > 0) {
+      const T scale = T(beta / batch);
+      for (std::size_t i = 0; i < ws.dx.size(); ++i) ws.dx[i] += scale * ws.grad[i];
+    }
   }
-  r.loss = adversarial_weight * r.adversarial + beta * r.analytic;
+  GenLoss<T> r;
+  r.adversarial = T(adversarial);
+  r.analytic = T(analytic);
+  r.loss = T(adversarial_weight * double(r.adversarial) + beta * double(r.analytic));
   if (dgparams) {
     std::fill(dgparams, dgparams + dgcs::nn::conditional_param_count(G), T(0));
-    cond_backward(G, gparams, ws.dx.data(), ws.g, dgparams, static_cast<T*>(nullptr));
+    cond_backward(G, gparams, ws.dx.data(), g, dgparams, static_cast<T*>(nullptr));
   }
   return r;
 }
@@ -179,7 +201,8 @@ GenLoss<T> generator_loss_grad(const ConditionalNet& G, const T* gparams, const 
   template CriticLoss<T> critic_loss_grad<T>(const ConditionalNet&, const T*, const T*, const T*, const T*, const T*, \
                                              int, T, T*, CriticData<T>&);                                            \
   template GenLoss<T> generator_loss_grad<T>(const ConditionalNet&, const T*, const ConditionalNet&, const T*,        \
-                                             const T*, const T*, int, T, T, const AnalyticFn<T>&, T*, GenData<T>&);
+                                             const dgcs::nn::CriticInput&, const T*, const T*, int, int, double, double, \
+                                             const AnalyticFn<T>&, T*, CondData<T>&, CondData<T>&, GenScratch<T>&);
 
 DGCS_NN_GAN_INSTANTIATE(float)
 DGCS_NN_GAN_INSTANTIATE(double)

@@ -119,18 +119,26 @@ const T* CondData<T>::features() const {
 }
 
 template <class T>
-void cond_forward(const ConditionalNet& net, const T* params, const T* side, const T* tau, int batch, CondData<T>& d) {
+void cond_forward(const ConditionalNet& net, const T* params, const T* side, const T* tau, int batch, CondData<T>& d, int tau_rows) {
   DGCS_CHECK(batch >= 1, "cond_forward: batch must be >= 1");
+  if (tau_rows <= 0) tau_rows = batch;
+  DGCS_CHECK(tau_rows == batch || tau_rows == 1, "cond_forward: tau_rows must be 1 or the batch");
   d.batch = batch;
+  d.tau_rows = tau_rows;
   d.tau = tau;
   const T* feat = tau;
   if (!net.encoder.layers.empty()) {
-    net_forward(net.encoder, params, tau, batch, d.enc);
+    net_forward(net.encoder, params, tau, tau_rows, d.enc);
     feat = d.enc.output();
   } else {
     d.enc = NetData<T>();
   }
   const int f = int(dgcs::nn::numel(net.encoder.layers.empty() ? net.encoder.input : d.enc.shapes.back()));
+  if (tau_rows != batch) {  // one tau for every row: its features repeated
+    d.shared_feat.resize(std::size_t(batch) * f);
+    for (int b = 0; b < batch; ++b) std::copy(feat, feat + f, d.shared_feat.begin() + std::int64_t(b) * f);
+    feat = d.shared_feat.data();
+  }
   std::vector<T> in(std::size_t(batch) * (net.side_dim + f));
   concat_forward(side, net.side_dim, feat, f, batch, in.data());
   net_forward(net.mlp, params + dgcs::nn::encoder_param_count(net), in.data(), batch, d.mlp);
@@ -149,14 +157,19 @@ void cond_backward(const ConditionalNet& net, const T* params, const T* dout, Co
   if (!need_din) return;
   d.dfeat.resize(std::size_t(batch) * f);
   concat_backward(d.din.data(), net.side_dim, f, batch, dside, d.dfeat.data());
-  if (enc) net_backward(net.encoder, params, d.dfeat.data(), d.enc, dparams, static_cast<T*>(nullptr));
+  if (!enc) return;
+  if (d.tau_rows != batch) {  // the shared features' gradient: the sum over the rows
+    for (int b = 1; b < batch; ++b)
+      for (int j = 0; j < f; ++j) d.dfeat[std::size_t(j)] += d.dfeat[std::size_t(b) * f + j];
+  }
+  net_backward(net.encoder, params, d.dfeat.data(), d.enc, dparams, static_cast<T*>(nullptr));
 }
 
 #define DGCS_NN_NET_INSTANTIATE(T)                                                                       \
   template void net_forward<T>(const Net&, const T*, const T*, int, NetData<T>&);                         \
   template void net_backward<T>(const Net&, const T*, const T*, NetData<T>&, T*, T*);                     \
   template struct CondData<T>;                                                                             \
-  template void cond_forward<T>(const ConditionalNet&, const T*, const T*, const T*, int, CondData<T>&);  \
+  template void cond_forward<T>(const ConditionalNet&, const T*, const T*, const T*, int, CondData<T>&, int);  \
   template void cond_backward<T>(const ConditionalNet&, const T*, const T*, CondData<T>&, T*, T*);
 
 DGCS_NN_NET_INSTANTIATE(float)

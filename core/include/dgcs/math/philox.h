@@ -92,4 +92,15 @@ DGCS_HD double philox_uniform_at(std::uint64_t seed, std::uint64_t stream, std::
   return philox_u01(b.v[w], b.v[w + 1]);
 }
 
+// The index-th normal() of a fresh PhiloxStream(seed, stream) that draws nothing else: normal i
+// takes uniforms 2i and 2i + 1, that is the four words of block i (u1 from words 0, 1; u2 from
+// words 2, 3), so GPU thread i can draw normal i.
+DGCS_HD double philox_normal_at(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
+  const Philox4x32 b = philox4x32_10(philox_counter(index, stream), std::uint32_t(seed), std::uint32_t(seed >> 32));
+  double u1 = philox_u01(b.v[0], b.v[1]);
+  if (u1 < 1e-300) u1 = 1e-300;
+  const double u2 = philox_u01(b.v[2], b.v[3]);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+}
+
 }  // namespace dgcs

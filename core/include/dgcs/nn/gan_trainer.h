@@ -1,13 +1,18 @@
-// Training per eq. (6) of the paper against an NnBackend (CPU now, CUDA later):
-//   min_G max_D  E D(x, tau) - E D(G(z, tau), tau) - lambda E (||grad D(x^)|| - 1)^2
+// Training per eq. (6) of the paper on an NnBackend (nn_backend.h):
+//   min_G max_D  E D(x, tau) - E D(G(z, tau), tau) - lambda E (||grad_c D(c^)|| - 1)^2
 //                + beta E ||phi(G(z, tau); tau)||^2,
-// critic_steps critic updates per generator update, Adam for both. phi enters G's backward pass
-// at its output as beta / batch * 2 J^T phi (AnalyticTerm). Every draw of a run comes from
-// PhiloxStream(config.seed, stream) with fixed stream numbers (docs/nn.md), so a run is repeatable
-// from its seed and a resumed run continues with the draws an uninterrupted one would make.
+// critic_steps critic updates per generator update, Adam for both. The critic sees rows in its
+// input form c = enc(x) (model.h CriticInput; the identity by default); phi is a ProblemBatch
+// (dgcs/backend.h) on the generator's x. The trainer only orchestrates: every step is a sequence
+// of backend ops on backend memory (parameters, gradients, Adam's state, the dataset, the batch),
+// with no host arithmetic between them; the loss values are read back once a step. Every draw
+// comes from PhiloxStream(config.seed, stream) with fixed stream numbers (docs/nn.md), so a run is
+// repeatable from its seed on every backend and a resumed run continues with the draws an
+// uninterrupted one would make.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -17,9 +22,14 @@
 #include "dgcs/nn/tensor.h"
 #include "dgcs/nn/train_config.h"
 
+namespace dgcs {
+class Problem;
+class ProblemBatch;
+}  // namespace dgcs
+
 namespace dgcs::nn {
 
-// Reference solutions and the instances (scene images) they solve.
+// Reference solutions and the instances (scene images) they solve, on the host.
 struct GanDataset {
   Tensor x;                   // [n][x_dim]
   std::vector<int> instance;  // [n]: the row of `tau` that solution i belongs to
@@ -30,17 +40,11 @@ struct GanDataset {
   void validate(const GanModel& model) const;
 };
 
-// The analytic term of a problem family: for generated rows x (batch x x_dim) of instances
-// instance[b], sq[b] = ||phi(x_b; tau_instance)||^2 (inequalities as max(0, phi)) and
-// grad[b] = d sq[b] / d x_b = 2 J^T phi.
-class AnalyticTerm {
- public:
-  virtual ~AnalyticTerm() = default;
-  virtual void evaluate(const float* x, const int* instance, int batch, float* sq, float* grad) const = 0;
-};
+// The dataset in backend memory, rows in the critic's input form (encoded on the backend).
+DeviceDataset upload_dataset(NnBackend& be, const GanModel& model, const GanDataset& data, Stream s = {});
 
 // ||phi(x)||^2 of a Problem and its gradient 2 J^T phi (ineq rows as max(0, phi)), from its exact
-// Jacobian. The building block of a Problem-backed AnalyticTerm. Returns the squared norm.
+// Jacobian, in double, unscaled rows. The held-out metric's measure. Returns the squared norm.
 double problem_violation_sq(const Problem& problem, const double* x, double* grad);
 
 // Canonical quaternion signs (docs/nn.md, "The data"): q and -q are the same rotation, and a
@@ -58,7 +62,7 @@ int canonicalize_quaternions(double* x, int x_dim, const std::vector<VariableInf
 // PhiloxStream(seed, kHeldOutStream + s) (the same z at every evaluation, so that the metric moves
 // only with the parameters):
 //   mean_sq              mean over all seeds of ||phi(x)||^2, the paper's phi (inequality rows as
-//                        max(0, phi); problem_violation_sq), the quantity beta weights in eq. (6);
+//                        max(0, phi); problem_violation_sq, unscaled rows);
 //   median_max_violation the median over all seeds of check_violation(problem, x).max_violation():
 //                        the largest row violation (equality |phi|, inequality max(0, phi), bounds),
 //                        what `dgcs sample` calls feasible when <= 1e-6.
@@ -74,6 +78,7 @@ struct HeldOutMetric {
   std::int64_t seeds = 0;        // scenes x seeds per scene
 };
 constexpr std::uint64_t kHeldOutStream = std::uint64_t(3) << 62;
+// gparams: the generator's parameters in backend memory.
 HeldOutMetric evaluate_held_out(NnBackend& backend, const GanModel& model, const float* gparams, const HeldOutSet& set,
                                 int seeds_per_scene, std::uint64_t seed);
 
@@ -86,48 +91,64 @@ struct GanStepLog {
   std::int64_t iteration = 0;      // after the step
   CriticLossValues critic;         // of the last critic update
   float gen_adversarial = 0;       // -E D(G(z))
-  float gen_analytic = 0;          // E ||phi(G(z))||^2 (0 without an AnalyticTerm)
+  float gen_analytic = 0;          // E ||phi(G(z))||^2 (0 without an analytic term)
   float gen_loss = 0;
 };
 
 class GanTrainer {
  public:
   // A fresh run: parameters initialized from config.seed. phi may be null (no analytic term; then
-  // config.beta must be 0). The backend, data and phi must outlive the trainer.
-  GanTrainer(GanModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data, const AnalyticTerm* phi);
+  // config.beta must be 0); it must be prepared on a constraint backend whose memory the network
+  // backend's ops can read (the CPU with the CPU, CUDA with CUDA). The backend and phi must
+  // outlive the trainer; the data are uploaded.
+  GanTrainer(GanModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi);
   // Resumes from a checkpoint with a training state.
-  GanTrainer(const Checkpoint& ckpt, NnBackend& backend, const GanDataset& data, const AnalyticTerm* phi);
+  GanTrainer(const Checkpoint& ckpt, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi);
 
-  // One generator update, after config.critic_steps critic updates.
+  // One generator update, after config.critic_steps critic updates; reads the losses back.
   GanStepLog step();
+  // The same ops without reading anything back (what a captured step runs).
+  void enqueue_step();
+  // The losses of the last enqueued step (synchronizes).
+  GanStepLog last_log();
 
   std::int64_t iteration() const { return iteration_; }
   const GanModel& model() const { return model_; }
   const GanTrainConfig& config() const { return config_; }
-  const std::vector<float>& generator_params() const { return g_; }
-  const std::vector<float>& critic_params() const { return d_; }
+  NnBackend& backend() const { return backend_; }
+  Stream stream() const { return stream_; }
+  const NetState& generator() const { return g_; }
+  const NetState& critic() const { return d_; }
+  std::vector<float> generator_params() const { return params_to_host(g_, stream_); }
+  std::vector<float> critic_params() const { return params_to_host(d_, stream_); }
   // The whole state, to save and resume.
   Checkpoint checkpoint(const std::string& task, const std::vector<VariableInfo>& variables) const;
 
  private:
-  void check() const;
-  void draw_batch(std::uint64_t stream);
+  void check(const GanDataset& data) const;
+  void allocate();
 
   GanModel model_;
   GanTrainConfig config_;
   NnBackend& backend_;
-  const GanDataset& data_;
-  const AnalyticTerm* phi_;
-  std::vector<float> g_, d_;
-  AdamState g_adam_, d_adam_;
-  std::int64_t iteration_ = 0;
-  // Per-step buffers.
-  std::vector<int> idx_, inst_;
-  std::vector<float> x_real_, tau_, z_, x_fake_, eps_, grad_g_, grad_d_, score_, dx_, sq_, phi_grad_;
+  const ProblemBatch* phi_;
+  Stream stream_;
+  DeviceDataset data_;
+  NetState g_, d_;
+  std::int64_t iteration_ = 0;          // host mirror of it_ (advanced with it)
+  Array<std::int64_t> it_;              // the iteration counter the draws read
+  std::unique_ptr<NetContext> gctx_, dctx_;
+  std::unique_ptr<Workspace> ws_;
+  // Per-step buffers (batch rows).
+  Array<int> rows_, inst_;
+  Array<float> c_real_, tau_, z_, x_fake_, c_fake_, eps_;
+  Array<CriticLossValues> critic_values_;
+  Array<GeneratorLossValues> gen_values_;
 };
 
 // n samples of G for one instance: z drawn from PhiloxStream(seed, stream) (n x z_dim normals in
-// order), x (n x x_dim) computed in chunks of `chunk` rows. tau: one instance (tau_shape).
+// order), x (n x x_dim, host) computed in chunks of `chunk` rows; the encoder runs once per chunk
+// on the one tau (host, tau_shape). gparams: backend memory.
 void sample_generator(NnBackend& backend, const GanModel& model, const float* gparams, const float* tau, int n,
                       std::uint64_t seed, std::uint64_t stream, float* x, int chunk = 256);
 

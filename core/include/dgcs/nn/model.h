@@ -99,13 +99,41 @@ std::vector<ParamInfo> conditional_params(const ConditionalNet& net);  // "encod
 std::int64_t conditional_param_count(const ConditionalNet& net);
 std::int64_t encoder_param_count(const ConditionalNet& net);  // where the MLP's parameters start
 
+// The critic's input form of a row x (docs/nn.md, "What the critic sees"): c = enc(x), segment by
+// segment, so that positions, rotations, joints and base poses reach the critic on comparable
+// scales and without the cuts of a sign or angle convention. An empty list is the identity (c = x).
+enum class InputKind {
+  kAffine,    // c = (x - a) / b, component-wise (size values in, size out)
+  kRotation,  // a quaternion w, x, y, z (4 in) -> its rotation matrix's first two columns (6 out):
+              // the same for q and -q, continuous everywhere (Zhou et al. 2019); unit q assumed
+  kAngle,     // an angle t (1 in) -> (cos(t - a), sin(t - a)) (2 out): no cut at +-pi; a: the nominal
+};
+const char* input_kind_name(InputKind kind);  // "affine", "rotation", "angle"
+InputKind input_kind_from_name(const std::string& name);
+int input_kind_out_size(InputKind kind, int in_size);  // affine: in_size, rotation: 6, angle: 2
+
+struct InputSegment {
+  InputKind kind = InputKind::kAffine;
+  int offset = 0, size = 0;  // [offset, offset + size) of x
+  std::vector<float> a, b;   // affine: centre, scale (size values each); angle: a = {nominal}; rotation: none
+};
+struct CriticInput {
+  std::vector<InputSegment> segments;  // in x order, tiling x; empty: the identity
+  bool identity() const { return segments.empty(); }
+};
+// The size of c for rows of x_dim values.
+int critic_input_dim(const CriticInput& input, int x_dim);
+// Throws dgcs::Error unless the segments tile [0, x_dim) in order with sizes their kinds accept.
+void validate_critic_input(const CriticInput& input, int x_dim);
+
 // The generative model of section 4: G maps [z, features] to x (its MLP ends in a head), D maps
-// [x, features] to one score. D's MLP must be piecewise linear on x (linear, leaky_relu only),
+// [c, features] to one score, c = critic_input(x). D's MLP must be piecewise linear on x (linear, leaky_relu only),
 // which the gradient penalty relies on (docs/nn.md).
 struct GanModel {
   int x_dim = 0, z_dim = 0;
   Shape tau_shape;  // per instance, e.g. {4, 64, 128}
   ConditionalNet generator, critic;
+  CriticInput critic_input;  // the identity unless set
 };
 // Checks every shape and the contract above; throws dgcs::Error naming the part
 // ("critic.mlp.layers[3] (tanh): ...").
@@ -126,6 +154,7 @@ struct GanModelConfig {
   float slope = 0.2f;              // of every leaky_relu
   bool generator_layer_norm = false;  // layer_norm after each hidden linear of G (never in D)
   std::vector<HeadSegment> head;   // empty: one affine identity segment over x
+  CriticInput critic_input;        // empty: the identity (the critic's side_dim is then x_dim)
 };
 GanModel make_gan_model(const GanModelConfig& config);
 
@@ -134,6 +163,15 @@ GanModel make_gan_model(const GanModelConfig& config);
 // bounds; anything else -> affine as for positions.
 std::vector<HeadSegment> head_for_variables(const std::vector<VariableInfo>& variables,
                                             const std::vector<double>& lower, const std::vector<double>& upper);
+
+// The critic's input form for a problem's variables, standardized on training rows x (rows x
+// x_dim, docs/nn.md "What the critic sees"): "pose_wxyz" -> affine position + rotation; "joints"
+// -> affine; "base_se2" -> affine x, y + angle (nominal: the rows' circular mean yaw); anything
+// else -> affine. Affine: centre = the rows' mean, scale = their standard deviation, at least
+// kMinPositionScale (m) for positions / kMinJointScale (rad) for joints. rows = 0: centre 0, scale 1.
+constexpr float kMinPositionScale = 0.01f;
+constexpr float kMinJointScale = 0.05f;
+CriticInput critic_input_for_variables(const std::vector<VariableInfo>& variables, int x_dim, const float* x, std::int64_t rows);
 
 // The architecture as JSON (the checkpoint's "architecture" metadata) and back. Reading checks
 // every field and throws dgcs::Error naming it ("generator.mlp.layers[1].slope: ...").

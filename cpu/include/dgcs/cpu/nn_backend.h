@@ -1,6 +1,7 @@
-// The reference network backend: dgcs::nn::NnBackend on the CPU reference ops (nn_ops.h,
-// nn_net.h, nn_gan.h), deterministic: the ops use nn_parallel.h's threads (set_num_threads; 1 by
-// default) and give the same bits for every thread count.
+// The reference network backend: dgcs::nn::NnBackend (dgcs/nn/nn_backend.h) on the CPU reference
+// ops (nn_ops.h, nn_net.h, nn_gan.h). Its memory is host memory, its ops finish before they
+// return (streams are ignored), and it is deterministic: the ops use nn_parallel.h's threads
+// (set_num_threads; 1 by default) and give the same bits for every thread count.
 #pragma once
 
 #include "dgcs/cpu/nn_gan.h"
@@ -10,23 +11,42 @@ namespace dgcs::cpu {
 
 class CpuNnBackend final : public dgcs::nn::NnBackend {
  public:
+  using Stream = dgcs::nn::Stream;
   std::string name() const override { return "cpu"; }
-  void generator_forward(const dgcs::nn::ConditionalNet& G, const float* params, const float* z, const float* tau, int batch,
-                         float* x) override;
-  void generator_backward(const dgcs::nn::ConditionalNet& G, const float* params, const float* dx, float* grad) override;
-  void critic_forward(const dgcs::nn::ConditionalNet& D, const float* params, const float* x, const float* tau, int batch,
-                      float* score, float* dx) override;
-  dgcs::nn::CriticLossValues critic_loss_grad(const dgcs::nn::ConditionalNet& D, const float* params, const float* x_real,
-                                              const float* x_fake, const float* eps, const float* tau, int batch, float lambda,
-                                              float* grad) override;
-  void adam_step(const dgcs::nn::AdamConfig& config, dgcs::nn::AdamState& state, float* params, const float* grad,
-                 std::int64_t n) override;
 
- private:
-  nn::CondData<float> gen_, critic_;
-  nn::CriticData<float> loss_;
-  std::vector<float> ones_;
-  bool gen_ready_ = false;
+  void* allocate(std::size_t bytes) override;
+  void deallocate(void* p) noexcept override;
+  void upload(void* dst, const void* host_src, std::size_t bytes, Stream s) override;
+  void download(void* host_dst, const void* src, std::size_t bytes, Stream s) override;
+  void copy(void* dst, const void* src, std::size_t bytes, Stream s) override;
+  void zero(void* dst, std::size_t bytes, Stream s) override;
+  void synchronize(Stream) override {}
+
+  std::unique_ptr<dgcs::nn::NetContext> make_context(const dgcs::nn::ConditionalNet& net, int batch) override;
+  std::unique_ptr<dgcs::nn::Workspace> make_workspace() override;
+
+  void draw_normal(std::uint64_t seed, dgcs::nn::DrawStream s, int k, std::int64_t first, std::int64_t n, float* out, Stream st) override;
+  void draw_uniform(std::uint64_t seed, dgcs::nn::DrawStream s, int k, std::int64_t n, float* out, Stream st) override;
+  void draw_rows(const dgcs::nn::DeviceDataset& data, std::uint64_t seed, dgcs::nn::DrawStream s, int k, int batch, int* rows,
+                 int* instance, float* x, float* tau, Stream st) override;
+  void advance(std::int64_t* counter, Stream st) override;
+
+  void forward(const dgcs::nn::ConditionalNet& net, const float* params, const float* side, const float* tau, int tau_rows,
+               dgcs::nn::NetContext& ctx, dgcs::nn::Workspace& ws, Stream st) override;
+  void backward(const dgcs::nn::ConditionalNet& net, const float* params, const float* dout, dgcs::nn::NetContext& ctx,
+                float* dparams, float* dside, dgcs::nn::Workspace& ws, Stream st) override;
+  void encode_rows(const dgcs::nn::CriticInput& enc, int x_dim, const float* x, int batch, float* c, Stream st) override;
+  void encode_rows_backward(const dgcs::nn::CriticInput& enc, int x_dim, const float* x, int batch, const float* dc, float* dx,
+                            Stream st) override;
+
+  void critic_loss_grad(const dgcs::nn::ConditionalNet& D, dgcs::nn::NetState& state, const float* c_real, const float* c_fake,
+                        const float* eps, const float* tau, int batch, float lambda, dgcs::nn::CriticLossValues* values,
+                        dgcs::nn::Workspace& ws, Stream st) override;
+  void generator_loss_grad(const dgcs::nn::GanModel& model, dgcs::nn::NetState& G, const float* dparams, const float* z,
+                           const float* tau, const int* instance, int batch, const dgcs::ProblemBatch* phi, double beta,
+                           double adversarial_weight, dgcs::nn::NetContext& gctx, dgcs::nn::NetContext& dctx,
+                           dgcs::nn::GeneratorLossValues* values, dgcs::nn::Workspace& ws, Stream st) override;
+  void adam_step(const dgcs::nn::AdamConfig& config, dgcs::nn::NetState& state, Stream st) override;
 };
 
 }  // namespace dgcs::cpu

@@ -61,20 +61,46 @@ using AnalyticFn = std::function<void(const T* x, int batch, T* sq, T* grad)>;
 
 template <class T>
 struct GenLoss {
-  T adversarial = 0;  // -E D(x~)
+  T adversarial = 0;  // -E D(enc(x~))
   T analytic = 0;     // E ||phi(x~)||^2 (0 without phi)
   T loss = 0;         // w adversarial + beta analytic
 };
 template <class T>
+struct GenScratch {
+  std::vector<T> c, dc, dx, ones, sq, grad;
+};
+template <class T>
 struct GenData {
   CondData<T> g, d;
-  std::vector<T> dx, dd, sq, grad;
+  GenScratch<T> scratch;
 };
-// z: batch x z_dim; tau: batch x tau_shape. phi may be empty (no analytic term). dgparams
-// (nullable) is overwritten with dL_G / d G's params; the samples are in ws.g.output().
+// The generator's loss of eq. (6), L_G = -w E D(enc(G(z, tau)), tau) + beta E ||phi(G(z, tau))||^2,
+// and its gradient: the one loss path of every backend's generator step (the CPU backend runs it;
+// a GPU backend is checked against it). The arithmetic, in this order: dc = d sum_b D(c_b) / d c
+// (the critic's backward with weights 1), scaled by T(-w / batch); dx = (d enc / d x)^T dc; then
+// dx += T(beta / batch) * grad phi; the means in double. z: batch x z_dim; tau: batch x tau_shape,
+// or one tau for every row when tau_rows is 1. phi may be empty (no analytic term). dgparams
+// (nullable) is overwritten with dL_G / d G's params; G's forward is left in g (the samples:
+// g.output()), the critic's in d.
 template <class T>
 GenLoss<T> generator_loss_grad(const ConditionalNet& G, const T* gparams, const ConditionalNet& D, const T* dparams,
-                               const T* z, const T* tau, int batch, T beta, T adversarial_weight, const AnalyticFn<T>& phi,
-                               T* dgparams, GenData<T>& ws);
+                               const dgcs::nn::CriticInput& enc, const T* z, const T* tau, int tau_rows, int batch, double beta,
+                               double adversarial_weight, const AnalyticFn<T>& phi, T* dgparams, CondData<T>& g, CondData<T>& d,
+                               GenScratch<T>& ws);
+// The same with its own contexts (ws.g, ws.d), one tau per row.
+template <class T>
+GenLoss<T> generator_loss_grad(const ConditionalNet& G, const T* gparams, const ConditionalNet& D, const T* dparams,
+                               const dgcs::nn::CriticInput& enc, const T* z, const T* tau, int batch, double beta,
+                               double adversarial_weight, const AnalyticFn<T>& phi, T* dgparams, GenData<T>& ws) {
+  return generator_loss_grad(G, gparams, D, dparams, enc, z, tau, batch, batch, beta, adversarial_weight, phi, dgparams, ws.g, ws.d,
+                             ws.scratch);
+}
+
+// The critic's input form (dgcs/nn/model.h CriticInput), rows of x_dim values: c = enc(x)
+// (critic_input_dim values a row), and dx = (d enc / d x)^T dc (overwritten). The identity copies.
+template <class T>
+void critic_input_forward(const dgcs::nn::CriticInput& enc, int x_dim, const T* x, int batch, T* c);
+template <class T>
+void critic_input_backward(const dgcs::nn::CriticInput& enc, int x_dim, const T* x, int batch, const T* dc, T* dx);
 
 }  // namespace dgcs::cpu::nn

@@ -44,10 +44,14 @@ struct CondData {
   const T* output() const { return mlp.output(); }
   const T* features() const;  // batch x feature_dim: the encoder's output (or tau with no encoder)
   const T* tau = nullptr;     // the last tau (with no encoder layers the features are tau itself)
+  int tau_rows = 0;           // the last forward's: batch, or 1 (one tau for every row)
+  std::vector<T> shared_feat; // with tau_rows 1: the features repeated for every row
 };
-// side: batch x side_dim; tau: batch x tau_shape.
+// side: batch x side_dim; tau: tau_rows x tau_shape, tau_rows = batch (the default, <= 0) or 1 (one
+// tau for every row: the encoder runs once, and its backward takes the sum over the rows).
 template <class T>
-void cond_forward(const ConditionalNet& net, const T* params, const T* side, const T* tau, int batch, CondData<T>& data);
+void cond_forward(const ConditionalNet& net, const T* params, const T* side, const T* tau, int batch, CondData<T>& data,
+                  int tau_rows = 0);
 // Accumulates the parameter gradient into dparams (nullable: the encoder is then skipped) and
 // writes d / d side into dside (nullable).
 template <class T>
