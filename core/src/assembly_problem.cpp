@@ -33,6 +33,15 @@ bool is_inequality(int kind) {
   }
 }
 
+RowUnit unit_of(int kind) {
+  switch (kind) {
+    case as::kQuatNorm: case as::kAssemblyAxis: case as::kAssemblyAxisSign: case as::kGraspAxis: return RowUnit::kAngle;
+    case as::kPickOrientation: case as::kHoldOrientation: return RowUnit::kHalfAngle;
+    case as::kGraspOnFace: return RowUnit::kMetreSquared;
+    default: return RowUnit::kMetre;
+  }
+}
+
 }  // namespace
 
 as::Params<float> to_float(const as::Params<double>& P) {
@@ -120,7 +129,8 @@ as::Params<double> make_assembly_params(const Scene& scene, const AssemblyOption
 }
 
 AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& options)
-    : options_(options), scene_(scene), params_(make_assembly_params(scene, options)), params_f_(to_float(params_)) {
+    : TaskProblem(make_assembly_params(scene, options), {}), options_(options), scene_(scene) {
+  params_f_ = to_float(params_);
   const char* pose = "pose_wxyz";
   variables_ = {
       {"p_1", pose, "X_W1: object 1 at the assembly, in the world (position, quat_wxyz)", 0, 7},
@@ -175,8 +185,6 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
   for (int v : {as::kP1, as::kP2, as::kTA, as::kTB}) x0[as::var_offset(v) + 3] = 1.0;
   for (int v : {as::kQA1, as::kQB1, as::kQA2, as::kQB2})
     for (int i = 0; i < 7; ++i) x0[as::var_offset(v) + i] = panda::kReady[i];
-  blocks::LayoutSink<as::Vars> sink;
-  as::evaluate(params_, x0.data(), sink);
   const int n_box = params_.n_obstacles + 1;
   auto box_name = [&](int box) -> std::string {
     if (box == 0) return "table";
@@ -185,7 +193,13 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
   };
   const char* arm_name[2] = {"a", "b"};
   const char* quat_name[4] = {"p_1", "p_2", "t_a", "t_b"};
-  for (const auto& e : sink.entries) {
+  // grasp_on_face's scale: per arm's object (the block's index)
+  double m2_scale[2];
+  for (int a = 0; a < 2; ++a) {
+    const double half[3] = {params_.object[a].half.x, params_.object[a].half.y, params_.object[a].half.z};
+    m2_scale[a] = metre_squared_scale(half, params_.finger_inset);
+  }
+  record_layout(x0, [&](const blocks::BlockEntry& e) {
     std::string name = kFamily[e.kind];
     switch (e.kind) {
       case as::kQuatNorm: name += std::string("[") + quat_name[e.index] + "]"; break;
@@ -205,20 +219,11 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
         break;
       default: break;
     }
-    add_block(kFamily[e.kind], name, is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality,
-              e.rows, e.var_mask);
-  }
-  finalize_layout();
-}
-
-void AssemblyProblem::evaluate(const double* x, double* f, double* jac) const {
-  as::ArraySink<double> sink{f, jac};
-  as::evaluate(params_, x, sink);
-}
-
-void AssemblyProblem::evaluate(const float* x, float* f, float* jac) const {
-  as::ArraySink<float> sink{f, jac};
-  as::evaluate(params_f_, x, sink);
+    const RowUnit unit = unit_of(e.kind);
+    return BlockDescription{kFamily[e.kind], name,
+                            is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality, unit,
+                            unit == RowUnit::kMetreSquared ? m2_scale[e.index] : 0.0};
+  });
 }
 
 }  // namespace dgcs

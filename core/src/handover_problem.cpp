@@ -54,6 +54,15 @@ bool is_inequality(int kind) {
   }
 }
 
+RowUnit unit_of(int kind) {
+  switch (kind) {
+    case ho::kQuatNorm: case ho::kPlaceUpright: case ho::kGraspAxis: return RowUnit::kAngle;
+    case ho::kPickOrientation: case ho::kHandoverOrientation: case ho::kPlaceOrientation: return RowUnit::kHalfAngle;
+    case ho::kGraspOnFace: return RowUnit::kMetreSquared;
+    default: return RowUnit::kMetre;
+  }
+}
+
 const char* const kVarNames[ho::kNumVars] = {"p_h", "p", "r_a", "r_b", "t_a", "t_b", "q_a1", "q_a2", "q_b2", "q_b3"};
 
 }  // namespace
@@ -104,7 +113,8 @@ ho::Params<double> make_handover_params(const Scene& scene, const HandoverOption
 }
 
 HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& options)
-    : options_(options), params_(make_handover_params(scene, options)), params_f_(to_float(params_)) {
+    : TaskProblem(make_handover_params(scene, options), {}), options_(options) {
+  params_f_ = to_float(params_);
   for (int a = 0; a < 2; ++a) {
     const PoseWxyz& b = scene.robots[a].base;
     const Mat3d R = b.to_pose().R;
@@ -163,10 +173,10 @@ HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& opti
   for (int v : {ho::kPh, ho::kP, ho::kTa, ho::kTb}) x0[ho::var_offset(v) + 3] = 1.0;
   for (int v : {ho::kQa1, ho::kQa2, ho::kQb2, ho::kQb3})
     for (int i = 0; i < 7; ++i) x0[ho::var_offset(v) + i] = panda::kReady[i];
-  blocks::LayoutSink<ho::Vars> sink;
-  ho::evaluate(params_, x0.data(), sink);
   auto box_name = [&](int box) -> std::string { return box == 0 ? "table" : scene.obstacles[box - 1].name; };
-  for (const auto& e : sink.entries) {
+  const double half[3] = {params_.object.half.x, params_.object.half.y, params_.object.half.z};
+  const double m2_scale = metre_squared_scale(half, params_.finger_inset);
+  record_layout(x0, [&](const blocks::BlockEntry& e) {
     std::string name = kFamily[e.kind];
     switch (e.kind) {
       case ho::kQuatNorm: name += std::string("[") + kVarNames[e.index] + "]"; break;
@@ -188,20 +198,11 @@ HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& opti
       }
       default: break;
     }
-    add_block(kFamily[e.kind], name, is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality,
-              e.rows, e.var_mask);
-  }
-  finalize_layout();
-}
-
-void HandoverProblem::evaluate(const double* x, double* f, double* jac) const {
-  ho::ArraySink<double> sink{f, jac};
-  ho::evaluate(params_, x, sink);
-}
-
-void HandoverProblem::evaluate(const float* x, float* f, float* jac) const {
-  ho::ArraySink<float> sink{f, jac};
-  ho::evaluate(params_f_, x, sink);
+    const RowUnit unit = unit_of(e.kind);
+    return BlockDescription{kFamily[e.kind], name,
+                            is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality, unit,
+                            unit == RowUnit::kMetreSquared ? m2_scale : 0.0};
+  });
 }
 
 }  // namespace dgcs

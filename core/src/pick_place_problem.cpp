@@ -51,14 +51,7 @@ pp::Params<float> to_float(const pp::Params<double>& P) {
   F.n_object_spheres = P.n_object_spheres;
   for (int s = 0; s < P.n_object_spheres; ++s) F.object_sphere_c[s] = cast<float>(P.object_sphere_c[s]);
   F.object_sphere_r = float(P.object_sphere_r);
-  for (int s = 0; s < panda::kNumSpheres; ++s) {
-    F.sphere_body[s] = P.sphere_body[s];
-    F.sphere_frame[s] = P.sphere_frame[s];
-    F.sphere_c[s] = cast<float>(P.sphere_c[s]);
-    F.sphere_r[s] = float(P.sphere_r[s]);
-    F.sphere_finger[s] = P.sphere_finger[s];
-  }
-  for (int b = 0; b <= panda::kNumBodies; ++b) F.body_begin[b] = P.body_begin[b];
+  static_cast<mobile::ArmGeom<float>&>(F) = mobile::to_float(static_cast<const mobile::ArmGeom<double>&>(P));
   return F;
 }
 
@@ -72,6 +65,16 @@ const char* kFamily[pp::kNumBlockKinds] = {
 bool is_inequality(int kind) {
   return kind == pp::kPlaceInGoal || kind == pp::kGraspOnFace || kind == pp::kGraspPalmClear ||
          kind == pp::kCollisionPick || kind == pp::kCollisionPlace || kind == pp::kObjectPlaceClear;
+}
+
+// What the rows of a block measure (docs/constraints.md, "Row scales").
+RowUnit unit_of(int kind) {
+  switch (kind) {
+    case pp::kPQuatNorm: case pp::kTQuatNorm: case pp::kPlaceUpright: case pp::kGraspAxis: return RowUnit::kAngle;
+    case pp::kPickOrientation: case pp::kPlaceOrientation: return RowUnit::kHalfAngle;
+    case pp::kGraspOnFace: return RowUnit::kMetreSquared;
+    default: return RowUnit::kMetre;
+  }
 }
 
 }  // namespace
@@ -133,24 +136,13 @@ pp::Params<double> make_pick_place_params(const Scene& scene, const PickPlaceOpt
         for (int k = 0; k < 3; ++k) c[k] = n[k] == 1 ? 0.0 : -(h[k] - r) + 2 * (h[k] - r) * idx[k] / (n[k] - 1);
         P.object_sphere_c[P.n_object_spheres++] = c;
       }
-  for (int s = 0; s < panda::kNumSpheres; ++s) {
-    const panda::Sphere& sp = panda::kSpheres[s];
-    P.sphere_body[s] = sp.body;
-    P.sphere_frame[s] = sp.frame;
-    P.sphere_c[s] = {sp.c[0], sp.c[1], sp.c[2]};
-    P.sphere_r[s] = sp.radius;
-    P.sphere_finger[s] = sp.finger;
-  }
-  for (int b = 0; b <= panda::kNumBodies; ++b) {
-    int begin, end;
-    panda::body_spheres(b, begin, end);
-    P.body_begin[b] = b == panda::kNumBodies ? panda::kNumSpheres : begin;
-  }
+  static_cast<mobile::ArmGeom<double>&>(P) = mobile::make_arm_geom<double>(P.X_W_base);
   return P;
 }
 
 PickPlaceProblem::PickPlaceProblem(const Scene& scene, const PickPlaceOptions& options)
-    : options_(options), params_(make_pick_place_params(scene, options)), params_f_(to_float(params_)) {
+    : TaskProblem(make_pick_place_params(scene, options), {}), options_(options) {
+  params_f_ = to_float(params_);
   variables_ = {{"p", "pose_wxyz", "X_WP: the object's placement in the world (position, quat_wxyz)", 0, 7},
                 {"t", "pose_wxyz", "X_OG: the TCP frame in the object's frame (position, quat_wxyz)", 0, 7},
                 {"q1", "joints", "the arm's 7 joints at the pick [rad]", 0, 7},
@@ -172,33 +164,24 @@ PickPlaceProblem::PickPlaceProblem(const Scene& scene, const PickPlaceOptions& o
   std::vector<double> x0(pp::kNumX, 0.0);
   x0[3] = x0[10] = 1.0;
   for (int i = 0; i < 7; ++i) x0[14 + i] = x0[21 + i] = panda::kReady[i];
-  blocks::LayoutSink<pp::Vars> sink;
-  pp::evaluate(params_, x0.data(), sink);
   auto box_name = [&](int box) -> std::string {
     if (box == 0) return "table";
     if (box <= params_.n_obstacles) return scene.obstacles[box - 1].name;
     return scene.objects[0].name;
   };
-  for (const auto& e : sink.entries) {
+  const double half[3] = {params_.object_half.x, params_.object_half.y, params_.object_half.z};
+  const double m2_scale = metre_squared_scale(half, params_.finger_inset);
+  record_layout(x0, [&](const blocks::BlockEntry& e) {
     std::string name = kFamily[e.kind];
     if (e.kind == pp::kCollisionPick || e.kind == pp::kCollisionPlace)
       name += std::string("[") + panda_body_name(e.index / pp::kMaxBoxes) + "," + box_name(e.index % pp::kMaxBoxes) + "]";
     else if (e.kind == pp::kObjectPlaceClear)
       name += "[" + scene.obstacles[e.index].name + "]";
-    add_block(kFamily[e.kind], name, is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality,
-              e.rows, e.var_mask);
-  }
-  finalize_layout();
-}
-
-void PickPlaceProblem::evaluate(const double* x, double* f, double* jac) const {
-  pp::ArraySink<double> sink{f, jac};
-  pp::evaluate(params_, x, sink);
-}
-
-void PickPlaceProblem::evaluate(const float* x, float* f, float* jac) const {
-  pp::ArraySink<float> sink{f, jac};
-  pp::evaluate(params_f_, x, sink);
+    const RowUnit unit = unit_of(e.kind);
+    return BlockDescription{kFamily[e.kind], name,
+                            is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality, unit,
+                            unit == RowUnit::kMetreSquared ? m2_scale : 0.0};
+  });
 }
 
 }  // namespace dgcs

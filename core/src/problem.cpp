@@ -16,9 +16,22 @@ const VariableInfo& Problem::variable(const std::string& name) const {
   throw Error("unknown variable '" + name + "' (the " + task() + " problem has: " + known + ")");
 }
 
+const char* row_unit_name(RowUnit unit) {
+  switch (unit) {
+    case RowUnit::kMetre: return "m";
+    case RowUnit::kAngle: return "rad";
+    case RowUnit::kHalfAngle: return "half_rad";
+    case RowUnit::kMetreSquared: return "m2";
+  }
+  return "?";
+}
+
 void Problem::add_block(const std::string& family, const std::string& name, ConstraintType type, int rows,
-                        int var_mask) {
+                        int var_mask, RowUnit unit, double scale) {
+  DGCS_CHECK(scale > 0 && std::isfinite(scale), "block " + name + ": the row scale must be positive and finite");
   BlockInfo b;
+  b.unit = unit;
+  b.scale = scale;
   b.family = family;
   b.name = name;
   b.type = type;

@@ -52,12 +52,10 @@
 namespace dgcs::assembly {
 
 enum Var { kP1 = 0, kP2, kRA, kRB, kTA, kTB, kQA1, kQB1, kQA2, kQB2, kNumVars };
-DGCS_HD constexpr int var_size(int v) { return (v == kRA || v == kRB) ? 3 : 7; }
-DGCS_HD constexpr int var_offset(int v) {
-  int o = 0;
-  for (int i = 0; i < v; ++i) o += var_size(i);
-  return o;
-}
+// The variables as block_sinks.h describes them: Vars::cols / Vars::col give a block's columns.
+using Vars = blocks::VarSizes<7, 7, 3, 3, 7, 7, 7, 7, 7, 7>;
+DGCS_HD constexpr int var_size(int v) { return Vars::size(v); }
+DGCS_HD constexpr int var_offset(int v) { return Vars::offset(v); }
 constexpr int kNumX = 62;
 static_assert(var_offset(kNumVars) == kNumX, "the variables add up to 62 numbers");
 constexpr int kMaxObstacles = 16;
@@ -96,13 +94,6 @@ struct Params {
   T base_radius;                      // the bases' footprint discs [m]
 };
 
-// The variables as block_sinks.h describes them; block_cols / col_of: a block's columns.
-struct Vars {
-  static constexpr int kCount = kNumVars;
-  DGCS_HD static constexpr int size(int v) { return var_size(v); }
-};
-DGCS_HD int block_cols(int var_mask) { return blocks::block_cols<Vars>(var_mask); }
-DGCS_HD int col_of(int var_mask, int var) { return blocks::col_of<Vars>(var_mask, var); }  // first column of var
 
 // ---- the T rows (assembly-specific; p1, p2: the 7 values of each pose) ----------------------
 // E 2 rows: a_x, a_z of a = R_1^T R_2 e_x (object 2's x axis in object 1's frame).
@@ -230,7 +221,7 @@ DGCS_HD T grasp_opening(const mobile::ObjectGeom<T>& O, const T* t) {
 
 // Evaluates every block in order. The sink decides where values go:
 //   T* Sink::begin(int kind, int index, int rows, int var_mask, T*& J)
-// returns the block's f (rows values) and sets J (rows x block_cols(var_mask), zeroed);
+// returns the block's f (rows values) and sets J (rows x Vars::cols(var_mask), zeroed);
 // a sink may return J = nullptr to skip Jacobians.
 template <class T, class Sink>
 DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
@@ -259,7 +250,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   // --- the T: object 2's -x end face on object 1's +y face, perpendicular
   {
     const int m = (1 << kP1) | (1 << kP2);
-    const int ld = block_cols(m), c1 = col_of(m, kP1), c2 = col_of(m, kP2);
+    const int ld = Vars::cols(m), c1 = Vars::col(m, kP1), c2 = Vars::col(m, kP2);
     f = sink.begin(kAssemblyAxis, 0, 2, m, J);
     assembly_axis_rows(xp[0], xp[1], f, J, ld, c1, c2);
     f = sink.begin(kAssemblyAxisSign, 0, 1, m, J);
@@ -296,7 +287,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   }
   for (int a = 0; a < 2; ++a) {
     const int m = (1 << vr[a]) | (1 << vt[a]) | (1 << vq1[a]);
-    const int ld = block_cols(m), cr = col_of(m, vr[a]), ct = col_of(m, vt[a]), cq = col_of(m, vq1[a]);
+    const int ld = Vars::cols(m), cr = Vars::col(m, vr[a]), ct = Vars::col(m, vt[a]), cq = Vars::col(m, vq1[a]);
     f = sink.begin(kPickPosition, a, 3, m, J);
     mobile::tcp_position_rows(k1[a], static_cast<const T*>(nullptr), P.object_init[a].X_WB, xt[a], f, J, ld, cr, cq,
                               ct, -1);
@@ -306,8 +297,8 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   }
   for (int a = 0; a < 2; ++a) {
     const int m = (1 << vp[a]) | (1 << vr[a]) | (1 << vt[a]) | (1 << vq2[a]);
-    const int ld = block_cols(m), cp = col_of(m, vp[a]), cr = col_of(m, vr[a]), ct = col_of(m, vt[a]),
-              cq = col_of(m, vq2[a]);
+    const int ld = Vars::cols(m), cp = Vars::col(m, vp[a]), cr = Vars::col(m, vr[a]), ct = Vars::col(m, vt[a]),
+              cq = Vars::col(m, vq2[a]);
     f = sink.begin(kHoldPosition, a, 3, m, J);
     mobile::tcp_position_rows(k2[a], xp[a], P.object_init[a].X_WB, xt[a], f, J, ld, cr, cq, ct, cp);
     f = sink.begin(kHoldOrientation, a, 3, m, J);
@@ -319,7 +310,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   const int n_box = P.n_obstacles + 1;
   for (int a = 0; a < 2; ++a) {
     const int m = (1 << vr[a]) | (1 << vq1[a]);
-    const int ld = block_cols(m), cr = col_of(m, vr[a]), cq = col_of(m, vq1[a]);
+    const int ld = Vars::cols(m), cr = Vars::col(m, vr[a]), cq = Vars::col(m, vq1[a]);
     for (int box = 0; box < n_box + 2; ++box) {
       const int obj = box - n_box;  // 0 object 1, 1 object 2, < 0 table or obstacle
       const BoxGeom<T>& b = box == 0 ? P.table : (obj < 0 ? P.obstacles[box - 1] : P.object_init[obj]);
@@ -331,7 +322,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   // --- collisions at the assembly: table, obstacles, the two objects where they are held
   for (int a = 0; a < 2; ++a) {
     const int m = (1 << vr[a]) | (1 << vq2[a]);
-    const int ld = block_cols(m), cr = col_of(m, vr[a]), cq = col_of(m, vq2[a]);
+    const int ld = Vars::cols(m), cr = Vars::col(m, vr[a]), cq = Vars::col(m, vq2[a]);
     for (int box = 0; box < n_box; ++box) {
       const BoxGeom<T>& b = box == 0 ? P.table : P.obstacles[box - 1];
       f = sink.begin(kCollisionAssembly, a * kMaxBoxes + box, 1, m, J);
@@ -339,19 +330,19 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     }
     for (int obj = 0; obj < 2; ++obj) {
       const int mo = m | (1 << vp[obj]);
-      const int ldo = block_cols(mo);
+      const int ldo = Vars::cols(mo);
       const int mask = obj == a ? mobile::kArmOnlyBodies : mobile::kAllBodies;
       f = sink.begin(kCollisionAssembly, a * kMaxBoxes + n_box + obj, 1, mo, J);
       mobile::arm_moving_box_row(P.arm[a], k2[a], mask, opening[a], P.object[obj].half, xp[obj], P.collision_margin, f,
-                                 J, ldo, col_of(mo, vr[a]), col_of(mo, vq2[a]), col_of(mo, vp[obj]));
+                                 J, ldo, Vars::col(mo, vr[a]), Vars::col(mo, vq2[a]), Vars::col(mo, vp[obj]));
     }
   }
   {
     const int m = (1 << kRA) | (1 << kRB) | (1 << kQA2) | (1 << kQB2);
     f = sink.begin(kCollisionArms, 0, 1, m, J);
     mobile::arm_arm_row(P.arm[0], k2[0], mobile::kAllBodies, opening[0], P.arm[1], k2[1], mobile::kAllBodies,
-                        opening[1], P.collision_margin, f, J, block_cols(m), col_of(m, kRA), col_of(m, kQA2),
-                        col_of(m, kRB), col_of(m, kQB2));
+                        opening[1], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, kRA), Vars::col(m, kQA2),
+                        Vars::col(m, kRB), Vars::col(m, kQB2));
   }
   // --- the held objects against the table and the obstacles
   for (int obj = 0; obj < 2; ++obj)
@@ -368,8 +359,8 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   {
     const int m = (1 << kRA) | (1 << kRB);
     f = sink.begin(kBaseBase, 0, 1, m, J);
-    mobile::base_base_row(xr[0], xr[1], P.base_radius, P.collision_margin, f, J, block_cols(m), col_of(m, kRA),
-                          col_of(m, kRB));
+    mobile::base_base_row(xr[0], xr[1], P.base_radius, P.collision_margin, f, J, Vars::cols(m), Vars::col(m, kRA),
+                          Vars::col(m, kRB));
   }
   // --- every configuration's links 2-7 above the table top's plane (out of its own base, the floor)
   for (int a = 0; a < 2; ++a)
@@ -378,13 +369,24 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
       const int m = (1 << vr[a]) | (1 << vq);
       f = sink.begin(kArmAboveBasePlane, a * 2 + c, 1, m, J);
       mobile::arm_above_plane_row(P.arm[a], c == 0 ? k1[a] : k2[a], mobile::kAbovePlaneBodies, opening[a],
-                                  P.table_top_z, P.collision_margin, f, J, block_cols(m), col_of(m, vr[a]),
-                                  col_of(m, vq));
+                                  P.table_top_z, P.collision_margin, f, J, Vars::cols(m), Vars::col(m, vr[a]),
+                                  Vars::col(m, vq));
     }
 }
 
 // The sink that writes f and J of every block consecutively (block_sinks.h).
 template <class T>
 using ArraySink = blocks::ArraySink<T, Vars>;
+
+// The task's evaluation description (block_sinks.h): what TaskProblem and the kernels use.
+struct Eval {
+  using Vars = assembly::Vars;
+  template <class T>
+  using Params = assembly::Params<T>;
+  template <class T, class Sink>
+  DGCS_HD static void evaluate(const Params<T>& P, const T* x, Sink& sink) {
+    assembly::evaluate(P, x, sink);
+  }
+};
 
 }  // namespace dgcs::assembly

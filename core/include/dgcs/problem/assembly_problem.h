@@ -12,7 +12,7 @@
 #include <string>
 
 #include "dgcs/problem/assembly_eval.h"
-#include "dgcs/problem/problem.h"
+#include "dgcs/problem/task_problem.h"
 #include "dgcs/scene.h"
 
 namespace dgcs {
@@ -32,7 +32,7 @@ struct AssemblyOptions {
   double base_radius = mobile::kBaseRadius;
 };
 
-class AssemblyProblem final : public Problem {
+class AssemblyProblem final : public TaskProblem<assembly::Eval> {
  public:
   // Throws dgcs::Error when the scene is not an assembly scene (two mobile Pandas, two objects,
   // no goal), has too many obstacles (more than assembly::kMaxObstacles), an object no axis of
@@ -40,19 +40,13 @@ class AssemblyProblem final : public Problem {
   explicit AssemblyProblem(const Scene& scene, const AssemblyOptions& options = {});
 
   std::string task() const override { return "assembly"; }
-  void evaluate(const double* x, double* f, double* jac) const override;
-  void evaluate(const float* x, float* f, float* jac) const override;
-
-  const assembly::Params<double>& params() const { return params_; }
-  const assembly::Params<float>& params_float() const { return params_f_; }
+  // evaluate (double, float), params(), params_float(): TaskProblem's
   const AssemblyOptions& options() const { return options_; }
   const Scene& scene() const { return scene_; }
 
  private:
   AssemblyOptions options_;
   Scene scene_;
-  assembly::Params<double> params_;
-  assembly::Params<float> params_f_;
 };
 
 // The plain-data parameters of the constraints for a scene.

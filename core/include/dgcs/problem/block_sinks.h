@@ -6,6 +6,16 @@
 // the sink wants no Jacobian. A task describes its variables by a traits class Vars with
 //   static constexpr int kCount;             // number of variables (bits of a var_mask)
 //   DGCS_HD static constexpr int size(int v); // numbers in variable v
+// VarSizes<7, 7, 3, ...> is that class for a list of variable sizes, with the offsets and a
+// block's columns as members (every task's Vars is one).
+//
+// A task's whole evaluation template is then one description type (task_problem.h uses it on
+// the host, kernels/ instantiates the batched CUDA kernels from it):
+//   struct Eval {
+//     using Vars = blocks::VarSizes<...>;
+//     template <class T> using Params = ...;   // plain data, copyable to the device
+//     template <class T, class Sink> DGCS_HD static void evaluate(const Params<T>&, const T* x, Sink&);
+//   };
 #pragma once
 
 #include <vector>
@@ -13,6 +23,35 @@
 #include "dgcs/math/se3.h"  // DGCS_HD
 
 namespace dgcs::blocks {
+
+// The variables of a task by their sizes, in order.
+template <int... Sizes>
+struct VarSizes {
+  static constexpr int kCount = sizeof...(Sizes);
+  static constexpr int kNumX = (0 + ... + Sizes);  // numbers in x
+  DGCS_HD static constexpr int size(int v) {
+    const int s[kCount] = {Sizes...};
+    return s[v];
+  }
+  DGCS_HD static constexpr int offset(int v) {  // first number of variable v in x
+    int o = 0;
+    for (int i = 0; i < v; ++i) o += size(i);
+    return o;
+  }
+  // the columns of a block over var_mask, and the first column of `var` inside it
+  DGCS_HD static constexpr int cols(int var_mask) {
+    int c = 0;
+    for (int v = 0; v < kCount; ++v)
+      if (var_mask & (1 << v)) c += size(v);
+    return c;
+  }
+  DGCS_HD static constexpr int col(int var_mask, int var) {
+    int c = 0;
+    for (int v = 0; v < var; ++v)
+      if (var_mask & (1 << v)) c += size(v);
+    return c;
+  }
+};
 
 // The columns of a block over the variables of var_mask.
 template <class Vars>

@@ -42,12 +42,10 @@
 namespace dgcs::handover {
 
 enum Var { kPh = 0, kP, kRa, kRb, kTa, kTb, kQa1, kQa2, kQb2, kQb3, kNumVars };
-DGCS_HD constexpr int var_size(int v) { return v == kRa || v == kRb ? 3 : 7; }
-DGCS_HD constexpr int var_offset(int v) {
-  int o = 0;
-  for (int i = 0; i < v; ++i) o += var_size(i);
-  return o;
-}
+// The variables as block_sinks.h describes them: Vars::cols / Vars::col give a block's columns.
+using Vars = blocks::VarSizes<7, 7, 3, 3, 7, 7, 7, 7, 7, 7>;
+DGCS_HD constexpr int var_size(int v) { return Vars::size(v); }
+DGCS_HD constexpr int var_offset(int v) { return Vars::offset(v); }
 constexpr int kNumX = 62;
 static_assert(var_offset(kNumVars) == kNumX, "62 variables");
 constexpr int kMaxObstacles = 16;
@@ -83,13 +81,6 @@ struct Params {
   T base_radius;                    // the bases' footprint discs
 };
 
-// The variables as block_sinks.h describes them; block_cols / col_of: a block's columns.
-struct Vars {
-  static constexpr int kCount = kNumVars;
-  DGCS_HD static constexpr int size(int v) { return var_size(v); }
-};
-DGCS_HD int block_cols(int var_mask) { return blocks::block_cols<Vars>(var_mask); }
-DGCS_HD int col_of(int var_mask, int var) { return blocks::col_of<Vars>(var_mask, var); }  // first column of var
 
 // The finger opening of a grasp: the object's side along its grasp axis.
 template <class T>
@@ -98,7 +89,7 @@ DGCS_HD T grasp_opening(const Params<T>& P, const T* t) {
 }
 
 // Evaluates every block in order. Sink: T* begin(int kind, int index, int rows, int var_mask, T*& J)
-// returns the block's f and sets J (rows x block_cols(var_mask), zeroed) or nullptr.
+// returns the block's f and sets J (rows x Vars::cols(var_mask), zeroed) or nullptr.
 template <class T, class Sink>
 DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   using namespace mobile;
@@ -181,8 +172,8 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
                        {&k_b3, kRb, kQb3, kTb, kP, kPlacePosition, kPlaceOrientation, 0}};
   for (const Key& K : keys) {
     const int m = bit(K.r) | bit(K.q) | bit(K.t) | (K.p >= 0 ? bit(K.p) : 0);
-    const int ld = block_cols(m);
-    const int cr = col_of(m, K.r), cq = col_of(m, K.q), ct = col_of(m, K.t), cp = K.p >= 0 ? col_of(m, K.p) : -1;
+    const int ld = Vars::cols(m);
+    const int cr = Vars::col(m, K.r), cq = Vars::col(m, K.q), ct = Vars::col(m, K.t), cp = K.p >= 0 ? Vars::col(m, K.p) : -1;
     const T* p = K.p >= 0 ? X[K.p] : no_p;
     f = sink.begin(K.kind_pos, K.index, 3, m, J);
     tcp_position_rows(*K.k, p, P.object_init.X_WB, X[K.t], f, J, ld, cr, cq, ct, cp);
@@ -214,7 +205,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const int m = bit(kRa) | bit(kRb) | bit(kQa2) | bit(kQb2);
     f = sink.begin(kCollisionArms, 0, 1, m, J);
     arm_arm_row(P.arm[0], k_a2, kAllBodies, open_a, P.arm[1], k_b2, kAllBodies, open_b, P.collision_margin, f, J,
-                block_cols(m), col_of(m, kRa), col_of(m, kQa2), col_of(m, kRb), col_of(m, kQb2));
+                Vars::cols(m), Vars::col(m, kRa), Vars::col(m, kQa2), Vars::col(m, kRb), Vars::col(m, kQb2));
   }
   // each arm's links against the object at the handover (a moving box)
   for (int a = 0; a < 2; ++a) {
@@ -222,14 +213,14 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const int m = bit(kPh) | bit(vr) | bit(vq);
     f = sink.begin(kCollisionHandoverObject, a, 1, m, J);
     arm_moving_box_row(P.arm[a], a == 0 ? k_a2 : k_b2, kArmOnlyBodies, a == 0 ? open_a : open_b, P.object.half,
-                       X[kPh], P.collision_margin, f, J, block_cols(m), col_of(m, vr), col_of(m, vq), col_of(m, kPh));
+                       X[kPh], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, vr), Vars::col(m, vq), Vars::col(m, kPh));
   }
   // B's links at the place against the placed object
   {
     const int m = bit(kP) | bit(kRb) | bit(kQb3);
     f = sink.begin(kCollisionPlaceObject, 0, 1, m, J);
     arm_moving_box_row(P.arm[1], k_b3, kArmOnlyBodies, open_b, P.object.half, X[kP], P.collision_margin, f, J,
-                       block_cols(m), col_of(m, kRb), col_of(m, kQb3), col_of(m, kP));
+                       Vars::cols(m), Vars::col(m, kRb), Vars::col(m, kQb3), Vars::col(m, kP));
   }
   // the object at the handover clear of table and obstacles; placed, clear of the obstacles
   for (int box = 0; box <= P.n_obstacles; ++box) {
@@ -264,5 +255,16 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
 // The sink that writes f and J of every block consecutively (block_sinks.h).
 template <class T>
 using ArraySink = blocks::ArraySink<T, Vars>;
+
+// The task's evaluation description (block_sinks.h): what TaskProblem and the kernels use.
+struct Eval {
+  using Vars = handover::Vars;
+  template <class T>
+  using Params = handover::Params<T>;
+  template <class T, class Sink>
+  DGCS_HD static void evaluate(const Params<T>& P, const T* x, Sink& sink) {
+    handover::evaluate(P, x, sink);
+  }
+};
 
 }  // namespace dgcs::handover

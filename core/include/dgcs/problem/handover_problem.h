@@ -11,7 +11,7 @@
 #include <string>
 
 #include "dgcs/problem/handover_eval.h"
-#include "dgcs/problem/problem.h"
+#include "dgcs/problem/task_problem.h"
 #include "dgcs/scene.h"
 
 namespace dgcs {
@@ -24,7 +24,7 @@ struct HandoverOptions {
   double base_radius = mobile::kBaseRadius;  // the bases' footprint discs [m]
 };
 
-class HandoverProblem final : public Problem {
+class HandoverProblem final : public TaskProblem<handover::Eval> {
  public:
   // Throws dgcs::Error when the scene is not a handover scene (2 mobile robots, 1 object,
   // 1 goal region), has more than handover::kMaxObstacles obstacles, or an object no axis of
@@ -32,19 +32,13 @@ class HandoverProblem final : public Problem {
   explicit HandoverProblem(const Scene& scene, const HandoverOptions& options = {});
 
   std::string task() const override { return "handover"; }
-  void evaluate(const double* x, double* f, double* jac) const override;
-  void evaluate(const float* x, float* f, float* jac) const override;
-
-  const handover::Params<double>& params() const { return params_; }
-  const handover::Params<float>& params_float() const { return params_f_; }
+  // evaluate (double, float), params(), params_float(): TaskProblem's
   const HandoverOptions& options() const { return options_; }
   // The robots' nominal base poses of the scene, as (x, y, yaw).
   const double* nominal_base(int robot) const { return nominal_base_[robot]; }
 
  private:
   HandoverOptions options_;
-  handover::Params<double> params_;
-  handover::Params<float> params_f_;
   double nominal_base_[2][3];
 };
 

@@ -20,14 +20,18 @@
 #include "dgcs/math/box_distance.h"
 #include "dgcs/problem/block_sinks.h"
 #include "dgcs/math/se3.h"
+#include "dgcs/problem/mobile_rows.h"
 #include "dgcs/robot/panda.h"
 
 namespace dgcs::pick_place {
 
 enum Var { kP = 0, kT = 1, kQ1 = 2, kQ2 = 3, kNumVars = 4 };
-DGCS_HD constexpr int var_size(int) { return 7; }        // every variable has 7 numbers
-DGCS_HD constexpr int var_offset(int v) { return 7 * v; }
-constexpr int kNumX = 28;
+// The variables as block_sinks.h describes them: Vars::cols / Vars::col give a block's columns.
+using Vars = blocks::VarSizes<7, 7, 7, 7>;
+DGCS_HD constexpr int var_size(int v) { return Vars::size(v); }  // every variable has 7 numbers
+DGCS_HD constexpr int var_offset(int v) { return Vars::offset(v); }
+constexpr int kNumX = Vars::kNumX;
+static_assert(kNumX == 28, "28 variables");
 constexpr int kMaxObstacles = 16;
 constexpr int kMaxObjectSpheres = 64;
 
@@ -42,10 +46,12 @@ enum BlockKind {
 // row over all bodies (collision_per_box).
 constexpr int kMaxBoxes = kMaxObstacles + 2;
 
-// Everything the constraints need of a scene, as plain data (copyable to the device).
+// Everything the constraints need of a scene, as plain data (copyable to the device). The arm's
+// collision spheres are mobile::ArmGeom's (the tables defined once, for every task): sphere_body,
+// sphere_frame, sphere_c, sphere_r, sphere_finger, body_begin; its X_mount is X_W_base.
 template <class T>
-struct Params {
-  Pose<T> X_W_base;                 // the arm's link0
+struct Params : mobile::ArmGeom<T> {
+  Pose<T> X_W_base;                 // the arm's link0 (fixed base)
   BoxGeom<T> table;
   int n_obstacles = 0;
   BoxGeom<T> obstacles[kMaxObstacles];
@@ -61,22 +67,7 @@ struct Params {
   int n_object_spheres = 0;         // the object as spheres (in its own frame), for placement
   Vec3<T> object_sphere_c[kMaxObjectSpheres];
   T object_sphere_r;
-  // the robot's spheres (a copy of panda::kSpheres, so device code reads no host tables)
-  int sphere_body[panda::kNumSpheres];
-  int sphere_frame[panda::kNumSpheres];
-  Vec3<T> sphere_c[panda::kNumSpheres];
-  T sphere_r[panda::kNumSpheres];
-  int sphere_finger[panda::kNumSpheres];
-  int body_begin[panda::kNumBodies + 1];
 };
-
-// The variables as block_sinks.h describes them; block_cols / col_of: a block's columns.
-struct Vars {
-  static constexpr int kCount = kNumVars;
-  DGCS_HD static constexpr int size(int v) { return var_size(v); }
-};
-DGCS_HD int block_cols(int var_mask) { return blocks::block_cols<Vars>(var_mask); }
-DGCS_HD int col_of(int var_mask, int var) { return blocks::col_of<Vars>(var_mask, var); }  // first column of var
 
 // Which collision pairs exist. Pick: every body against table, obstacles and the object at
 // its initial pose, except the hand and fingers against the object (they touch it; the palm is
@@ -181,7 +172,7 @@ DGCS_HD void orientation_rows(const panda::Kinematics<T>& k, Quat<T> q_a, Quat<T
 
 // Evaluates every block in order. The sink decides where values go:
 //   T* Sink::begin(int kind, int index, int rows, int var_mask, T*& J)
-// returns the block's f (rows values) and sets J (rows x block_cols(var_mask), zeroed);
+// returns the block's f (rows values) and sets J (rows x Vars::cols(var_mask), zeroed);
 // a sink may return J = nullptr to skip Jacobians.
 template <class T, class Sink>
 DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
@@ -287,7 +278,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const Vec3<T> target = X_WO * pos_t;
     for (int r = 0; r < 3; ++r) f[r] = tcp1[r] - target[r];
     if (J) {
-      const int ld = block_cols(mT | mQ1), cq = col_of(mT | mQ1, kQ1);
+      const int ld = Vars::cols(mT | mQ1), cq = Vars::col(mT | mQ1, kQ1);
       Vec3<T> cols[panda::kMaxDof];
       point_jacobian(k1, panda::kTcp, tcp1, cols);
       for (int r = 0; r < 3; ++r) {
@@ -297,8 +288,8 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     }
     f = sink.begin(kPickOrientation, 0, 3, mT | mQ1, J);
     if (J) {
-      const int ld = block_cols(mT | mQ1);
-      orientation_rows(k1, q_t, q_WO, f, J + 3, ld, static_cast<T*>(nullptr), 0, J + col_of(mT | mQ1, kQ1), ld);
+      const int ld = Vars::cols(mT | mQ1);
+      orientation_rows(k1, q_t, q_WO, f, J + 3, ld, static_cast<T*>(nullptr), 0, J + Vars::col(mT | mQ1, kQ1), ld);
     } else {
       T Ja[12], Jq[21];
       orientation_rows(k1, q_t, q_WO, f, Ja, 4, static_cast<T*>(nullptr), 0, Jq, 7);
@@ -311,7 +302,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const Vec3<T> target = R_p * pos_t + pos_p;
     for (int r = 0; r < 3; ++r) f[r] = tcp2[r] - target[r];
     if (J) {
-      const int ld = block_cols(m), ct = col_of(m, kT), cq = col_of(m, kQ2);
+      const int ld = Vars::cols(m), ct = Vars::col(m, kT), cq = Vars::col(m, kQ2);
       Vec3<T> dpt[4], cols[panda::kMaxDof];
       rotate_derivative(q_p, pos_t, dpt);
       point_jacobian(k2, panda::kTcp, tcp2, cols);
@@ -324,8 +315,8 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     }
     f = sink.begin(kPlaceOrientation, 0, 3, m, J);
     if (J) {
-      const int ld = block_cols(m);
-      orientation_rows(k2, q_t, q_p, f, J + col_of(m, kT) + 3, ld, J + 3, ld, J + col_of(m, kQ2), ld);
+      const int ld = Vars::cols(m);
+      orientation_rows(k2, q_t, q_p, f, J + Vars::col(m, kT) + 3, ld, J + 3, ld, J + Vars::col(m, kQ2), ld);
     } else {
       T Ja[12], Jb[12], Jq[21];
       orientation_rows(k2, q_t, q_p, f, Ja, 4, Jb, 4, Jq, 7);
@@ -383,5 +374,16 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
 // The sink that writes f and J of every block consecutively (block_sinks.h).
 template <class T>
 using ArraySink = blocks::ArraySink<T, Vars>;
+
+// The task's evaluation description (block_sinks.h): what TaskProblem and the kernels use.
+struct Eval {
+  using Vars = pick_place::Vars;
+  template <class T>
+  using Params = pick_place::Params<T>;
+  template <class T, class Sink>
+  DGCS_HD static void evaluate(const Params<T>& P, const T* x, Sink& sink) {
+    pick_place::evaluate(P, x, sink);
+  }
+};
 
 }  // namespace dgcs::pick_place

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "dgcs/problem/pick_place_eval.h"
-#include "dgcs/problem/problem.h"
+#include "dgcs/problem/task_problem.h"
 #include "dgcs/scene.h"
 
 namespace dgcs {
@@ -24,24 +24,18 @@ struct PickPlaceOptions {
   std::string collision_rows = "per-box";
 };
 
-class PickPlaceProblem final : public Problem {
+class PickPlaceProblem final : public TaskProblem<pick_place::Eval> {
  public:
   // Throws dgcs::Error when the scene is not a pick-place scene, has too many obstacles
   // (more than pick_place::kMaxObstacles), or an object no axis of which fits the gripper.
   explicit PickPlaceProblem(const Scene& scene, const PickPlaceOptions& options = {});
 
   std::string task() const override { return "pick-place"; }
-  void evaluate(const double* x, double* f, double* jac) const override;
-  void evaluate(const float* x, float* f, float* jac) const override;
-
-  const pick_place::Params<double>& params() const { return params_; }
-  const pick_place::Params<float>& params_float() const { return params_f_; }
+  // evaluate (double, float), params(), params_float(): TaskProblem's
   const PickPlaceOptions& options() const { return options_; }
 
  private:
   PickPlaceOptions options_;
-  pick_place::Params<double> params_;
-  pick_place::Params<float> params_f_;
 };
 
 // The plain-data parameters of the constraints for a scene (used by the CPU problem and the

@@ -11,6 +11,32 @@ namespace dgcs {
 
 enum class ConstraintType { kEquality, kInequality };
 
+// The unit of a block's rows, for the scale of the analytic term (docs/constraints.md, "Row
+// scales"): the networks' beta ||S phi||^2 should weigh a 1 cm position error like a ~1 degree
+// rotation error. Ipopt, the projection and check_violation see phi unscaled.
+enum class RowUnit {
+  kMetre,        // positions, distances, clearances [m]: scale 1, the reference
+  kAngle,        // about an angle in radians: sines / dot products of unit axes, |q|^2 - 1
+  kHalfAngle,    // about half an angle: the vector part of a quaternion error (sin(theta / 2))
+  kMetreSquared  // x^2 - l^2 (grasp_on_face): scaled per instance by 1 / (2 l)
+};
+
+// The length that counts as much as one degree in the analytic term: 1 cm.
+constexpr double kMetresPerDegree = 0.01;
+// The scale of a unitless row: an angle of 1 degree (pi / 180 rad) reads as 0.01, as 1 cm does.
+constexpr double kAngleRowScale = kMetresPerDegree / (3.14159265358979323846 / 180);  // 0.5730
+constexpr double kHalfAngleRowScale = 2 * kAngleRowScale;                              // 1.1459
+
+// The scale of a row of `unit` (kMetreSquared has none of its own: its blocks give theirs).
+inline double row_scale(RowUnit unit) {
+  switch (unit) {
+    case RowUnit::kAngle: return kAngleRowScale;
+    case RowUnit::kHalfAngle: return kHalfAngleRowScale;
+    default: return 1.0;
+  }
+}
+const char* row_unit_name(RowUnit unit);  // "m", "rad", "half_rad", "m2"
+
 struct VariableInfo {
   std::string name;    // "p", "t", "q1", ...
   std::string kind;    // "pose_wxyz" (position then quat_wxyz), "joints", "base_se2"
@@ -27,6 +53,8 @@ struct BlockInfo {
   std::vector<int> vars;       // indices of the variables it touches (ascending)
   int cols = 0;                // sum of their sizes: the block's Jacobian is rows x cols, dense
   int jac_offset = 0;          // where its values start in the Jacobian value array
+  RowUnit unit = RowUnit::kMetre;  // what its rows measure
+  double scale = 1;            // s of the analytic term's ||S phi||^2 (ProblemBatch); not Ipopt's
 };
 
 // One factor of the sampling order: P(variable | parents, tau).
@@ -60,7 +88,8 @@ class Problem {
 
  protected:
   // Appends a block whose variables are the set bits of var_mask (bit v: variables_[v]).
-  void add_block(const std::string& family, const std::string& name, ConstraintType type, int rows, int var_mask);
+  void add_block(const std::string& family, const std::string& name, ConstraintType type, int rows, int var_mask,
+                 RowUnit unit = RowUnit::kMetre, double scale = 1);
 
   // Called by implementations once variables_, blocks_ (name, family, type, rows, vars),
   // bounds and the sampling order are filled: computes offsets, cols and sizes.

@@ -1,0 +1,119 @@
+// The CUDA ProblemBatch (the analytic term of eq. (6) on the device) against the CPU
+// ProblemBatch on fresh random rows of every task, scaled and with unit scales. Skips, saying
+// why, without CUDA or a GPU.
+//
+// Tolerance: the GPU evaluates the task's template in float32 and accumulates sq and
+// 2 J^T S^2 phi in float; the CPU in double, rounded once at the end. x is the same float
+// input on both sides, so the difference is float32 rounding through the templates (forward
+// kinematics chains of ~100 operations, eps = 6e-8: ~1e-6 relative on a row of size ~1, the
+// F parity test of test_gpu_pick_place.cpp measures the float side within 1e-5 (1 + |F|)) and in
+// the sums over ~100 rows. Hence per row: |sq_gpu - sq_cpu| <= 2e-4 sq_cpu + 1e-7 and
+// ||g_gpu - g_cpu||_2 <= 2e-3 ||g_cpu||_2 + 1e-5: 100x that rounding. Piecewise rows (the
+// nearest sphere, pair or corner, the grasp axis) may switch between float and double where two
+// candidates are within rounding of each other; such a row's gradient (rarely its value) jumps,
+// so up to 1% of the rows may exceed the gradient bound and 0.5% the value bound; each is
+// reported.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <vector>
+
+#include "dgcs/cpu/cpu_backend.h"
+#include "dgcs/math/philox.h"
+#include "dgcs/scenes/task.h"
+#if defined(DGCS_WITH_CUDA)
+#include "dgcs/cuda/cuda_backend.h"
+#include "dgcs/cuda/device.h"
+#endif
+
+using namespace dgcs;
+
+TEST(GpuProblemBatch, MatchesCpuProblemBatchOnRandomRowsOfEveryTask) {
+#if !defined(DGCS_WITH_CUDA)
+  GTEST_SKIP() << "dgcs was built without CUDA (DGCS_WITH_CUDA is not defined)";
+#else
+  if (cuda::cuda_device_count() == 0) GTEST_SKIP() << "no CUDA device (or no driver) here";
+  for (const char* task : {"pick-place", "handover", "assembly"}) {
+    SCOPED_TRACE(task);
+    const TaskSpec& spec = task_spec(task);
+    std::vector<std::unique_ptr<Problem>> problems;
+    std::vector<const Problem*> ptrs;
+    for (std::uint64_t s = 1; s <= 6; ++s) {
+      problems.push_back(spec.make_problem(spec.sample_scene(s)));
+      ptrs.push_back(problems.back().get());
+    }
+    const int n = ptrs[0]->num_variables(), batch = 6000;
+    PhiloxStream rng(2027, 1);
+    std::vector<float> x(static_cast<size_t>(batch) * n);
+    std::vector<int> instance(static_cast<size_t>(batch));
+    for (int b = 0; b < batch; ++b) {
+      instance[size_t(b)] = int(rng.below(std::uint32_t(ptrs.size())));
+      const Problem& P = *ptrs[size_t(instance[size_t(b)])];
+      std::vector<double> xr;
+      if (b % 4 == 0) {
+        const auto modes = spec.modes(P);
+        xr = spec.mode_seed(P, modes[rng.below(std::uint32_t(modes.size()))], rng);
+      } else {
+        xr = spec.reference_point(P);
+        const double spread = b % 4 == 1 ? 0.02 : (b % 4 == 2 ? 0.2 : 1.0);
+        for (int k = 0; k < n; ++k) xr[size_t(k)] += spread * rng.uniform(-1, 1);
+      }
+      for (int k = 0; k < n; ++k) x[size_t(b) * n + k] = float(xr[size_t(k)]);
+    }
+    cuda::DeviceBuffer<float> d_x(x.size()), d_sq(static_cast<size_t>(batch)), d_g(x.size());
+    cuda::DeviceBuffer<int> d_inst(instance.size());
+    d_x.copy_from_host(x.data(), x.size());
+    d_inst.copy_from_host(instance.data(), instance.size());
+    for (bool unit : {false, true}) {
+      SCOPED_TRACE(unit ? "unit scales" : "scaled");
+      BatchOptions opt;
+      opt.unit_scales = unit;
+      const auto cpu = cpu::CpuBackend().prepare(ptrs, opt);
+      const auto gpu = cuda::CudaBackend().prepare(ptrs, opt);
+      EXPECT_EQ(gpu->scaled(), !unit);
+      EXPECT_EQ(gpu->num_variables(), n);
+      std::vector<float> sq_c(static_cast<size_t>(batch)), g_c(x.size()), sq_g(static_cast<size_t>(batch)), g_g(x.size()), sq_v(static_cast<size_t>(batch));
+      cpu->violation_sq(x.data(), instance.data(), batch, sq_c.data(), g_c.data(), nullptr);
+      gpu->violation_sq(d_x.data(), d_inst.data(), batch, d_sq.data(), d_g.data(), nullptr);
+      d_sq.copy_to_host(sq_g.data(), sq_g.size());
+      d_g.copy_to_host(g_g.data(), g_g.size());
+      int bad_sq = 0, bad_g = 0;
+      double worst_sq = 0, worst_g = 0;
+      for (int b = 0; b < batch; ++b) {
+        const double c = sq_c[size_t(b)], g = sq_g[size_t(b)];
+        ASSERT_TRUE(std::isfinite(g)) << "row " << b;
+        const double e = std::abs(g - c) / (2e-4 * c + 1e-7);
+        worst_sq = std::max(worst_sq, e);
+        if (e > 1 && bad_sq++ < 5) std::cerr << "  sq row " << b << ": gpu " << g << " cpu " << c << "\n";
+        double dn = 0, cn = 0;
+        for (int k = 0; k < n; ++k) {
+          const double d = double(g_g[size_t(b) * n + k]) - g_c[size_t(b) * n + k];
+          dn += d * d;
+          cn += double(g_c[size_t(b) * n + k]) * g_c[size_t(b) * n + k];
+        }
+        const double eg = std::sqrt(dn) / (2e-3 * std::sqrt(cn) + 1e-5);
+        worst_g = std::max(worst_g, eg);
+        if (eg > 1 && bad_g++ < 5) std::cerr << "  grad row " << b << ": |diff| " << std::sqrt(dn) << " |cpu| " << std::sqrt(cn) << "\n";
+      }
+      std::cerr << "  " << task << (unit ? " unit" : " scaled") << ": sq outside the bound in " << bad_sq << " of " << batch
+                << " rows, grad in " << bad_g << " (worst ratio to the bound: sq " << worst_sq << ", grad " << worst_g << ")\n";
+      EXPECT_LE(bad_sq, batch / 200);
+      EXPECT_LE(bad_g, batch / 100);
+      // values only: the same sq as with the gradient
+      gpu->violation_sq(d_x.data(), d_inst.data(), batch, d_sq.data(), nullptr, nullptr);
+      d_sq.copy_to_host(sq_v.data(), sq_v.size());
+      EXPECT_EQ(sq_v, sq_g);
+    }
+    // an instance out of range: NaN in that row, never another instance's answer
+    const auto gpu = cuda::CudaBackend().prepare(ptrs);
+    const int bad_instance = int(ptrs.size());
+    cuda::DeviceBuffer<int> d_bad(1);
+    d_bad.copy_from_host(&bad_instance, 1);
+    gpu->violation_sq(d_x.data(), d_bad.data(), 1, d_sq.data(), d_g.data(), nullptr);
+    float sq0 = 0;
+    d_sq.copy_to_host(&sq0, 1);
+    EXPECT_TRUE(std::isnan(sq0));
+  }
+#endif
+}
