@@ -195,7 +195,7 @@ TEST_F(NnCli, RefusesBadDataNumbersAndOutputs) {
   dgcs::write_file_atomic(p("broken/manifest.json"), "{\"format\": \"dgcs-dataset\", \"shards\": [{\"split\": 3}]}");
   expect(train("--data '" + p("broken") + "'"), 1, "malformed manifest");
   dgcs::write_file_atomic(p("broken/manifest.json"), "{\"format\": \"dgcs-dataset\", \"spec\": {\"task\": \"mobile\"}, \"shards\": []}");
-  expect(train("--data '" + p("broken") + "'"), 1, "knows the pick-place task only");
+  expect(train("--data '" + p("broken") + "'"), 1, "a dataset of task 'mobile'");
   // a damaged shard: one byte of tau changed
   fs::copy(data, p("damaged"), fs::copy_options::recursive);
   {
@@ -244,6 +244,36 @@ TEST_F(NnCli, RefusesBadDataNumbersAndOutputs) {
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("would be overwritten"), std::string::npos) << r.out;
   EXPECT_EQ(dgcs::read_file(p("ok.safetensors")), before);
+}
+
+// Every task trains and samples (issue 10); a model of one task refuses a scene of another, naming both.
+TEST_F(NnCli, EveryTaskTrainsAndSamples) {
+  for (const std::string task : {"handover", "assembly"}) {
+    const std::string data = p("data-" + task), model = p(task + ".safetensors"), scene = p(task + "-scene.json");
+    CliRun r = run_cli("dataset generate --task " + task + " --out '" + data +
+                       "' --problems 3 --solutions 2 --test-problems 1 --test-solutions 1 --shard-size 4 --workers 1 --progress log");
+    ASSERT_EQ(r.status, 0) << r.out;
+    r = run_cli("train --data '" + data + "' --out '" + model + "' --steps 2 --eval-every 1 --eval-seeds 2" + std::string(kTiny));
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_NE(r.out.find("dgcs train: " + task), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("critic input standard"), std::string::npos) << r.out;
+    const auto scenes = nlohmann::json::parse(dgcs::read_file(data + "/train/shard-00000.scenes.json"));
+    dgcs::write_file_atomic(scene, scenes.at(0).dump());
+    r = run_cli("sample --model '" + model + "' --scene '" + scene + "' --n 4 --project --workers 1 --out '" + p(task + ".npz") + "'");
+    ASSERT_EQ(r.status, 0) << r.out;
+    const dgcs::NpzFile z = dgcs::read_npz(p(task + ".npz"));
+    ASSERT_NE(z.find("x"), nullptr);
+    EXPECT_EQ(dgcs::decode_npy(*z.find("x")).shape, (std::vector<std::size_t>{4, 62}));
+    // the pick-place model of the suite on this task's scene, and this model on a pick-place scene
+    ASSERT_EQ(run_cli("train --data '" + p("data") + "' --out '" + p("pp.safetensors") + "' --steps 1 --eval-every 0" + kTiny).status, 0);
+    r = run_cli("sample --model '" + p("pp.safetensors") + "' --scene '" + scene + "' --out '" + p("wrong.npz") + "'");
+    EXPECT_EQ(r.status, 1) << r.out;
+    EXPECT_NE(r.out.find("trained for task \"pick-place\", not \"" + task + "\""), std::string::npos) << r.out;
+    r = run_cli("sample --model '" + model + "' --scene '" + p("scene.json") + "' --out '" + p("wrong.npz") + "'");
+    EXPECT_EQ(r.status, 1) << r.out;
+    EXPECT_NE(r.out.find("trained for task \"" + task + "\", not \"pick-place\""), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(p("wrong.npz")));
+  }
 }
 
 TEST_F(NnCli, RefusesBadInputs) {

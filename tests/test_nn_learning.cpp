@@ -90,6 +90,7 @@ class CirclePhi final : public dgcs::ProblemBatch {
   explicit CirclePhi(const std::vector<Circle>& c) : circles_(c) {}
   int num_variables() const override { return 2; }
   int instances() const override { return int(circles_.size()); }
+  bool scaled() const override { return false; }
   void violation_sq(const float* x, const int* instance, int batch, float* sq, float* grad, void*) const override {
     for (int b = 0; b < batch; ++b) {
       const Circle& c = circles_[std::size_t(instance[b])];

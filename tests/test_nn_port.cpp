@@ -70,6 +70,7 @@ class PortPhi final : public dgcs::ProblemBatch {
   explicit PortPhi(const std::vector<float>& c) : c_(c) {}
   int num_variables() const override { return kDim; }
   int instances() const override { return int(c_.size() / 3); }
+  bool scaled() const override { return false; }
   void violation_sq(const float* x, const int* instance, int batch, float* sq, float* grad, void*) const override {
     for (int b = 0; b < batch; ++b) {
       const float* r = x + std::size_t(b) * kDim;

@@ -22,8 +22,9 @@
 #include "dgcs/io/scene_json.h"
 #include "dgcs/nn/checkpoint.h"
 #include "dgcs/nn/gan_trainer.h"
-#include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/problem/problem.h"
 #include "dgcs/projection/pool.h"
+#include "dgcs/scenes/task.h"
 #include "dgcs/scenes/tau.h"
 
 namespace {
@@ -79,8 +80,8 @@ int run_sample(const std::vector<std::string>& argv) {
     throw Error("--model '" + model_path + "': not a usable dgcs checkpoint: " + e.what());
   }
   const Scene scene = load_scene(scene_path);
-  if (scene.task != "pick-place") throw Error(scene_path + ": dgcs sample knows the pick-place task only, not '" + scene.task + "'");
-  const PickPlaceProblem problem(scene);
+  const std::unique_ptr<Problem> problem_ptr = task_spec(scene.task).make_problem(scene);
+  const Problem& problem = *problem_ptr;
   try {
     nn::check_checkpoint_matches(ck, problem.task(), problem.variables());
   } catch (const Error& e) {

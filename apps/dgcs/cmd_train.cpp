@@ -1,7 +1,8 @@
 // `dgcs train --data DIR --out M.safetensors [--model joint] [--beta B] [--device cpu] [--steps N]
 //  [--batch B] [--seed S] [--log L.csv] [size options]`: trains the joint generative model (eq. (6),
-// beta times the analytic Pick-and-Place term) on a dataset's train split (docs/dataset-format.md)
-// with the CPU reference backend; resumes from --out when it holds a run of the same settings.
+// beta times the analytic term of the dataset's task: pick-place, handover or assembly) on a
+// dataset's train split (docs/dataset-format.md) with the CPU reference backend; resumes from --out
+// when it holds a run of the same settings.
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -19,6 +20,7 @@
 
 #include "cli.h"
 #include "dgcs/backend.h"
+#include "dgcs/cpu/cpu_backend.h"
 #include "dgcs/cpu/nn_backend.h"
 #include "dgcs/cpu/nn_parallel.h"
 #include "dgcs/dataset/dataset.h"
@@ -30,10 +32,9 @@
 #include "dgcs/io/scene_json.h"
 #include "dgcs/nn/checkpoint.h"
 #include "dgcs/nn/gan_trainer.h"
-#include "dgcs/problem/pick_place_eval.h"
-#include "dgcs/problem/pick_place_problem.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/task.h"
 #include "dgcs/scenes/tau.h"
 
 namespace {
@@ -58,6 +59,7 @@ const std::string& npz_entry(const dgcs::NpzFile& z, const std::string& name, co
 
 struct Manifest {
   std::string path;
+  std::string task;  // the dataset's task (a known one)
   json j;
   std::vector<json> shards(const std::string& split) const {
     std::vector<json> out;
@@ -82,8 +84,12 @@ Manifest load_manifest(const std::string& dir) {
   }
   try {
     if (!m.j.is_object() || m.j.value("format", std::string()) != "dgcs-dataset") throw Error(m.path + ": not a dgcs dataset manifest");
-    const std::string task = m.j.contains("spec") ? m.j.at("spec").value("task", std::string("pick-place")) : std::string("pick-place");
-    if (task != "pick-place") throw Error(m.path + ": a dataset of task '" + task + "'; dgcs train knows the pick-place task only");
+    m.task = m.j.contains("spec") ? m.j.at("spec").value("task", std::string("pick-place")) : std::string("pick-place");
+    try {
+      (void)task_spec(m.task);
+    } catch (const Error& e) {
+      throw Error(m.path + ": a dataset of task '" + m.task + "': " + e.what());
+    }
     (void)m.shards("train");  // every record has a split and a shard number
   } catch (const json::exception& e) {
     throw Error(m.path + ": a malformed manifest (" + e.what() + ")");
@@ -91,6 +97,7 @@ Manifest load_manifest(const std::string& dir) {
   return m;
 }
 
+// x_dim: the problem's variable count (<= 0: that of the stored rows, the same in every shard).
 Split load_split(const std::string& dir, const Manifest& m, const std::string& split_name, int x_dim) {
   using namespace dgcs;
   Split t;
@@ -117,8 +124,8 @@ Split load_split(const std::string& dir, const Manifest& m, const std::string& s
     const size_t row0 = t.scenes.size();
     for (Scene& sc : read_shard_scenes(base, count)) {
       t.scenes.push_back(std::move(sc));
-      if (t.scenes.back().task != "pick-place")
-        throw Error(base + ".scenes.json: a scene of task '" + t.scenes.back().task + "'; dgcs train knows the pick-place task only");
+      if (t.scenes.back().task != m.task)
+        throw Error(base + ".scenes.json: a scene of task '" + t.scenes.back().task + "' in a dataset of task '" + m.task + "'");
     }
     const NpyArray ta = load_npy(base + ".tau.npy");
     if (ta.shape != std::vector<std::size_t>{size_t(count), size_t(Tau::kChannels), size_t(Tau::kHeight), size_t(Tau::kWidth)})
@@ -130,6 +137,7 @@ Split load_split(const std::string& dir, const Manifest& m, const std::string& s
     const NpzFile z = read_npz(base + ".solutions.npz");
     const NpyArray xa = decode_npy(npz_entry(z, "x", base + ".solutions.npz"));
     const auto inst = decode_npy(npz_entry(z, "instance", base + ".solutions.npz")).values<std::int32_t>();
+    if (x_dim <= 0 && xa.shape.size() == 2) x_dim = int(xa.shape[1]);
     if (xa.shape.size() != 2 || xa.shape[0] != inst.size() || xa.shape[1] != size_t(x_dim))
       throw Error(base + ".solutions.npz: x has the wrong shape (expected (" + std::to_string(inst.size()) + ", " + std::to_string(x_dim) +
                   "): the problem's variables)");
@@ -148,7 +156,7 @@ Split load_split(const std::string& dir, const Manifest& m, const std::string& s
     }
   }
   const std::int64_t n = std::int64_t(t.data.instance.size());
-  t.data.x = nn::Tensor({n, x_dim}, std::move(x));
+  t.data.x = nn::Tensor({n, std::max(x_dim, 1)}, std::move(x));
   t.data.tau = nn::Tensor({std::int64_t(t.scenes.size()), Tau::kChannels, Tau::kHeight, Tau::kWidth}, std::move(tau));
   return t;
 }
@@ -179,30 +187,15 @@ Split hold_out_last(Split& train, std::int64_t k) {
   return held;
 }
 
-// beta's term for Pick-and-Place: ||phi(x; scene of the instance)||^2 from each instance's problem.
-class PickPlaceTerm final : public dgcs::ProblemBatch {
- public:
-  explicit PickPlaceTerm(const std::vector<dgcs::Scene>& scenes) {
-    for (const auto& s : scenes) problems_.push_back(std::make_unique<dgcs::PickPlaceProblem>(s));
+// The instances' problems (one per scene, the dataset's task).
+struct TaskProblems {
+  TaskProblems(const dgcs::TaskSpec& task, const std::vector<dgcs::Scene>& scenes) {
+    for (const auto& s : scenes) owned.push_back(task.make_problem(s));
+    for (const auto& p : owned) problems.push_back(p.get());
   }
-  const dgcs::PickPlaceProblem& problem(size_t i) const { return *problems_[i]; }
-  int num_variables() const override { return problems_.empty() ? 0 : problems_[0]->num_variables(); }
-  int instances() const override { return int(problems_.size()); }
-  void violation_sq(const float* x, const int* instance, int batch, float* sq, float* grad, void*) const override {
-    const int n = problems_[0]->num_variables();
-    // Rows are independent (each writes its own sq and grad): the ops' threads, same bits.
-    dgcs::cpu::nn::parallel_for(batch, 4, [&](std::int64_t b0, std::int64_t b1) {
-      std::vector<double> xd(static_cast<size_t>(n)), gd(static_cast<size_t>(n));
-      for (std::int64_t b = b0; b < b1; ++b) {
-        for (int k = 0; k < n; ++k) xd[size_t(k)] = x[size_t(b) * n + k];
-        sq[b] = float(dgcs::nn::problem_violation_sq(*problems_[size_t(instance[b])], xd.data(), gd.data()));
-        for (int k = 0; k < n; ++k) grad[size_t(b) * n + k] = float(gd[size_t(k)]);
-      }
-    });
-  }
-
- private:
-  std::vector<std::unique_ptr<dgcs::PickPlaceProblem>> problems_;
+  const dgcs::Problem& problem(size_t i) const { return *owned[i]; }
+  std::vector<std::unique_ptr<dgcs::Problem>> owned;
+  std::vector<const dgcs::Problem*> problems;
 };
 
 std::vector<int> parse_int_list(const std::string& text, const std::string& what) {
@@ -305,13 +298,16 @@ int run_train(const std::vector<std::string>& argv) {
   using namespace dgcs;
   Args args(argv, {"data", "model", "beta", "device", "out", "steps", "batch", "seed", "log", "plot", "save-every", "print-every",
                    "z-dim", "encoder-channels", "feature-dim", "hidden", "critic-steps", "eval-every", "eval-scenes", "eval-seeds",
-                   "threads"});
+                   "threads", "critic-input", "row-scales"});
   args.expect_positional(0, "no positional argument");
   const std::string data_dir = args.require("data");
   const std::string out = args.require("out");
   const std::string model_kind = args.get("model").value_or("joint");
   if (model_kind == "factored") throw Error("--model factored: factored training not implemented yet");
   if (model_kind != "joint") throw UsageError{"--model must be joint (factored: not implemented yet), got '" + model_kind + "'"};
+  const std::string critic_input = args.get("critic-input").value_or("standard");
+  if (critic_input != "standard" && critic_input != "identity")
+    throw UsageError{"--critic-input must be standard or identity, got '" + critic_input + "'"};
   const std::string device = args.get("device").value_or("cpu");
   if (device == "cuda") throw Error("--device cuda: cuda training not implemented yet");
   if (device != "cpu") throw UsageError{"--device must be cpu (cuda training not implemented yet), got '" + device + "'"};
@@ -343,6 +339,9 @@ int run_train(const std::vector<std::string>& argv) {
     if (cs < 1 || cs > 1000) throw UsageError{"--critic-steps must be in 1 .. 1000"};
     config.critic_steps = int(cs);
   }
+  const std::string row_scales = args.get("row-scales").value_or("rows");
+  if (row_scales != "rows" && row_scales != "unit") throw UsageError{"--row-scales must be rows or unit, got '" + row_scales + "'"};
+  config.unit_row_scales = row_scales == "unit";
   try {
     nn::validate_train_config(config);
   } catch (const Error& e) {
@@ -374,9 +373,10 @@ int run_train(const std::vector<std::string>& argv) {
 
   // The data: train split; the held-out scenes from the test split, else the last train instances.
   const Manifest manifest = load_manifest(data_dir);
-  const int x_dim = pick_place::kNumX;
-  Split split = load_split(data_dir, manifest, "train", x_dim);
+  const TaskSpec& task = task_spec(manifest.task);
+  Split split = load_split(data_dir, manifest, "train", 0);
   if (split.scenes.empty()) throw Error(data_dir + ": the dataset has no committed train shard");
+  const int x_dim = int(split.data.x.dim(1));
   if (!manifest.j.value("complete", false))
     std::fprintf(stderr, "dgcs train: warning: %s is not complete; training on its committed shards\n", data_dir.c_str());
   Split held;
@@ -399,15 +399,26 @@ int run_train(const std::vector<std::string>& argv) {
   }
   if (split.data.size() == 0) throw Error(data_dir + ": the train split holds no solution");
 
-  const PickPlaceTerm phi(split.scenes);
-  const PickPlaceTerm held_problems(held.scenes);
-  const PickPlaceProblem& problem0 = phi.problem(0);
-  if (problem0.num_variables() != x_dim) throw Error("dgcs train: the Pick-and-Place problem has " + std::to_string(problem0.num_variables()) + " variables, expected " + std::to_string(x_dim));
-  // q and -q are the same rotation: the critic must not see the sign the projection ended at.
-  split.flipped = nn::canonicalize_quaternions(split.data.x, problem0.variables());
+  const TaskProblems problems(task, split.scenes);
+  const TaskProblems held_problems(task, held.scenes);
+  const Problem& problem0 = problems.problem(0);
+  const cpu::CpuBackend constraint_backend{int(threads)};
+  BatchOptions batch_options;
+  batch_options.unit_scales = config.unit_row_scales;
+  const std::unique_ptr<ProblemBatch> phi = constraint_backend.prepare(problems.problems, batch_options);
+  if (problem0.num_variables() != x_dim)
+    throw Error(data_dir + ": its solutions have " + std::to_string(x_dim) + " values, the " + task.name() + " problem " +
+                std::to_string(problem0.num_variables()) + " variables");
   mc.x_dim = x_dim;
   mc.tau_shape = {Tau::kChannels, Tau::kHeight, Tau::kWidth};
   mc.head = nn::head_for_variables(problem0.variables(), problem0.lower(), problem0.upper());
+  if (critic_input == "standard") {
+    // positions, rotations (sign-free), joints and base poses standardized on the train rows
+    mc.critic_input = nn::critic_input_for_variables(problem0.variables(), x_dim, split.data.x.data(), split.data.size());
+  } else {
+    // the critic sees x as it is: q and -q are the same rotation, so the signs are made w >= 0
+    split.flipped = nn::canonicalize_quaternions(split.data.x, problem0.variables());
+  }
   const nn::GanModel model = nn::make_gan_model(mc);
   split.data.validate(model);
   nn::HeldOutSet held_set;
@@ -432,7 +443,7 @@ int run_train(const std::vector<std::string>& argv) {
       throw Error(out + ": holds a run of other training settings (" + nn::train_config_to_json(ck.config) +
                   "); cannot resume (use the same --beta/--batch/--seed/--critic-steps or another --out)");
     if (ck.iteration > steps) throw Error(out + ": already at step " + std::to_string(ck.iteration) + ", beyond --steps " + std::to_string(steps));
-    trainer = std::make_unique<nn::GanTrainer>(ck, backend, split.data, &phi);
+    trainer = std::make_unique<nn::GanTrainer>(ck, backend, split.data, phi.get());
     // keep the earlier log rows up to the resumed step
     if (log && fs::exists(*log)) {
       std::istringstream in(read_file(*log));
@@ -447,12 +458,13 @@ int run_train(const std::vector<std::string>& argv) {
     }
     std::fprintf(stderr, "dgcs train: resuming %s at step %lld of %lld\n", out.c_str(), (long long)ck.iteration, steps);
   } else {
-    trainer = std::make_unique<nn::GanTrainer>(model, config, backend, split.data, &phi);
+    trainer = std::make_unique<nn::GanTrainer>(model, config, backend, split.data, phi.get());
   }
   std::fprintf(stderr,
-               "dgcs train: %lld solutions of %zu instances from %s (%lld quaternion signs flipped to w >= 0), joint model (%lld + %lld "
+               "dgcs train: %s, %lld solutions of %zu instances from %s, critic input %s%s, joint model (%lld + %lld "
                "parameters), beta %g, batch %d, cpu, %lld thread(s)\n",
-               (long long)split.data.size(), split.scenes.size(), data_dir.c_str(), (long long)split.flipped,
+               task.name().c_str(), (long long)split.data.size(), split.scenes.size(), data_dir.c_str(), critic_input.c_str(),
+               critic_input == "identity" ? (" (" + std::to_string(split.flipped) + " quaternion signs flipped to w >= 0)").c_str() : "",
                (long long)nn::conditional_param_count(model.generator), (long long)nn::conditional_param_count(model.critic), config.beta,
                config.batch, threads);
   const bool evaluating = eval_every > 0 && held_set.scenes() > 0;
@@ -506,9 +518,13 @@ const bool registered = dgcs::cli::register_command(
      "dgcs train --data DIR --out M.safetensors [--model joint] [--beta B] [--device cpu] [--steps N]\n"
      "       [--batch B] [--seed S] [--log L.csv [--plot P.png]] [--save-every K] [--print-every K] [--critic-steps C]\n"
      "       [--z-dim Z] [--encoder-channels C1,C2,..] [--feature-dim F] [--hidden H1,H2,..]\n"
-     "       [--eval-every K] [--eval-scenes S] [--eval-seeds N] [--threads T]\n"
+     "       [--eval-every K] [--eval-scenes S] [--eval-seeds N] [--threads T] [--critic-input standard|identity]\n"
+     "       [--row-scales rows|unit]\n"
      "  defaults: --model joint, --beta 0, --device cpu, --steps 1000, --batch 64, --seed 0, --save-every 100,\n"
-     "  --critic-steps 5, the docs/nn.md architecture, --threads = online CPUs (the same bits for any count).\n"
+     "  --critic-steps 5, the docs/nn.md architecture, --threads = online CPUs (the same bits for any count),\n"
+     "  --critic-input standard (the critic sees positions, rotations, joints and bases standardized, docs/nn.md;\n"
+     "  identity: x as it is, quaternions made w >= 0), --row-scales rows (the analytic term's rows scaled by their\n"
+     "  unit, docs/constraints.md; unit: every scale 1). Any task's dataset (pick-place, handover, assembly).\n"
      "  Held-out metric (docs/nn.md) at step 0 and every K steps (default steps / 20; 0: never) on S scenes\n"
      "  (default 8: the test split's first, else the last S train instances, then not trained on), N seeds each\n"
      "  (default 16), into the log's heldout_* columns. An existing --out with the same settings is resumed.",

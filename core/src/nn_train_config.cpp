@@ -75,6 +75,7 @@ std::string train_config_to_json(const GanTrainConfig& c) {
          {"adam_critic", adam_to_json(c.adam_critic)},
          // A string: JSON readers (Python's included) keep 64-bit integers exactly only as text.
          {"seed", std::to_string(c.seed)}};
+  if (c.unit_row_scales) j["unit_row_scales"] = true;
   return j.dump();
 }
 
@@ -86,8 +87,13 @@ GanTrainConfig train_config_from_json(const std::string& text) {
     throw Error(std::string("training_config: ") + json_error(e));
   }
   if (!j.is_object()) throw Error("training_config: expected an object");
-  only(j, "", {"batch", "critic_steps", "lambda_gp", "beta", "adversarial_weight", "adam_generator", "adam_critic", "seed"});
   GanTrainConfig c;
+  if (j.contains("unit_row_scales")) {  // absent: false (checkpoints before the row scales)
+    if (!j["unit_row_scales"].is_boolean()) fail("unit_row_scales", "expected a boolean");
+    c.unit_row_scales = j["unit_row_scales"].get<bool>();
+    j.erase("unit_row_scales");
+  }
+  only(j, "", {"batch", "critic_steps", "lambda_gp", "beta", "adversarial_weight", "adam_generator", "adam_critic", "seed"});
   c.batch = int(integer(j["batch"], "batch"));
   c.critic_steps = int(integer(j["critic_steps"], "critic_steps"));
   c.lambda_gp = num(j["lambda_gp"], "lambda_gp");

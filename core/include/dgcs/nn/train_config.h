@@ -39,6 +39,9 @@ struct GanTrainConfig {
   AdamConfig adam_generator;
   AdamConfig adam_critic;
   std::uint64_t seed = 0;       // initialization and every draw of the run (batches, z, eps)
+  // The analytic term's rows: false: scaled by their BlockInfo::scale (docs/constraints.md, "Row
+  // units and scales"); true: every scale 1 (the plain ||phi||^2, as before the scales).
+  bool unit_row_scales = false;
 };
 
 // As JSON (the checkpoint's "training_config" metadata) and back; reading names the bad field.
