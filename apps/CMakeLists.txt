@@ -9,4 +9,4 @@ endif()
 
 # `dgcs solve` (cmd_solve.cpp) projects seeds with Ipopt.
 target_link_libraries(dgcs PRIVATE dgcs_projection)
-target_link_libraries(dgcs PRIVATE dgcs_dataset)  # `dgcs dataset` (cmd_dataset.cpp): scenes/dataset.cmake
+target_link_libraries(dgcs PRIVATE dgcs_dataset)  # `dgcs dataset` (cmd_dataset.cpp): scenes/dataset/

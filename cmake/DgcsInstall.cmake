@@ -1,7 +1,7 @@
 # Install rules and the package config: after `cmake --install build --prefix P`, a user's
 # project finds dgcs with find_package(dgcs CONFIG REQUIRED) (CMAKE_PREFIX_PATH=P) and links
-# dgcs::core, dgcs::cpu, dgcs::scenes, dgcs::projection (and dgcs::kernels where the CUDA
-# backend was built).
+# dgcs::core, dgcs::cpu, dgcs::scenes, dgcs::projection, dgcs::dataset (and dgcs::kernels where
+# the CUDA backend was built).
 include(CMakePackageConfigHelpers)
 
 set(DGCS_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/dgcs)

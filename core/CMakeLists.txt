@@ -9,5 +9,5 @@ target_include_directories(dgcs_core PUBLIC
 target_link_libraries(dgcs_core PUBLIC Threads::Threads PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
 set_target_properties(dgcs_core PROPERTIES EXPORT_NAME core OUTPUT_NAME dgcs_core)
 
-# The projection (Ipopt) library: core/projection.cmake.
-include(${CMAKE_CURRENT_SOURCE_DIR}/projection.cmake)
+# The projection (Ipopt) library, dgcs_projection: its own folder, core/projection/.
+add_subdirectory(projection)

@@ -7,4 +7,5 @@ target_include_directories(dgcs_scenes PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(dgcs_scenes PUBLIC dgcs_core dgcs_projection PRIVATE dgcs_opencv)
 set_target_properties(dgcs_scenes PROPERTIES EXPORT_NAME scenes OUTPUT_NAME dgcs_scenes)
-include(${CMAKE_CURRENT_SOURCE_DIR}/dataset.cmake)
+# The dataset library, dgcs_dataset: its own folder, scenes/dataset/.
+add_subdirectory(dataset)

@@ -24,8 +24,9 @@ add_test(NAME install_consumer
     -DCXX_COMPILER=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
 
-# The projection library (core/projection.cmake) and its tests (test_projection_*.cpp).
+# The projection library (core/projection/) and its tests (test_projection_*.cpp).
 target_link_libraries(dgcs_tests PRIVATE dgcs_projection)
-target_link_libraries(dgcs_tests PRIVATE dgcs_dataset)  # tests/test_dataset_*.cpp: scenes/dataset.cmake
+target_link_libraries(dgcs_tests PRIVATE dgcs_dataset)  # tests/test_dataset_*.cpp: scenes/dataset/
 # test_projection_threads.cpp dlopens libdgcs_rusage_thread.so from the build tree.
 add_dependencies(dgcs_tests dgcs_rusage_thread)
+target_compile_definitions(dgcs_tests PRIVATE DGCS_RUSAGE_THREAD_LIB="$<TARGET_FILE:dgcs_rusage_thread>")

@@ -1,4 +1,4 @@
-// libdgcs_hsl.so (core/src/hsl/hsl_dense_ldlt.cpp): the MA27 entry points called directly on
+// libdgcs_hsl.so (core/projection/src/hsl/hsl_dense_ldlt.cpp): the MA27 entry points called directly on
 // random symmetric indefinite systems (residual, inertia against LAPACK's dsyev, singularity,
 // too-small LA / LIW), and the projection with linear_solver "dense" against MUMPS.
 #include <dlfcn.h>

@@ -44,7 +44,7 @@ TEST(ProjectionThreads, RefusesASolverThatIsNotThreadSafe) {
 }
 
 TEST(ProjectionThreads, RusageLibraryAnswersForTheCallingThread) {
-  const std::string lib = std::string(DGCS_BINARY_DIR) + "/core/libdgcs_rusage_thread.so";
+  const std::string lib = DGCS_RUSAGE_THREAD_LIB;
   void* h = dlopen(lib.c_str(), RTLD_NOW | RTLD_LOCAL);
   ASSERT_NE(h, nullptr) << dlerror();
   using Fn = int (*)(int, struct rusage*);

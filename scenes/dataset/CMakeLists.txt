@@ -1,10 +1,10 @@
 # dgcs_dataset: datasets of diverse solutions (generate / resume / verify / inspect, optionally
-# sharded over MPI ranks). docs/dataset-format.md. Included by scenes/CMakeLists.txt.
-file(GLOB DGCS_DATASET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR}/src/dataset/*.cpp)
+# sharded over MPI ranks; reading them back, for training too). docs/dataset-format.md.
+file(GLOB DGCS_DATASET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(dgcs_dataset ${DGCS_DATASET_SOURCES})
 add_library(dgcs::dataset ALIAS dgcs_dataset)
 target_include_directories(dgcs_dataset PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_LIST_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(dgcs_dataset PUBLIC dgcs_scenes dgcs_projection dgcs_core PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(dgcs_dataset PRIVATE DGCS_DATASET_VERSION="${PROJECT_VERSION}")
@@ -30,13 +30,3 @@ else()
   message(STATUS "dgcs: dataset generation without MPI")
 endif()
 
-# bench/bench_dataset.cpp needs this library; linked at the end of the top-level directory,
-# once bench/ has made its targets (as core/projection.cmake does for bench_projection).
-function(dgcs_link_dataset_bench)
-  foreach(_bench bench_dataset bench_trials)
-    if(TARGET ${_bench})
-      target_link_libraries(${_bench} PRIVATE dgcs_dataset dgcs_projection nlohmann_json::nlohmann_json)
-    endif()
-  endforeach()
-endfunction()
-cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL dgcs_link_dataset_bench)
