@@ -272,4 +272,45 @@ print('numpy-ok')
   fs::remove_all(dir);
 }
 
+// read_npz + npz_require / npz_values: entries picked by name, dtype and shape checked, the file
+// and the entry named in every error.
+TEST(Npz, RequireChecksDtypeAndShapeAndNamesFileAndEntry) {
+  const fs::path dir = temp_dir("npz_require");
+  const std::string path = (dir / "a.npz").string();
+  const std::vector<double> x = {1, 2, 3, 4, 5, 6};
+  const std::vector<std::int32_t> inst = {0, 1, 1};
+  dgcs::save_npz(path, {{"x", dgcs::NpyDtype::kFloat64, {3, 2}, x.data()}, {"instance", dgcs::NpyDtype::kInt32, {3}, inst.data()}});
+  const dgcs::NpzFile z = dgcs::read_npz(path);
+  EXPECT_EQ(z.path, path);
+  std::vector<std::size_t> shape;
+  EXPECT_EQ(dgcs::npz_values<double>(z, "x", {dgcs::kNpyAnyExtent, 2}, &shape), x);
+  EXPECT_EQ(shape, (std::vector<std::size_t>{3, 2}));
+  EXPECT_EQ(dgcs::npz_values<std::int32_t>(z, "instance", {3}), inst);
+  EXPECT_EQ(dgcs::npz_require(z, "x").shape, (std::vector<std::size_t>{3, 2}));
+  auto message = [](auto&& f) {
+    try {
+      f();
+    } catch (const dgcs::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message([&] { dgcs::npz_require(z, "mode"); }), path + ": no entry 'mode'");
+  EXPECT_EQ(message([&] { dgcs::npz_values<float>(z, "x", {3, 2}); }),
+            path + ": entry 'x' must be float32 of shape (3, 2), holds float64 of shape (3, 2)");
+  EXPECT_EQ(message([&] { dgcs::npz_values<double>(z, "x", {dgcs::kNpyAnyExtent, 28}); }),
+            path + ": entry 'x' must be float64 of shape (*, 28), holds float64 of shape (3, 2)");
+  EXPECT_EQ(message([&] { dgcs::npz_values<std::int32_t>(z, "instance", {4}); }),
+            path + ": entry 'instance' must be int32 of shape (4,), holds int32 of shape (3,)");
+  EXPECT_EQ(message([&] { dgcs::npz_values<std::int32_t>(z, "instance", {3, 1}); }),
+            path + ": entry 'instance' must be int32 of shape (3, 1), holds int32 of shape (3,)");
+  // an entry that is no .npy
+  dgcs::NpzFile broken = z;
+  broken.npy_bytes[0] = "not an npy";
+  EXPECT_NE(message([&] { dgcs::npz_require(broken, "x"); }).find(path + ": entry 'x': npy: not an .npy file"), std::string::npos);
+  dgcs::write_file_atomic(path, "not a zip at all, certainly not");
+  EXPECT_NE(message([&] { dgcs::read_npz(path); }).find(path + ": not a readable .npz"), std::string::npos);
+  fs::remove_all(dir);
+}
+
 }  // namespace

@@ -9,6 +9,7 @@
 #include "dgcs/problem/pick_place_problem.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/pick_place_task.h"
 #include "fixtures.h"
 #include "projection_test_problems.h"
 

@@ -8,8 +8,10 @@
 #include "dgcs/error.h"
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/npy.h"
+#include "dgcs/io/solutions_file.h"
 #include "dgcs/problem/pick_place_problem.h"
 #include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/pick_place_task.h"
 #include "fixtures.h"
 
 using namespace dgcs;

@@ -11,6 +11,7 @@
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/projector.h"
 #include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/pick_place_task.h"
 #include "fixtures.h"
 
 using namespace dgcs;

@@ -10,7 +10,7 @@
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/scene_json.h"
 #include "dgcs/io/variables_json.h"
-#include "dgcs/projection/seeders.h"
+#include "dgcs/io/solutions_file.h"
 #include "dgcs/scenes/tasks.h"
 
 namespace {
@@ -30,15 +30,12 @@ int run_check(const std::vector<std::string>& argv) {
   const std::string& xpath = args.positional()[1];
   if (xpath.size() > 4 && xpath.compare(xpath.size() - 4, 4, ".npz") == 0) {
     // a `dgcs solve` output: its feasible rows, the one given by --row (default 0)
-    const auto rows = load_solutions(xpath);
+    const auto rows = load_solutions(xpath, problem->num_variables());
     const long long row = args.get("row") ? cli::parse_int(*args.get("row"), "--row") : 0;
     if (row < 0 || row >= (long long)rows.size())
       throw cli::UsageError{"--row " + std::to_string(row) + ": " + xpath + " has " + std::to_string(rows.size()) +
                             " feasible solutions"};
     x = rows[size_t(row)];
-    if (int(x.size()) != problem->num_variables())
-      throw Error(xpath + ": solutions have " + std::to_string(x.size()) + " values, the problem " +
-                  std::to_string(problem->num_variables()));
   } else {
     if (args.get("row")) throw cli::UsageError{"--row goes with a .npz of solutions"};
     try {

@@ -9,7 +9,7 @@
 #include "dgcs/scenes/task.h"
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
-#include "dgcs/projection/seeders.h"
+#include "dgcs/io/solutions_file.h"
 #include "dgcs/scenes/scene_picture.h"
 #include "dgcs/scenes/solution_picture.h"
 #include "dgcs/scenes/tasks.h"
@@ -33,13 +33,10 @@ int render(const std::vector<std::string>& args) {
     if (max_n < 1 || max_n > 100) throw dgcs::cli::UsageError{"--max-solutions must be in 1..100"};
     const dgcs::TaskSpec& task = dgcs::task_spec(scene.task);
     const auto problem = task.make_problem(scene);
-    const auto rows = dgcs::load_solutions(*sol);  // feasible rows only
+    const auto rows = dgcs::load_solutions(*sol, problem->num_variables());  // feasible rows only
     int drawn = 0;
     for (const auto& x : rows) {
       if (drawn == max_n) break;
-      if (int(x.size()) != problem->num_variables())
-        throw dgcs::Error(*sol + ": a solution has " + std::to_string(x.size()) + " values, the " + scene.task +
-                          " problem " + std::to_string(problem->num_variables()));
       task.draw_solution(picture, *problem, x.data(), dgcs::solution_color(drawn));
       ++drawn;
     }

@@ -20,6 +20,7 @@
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
+#include "dgcs/io/solutions_file.h"
 #include "dgcs/scenes/task.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"

@@ -327,4 +327,104 @@ void save_npz(const std::string& path, const std::vector<NpzEntry>& entries) {
   write_file_atomic(path, encode_npz(entries));
 }
 
+// --- .npz (zip) reading: the central directory, stored entries only
+namespace {
+
+std::uint32_t u32(const std::string& s, size_t at) {
+  const unsigned char* p = reinterpret_cast<const unsigned char*>(s.data()) + at;
+  return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[3]) << 24;
+}
+std::uint16_t u16(const std::string& s, size_t at) {
+  const unsigned char* p = reinterpret_cast<const unsigned char*>(s.data()) + at;
+  return std::uint16_t(p[0] | p[1] << 8);
+}
+}  // namespace
+
+const std::string* NpzFile::find(const std::string& name) const {
+  for (size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return &npy_bytes[i];
+  return nullptr;
+}
+
+NpzFile read_npz(const std::string& path) {
+  const std::string z = read_file(path);
+  auto bad = [&](const std::string& why) { return Error(path + ": not a readable .npz: " + why); };
+  if (z.size() < 22) throw bad("too short");
+  size_t eocd = std::string::npos;
+  for (size_t i = z.size() - 22 + 1; i-- > 0 && z.size() - i <= 22 + 65535;)
+    if (u32(z, i) == 0x06054b50u) { eocd = i; break; }
+  if (eocd == std::string::npos) throw bad("no end of central directory");
+  const size_t count = u16(z, eocd + 10);
+  size_t cd = u32(z, eocd + 16);
+  NpzFile out;
+  out.path = path;
+  for (size_t e = 0; e < count; ++e) {
+    if (cd + 46 > z.size() || u32(z, cd) != 0x02014b50u) throw bad("broken central directory");
+    const unsigned method = u16(z, cd + 10);
+    const size_t csize = u32(z, cd + 20), usize = u32(z, cd + 24);
+    const size_t nlen = u16(z, cd + 28), elen = u16(z, cd + 30), clen = u16(z, cd + 32);
+    const size_t local = u32(z, cd + 42);
+    if (cd + 46 + nlen > z.size()) throw bad("broken central directory");
+    std::string name = z.substr(cd + 46, nlen);
+    if (method != 0) throw bad("entry '" + name + "' is compressed (use numpy.savez, not savez_compressed)");
+    if (csize == 0xffffffffu || local == 0xffffffffu) throw bad("zip64 is not supported");
+    if (local + 30 > z.size() || u32(z, local) != 0x04034b50u) throw bad("broken local header of '" + name + "'");
+    const size_t data = local + 30 + u16(z, local + 26) + u16(z, local + 28);
+    if (data + usize > z.size() || csize != usize) throw bad("entry '" + name + "' runs past the end");
+    if (name.size() > 4 && name.compare(name.size() - 4, 4, ".npy") == 0) name.resize(name.size() - 4);
+    out.names.push_back(name);
+    out.npy_bytes.push_back(z.substr(data, usize));
+    cd += 46 + nlen + elen + clen;
+  }
+  return out;
+}
+
+
+const char* npy_dtype_name(NpyDtype dtype) {
+  switch (dtype) {
+    case NpyDtype::kFloat32: return "float32";
+    case NpyDtype::kFloat64: return "float64";
+    case NpyDtype::kInt32: return "int32";
+    case NpyDtype::kUInt8: return "uint8";
+  }
+  throw Error("npy: unknown dtype " + std::to_string(int(dtype)));
+}
+
+NpyArray npz_require(const NpzFile& z, const std::string& name) {
+  const std::string* b = z.find(name);
+  if (!b) throw Error(z.path + ": no entry '" + name + "'");
+  try {
+    return decode_npy(*b);
+  } catch (const Error& e) {
+    throw Error(z.path + ": entry '" + name + "': " + e.what());
+  }
+}
+
+NpyArray npz_require(const NpzFile& z, const std::string& name, NpyDtype dtype, const std::vector<std::int64_t>& shape) {
+  NpyArray a = npz_require(z, name);
+  bool ok = a.dtype == dtype && a.shape.size() == shape.size();
+  for (size_t i = 0; ok && i < shape.size(); ++i) ok = shape[i] == kNpyAnyExtent || std::int64_t(a.shape[i]) == shape[i];
+  if (!ok) {
+    std::string want = "(";
+    for (size_t i = 0; i < shape.size(); ++i)
+      want += (i ? ", " : "") + (shape[i] == kNpyAnyExtent ? std::string("*") : std::to_string(shape[i]));
+    want += shape.size() == 1 ? ",)" : ")";
+    throw Error(z.path + ": entry '" + name + "' must be " + npy_dtype_name(dtype) + " of shape " + want + ", holds " +
+                npy_dtype_name(a.dtype) + " of shape " + shape_repr(a.shape));
+  }
+  return a;
+}
+
+template <class T>
+std::vector<T> npz_values(const NpzFile& z, const std::string& name, const std::vector<std::int64_t>& shape,
+                          std::vector<std::size_t>* shape_out) {
+  const NpyArray a = npz_require(z, name, dtype_of<T>(), shape);
+  if (shape_out) *shape_out = a.shape;
+  return a.values<T>();
+}
+template std::vector<float> npz_values<float>(const NpzFile&, const std::string&, const std::vector<std::int64_t>&, std::vector<std::size_t>*);
+template std::vector<double> npz_values<double>(const NpzFile&, const std::string&, const std::vector<std::int64_t>&, std::vector<std::size_t>*);
+template std::vector<std::int32_t> npz_values<std::int32_t>(const NpzFile&, const std::string&, const std::vector<std::int64_t>&, std::vector<std::size_t>*);
+template std::vector<std::uint8_t> npz_values<std::uint8_t>(const NpzFile&, const std::string&, const std::vector<std::int64_t>&, std::vector<std::size_t>*);
+
 }  // namespace dgcs

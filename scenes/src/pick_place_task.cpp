@@ -1,8 +1,11 @@
 #include "dgcs/scenes/pick_place_task.h"
 
+#include <cmath>
+
 #include "dgcs/error.h"
 #include "dgcs/problem/pick_place_problem.h"
 #include "dgcs/projection/seeders.h"
+#include "dgcs/robot/panda.h"
 #include "dgcs/scenes/pick_place_modes.h"
 #include "dgcs/scenes/pick_place_sampler.h"
 #include "dgcs/scenes/solution_picture.h"
@@ -11,6 +14,37 @@ namespace dgcs {
 
 int pick_place_mode_code(int grasp_axis, int approach_axis, int approach_sign, bool flipped) {
   return ((grasp_axis * 3 + approach_axis) * 2 + (approach_sign > 0 ? 1 : 0)) * 2 + (flipped ? 1 : 0);
+}
+
+std::vector<double> pick_place_reference(const PickPlaceProblem& problem) {
+  const auto& P = problem.params();
+  std::vector<double> x(pick_place::kNumX, 0.0);
+  // p: the goal centre, upright on the table, the goal frame's orientation
+  x[0] = P.X_WG.p.x;
+  x[1] = P.X_WG.p.y;
+  x[2] = P.table_top_z + P.object_half.z;
+  const Quatd qg = to_quat(P.X_WG.R);
+  x[3] = qg.w; x[4] = qg.x; x[5] = qg.y; x[6] = qg.z;
+  // t: a top grasp on the object's z axis, 15 mm below its top
+  const double hz = P.object_half.z;
+  x[7] = 0;
+  x[8] = 0;
+  x[9] = hz > 0.015 ? hz - 0.015 : 0.0;
+  if (P.graspable[1] || !P.graspable[0]) {
+    // TCP x = -O_x, y = O_y, z = -O_z: a half turn about y
+    x[10] = 0; x[11] = 0; x[12] = 1; x[13] = 0;
+  } else {
+    // TCP x = O_y, y = O_x, z = -O_z: a half turn about (1, 1, 0) / sqrt 2
+    const double s = std::sqrt(0.5);
+    x[10] = 0; x[11] = s; x[12] = s; x[13] = 0;
+  }
+  for (int i = 0; i < panda::kArmDof; ++i) x[14 + i] = x[21 + i] = panda::kReady[i];
+  return x;
+}
+
+std::vector<std::vector<double>> rand_seeds(const PickPlaceProblem& problem, std::uint64_t seed, int n,
+                                            const RandSeederOptions& options) {
+  return rand_seeds(problem, pick_place_reference(problem), seed, n, options);
 }
 
 namespace {

@@ -13,7 +13,6 @@
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
 #include "dgcs/scenes/task.h"
-#include "dgcs/projection/seeders.h"
 
 namespace dgcs {
 
@@ -22,12 +21,6 @@ using nlohmann::json;
 using namespace dataset_detail;
 
 namespace {
-
-NpyArray entry(const NpzFile& z, const std::string& name, const std::string& path) {
-  const std::string* b = z.find(name);
-  if (!b) throw Error(path + ": no array '" + name + "'");
-  return decode_npy(*b);
-}
 
 json dist(std::vector<long long> v) {
   if (v.empty()) return {{"min", 0}, {"median", 0}, {"max", 0}};
@@ -76,12 +69,13 @@ std::string inspect_dataset_json(const std::string& dir) {
         throw Error("shard " + key + ": its record does not match the manifest's checksums (damaged or replaced)");
       const std::string base = shard_base(dir, split, id.shard);
       const NpzFile z = read_npz(base + ".solutions.npz");
-      const auto x = entry(z, "x", base).values<double>();
-      const auto inst = entry(z, "instance", base).values<std::int32_t>();
-      const auto mode = entry(z, "mode", base).values<std::int32_t>();
-      const auto seed_mode = entry(z, "seed_mode", base).values<std::int32_t>();
-      const auto nsol = entry(z, "n_solutions", base).values<std::int32_t>();
-      const auto att = entry(z, "attempts", base).values<std::int32_t>();
+      const auto inst = npz_values<std::int32_t>(z, "instance", {kNpyAnyExtent});
+      const std::int64_t rows = std::int64_t(inst.size());
+      const auto x = npz_values<double>(z, "x", {rows, kNpyAnyExtent});
+      const auto mode = npz_values<std::int32_t>(z, "mode", {rows});
+      const auto seed_mode = npz_values<std::int32_t>(z, "seed_mode", {rows});
+      const auto nsol = npz_values<std::int32_t>(z, "n_solutions", {kNpyAnyExtent});
+      const auto att = npz_values<std::int32_t>(z, "attempts", {std::int64_t(nsol.size())});
       const auto scenes_j = json::parse(read_file(base + ".scenes.json"));
       if ((long long)scenes_j.size() != id.count || (long long)nsol.size() != id.count)
         throw Error(base + ": holds " + std::to_string(scenes_j.size()) + " scenes, expected " + std::to_string(id.count));

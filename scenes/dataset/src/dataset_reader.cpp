@@ -11,20 +11,11 @@
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
-#include "dgcs/projection/seeders.h"
 
 namespace dgcs {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-namespace {
-const std::string& entry(const NpzFile& z, const std::string& name, const std::string& path) {
-  const std::string* e = z.find(name);
-  if (!e) throw Error(path + ": no entry '" + name + "'");
-  return *e;
-}
-}  // namespace
 
 std::string dataset_shard_base(const std::string& dir, const std::string& split, int shard) {
   return dataset_detail::shard_base(dir, split, shard);
@@ -101,15 +92,14 @@ DatasetSplitRows read_dataset_split(const std::string& dir, const std::string& s
     for (Scene& sc : read_shard_scenes(base, count)) out.scenes.push_back(std::move(sc));
     const std::string zpath = base + ".solutions.npz";
     const NpzFile z = read_npz(zpath);
-    const NpyArray xa = decode_npy(entry(z, "x", zpath));
-    const auto inst = decode_npy(entry(z, "instance", zpath)).values<std::int32_t>();
-    const auto mode = decode_npy(entry(z, "mode", zpath)).values<std::int32_t>();
-    if (xa.shape.size() != 2 || xa.shape[0] != inst.size() || mode.size() != inst.size())
-      throw Error(zpath + ": x, instance and mode disagree in shape");
-    const int dim = int(xa.shape[1]);
+    const auto inst = npz_values<std::int32_t>(z, "instance", {kNpyAnyExtent});
+    const std::int64_t rows = std::int64_t(inst.size());
+    std::vector<std::size_t> xshape;
+    const auto xv = npz_values<double>(z, "x", {rows, kNpyAnyExtent}, &xshape);
+    const auto mode = npz_values<std::int32_t>(z, "mode", {rows});
+    const int dim = int(xshape[1]);
     if (out.dim && dim != out.dim) throw Error(zpath + ": " + std::to_string(dim) + " values a solution, other shards " + std::to_string(out.dim));
     out.dim = dim;
-    const auto xv = xa.values<double>();
     for (size_t i = 0; i < inst.size(); ++i) {
       if (inst[i] < first || inst[i] >= first + count)
         throw Error(zpath + ": instance index " + std::to_string(inst[i]) + " is outside the shard");

@@ -1,5 +1,6 @@
 // NumPy's .npy and .npz files, so that numpy.load reads what dgcs writes (datasets, samples,
-// tau images) and dgcs reads them back.
+// tau images) and dgcs reads them back: every .npz reader of dgcs picks its entries with
+// npz_require / npz_values, which check dtype and shape and name the file and entry in errors.
 // .npy: format version 1.0, little-endian, C (row-major) order, the header padded with spaces
 // to a multiple of 64 bytes and ended by '\n' (numpy's own layout).
 // .npz: a zip archive of .npy entries, stored without compression (numpy.savez's layout); the
@@ -61,5 +62,34 @@ struct NpzEntry {
 
 std::string encode_npz(const std::vector<NpzEntry>& entries);
 void save_npz(const std::string& path, const std::vector<NpzEntry>& entries);  // atomic
+
+// The arrays of an .npz archive read back (stored entries, as numpy.savez and save_npz write
+// them; a compressed one or zip64 is refused), by name without ".npy".
+struct NpzFile {
+  std::string path;                    // where it was read from: named in every error of npz_require
+  std::vector<std::string> names;
+  std::vector<std::string> npy_bytes;  // the .npy file of each entry (decode with decode_npy)
+  const std::string* find(const std::string& name) const;  // nullptr when there is no such entry
+};
+// Throws dgcs::Error "PATH: not a readable .npz: WHY" (or read_file's error).
+NpzFile read_npz(const std::string& path);
+
+// An extent that npz_require accepts whatever it is.
+constexpr std::int64_t kNpyAnyExtent = -1;
+
+// Entry `name` of `z`, decoded. Throws dgcs::Error "PATH: no entry 'NAME'" when it is missing and
+// "PATH: entry 'NAME': WHY" when it is not a readable .npy.
+NpyArray npz_require(const NpzFile& z, const std::string& name);
+// ... of `dtype` and `shape` (its rank, and each extent that is not kNpyAnyExtent). Throws
+// dgcs::Error "PATH: entry 'x' must be float64 of shape (*, 28), holds float32 of shape (3, 5)".
+NpyArray npz_require(const NpzFile& z, const std::string& name, NpyDtype dtype, const std::vector<std::int64_t>& shape);
+// The items of such an entry (T: float, double, std::int32_t, std::uint8_t gives the dtype);
+// `shape_out`, when given, receives the entry's shape.
+template <class T>
+std::vector<T> npz_values(const NpzFile& z, const std::string& name, const std::vector<std::int64_t>& shape,
+                          std::vector<std::size_t>* shape_out = nullptr);
+
+// "float32", "float64", "int32", "uint8".
+const char* npy_dtype_name(NpyDtype dtype);
 
 }  // namespace dgcs
