@@ -24,6 +24,12 @@ add_test(NAME install_consumer
     -DCXX_COMPILER=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
 
+# The include rules of docs/architecture.md (grep over core, cpu, kernels, scenes), and the
+# script's own check that it catches one violation of each rule.
+find_program(DGCS_BASH bash REQUIRED)
+add_test(NAME check_includes COMMAND ${DGCS_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/check_includes.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME check_includes_self_test COMMAND ${DGCS_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/check_includes.sh --self-test)
+
 # The projection library (core/projection/) and its tests (test_projection_*.cpp).
 target_link_libraries(dgcs_tests PRIVATE dgcs_projection)
 target_link_libraries(dgcs_tests PRIVATE dgcs_dataset)  # tests/test_dataset_*.cpp: scenes/dataset/
