@@ -8,7 +8,7 @@ add_library(dgcs::projection ALIAS dgcs_projection)
 target_include_directories(dgcs_projection PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(dgcs_projection PUBLIC dgcs_core PRIVATE PkgConfig::IPOPT nlohmann_json::nlohmann_json)
+target_link_libraries(dgcs_projection PUBLIC dgcs_core PRIVATE PkgConfig::IPOPT)
 set_target_properties(dgcs_projection PROPERTIES EXPORT_NAME projection OUTPUT_NAME dgcs_projection)
 
 # libdgcs_hsl.so: our thread-safe block LDL^T behind the MA27 entry points (ma27id_/ad_/bd_/cd_),
