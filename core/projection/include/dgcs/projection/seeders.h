@@ -1,0 +1,45 @@
+// The paper's baseline seeders (section 6.4) for the projection: Rand and Rand Data. Task-free:
+// a task gives the Rand reference point (TaskSpec::reference_point in
+// scenes/include/dgcs/scenes/task.h; Pick-and-Place's is pick_place_reference in
+// scenes/include/dgcs/scenes/pick_place_task.h), and the solutions of Rand Data come from the
+// caller (load_solutions in dgcs/io/solutions_file.h reads them from a file).
+//
+// Rand: x~ = reference + spread * N(0, 1), component by component, the normals drawn from
+// PhiloxStream(seed, i) for seed number i (so seed i does not depend on how many are drawn).
+// Spreads (RandSeederOptions) by the variable's kind: 0.05 m on pose positions, 0.3 on each
+// quaternion component (then the quaternion is normalized), 0.5 rad on joints, 0.1 m and 0.3 rad
+// on a mobile base's position and yaw. Every component is then clipped to the bounds.
+//
+// Rand Data: x~ = a solution of another instance, drawn uniformly (PhiloxStream(seed, i).below)
+// from a set of solutions.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "dgcs/problem/problem.h"
+
+namespace dgcs {
+
+struct RandSeederOptions {
+  double position_spread = 0.05;  // [m], p and t positions
+  double quat_spread = 0.3;       // per quaternion component, before normalizing
+  double joint_spread = 0.5;      // [rad], q1 and q2
+  double base_position_spread = 0.1;  // [m], x and y of mobile bases ("base_se2" variables)
+  double base_yaw_spread = 0.3;       // [rad], their yaw
+};
+
+// n seeds around any problem's reference point: seed i is reference + spread * N(0,1), one
+// normal per component in variable order drawn from PhiloxStream(seed, i), the spread chosen by
+// the variable's kind ("pose_wxyz": position / quaternion spreads, "joints", "base_se2"); each
+// pose's quaternion then normalized, every component clipped to the bounds. Throws dgcs::Error
+// for a reference of the wrong size or a variable kind without a spread.
+std::vector<std::vector<double>> rand_seeds(const Problem& problem, const std::vector<double>& reference,
+                                            std::uint64_t seed, int n, const RandSeederOptions& options = {});
+
+// n seeds, each a uniformly drawn row of `solutions` (PhiloxStream(seed, i).below(rows)).
+// Throws dgcs::Error when `solutions` is empty or a row has the wrong size (`dim`).
+std::vector<std::vector<double>> rand_data_seeds(const std::vector<std::vector<double>>& solutions, int dim,
+                                                 std::uint64_t seed, int n);
+
+}  // namespace dgcs
