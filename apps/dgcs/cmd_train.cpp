@@ -16,7 +16,6 @@
 
 #include <unistd.h>
 
-#include <nlohmann/json.hpp>
 
 #include "cli.h"
 #include "dgcs/backend.h"
@@ -25,6 +24,7 @@
 #include "dgcs/cpu/nn_parallel.h"
 #include "dgcs/dataset/dataset.h"
 #include "dgcs/dataset/dataset_reader.h"
+#include "dgcs/dataset/training_split.h"
 #include "dgcs/error.h"
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/npy.h"
@@ -41,7 +41,6 @@ namespace {
 
 using dgcs::cli::Args;
 using dgcs::cli::UsageError;
-using nlohmann::json;
 namespace fs = std::filesystem;
 
 // A split of a dataset: every scene, its tau and its solutions.
@@ -51,140 +50,16 @@ struct Split {
   std::int64_t flipped = 0;  // quaternions made w >= 0 (train split, after loading)
 };
 
-const std::string& npz_entry(const dgcs::NpzFile& z, const std::string& name, const std::string& path) {
-  const std::string* e = z.find(name);
-  if (!e) throw dgcs::Error(path + ": no entry '" + name + "'");
-  return *e;
-}
-
-struct Manifest {
-  std::string path;
-  std::string task;  // the dataset's task (a known one)
-  json j;
-  std::vector<json> shards(const std::string& split) const {
-    std::vector<json> out;
-    for (const auto& r : j.at("shards"))
-      if (r.at("split").get<std::string>() == split) out.push_back(r);
-    std::sort(out.begin(), out.end(), [](const json& a, const json& b) { return a.at("shard").get<int>() < b.at("shard").get<int>(); });
-    return out;
-  }
-};
-
-Manifest load_manifest(const std::string& dir) {
-  using namespace dgcs;
-  if (!fs::exists(dir)) throw Error("--data '" + dir + "': no such folder");
-  if (!fs::is_directory(dir)) throw Error("--data '" + dir + "': not a folder (a dataset is a folder with a manifest.json)");
-  Manifest m;
-  m.path = (fs::path(dir) / "manifest.json").string();
-  if (!fs::exists(m.path)) throw Error("--data '" + dir + "': no manifest.json (not a dgcs dataset)");
-  try {
-    m.j = json::parse(read_file(m.path));
-  } catch (const json::exception& e) {
-    throw Error(m.path + ": not JSON (" + e.what() + ")");
-  }
-  try {
-    if (!m.j.is_object() || m.j.value("format", std::string()) != "dgcs-dataset") throw Error(m.path + ": not a dgcs dataset manifest");
-    m.task = m.j.contains("spec") ? m.j.at("spec").value("task", std::string("pick-place")) : std::string("pick-place");
-    try {
-      (void)task_spec(m.task);
-    } catch (const Error& e) {
-      throw Error(m.path + ": a dataset of task '" + m.task + "': " + e.what());
-    }
-    (void)m.shards("train");  // every record has a split and a shard number
-  } catch (const json::exception& e) {
-    throw Error(m.path + ": a malformed manifest (" + e.what() + ")");
-  }
-  return m;
-}
-
-// x_dim: the problem's variable count (<= 0: that of the stored rows, the same in every shard).
-Split load_split(const std::string& dir, const Manifest& m, const std::string& split_name, int x_dim) {
-  using namespace dgcs;
+// A split as training reads it (scenes/dataset/include/dgcs/dataset/training_split.h), with the
+// solutions in float32 for the networks.
+Split to_split(const dgcs::SplitData& d) {
   Split t;
-  std::vector<float> tau, x;
-  std::vector<json> shards;
-  try {
-    shards = m.shards(split_name);
-  } catch (const json::exception& e) {
-    throw Error(m.path + ": a malformed manifest (" + e.what() + ")");
-  }
-  for (const auto& r : shards) {
-    int shard = 0;
-    long long first = 0, count = 0;
-    try {
-      shard = r.at("shard").get<int>();
-      first = r.at("first_instance").get<long long>();
-      count = r.at("instances").get<long long>();
-    } catch (const json::exception& e) {
-      throw Error(m.path + ": a malformed " + split_name + " shard record (" + e.what() + ")");
-    }
-    const std::string why = verify_shard(dir, split_name, shard);
-    if (!why.empty()) throw Error(split_name + " shard " + std::to_string(shard) + " fails its checksums: " + why);
-    const std::string base = dataset_shard_base(dir, split_name, shard);
-    const size_t row0 = t.scenes.size();
-    for (Scene& sc : read_shard_scenes(base, count)) {
-      t.scenes.push_back(std::move(sc));
-      if (t.scenes.back().task != m.task)
-        throw Error(base + ".scenes.json: a scene of task '" + t.scenes.back().task + "' in a dataset of task '" + m.task + "'");
-    }
-    const NpyArray ta = load_npy(base + ".tau.npy");
-    if (ta.shape != std::vector<std::size_t>{size_t(count), size_t(Tau::kChannels), size_t(Tau::kHeight), size_t(Tau::kWidth)})
-      throw Error(base + ".tau.npy: wrong shape (expected (" + std::to_string(count) + ", 4, 64, 128))");
-    const auto tv = ta.values<float>();
-    for (float v : tv)
-      if (!std::isfinite(v)) throw Error(base + ".tau.npy: a non-finite value");
-    tau.insert(tau.end(), tv.begin(), tv.end());
-    const NpzFile z = read_npz(base + ".solutions.npz");
-    const NpyArray xa = decode_npy(npz_entry(z, "x", base + ".solutions.npz"));
-    const auto inst = decode_npy(npz_entry(z, "instance", base + ".solutions.npz")).values<std::int32_t>();
-    if (x_dim <= 0 && xa.shape.size() == 2) x_dim = int(xa.shape[1]);
-    if (xa.shape.size() != 2 || xa.shape[0] != inst.size() || xa.shape[1] != size_t(x_dim))
-      throw Error(base + ".solutions.npz: x has the wrong shape (expected (" + std::to_string(inst.size()) + ", " + std::to_string(x_dim) +
-                  "): the problem's variables)");
-    const auto xv = xa.values<double>();
-    std::vector<double> row(static_cast<size_t>(x_dim));
-    for (size_t i = 0; i < inst.size(); ++i) {
-      for (int k = 0; k < x_dim; ++k) {
-        row[size_t(k)] = xv[i * size_t(x_dim) + size_t(k)];
-        if (!std::isfinite(row[size_t(k)])) throw Error(base + ".solutions.npz: x[" + std::to_string(i) + "] has a non-finite value");
-      }
-      for (double v : row) x.push_back(float(v));
-    }
-    for (std::int32_t i : inst) {
-      if (i < first || i >= first + count) throw Error(base + ".solutions.npz: instance index " + std::to_string(i) + " is outside the shard");
-      t.data.instance.push_back(int(row0 + size_t(i - first)));
-    }
-  }
-  const std::int64_t n = std::int64_t(t.data.instance.size());
-  t.data.x = nn::Tensor({n, std::max(x_dim, 1)}, std::move(x));
-  t.data.tau = nn::Tensor({std::int64_t(t.scenes.size()), Tau::kChannels, Tau::kHeight, Tau::kWidth}, std::move(tau));
+  t.scenes = d.scenes;
+  std::vector<float> x(d.x.begin(), d.x.end());
+  t.data.x = dgcs::nn::Tensor({d.rows(), std::max(d.x_dim, 1)}, std::move(x));
+  t.data.instance = d.instance;
+  t.data.tau = dgcs::nn::Tensor({d.instances(), dgcs::Tau::kChannels, dgcs::Tau::kHeight, dgcs::Tau::kWidth}, d.tau);
   return t;
-}
-
-// Moves the last k instances of `train` (with their solutions) into a held-out split.
-Split hold_out_last(Split& train, std::int64_t k) {
-  const std::int64_t n = train.data.instances(), keep = n - k, tau_n = train.data.tau.size() / std::max<std::int64_t>(1, n);
-  const std::int64_t d = train.data.x.dim(1);
-  Split held;
-  held.scenes.assign(train.scenes.begin() + keep, train.scenes.end());
-  train.scenes.resize(size_t(keep));
-  std::vector<float> xs, tau_keep(train.data.tau.data(), train.data.tau.data() + keep * tau_n),
-      tau_held(train.data.tau.data() + keep * tau_n, train.data.tau.data() + n * tau_n);
-  std::vector<int> inst;
-  for (std::int64_t i = 0; i < train.data.size(); ++i)
-    if (train.data.instance[size_t(i)] < keep) {
-      inst.push_back(train.data.instance[size_t(i)]);
-      xs.insert(xs.end(), train.data.x.data() + i * d, train.data.x.data() + (i + 1) * d);
-    }
-  const std::int64_t rows = std::int64_t(inst.size());
-  train.data.x = dgcs::nn::Tensor({rows, d}, std::move(xs));
-  train.data.instance = std::move(inst);
-  dgcs::nn::Shape ts = train.data.tau.shape();
-  ts[0] = keep;
-  train.data.tau = dgcs::nn::Tensor(ts, std::move(tau_keep));
-  ts[0] = k;
-  held.data.tau = dgcs::nn::Tensor(ts, std::move(tau_held));
-  return held;
 }
 
 // The instances' problems (one per scene, the dataset's task).
@@ -372,31 +247,32 @@ int run_train(const std::vector<std::string>& argv) {
   cpu::nn::set_num_threads(int(threads));
 
   // The data: train split; the held-out scenes from the test split, else the last train instances.
-  const Manifest manifest = load_manifest(data_dir);
-  const TaskSpec& task = task_spec(manifest.task);
-  Split split = load_split(data_dir, manifest, "train", 0);
-  if (split.scenes.empty()) throw Error(data_dir + ": the dataset has no committed train shard");
-  const int x_dim = int(split.data.x.dim(1));
-  if (!manifest.j.value("complete", false))
+  const DatasetInfo info = read_dataset_info(data_dir);
+  const TaskSpec& task = task_spec(info.task);
+  SplitData train_data = read_split(info, "train");
+  if (train_data.instances() == 0) throw Error(data_dir + ": the dataset has no committed train shard");
+  const int x_dim = train_data.x_dim;
+  if (!info.complete)
     std::fprintf(stderr, "dgcs train: warning: %s is not complete; training on its committed shards\n", data_dir.c_str());
   Split held;
   std::string held_from;
   if (eval_scenes > 0) {
-    Split test = load_split(data_dir, manifest, "test", x_dim);
-    if (test.data.instances() > 0) {
-      const std::int64_t k = std::min<std::int64_t>(eval_scenes, test.data.instances());
-      held = hold_out_last(test, test.data.instances() - k);  // the last (n - k) ...
-      std::swap(held, test);                                  // ... so `held` is the first k
+    SplitData test = read_split(info, "test");
+    if (test.instances() > 0) {
+      const std::int64_t k = std::min<std::int64_t>(eval_scenes, test.instances());
+      held = to_split(split_instances(test, 0, k));
       held_from = "the first " + std::to_string(k) + " scenes of the test split";
     } else {
-      if (split.data.instances() <= eval_scenes)
-        throw Error(data_dir + ": no test split, and its " + std::to_string(split.data.instances()) +
+      if (train_data.instances() <= eval_scenes)
+        throw Error(data_dir + ": no test split, and its " + std::to_string(train_data.instances()) +
                     " train instances are too few to hold out --eval-scenes " + std::to_string(eval_scenes) +
                     " and train on the rest (use fewer, or --eval-scenes 0 for no held-out metric)");
-      held = hold_out_last(split, eval_scenes);
+      held = to_split(split_instances(train_data, train_data.instances() - eval_scenes, eval_scenes));
       held_from = "the last " + std::to_string(eval_scenes) + " train instances (no test split), held out of training";
     }
   }
+  Split split = to_split(train_data);
+  train_data = SplitData();
   if (split.data.size() == 0) throw Error(data_dir + ": the train split holds no solution");
 
   const TaskProblems problems(task, split.scenes);
