@@ -276,6 +276,37 @@ TEST_F(NnCli, EveryTaskTrainsAndSamples) {
   }
 }
 
+// The short version of docs/nn.md's runs (issue 10): on every task a tiny run (150 steps at Adam's
+// lr 1e-4) with the analytic term lowers the held-out mean ||phi||^2 of the seeds (the test split's
+// scene, never trained on) below its value at step 0, while the control without it (beta 0, the
+// same steps and draws) moves away from the manifold. Measured (the runs are deterministic):
+// end / start 0.78 (pick-place), 0.87 (handover), 0.77 (assembly) with beta 10; 50, 117, 56 with
+// beta 0.
+TEST_F(NnCli, EveryTaskLearnsWithTheAnalyticTerm) {
+  const std::string arch = " --encoder-channels 2 --feature-dim 8 --hidden 32,32 --z-dim 4 --batch 16 --critic-steps 1 --seed 3";
+  for (const std::string task : {"pick-place", "handover", "assembly"}) {
+    const std::string data = task == "pick-place" ? p("data") : p("learn-" + task);
+    if (task != "pick-place") {
+      const CliRun g = run_cli("dataset generate --task " + task + " --out '" + data +
+                               "' --problems 3 --solutions 2 --test-problems 1 --test-solutions 1 --shard-size 4 --workers 1 --progress log");
+      ASSERT_EQ(g.status, 0) << g.out;
+    }
+    double ratio[2] = {0, 0};
+    for (int with_phi : {1, 0}) {
+      const std::string name = task + (with_phi ? "-beta" : "-nobeta");
+      const CliRun r = run_cli("train --data '" + data + "' --out '" + p(name + ".safetensors") + "' --log '" + p(name + ".csv") +
+                               "' --steps 150 --eval-every 150 --eval-seeds 16 --beta " + (with_phi ? "10" : "0") + arch);
+      ASSERT_EQ(r.status, 0) << r.out;
+      const auto rows = csv_cells(p(name + ".csv"));
+      ASSERT_EQ(rows.size(), 152u);
+      ratio[with_phi] = std::stod(rows.back()[9]) / std::stod(rows[1][9]);
+    }
+    std::printf("%s: held-out mean ||phi||^2 end / start: beta 10 %.3f, beta 0 %.3f\n", task.c_str(), ratio[1], ratio[0]);
+    EXPECT_LT(ratio[1], 0.95) << task << ": the analytic term did not teach the generator";
+    EXPECT_GT(ratio[0], 2.0) << task << ": the control without the analytic term did not drift (the check shows nothing)";
+  }
+}
+
 TEST_F(NnCli, RefusesBadInputs) {
   CliRun r = run_cli("train --data '" + p("no-such-dir") + "' --out '" + p("x.safetensors") + "' --steps 1");
   EXPECT_EQ(r.status, 1) << r.out;
