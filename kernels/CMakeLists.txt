@@ -7,3 +7,5 @@ target_include_directories(dgcs_kernels PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(dgcs_kernels PUBLIC dgcs_core PRIVATE CUDA::cudart_static)
 set_target_properties(dgcs_kernels PROPERTIES EXPORT_NAME kernels OUTPUT_NAME dgcs_kernels CUDA_SEPARABLE_COMPILATION OFF)
+# The network backend (nn_*.cu): cuBLAS for the FP32 matrix products.
+target_link_libraries(dgcs_kernels PRIVATE CUDA::cublas)
