@@ -143,7 +143,7 @@ void CudaNnBackend::critic_loss_grad(const dnn::ConditionalNet& D, dnn::NetState
     net_forward(be, D.encoder, params, *enc, batch, ws, s);
     feat = enc->output();
   }
-  NetBuffers& mlp = ws.buffers(ws.crit_mlp, D.mlp, 2 * batch, true, s);
+  NetBuffers& mlp = ws.buffers(ws.crit_mlp, D.mlp, 2 * batch, false, s);
   DGCS_CHECK(mlp.numel.back() == 1, "CudaNnBackend::critic_loss_grad: the critic's output must be one score");
   concat_rows(s, c_real, dx, feat, f, batch, false, mlp.act[0].data());
   concat_rows(s, c_fake, dx, feat, f, batch, false, mlp.act[0].data() + std::int64_t(batch) * in);
@@ -163,7 +163,7 @@ void CudaNnBackend::critic_loss_grad(const dnn::ConditionalNet& D, dnn::NetState
   }
 
   // The penalty at x^ (features fixed).
-  NetBuffers& gp = ws.buffers(ws.gp_mlp, D.mlp, batch, true, s);
+  NetBuffers& gp = ws.buffers(ws.gp_mlp, D.mlp, batch, false, s);
   hat_kernel<<<eg(std::int64_t(batch) * in), kThreads, 0, s>>>(c_real, c_fake, eps, feat, batch, dx, f, gp.act[0].data());
   DGCS_CUDA_LAUNCH_CHECK("hat_kernel");
   net_forward(be, D.mlp, params + pe, gp, batch, ws, s);

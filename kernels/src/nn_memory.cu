@@ -109,7 +109,7 @@ NetBuffers::NetBuffers(const dnn::Net& n, int rows_, bool input_grad) : net(&n),
 CudaContext::CudaContext(const dnn::ConditionalNet& n, int batch) : dnn::NetContext(batch), net(&n) {
   feat_dim = int(dnn::feature_dim(n));
   if (!n.encoder.layers.empty()) enc = std::make_unique<NetBuffers>(n.encoder, batch, false);
-  mlp = std::make_unique<NetBuffers>(n.mlp, batch, true);
+  mlp = std::make_unique<NetBuffers>(n.mlp, batch, false);  // its input gradient goes to din
   din = DeviceBuffer<float>(std::size_t(batch) * std::size_t(n.side_dim + feat_dim));
   dfeat = DeviceBuffer<float>(std::size_t(batch) * std::size_t(feat_dim));
 }
