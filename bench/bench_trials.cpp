@@ -5,6 +5,9 @@
 // Benchmark: one measurement is many projections.
 //   bench_trials --data DIR [--seeder rand-data|rand] [--trials 10] [--repeats 1]
 //                [--test-problems M] [--workers W] [--seed S] [--max-iter I] [--json OUT.json]
+//                [--difficulty hard|easy]
+// --difficulty: the scene preset the dataset must have been made with (refused otherwise); the
+// report records the dataset's preset either way.
 // rand-data: seeds drawn uniformly from the train split's solutions (other instances of the same
 // family); rand: the task's reference point plus noise (seeders.h). Ipopt as in datasets: no
 // wall-clock budget, max_iter I (default 150, the projector's default).
@@ -58,7 +61,7 @@ long long parse_int(const std::string& opt, const std::string& v, long long lo) 
 
 int run(int argc, char** argv) {
   using nlohmann::json;
-  std::string data, seeder = "rand-data", json_out;
+  std::string data, seeder = "rand-data", json_out, difficulty;
   int trials = 10, repeats = 1, workers = dgcs::online_cpus(), max_iter = 150;
   long long test_problems = -1;
   unsigned long long seed = 0;
@@ -75,6 +78,7 @@ int run(int argc, char** argv) {
     else if (a == "--seed") seed = (unsigned long long)parse_int(a, v, 0);
     else if (a == "--max-iter") max_iter = int(parse_int(a, v, 1));
     else if (a == "--json") json_out = v;
+    else if (a == "--difficulty") difficulty = dgcs::difficulty_name(dgcs::parse_difficulty(v));
     else throw dgcs::Error("unknown option " + a);
   }
   if (data.empty()) throw dgcs::Error("--data DIR (a dataset with train and test splits) is required");
@@ -87,6 +91,8 @@ int run(int argc, char** argv) {
   const dgcs::DatasetSplitRows train = dgcs::read_dataset_split(data, "train");
   const dgcs::DatasetSplitRows test = dgcs::read_dataset_split(data, "test");
   const dgcs::TaskSpec& task = dgcs::task_spec(train.task);
+  if (!difficulty.empty() && train.spec.difficulty != difficulty)
+    throw dgcs::Error(data + ": a dataset of difficulty '" + train.spec.difficulty + "', not '" + difficulty + "'");
   if (seeder == "rand-data" && train.x.empty()) throw dgcs::Error(data + ": the train split has no solutions");
   long long M = (long long)test.scenes.size();
   if (test_problems >= 0) M = std::min(M, test_problems);
@@ -160,6 +166,7 @@ int run(int argc, char** argv) {
   const json report = {{"task", train.task},
                        {"data", data},
                        {"seeder", seeder},
+                       {"difficulty", train.spec.difficulty},
                        {"train_solutions", train.x.size()},
                        {"test_instances", M},
                        {"trials", trials},

@@ -10,6 +10,7 @@
 #include "cli.h"
 #include "dgcs/dataset/dataset.h"
 #include "dgcs/error.h"
+#include "dgcs/scenes/task.h"
 
 namespace {
 
@@ -27,7 +28,7 @@ long long int_option(const Args& a, const std::string& name, long long def, long
 
 int run_generate(const std::vector<std::string>& argv) {
   Args a(argv, {"task", "problems", "solutions", "out", "workers", "seed", "test-problems", "test-solutions",
-                "shard-size", "max-attempts", "max-iter", "watchdog-ms", "progress"},
+                "shard-size", "max-attempts", "max-iter", "watchdog-ms", "progress", "difficulty", "progress-every"},
          {"quiet"});
   a.expect_positional(0, "no positional arguments");
   dgcs::DatasetSpec spec;
@@ -41,7 +42,17 @@ int run_generate(const std::vector<std::string>& argv) {
   spec.shard_size = int(int_option(a, "shard-size", 64, 1, 1 << 20));
   spec.max_attempts = int_option(a, "max-attempts", 0, 0, (1ll << 30) - 1);
   spec.max_iter = int(int_option(a, "max-iter", 300, 1, 100000));
+  spec.difficulty = a.get("difficulty").value_or(dgcs::difficulty_name(dgcs::kDefaultDifficulty));
+  try {
+    (void)dgcs::parse_difficulty(spec.difficulty);
+  } catch (const dgcs::Error& e) {
+    throw UsageError{std::string("--difficulty: ") + e.what()};
+  }
   run.out = a.require("out");
+  if (auto e = a.get("progress-every")) {
+    run.progress_every_s = dgcs::cli::parse_double(*e, "--progress-every");
+    if (!(run.progress_every_s >= 0)) throw UsageError{"--progress-every must be >= 0 (seconds)"};
+  }
   run.workers = int(int_option(a, "workers", -1, -1, 4096));
   if (auto w = a.get("watchdog-ms")) run.watchdog_ms = dgcs::cli::parse_double(*w, "--watchdog-ms");
   const std::string progress = a.get("progress").value_or("auto");
@@ -104,10 +115,12 @@ const bool registered = dgcs::cli::register_command(
     {"dataset", "make (resumably, in checksummed shards, optionally over MPI) or inspect a dataset of diverse solutions",
      "dgcs dataset generate --out DIR [--task pick-place|handover|assembly] [--problems N] [--solutions K] [--test-problems M]\n"
      "       [--test-solutions R] [--seed S] [--workers W] [--shard-size B] [--max-attempts A] [--max-iter I]\n"
-     "       [--watchdog-ms T] [--progress auto|bar|log] [--quiet]\n"
+     "       [--watchdog-ms T] [--progress auto|bar|log] [--progress-every SECONDS] [--difficulty hard|easy] [--quiet]\n"
      "   or: dgcs dataset inspect DIR [--json]\n"
      "  defaults: --problems 4000, --solutions 1, --test-problems 30, --test-solutions 1000, --seed 0,\n"
-     "  --workers = online CPUs, --shard-size 64, --max-attempts 0 (4 K + 16), --max-iter 300, --watchdog-ms 60000.\n"
+     "  --workers = online CPUs, --shard-size 64, --max-attempts 0 (4 K + 16), --max-iter 300, --watchdog-ms 60000,\n"
+     "  --difficulty hard (the scene preset: docs/scene-format.md), --progress-every 5 (log lines: projections done,\n"
+     "  to go, rate, ETA).\n"
      "  Run again with the same arguments to resume; `mpirun -np K dgcs dataset generate ...` splits the shards.\n"
      "  docs/dataset-format.md.",
      run_dataset});

@@ -50,7 +50,7 @@ std::string plural(std::size_t n, const char* word) {
 }
 
 int scene_new(const std::vector<std::string>& args) {
-  const Args a(args, {"task", "seed", "out"});
+  const Args a(args, {"task", "seed", "out", "difficulty"});
   a.expect_positional(0, "no positional arguments");
   const std::string task = a.require("task");
   const std::uint64_t seed = parse_seed(a.require("seed"));
@@ -58,9 +58,22 @@ int scene_new(const std::vector<std::string>& args) {
   const auto& tasks = dgcs::known_tasks();
   if (std::find(tasks.begin(), tasks.end(), task) == tasks.end())
     throw UsageError{"--task: unknown task '" + task + "' (known: " + known_tasks_list() + ")"};
-  const dgcs::Scene scene = dgcs::task_spec(task).sample_scene(seed);
+  dgcs::Difficulty difficulty = dgcs::kDefaultDifficulty;
+  if (auto d = a.get("difficulty")) {
+    try {
+      difficulty = dgcs::parse_difficulty(*d);
+    } catch (const dgcs::Error& e) {
+      throw UsageError{std::string("--difficulty: ") + e.what()};
+    }
+  }
+  dgcs::SampleReport report;
+  const dgcs::Scene scene = dgcs::task_spec(task).sample_scene(seed, difficulty, &report);
   dgcs::save_scene(out, scene);
-  std::cout << "wrote " << out << ": " << task << " seed " << seed << ", " << plural(scene.robots.size(), "robot")
+  std::cout << "wrote " << out << ": " << task << " seed " << seed << " (" << dgcs::difficulty_name(difficulty);
+  if (difficulty != dgcs::Difficulty::kEasy)
+    std::cout << ", solvable: the dataset sequence solved it, " << plural(std::size_t(report.redraws), "draw")
+              << " redrawn, " << report.attempts << (report.attempts == 1 ? " projection" : " projections");
+  std::cout << "), " << plural(scene.robots.size(), "robot")
             << (scene.robots.size() && scene.robots[0].mobile ? " (mobile)" : "") << ", "
             << plural(scene.obstacles.size(), "obstacle");
   for (const dgcs::Box& o : scene.objects)
@@ -85,7 +98,7 @@ int scene_validate(const std::vector<std::string>& args) {
   } catch (const dgcs::Error& e) {
     throw dgcs::Error(path + ": a valid scene file, but the " + s.task + " model refuses it: " + e.what());
   }
-  std::cout << "OK " << path << ": " << s.task << ", version " << s.version << ", seed " << s.seed << ": "
+  std::cout << "OK " << path << ": " << s.task << ", version " << s.version << ", seed " << s.seed << ", difficulty " << s.difficulty << ": "
             << plural(s.robots.size(), "robot") << ", " << plural(s.obstacles.size(), "obstacle") << ", "
             << plural(s.objects.size(), "object") << ", " << plural(s.goals.size(), "goal") << "; problem "
             << problem->num_variables() << " variables, " << problem->num_constraints() << " constraints\n";
@@ -102,7 +115,8 @@ int run_scene(const std::vector<std::string>& args) {
 
 const bool registered = dgcs::cli::register_command(
     {"scene", "sample a scene file (new) or check one (validate)",
-     "dgcs scene new --task pick-place|assembly|handover --seed S --out F.json\n"
+     "dgcs scene new --task pick-place|assembly|handover --seed S --out F.json [--difficulty hard|easy]\n"
+     "         (default hard: calibrated to the paper, checked solvable; easy: the version-1 distribution)\n"
      "       dgcs scene validate F.json",
      run_scene});
 

@@ -7,7 +7,9 @@
 // only when every field has passed: nothing is half-loaded.
 #include "dgcs/io/scene_json.h"
 
+#include <algorithm>
 #include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <cstdint>
 #include <initializer_list>
@@ -38,6 +40,14 @@ constexpr const char* kFormat = "dgcs-scene";
 constexpr const char* kUnits = "m, rad";
 const char* const kKnownTasks[] = {"pick-place", "assembly", "handover"};
 const char* const kKnownModels[] = {"panda"};
+const char* const kKnownDifficulties[] = {"easy", "hard", "none"};
+// Geometry (check_geometry): lengths within kGeomTol m count as equal; a rotation is "about the
+// vertical only" when R_zz >= 1 - kUprightTol.
+constexpr double kGeomTol = 1e-6;
+constexpr double kUprightTol = 1e-9;
+constexpr double kFixedBaseEdge = 0.10;   // a fixed robot's link0 within this of the table's edge
+constexpr double kMobileBaseRadius = 0.25;  // a mobile base's disc (core/include/dgcs/problem/mobile_rows.h)
+constexpr double kMobileBaseMaxEdge = 0.60; // a mobile nominal base's link0 at most this off the table
 
 // ---- formatting -------------------------------------------------------------------------------
 
@@ -448,13 +458,157 @@ void check_format(const json& root) {
   if (format != kFormat) fail("format", std::string("must be \"") + kFormat + "\", got " + show_string(format));
 }
 
-void check_version(const json& root) {
+// The file's version: 1 (before difficulty presets; read, difficulty "none") or kFormatVersion.
+int check_version(const json& root) {
   const json& v = root["version"];
   if (!v.is_number_integer()) fail("version", "must be an integer, got " + show_value(v));
   std::uint64_t version = 0;
-  if (!non_negative_integer(v, version) || version != std::uint64_t(Scene::kFormatVersion))
-    fail("version", "unsupported version " + show_value(v) + " (this build reads version " +
+  if (!non_negative_integer(v, version) || (version != 1 && version != std::uint64_t(Scene::kFormatVersion)))
+    fail("version", "unsupported version " + show_value(v) + " (this build reads versions 1 and " +
                         std::to_string(Scene::kFormatVersion) + ")");
+  return int(version);
+}
+
+// --- Geometry the tasks rely on (docs/scene-format.md, "Geometry").
+
+struct Footprint {  // an upright box's (or goal region's) rectangle on the table top
+  double cx, cy, hx, hy, c, s;  // centre, half sides, cos / sin of the yaw
+  void corners(double out[4][2]) const {
+    int k = 0;
+    for (const double ex : {-hx, hx})
+      for (const double ey : {-hy, hy}) {
+        out[k][0] = cx + c * ex - s * ey;
+        out[k][1] = cy + s * ex + c * ey;
+        ++k;
+      }
+  }
+};
+
+Footprint footprint_of(const PoseWxyz& pose, double sx, double sy) {
+  const Mat3d R = pose.to_pose().R;
+  const double n = std::sqrt(R.m[0][0] * R.m[0][0] + R.m[1][0] * R.m[1][0]);
+  const double c = n > 0 ? R.m[0][0] / n : 1.0, s = n > 0 ? R.m[1][0] / n : 0.0;
+  return {pose.position.x, pose.position.y, sx / 2, sy / 2, c, s};
+}
+
+// Penetration depth of two rectangles along their separating-axis candidates (<= 0: apart or
+// touching).
+double overlap_depth(const Footprint& a, const Footprint& b) {
+  double ca[4][2], cb[4][2];
+  a.corners(ca);
+  b.corners(cb);
+  double depth = 1e300;
+  const double axes[4][2] = {{a.c, a.s}, {-a.s, a.c}, {b.c, b.s}, {-b.s, b.c}};
+  for (const auto& ax : axes) {
+    double amin = 1e300, amax = -1e300, bmin = 1e300, bmax = -1e300;
+    for (int k = 0; k < 4; ++k) {
+      const double pa = ca[k][0] * ax[0] + ca[k][1] * ax[1], pb = cb[k][0] * ax[0] + cb[k][1] * ax[1];
+      amin = std::min(amin, pa), amax = std::max(amax, pa), bmin = std::min(bmin, pb), bmax = std::max(bmax, pb);
+    }
+    depth = std::min(depth, std::min(amax - bmin, bmax - amin));
+  }
+  return depth;
+}
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+bool upright(const PoseWxyz& pose) { return pose.to_pose().R.m[2][2] >= 1 - kUprightTol; }
+
+// Distance of a point to the table's rectangle (0 inside) and to its boundary.
+double outside_distance(double x, double y, double tx, double ty) {
+  const double dx = std::max(0.0, std::fabs(x) - tx), dy = std::max(0.0, std::fabs(y) - ty);
+  return std::sqrt(dx * dx + dy * dy);
+}
+double edge_distance(double x, double y, double tx, double ty) {
+  const double out = outside_distance(x, y, tx, ty);
+  return out > 0 ? out : std::min(tx - std::fabs(x), ty - std::fabs(y));
+}
+
+void check_on_table(const Footprint& f, double tx, double ty, const std::string& path, const char* what) {
+  double c[4][2];
+  f.corners(c);
+  for (const auto& p : c)
+    if (!(std::fabs(p[0]) <= tx + kGeomTol && std::fabs(p[1]) <= ty + kGeomTol))
+      fail(path, std::string(what) + " must lie on the table top (x in [" + num(-tx) + ", " + num(tx) + "], y in [" +
+                     num(-ty) + ", " + num(ty) + "]); its corner (" + num(p[0]) + ", " + num(p[1]) + ") does not");
+}
+
+void check_resting_box(const Box& b, const std::string& path, double tx, double ty) {
+  if (!upright(b.pose))
+    fail(path + ".pose.quat_wxyz", "must turn the box about the vertical only (it rests upright on the table top)");
+  const double bottom = b.pose.position.z - b.size.z / 2;
+  if (!(std::fabs(bottom) <= kGeomTol))
+    fail(path + ".pose.position[2]", "must be size[2] / 2 = " + num(b.size.z / 2) +
+                                         " (the box rests on the table top, z = 0), got " + num(b.pose.position.z));
+  check_on_table(footprint_of(b.pose, b.size.x, b.size.y), tx, ty, path + ".pose", "its footprint");
+}
+
+void check_geometry(const Scene& s) {
+  const Box& t = s.table;
+  if (!(std::fabs(t.pose.position.x) <= kGeomTol && std::fabs(t.pose.position.y) <= kGeomTol))
+    fail("table.pose.position", "the table must be centred at the origin in x and y (the tasks' models assume it), got (" +
+                                    num(t.pose.position.x) + ", " + num(t.pose.position.y) + ")");
+  {
+    const Mat3d R = t.pose.to_pose().R;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (!(std::fabs(R.m[i][j] - (i == j ? 1.0 : 0.0)) <= kUprightTol))
+          fail("table.pose.quat_wxyz", "must be the identity (the table may not be rotated)");
+  }
+  if (!(std::fabs(t.pose.position.z + t.size.z / 2) <= kGeomTol))
+    fail("table.pose.position[2]", "must be -size[2] / 2 = " + num(-t.size.z / 2) + " (the table top at z = 0), got " +
+                                       num(t.pose.position.z));
+  const double tx = t.size.x / 2, ty = t.size.y / 2;
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) check_resting_box(s.obstacles[i], index_path("obstacles", i), tx, ty);
+  for (std::size_t i = 0; i < s.objects.size(); ++i) {
+    const std::string path = index_path("objects", i);
+    check_resting_box(s.objects[i], path, tx, ty);
+    const Footprint f = footprint_of(s.objects[i].pose, s.objects[i].size.x, s.objects[i].size.y);
+    for (std::size_t k = 0; k < s.obstacles.size(); ++k) {
+      const Box& o = s.obstacles[k];
+      const double d = overlap_depth(f, footprint_of(o.pose, o.size.x, o.size.y));
+      if (d > kGeomTol)
+        fail(path + ".pose", "inside " + index_path("obstacles", k) + " ('" + o.name + "'): the footprints overlap by " +
+                                 num(d) + " m");
+    }
+    for (std::size_t k = 0; k < i; ++k) {
+      const Box& o = s.objects[k];
+      const double d = overlap_depth(f, footprint_of(o.pose, o.size.x, o.size.y));
+      if (d > kGeomTol)
+        fail(path + ".pose", "inside " + index_path("objects", k) + " ('" + o.name + "'): the footprints overlap by " +
+                                 num(d) + " m");
+    }
+  }
+  for (std::size_t i = 0; i < s.goals.size(); ++i) {
+    const std::string path = index_path("goals", i);
+    const GoalRegion& g = s.goals[i];
+    if (!upright(g.pose)) fail(path + ".pose.quat_wxyz", "must turn the region about the vertical only (it lies on the table top)");
+    if (!(std::fabs(g.pose.position.z) <= kGeomTol))
+      fail(path + ".pose.position[2]", "must be 0 (the goal region lies on the table top), got " + num(g.pose.position.z));
+    check_on_table(footprint_of(g.pose, g.size[0], g.size[1]), tx, ty, path + ".pose", "the region");
+  }
+  for (std::size_t i = 0; i < s.robots.size(); ++i) {
+    const std::string path = index_path("robots", i) + ".base";
+    const RobotPlacement& r = s.robots[i];
+    if (!upright(r.base)) fail(path + ".quat_wxyz", "must turn the base about the vertical only");
+    if (!(std::fabs(r.base.position.z) <= kGeomTol))
+      fail(path + ".position[2]", "must be 0 (link0 at the table top's height), got " + num(r.base.position.z));
+    const double x = r.base.position.x, y = r.base.position.y;
+    if (r.mobile) {
+      const double out = outside_distance(x, y, tx, ty);
+      if (!(out >= kMobileBaseRadius - kGeomTol && out <= kMobileBaseMaxEdge + kGeomTol))
+        fail(path + ".position", "a mobile robot's nominal base must stand at the table's edge: link0 " + num(kMobileBaseRadius) +
+                                     " .. " + num(kMobileBaseMaxEdge) + " m outside the table top (its disc clear of the table), it is " +
+                                     num(out) + " m outside");
+    } else if (!(edge_distance(x, y, tx, ty) <= kFixedBaseEdge + kGeomTol)) {
+      fail(path + ".position", "a fixed robot must stand at the table's edge: link0 within " + num(kFixedBaseEdge) +
+                                   " m of it, it is " + num(edge_distance(x, y, tx, ty)) + " m away");
+    }
+  }
 }
 
 Scene scene_value(const json& root) {
@@ -462,10 +616,14 @@ Scene scene_value(const json& root) {
   // the keys it has or lacks.
   if (!root.is_object()) fail("", std::string("must be an object, got ") + show_value(root));
   if (root.contains("format")) check_format(root);
-  if (root.contains("version")) check_version(root);
-  expect_keys(root, "", {"format", "version", "task", "seed", "units", "table", "robots", "obstacles", "objects", "goals"});
+  const int version = root.contains("version") ? check_version(root) : Scene::kFormatVersion;
+  if (version == 1)
+    expect_keys(root, "", {"format", "version", "task", "seed", "units", "table", "robots", "obstacles", "objects", "goals"});
+  else
+    expect_keys(root, "",
+                {"format", "version", "task", "seed", "difficulty", "units", "table", "robots", "obstacles", "objects", "goals"});
   Scene s;
-  s.version = Scene::kFormatVersion;
+  s.version = Scene::kFormatVersion;  // a version-1 file is read as version 2 with difficulty "none"
 
   s.task = string_value(root["task"], "task");
   bool known = false;
@@ -474,6 +632,12 @@ Scene scene_value(const json& root) {
 
   if (!non_negative_integer(root["seed"], s.seed))
     fail("seed", "must be a non-negative integer, got " + show_value(root["seed"]));
+  if (version != 1) {
+    s.difficulty = string_value(root["difficulty"], "difficulty");
+    bool known_d = false;
+    for (const char* d : kKnownDifficulties) known_d = known_d || s.difficulty == d;
+    if (!known_d) fail("difficulty", "unknown difficulty " + show_string(s.difficulty) + " (known: easy, hard, none)");
+  }
 
   const std::string units = string_value(root["units"], "units");
   if (units != kUnits) fail("units", std::string("must be \"") + kUnits + "\", got " + show_string(units));
@@ -497,6 +661,7 @@ Scene scene_value(const json& root) {
     for (std::size_t i = 0; i < a.size(); ++i) s.goals.push_back(goal_value(a[i], index_path("goals", i)));
   }
   check_task_rules(s);
+  check_geometry(s);
   return s;
 }
 
@@ -572,9 +737,10 @@ std::string scene_to_json(const Scene& scene) {
   Writer w;
   w.out += "{\n";
   w.out += std::string("  \"format\": \"") + kFormat + "\",\n";
-  w.out += "  \"version\": " + std::to_string(scene.version) + ",\n";
+  w.out += "  \"version\": " + std::to_string(Scene::kFormatVersion) + ",\n";
   w.out += "  \"task\": " + quote(scene.task) + ",\n";
   w.out += "  \"seed\": " + std::to_string(scene.seed) + ",\n";
+  w.out += "  \"difficulty\": " + quote(scene.difficulty) + ",\n";
   w.out += std::string("  \"units\": \"") + kUnits + "\",\n";
   w.out += "  \"table\": ";
   w.box(scene.table, "table", "  ");

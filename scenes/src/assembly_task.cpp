@@ -124,7 +124,14 @@ class AssemblyTask final : public TaskSpec {
   std::string summary() const override {
     return "two mobile Pandas pick one box each and hold them assembled into a T";
   }
-  Scene sample_scene(std::uint64_t seed) const override { return sample_assembly_scene(seed); }
+  using TaskSpec::sample_scene;
+  Scene draw_scene(std::uint64_t seed, Difficulty difficulty, int draw) const override {
+    if (difficulty == Difficulty::kEasy) {
+      DGCS_CHECK(draw == 0, "assembly: the easy preset has one draw per seed");
+      return sample_assembly_scene(seed);
+    }
+    return draw_hard_assembly_scene(seed, draw);
+  }
   std::unique_ptr<Problem> make_problem(const Scene& scene) const override {
     return std::make_unique<AssemblyProblem>(scene);
   }

@@ -5,6 +5,7 @@
 // values).
 #include "dgcs/scenes/handover_sampler.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -24,6 +25,7 @@ using namespace scene_sampling;  // Circle, distance, ..., Draws, table_scene
 
 Scene sample_handover_scene(std::uint64_t seed) {
   Scene scene = table_scene<D>("handover", seed);
+  scene.difficulty = "easy";
 
   auto rng = Draws::of<D>("sample_handover_scene", seed);
   // 1. The half of the table the object is in: side = +1 (y > 0) or -1.
@@ -110,6 +112,109 @@ Scene sample_handover_scene(std::uint64_t seed) {
       }
       if (!placed) rng.fresh_stream(box.name.c_str());
     }
+    scene.obstacles.push_back(box);
+  }
+  return scene;
+}
+
+// ---------------------------------------------------------------------------------------------
+// kHard (docs/handover.md, "Difficulty presets")
+
+
+Scene draw_hard_handover_scene(std::uint64_t seed, int draw) {
+  using H = HandoverHardDistribution;
+  DGCS_CHECK(draw >= 0, "draw_hard_handover_scene: draw must be >= 0");
+  Scene scene = table_scene<H>("handover", seed);
+  scene.difficulty = "hard";
+  Draws rng("draw_hard_handover_scene", seed, H::kStream + std::uint64_t(draw) * kStreamsPerDraw, H::kMaxFreshStreams);
+  // 1. Sides: sa, the sign of robot A's x (B stands at -sa); sy, the sign of the object's y.
+  const double sa = rng.below(2) == 0 ? -1.0 : 1.0;
+  const double sy = rng.below(2) == 0 ? 1.0 : -1.0;
+
+  // 2. The object on A's side at one end of the table.
+  const Box object = place_box(
+      rng, "object", H::kMaxRejections,
+      [&](Draws& g) {
+        BoxDraw c;
+        c.sx = g.uniform(H::kObjectSideMin, H::kObjectSideMax);
+        c.sy = g.uniform(H::kObjectSideMin, H::kObjectSideMax);
+        c.sz = g.uniform(H::kObjectHeightMin, H::kObjectHeightMax);
+        c.x = sa * g.uniform(H::kObjectXMin, H::kObjectXMax);
+        c.y = sy * g.uniform(H::kObjectAbsYMin, H::kObjectAbsYMax);
+        c.yaw = g.uniform(-H::kPi, H::kPi);
+        return c;
+      },
+      [&](const BoxDraw& c) { return footprint_on_table<H>(c.x, c.y, c.sx, c.sy, c.yaw, 0.0005); });
+  scene.objects.push_back(object);
+  const Circle oc{object.pose.position.x, object.pose.position.y, half_diagonal(object.size.x, object.size.y)};
+
+  // 3. The goal region on B's side at the other end, just larger than the object.
+  const double fit = std::max(object.size.x, object.size.y);
+  const Box gb = place_box(
+      rng, "the goal region", H::kMaxRejections,
+      [&](Draws& g) {
+        BoxDraw c;
+        c.sx = fit + g.uniform(H::kGoalSlackMin, H::kGoalSlackMax);
+        c.sy = fit + g.uniform(H::kGoalSlackMin, H::kGoalSlackMax);
+        c.sz = 0;
+        c.x = -sa * g.uniform(H::kGoalXMin, H::kGoalXMax);
+        c.y = -sy * g.uniform(H::kGoalAbsYMin, H::kGoalAbsYMax);
+        c.yaw = g.uniform(-H::kPi, H::kPi);
+        return c;
+      },
+      [&](const BoxDraw& c) { return footprint_on_table<H>(c.x, c.y, c.sx, c.sy, c.yaw); });
+  GoalRegion goal;
+  goal.pose = gb.pose;
+  goal.pose.position.z = 0;
+  goal.size = {gb.size.x, gb.size.y};
+  scene.goals.push_back(goal);
+  const Circle gc{goal.pose.position.x, goal.pose.position.y, half_diagonal(goal.size[0], goal.size[1])};
+
+  // 4. The nominal bases: A at (sa kBaseX, object y + jitter) facing the table, B at
+  //    (-sa kBaseX, goal y + jitter).
+  RobotPlacement a, b;
+  a.name = "robot_a";
+  b.name = "robot_b";
+  a.model = b.model = "panda";
+  a.mobile = b.mobile = true;
+  const double ya = std::clamp(oc.y + rng.uniform(-H::kBaseYJitter, H::kBaseYJitter), -H::kBaseYMax, H::kBaseYMax);
+  const double yb = std::clamp(gc.y + rng.uniform(-H::kBaseYJitter, H::kBaseYJitter), -H::kBaseYMax, H::kBaseYMax);
+  a.base = pose_at(sa * H::kBaseX, ya, 0, sa < 0 ? 0.0 : H::kPi);
+  b.base = pose_at(-sa * H::kBaseX, yb, 0, sa < 0 ? H::kPi : 0.0);
+  scene.robots = {a, b};
+
+  // 5. The obstacles.
+  const int n = H::kObstaclesMin + int(rng.below(std::uint32_t(H::kObstaclesMax - H::kObstaclesMin + 1)));
+  std::vector<Circle> placed;
+  for (int i = 0; i < n; ++i) {
+    const Box box = place_box(
+        rng, "obstacle_" + std::to_string(i), H::kMaxRejections,
+        [&](Draws& g) {
+          BoxDraw c;
+          c.sx = g.uniform(H::kObstacleSideMin, H::kObstacleSideMax);
+          c.sy = g.uniform(H::kObstacleSideMin, H::kObstacleSideMax);
+          c.sz = g.uniform(i == 2 ? H::kMiddleHeightMin : H::kObstacleHeightMin, H::kObstacleHeightMax);
+          const double rc = half_diagonal(c.sx, c.sy);
+          if (i == 0 || i == 1) {
+            near_circle(g, i == 0 ? oc : gc, rc, H::kNearGapMin, H::kNearGapMax, c);
+          } else if (i == 2) {
+            c.x = g.uniform(-H::kMiddleX, H::kMiddleX);
+            c.y = g.uniform(-H::kMiddleY, H::kMiddleY);
+          } else {
+            c.x = g.uniform(-H::kObstacleXMax, H::kObstacleXMax);
+            c.y = g.uniform(-H::kObstacleYMax, H::kObstacleYMax);
+          }
+          c.yaw = g.uniform(-H::kPi, H::kPi);
+          return c;
+        },
+        [&](const BoxDraw& c) {
+          const Circle cc = c.circle();
+          bool ok = footprint_on_table<H>(c.x, c.y, c.sx, c.sy, c.yaw) && gap(cc, oc) >= H::kClearObject &&
+                    gap(cc, gc) >= H::kClearGoal;
+          for (const Circle& o : placed) ok = ok && gap(cc, o) >= H::kClearObstacle;
+          return ok;
+        });
+    placed.push_back({box.pose.position.x, box.pose.position.y, half_diagonal(box.size.x, box.size.y)});
     scene.obstacles.push_back(box);
   }
   return scene;

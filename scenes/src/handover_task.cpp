@@ -277,7 +277,14 @@ class HandoverTask final : public TaskSpec {
   std::string summary() const override {
     return "two mobile Pandas: A picks a box, hands it over to B, B places it in a goal region";
   }
-  Scene sample_scene(std::uint64_t seed) const override { return sample_handover_scene(seed); }
+  using TaskSpec::sample_scene;
+  Scene draw_scene(std::uint64_t seed, Difficulty difficulty, int draw) const override {
+    if (difficulty == Difficulty::kEasy) {
+      DGCS_CHECK(draw == 0, "handover: the easy preset has one draw per seed");
+      return sample_handover_scene(seed);
+    }
+    return draw_hard_handover_scene(seed, draw);
+  }
   std::unique_ptr<Problem> make_problem(const Scene& scene) const override {
     return std::make_unique<HandoverProblem>(scene);
   }

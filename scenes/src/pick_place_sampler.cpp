@@ -5,7 +5,10 @@
 #include "dgcs/scenes/pick_place_sampler.h"
 
 #include <cmath>
+#include <algorithm>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "dgcs/error.h"
@@ -26,6 +29,7 @@ Scene sample_pick_place_scene(std::uint64_t seed) { return detail::sample_pick_p
 Scene detail::sample_pick_place_scene(std::uint64_t seed, int max_rejections) {
   DGCS_CHECK(max_rejections >= 1, "sample_pick_place_scene: max_rejections must be >= 1");
   Scene scene = table_scene<D>("pick-place", seed);
+  scene.difficulty = "easy";
 
   RobotPlacement robot;
   robot.name = "panda";
@@ -105,6 +109,109 @@ Scene detail::sample_pick_place_scene(std::uint64_t seed, int max_rejections) {
       }
       if (!placed) rng.fresh_stream(box.name.c_str());
     }
+    scene.obstacles.push_back(box);
+  }
+  return scene;
+}
+
+// ---------------------------------------------------------------------------------------------
+// kHard (docs/scene-format.md, "Difficulty presets")
+
+Scene draw_hard_pick_place_scene(std::uint64_t seed, int draw) {
+  using H = PickPlaceHardDistribution;
+  DGCS_CHECK(draw >= 0, "draw_hard_pick_place_scene: draw must be >= 0");
+  Scene scene = table_scene<H>("pick-place", seed);
+  scene.difficulty = "hard";
+  RobotPlacement robot;
+  robot.name = "panda";
+  robot.model = "panda";
+  robot.base = pose_at(H::kBaseX, 0, 0, 0);
+  robot.mobile = false;
+  scene.robots.push_back(robot);
+  Draws rng("draw_hard_pick_place_scene", seed, H::kStream + std::uint64_t(draw) * kStreamsPerDraw, H::kMaxFreshStreams);
+  auto polar = [](double r, double a) { return std::pair<double, double>{H::kBaseX + r * std::cos(a), r * std::sin(a)}; };
+
+  // 1. The object: sides, height, (r, a), yaw, until its footprint is on the table.
+  const Box object = place_box(
+      rng, "object", H::kMaxRejections,
+      [&](Draws& g) {
+        BoxDraw c;
+        c.sx = g.uniform(H::kObjectSideMin, H::kObjectSideMax);
+        c.sy = g.uniform(H::kObjectSideMin, H::kObjectSideMax);
+        c.sz = g.uniform(H::kObjectHeightMin, H::kObjectHeightMax);
+        const double r = g.uniform(H::kReachRMin, H::kReachRMax), a = g.uniform(-H::kReachAngle, H::kReachAngle);
+        std::tie(c.x, c.y) = polar(r, a);
+        c.yaw = g.uniform(-H::kPi, H::kPi);
+        return c;
+      },
+      [&](const BoxDraw& c) { return footprint_on_table<H>(c.x, c.y, c.sx, c.sy, c.yaw, 0.0005); });
+  scene.objects.push_back(object);
+  const Circle oc{object.pose.position.x, object.pose.position.y, half_diagonal(object.size.x, object.size.y)};
+
+  // 2. The goal region: sides just above the object's larger side, then (r, a, yaw).
+  GoalRegion goal;
+  {
+    const double fit = std::max(object.size.x, object.size.y);
+    const Box g = place_box(
+        rng, "the goal region", H::kMaxRejections,
+        [&](Draws& d) {
+          BoxDraw c;
+          c.sx = fit + d.uniform(H::kGoalSlackMin, H::kGoalSlackMax);
+          c.sy = fit + d.uniform(H::kGoalSlackMin, H::kGoalSlackMax);
+          c.sz = 0;
+          const double r = d.uniform(H::kGoalRMin, H::kGoalRMax), a = d.uniform(-H::kReachAngle, H::kReachAngle);
+          std::tie(c.x, c.y) = polar(r, a);
+          c.yaw = d.uniform(-H::kPi, H::kPi);
+          return c;
+        },
+        [&](const BoxDraw& c) {
+          return distance(c.x, c.y, oc.x, oc.y) >= H::kGoalObjectDistance && footprint_on_table<H>(c.x, c.y, c.sx, c.sy, c.yaw);
+        });
+    goal.pose = pose_at(g.pose.position.x, g.pose.position.y, 0, 0);
+    goal.pose.quat_wxyz = g.pose.quat_wxyz;
+    goal.size = {g.size.x, g.size.y};
+  }
+  scene.goals.push_back(goal);
+  const Circle gc{goal.pose.position.x, goal.pose.position.y, half_diagonal(goal.size[0], goal.size[1])};
+
+  // 3. The obstacles: the count, then each (kind by index: next to the object, next to the goal,
+  //    between the base and the object, anywhere).
+  const int n = H::kObstaclesMin + int(rng.below(std::uint32_t(H::kObstaclesMax - H::kObstaclesMin + 1)));
+  std::vector<Circle> placed;
+  for (int i = 0; i < n; ++i) {
+    const Box box = place_box(
+        rng, "obstacle_" + std::to_string(i), H::kMaxRejections,
+        [&](Draws& g) {
+          BoxDraw c;
+          c.sx = g.uniform(H::kObstacleSideMin, H::kObstacleSideMax);
+          c.sy = g.uniform(H::kObstacleSideMin, H::kObstacleSideMax);
+          c.sz = g.uniform(H::kObstacleHeightMin, H::kObstacleHeightMax);
+          const double rc = half_diagonal(c.sx, c.sy);
+          if (i == 0 || i == 1) {
+            const Circle& t = i == 0 ? oc : gc;
+            const double d = t.r + rc + g.uniform(H::kNearGapMin, H::kNearGapMax), th = g.uniform(-H::kPi, H::kPi);
+            c.x = t.x + d * std::cos(th);
+            c.y = t.y + d * std::sin(th);
+          } else if (i == 2) {
+            const double f = g.uniform(H::kBetweenMin, H::kBetweenMax), l = g.uniform(-H::kBetweenLateral, H::kBetweenLateral);
+            const double dx = oc.x - H::kBaseX, dy = oc.y, len = std::sqrt(dx * dx + dy * dy);
+            c.x = H::kBaseX + f * dx - l * dy / len;
+            c.y = f * dy + l * dx / len;
+          } else {
+            const double r = g.uniform(H::kObstacleRMin, H::kObstacleRMax), a = g.uniform(-H::kObstacleAngle, H::kObstacleAngle);
+            std::tie(c.x, c.y) = polar(r, a);
+          }
+          c.yaw = g.uniform(-H::kPi, H::kPi);
+          return c;
+        },
+        [&](const BoxDraw& c) {
+          const Circle cc = c.circle();
+          bool ok = footprint_on_table<H>(c.x, c.y, c.sx, c.sy, c.yaw) && gap(cc, oc) >= H::kClearObject &&
+                    gap(cc, gc) >= H::kClearGoal && distance(c.x, c.y, H::kBaseX, 0) - cc.r >= H::kBaseKeepOut;
+          for (const Circle& o : placed) ok = ok && gap(cc, o) >= H::kClearObstacle;
+          return ok;
+        });
+    placed.push_back({box.pose.position.x, box.pose.position.y, half_diagonal(box.size.x, box.size.y)});
     scene.obstacles.push_back(box);
   }
   return scene;

@@ -36,7 +36,14 @@ class PickPlaceTask final : public TaskSpec {
  public:
   std::string name() const override { return "pick-place"; }
   std::string summary() const override { return "one fixed Panda picks a box and places it in a goal region"; }
-  Scene sample_scene(std::uint64_t seed) const override { return sample_pick_place_scene(seed); }
+  using TaskSpec::sample_scene;
+  Scene draw_scene(std::uint64_t seed, Difficulty difficulty, int draw) const override {
+    if (difficulty == Difficulty::kEasy) {
+      DGCS_CHECK(draw == 0, "pick_place: the easy preset has one draw per seed");
+      return sample_pick_place_scene(seed);
+    }
+    return draw_hard_pick_place_scene(seed, draw);
+  }
   std::unique_ptr<Problem> make_problem(const Scene& scene) const override {
     return std::make_unique<PickPlaceProblem>(scene);
   }

@@ -123,3 +123,49 @@ inline void seed_ik(const Posed& X_W_link0, const Posed& target, PhiloxStream& r
 }
 
 }  // namespace dgcs::scene_sampling
+
+namespace dgcs::scene_sampling {
+
+// --- The kHard presets' shared pieces (docs/scene-format.md, "Difficulty presets").
+
+// A candidate box on the table top: centre, full sides, height, yaw.
+struct BoxDraw {
+  double x, y, sx, sy, sz, yaw;
+  Circle circle() const { return {x, y, half_diagonal(sx, sy)}; }
+};
+
+// Clearance of two bounding circles (centre distance - both radii).
+inline double gap(const Circle& a, const Circle& b) { return distance(a.x, a.y, b.x, b.y) - a.r - b.r; }
+
+// Draws candidates (draw(rng) -> BoxDraw) until accept(candidate); after max_rejections in a row,
+// a fresh stream (Draws::fresh_stream). The box rests upright on the table top.
+template <class DrawFn, class AcceptFn>
+Box place_box(Draws& rng, const std::string& name, int max_rejections, DrawFn draw, AcceptFn accept) {
+  for (;;) {
+    for (int attempt = 0; attempt < max_rejections; ++attempt) {
+      const BoxDraw c = draw(rng);
+      if (accept(c)) {
+        Box b;
+        b.name = name;
+        b.size = {c.sx, c.sy, c.sz};
+        b.pose = pose_at(c.x, c.y, c.sz / 2, c.yaw);
+        return b;
+      }
+    }
+    rng.fresh_stream(name);
+  }
+}
+
+// An obstacle of bounding radius rc next to a target circle t: the gap U[lo, hi), then the
+// direction U[-pi, pi).
+inline void near_circle(Draws& g, const Circle& t, double rc, double lo, double hi, BoxDraw& c) {
+  const double d = t.r + rc + g.uniform(lo, hi), th = g.uniform(-3.141592653589793, 3.141592653589793);
+  c.x = t.x + d * std::cos(th);
+  c.y = t.y + d * std::sin(th);
+}
+
+// The stream of draw `draw` of a kHard preset: kHardStream + draw * kStreamsPerDraw (its fresh
+// streams follow it: + 1, + 2, ...).
+constexpr std::uint64_t kStreamsPerDraw = 0x100;
+
+}  // namespace dgcs::scene_sampling

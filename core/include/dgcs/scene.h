@@ -43,10 +43,14 @@ struct GoalRegion {
 };
 
 struct Scene {
-  static constexpr int kFormatVersion = 1;
+  // 2: adds `difficulty` (version-1 files are read with difficulty "none"; docs/scene-format.md).
+  static constexpr int kFormatVersion = 2;
   int version = kFormatVersion;
   std::string task;                  // "pick-place", later "assembly", "handover"
   std::uint64_t seed = 0;            // the sampler's seed (0 for hand-made scenes)
+  // The preset the sampler drew it from: "easy", "hard", or "none" (hand-made, or a version-1
+  // file, which did not record it).
+  std::string difficulty = "none";
   Box table;                         // the table's top surface is at z = 0
   std::vector<RobotPlacement> robots;
   std::vector<Box> obstacles;

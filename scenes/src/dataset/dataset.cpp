@@ -2,6 +2,7 @@
 #include "dgcs/dataset/dataset.h"
 
 #include <poll.h>
+#include <sys/mman.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -47,7 +48,8 @@ namespace {
 
 // 2: each instance's round-robin over its modes starts at a mode drawn from the scene seed
 // (version 1 started every instance at modes[0]: a K = 1 dataset aimed at few modes).
-constexpr int kFormatVersion = 2;
+// 3: the spec records the scene preset (`difficulty`); scenes.json holds scene-format version 2.
+constexpr int kFormatVersion = 3;
 constexpr std::uint64_t kAttemptStreamBase = 0xDA7A5E7000000000ull;  // attempt j: stream base + j
 constexpr std::uint64_t kModeStartStream = 0xDA7A5E6F00000000ull;    // the round-robin's first mode
 const char* kDataFiles[] = {"scenes.json", "tau.npy", "solutions.npz", "stats.json"};
@@ -89,7 +91,8 @@ json spec_json(const DatasetSpec& s) {
           {"seed", s.seed},
           {"shard_size", s.shard_size},
           {"max_attempts", s.max_attempts},
-          {"max_iter", s.max_iter}};
+          {"max_iter", s.max_iter},
+          {"difficulty", s.difficulty}};
 }
 
 DatasetSpec spec_from_json(const json& j) {
@@ -103,6 +106,7 @@ DatasetSpec spec_from_json(const json& j) {
   s.shard_size = j.at("shard_size").get<int>();
   s.max_attempts = j.at("max_attempts").get<long long>();
   s.max_iter = j.at("max_iter").get<int>();
+  s.difficulty = j.value("difficulty", std::string("easy"));  // version 2: made by the easy distribution
   return s;
 }
 
@@ -156,12 +160,13 @@ struct InstanceOut {
 // solve running past the watchdog ends it by SIGALRM (the parent then redoes the instance through
 // the pool, whose watchdog handles that seed).
 InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const std::string& split, long long i,
-                          int pool_workers, bool in_child = false) {
+                          int pool_workers, bool in_child = false, LiveSlot* live = nullptr,
+                          const std::function<void()>& tick = {}) {
   const auto t0 = Clock::now();
   InstanceOut out;
   const std::uint64_t scene_seed = dataset_scene_seed(spec, split, i);
   const TaskSpec& task = task_spec(spec.task);
-  out.scene = task.sample_scene(scene_seed);
+  out.scene = task.sample_scene(scene_seed, parse_difficulty(spec.difficulty));
   const auto problem_ptr = task.make_problem(out.scene);
   const Problem& problem = *problem_ptr;
   out.layout = variable_layout(task, problem);
@@ -213,6 +218,7 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
     out.watchdog_killed += st.watchdog_killed;
     out.projected += batch;
     for (const auto& r : results) out.solve_ms_sum += r.wall_ms;
+    const long long found_before = found;
     for (long long b = 0; b < batch && found < want; ++b) {
       const auto& r = results[size_t(b)];
       out.attempts = next + b + 1;
@@ -225,6 +231,11 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
       ++found;
     }
     next += batch;
+    if (live) {  // progress from inside the instance (the parent reads the slot)
+      __atomic_add_fetch(&live->projections, batch, __ATOMIC_RELAXED);
+      __atomic_add_fetch(&live->solutions, found - found_before, __ATOMIC_RELAXED);
+    }
+    if (tick) tick();
   }
   out.wall_ms = ms_since(t0);
   return out;
@@ -261,19 +272,24 @@ std::string encode_instance(const InstanceOut& o) {
   put_pod(b, o.attempts); put_pod(b, o.projected); put_pod(b, o.wall_ms); put_pod(b, o.seed_ms);
   put_pod(b, o.projection_ms); put_pod(b, o.solve_ms_sum); put_pod(b, o.crashed); put_pod(b, o.watchdog_killed);
   put_pod(b, o.n_modes);
+  const std::string scene = scene_to_json(o.scene);  // the parent need not draw it again
+  put_vec(b, std::vector<char>(scene.begin(), scene.end()));
   put_pod(b, std::uint32_t(0xDA7A0D0E));
   return b;
 }
 
-bool decode_instance(const std::string& b, InstanceOut* o) {
+bool decode_instance(const std::string& b, InstanceOut* o, std::string* scene) {
   size_t at = 0;
   std::uint32_t end = 0;
-  return get_vec(b, at, &o->x) && get_vec(b, at, &o->mode) && get_vec(b, at, &o->seed_mode) &&
+  std::vector<char> text;
+  const bool ok = get_vec(b, at, &o->x) && get_vec(b, at, &o->mode) && get_vec(b, at, &o->seed_mode) &&
          get_vec(b, at, &o->attempt) && get_vec(b, at, &o->violation) && get_pod(b, at, &o->attempts) &&
          get_pod(b, at, &o->projected) && get_pod(b, at, &o->wall_ms) && get_pod(b, at, &o->seed_ms) &&
          get_pod(b, at, &o->projection_ms) && get_pod(b, at, &o->solve_ms_sum) && get_pod(b, at, &o->crashed) &&
-         get_pod(b, at, &o->watchdog_killed) && get_pod(b, at, &o->n_modes) && get_pod(b, at, &end) &&
-         end == 0xDA7A0D0E && at == b.size();
+         get_pod(b, at, &o->watchdog_killed) && get_pod(b, at, &o->n_modes) && get_vec(b, at, &text) &&
+         get_pod(b, at, &end) && end == 0xDA7A0D0E && at == b.size();
+  scene->assign(text.begin(), text.end());
+  return ok;
 }
 
 void write_all(int fd, const std::string& b) {
@@ -286,28 +302,76 @@ void write_all(int fd, const std::string& b) {
   }
 }
 
-// The instances [first, first + count) of `split`, in order; `done` is called as each finishes.
+// Shared-memory live slots (one per running instance process, slot 0 also for the serial runs):
+// the children add their projections as they go, the parent sums them for the progress lines.
+class LiveSlots {
+ public:
+  explicit LiveSlots(int n) : n_(std::max(1, n)) {
+    void* p = ::mmap(nullptr, sizeof(LiveSlot) * size_t(n_), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw Error(std::string("mmap: ") + std::strerror(errno));
+    slots_ = static_cast<LiveSlot*>(p);
+    for (int i = 0; i < n_; ++i) slots_[i] = {0, 0};
+  }
+  ~LiveSlots() { ::munmap(slots_, sizeof(LiveSlot) * size_t(n_)); }
+  LiveSlots(const LiveSlots&) = delete;
+  LiveSlots& operator=(const LiveSlots&) = delete;
+  LiveSlot* slot(int i) { return &slots_[i]; }
+  void clear(int i) {
+    __atomic_store_n(&slots_[i].projections, 0, __ATOMIC_RELAXED);
+    __atomic_store_n(&slots_[i].solutions, 0, __ATOMIC_RELAXED);
+  }
+  void tick(Progress* progress) const {
+    if (!progress) return;
+    long long p = 0, s = 0;
+    for (int i = 0; i < n_; ++i) {
+      p += __atomic_load_n(&slots_[i].projections, __ATOMIC_RELAXED);
+      s += __atomic_load_n(&slots_[i].solutions, __ATOMIC_RELAXED);
+    }
+    progress->tick(p, s);
+  }
+
+ private:
+  int n_;
+  LiveSlot* slots_ = nullptr;
+};
+
+// The instances [first, first + count) of `split`, in order; `done` is called as each finishes
+// (before it, progress->instance_done), progress->tick while they run.
 std::vector<InstanceOut> make_instances(const DatasetSpec& spec, const DatasetRun& run, const std::string& split,
-                                        long long first, long long count, const std::function<void(const InstanceOut&)>& done) {
+                                        long long first, long long count, Progress* progress,
+                                        const std::function<void(const InstanceOut&)>& done) {
   const int workers = run.workers < 0 ? online_cpus() : run.workers;
   std::vector<InstanceOut> out(static_cast<size_t>(count));
+  LiveSlots live(workers + 1);
+  const long long want = split == "test" ? spec.test_solutions : spec.solutions;
+  auto finish = [&](long long k, int slot) {
+    live.clear(slot);
+    const InstanceOut& o = out[size_t(k)];
+    if (progress) progress->instance_done((long long)o.mode.size(), o.attempts, o.projected, want);
+    done(o);
+  };
   // workers == 0: in this process, no crash isolation. Fewer instances than workers: one instance
   // after the other, each over the pool's `workers` processes. Otherwise one child per instance.
   if (workers == 0 || count < workers) {
     for (long long k = 0; k < count; ++k) {
-      out[size_t(k)] = make_instance(spec, run, split, first + k, workers);
-      done(out[size_t(k)]);
+      out[size_t(k)] = make_instance(spec, run, split, first + k, workers, false, live.slot(0), [&] { live.tick(progress); });
+      finish(k, 0);
     }
     return out;
   }
-  struct Child { pid_t pid; int fd; long long k; std::string bytes; };
+  struct Child { pid_t pid; int fd; long long k; std::string bytes; int slot; };
   std::vector<Child> running;
+  std::vector<int> free_slots;
+  for (int i = workers; i >= 1; --i) free_slots.push_back(i);
   std::vector<long long> redo;
   long long next = 0;
   std::fflush(stdout);
   std::fflush(stderr);
   while (next < count || !running.empty()) {
     while (next < count && int(running.size()) < workers) {
+      const int slot = free_slots.back();
+      free_slots.pop_back();
+      live.clear(slot);
       int fds[2];
       if (::pipe(fds) != 0) throw Error(std::string("pipe: ") + std::strerror(errno));
       const pid_t pid = ::fork();
@@ -320,19 +384,23 @@ std::vector<InstanceOut> make_instances(const DatasetSpec& spec, const DatasetRu
           if (split == "train" && std::atoll(c) == first + next) ::raise(SIGSEGV);
         int code = 0;
         try {
-          write_all(fds[1], encode_instance(make_instance(spec, run, split, first + next, 0, true)));
+          write_all(fds[1], encode_instance(make_instance(spec, run, split, first + next, 0, true, live.slot(slot))));
         } catch (...) {
           code = 3;
         }
         ::_exit(code);
       }
       ::close(fds[1]);
-      running.push_back({pid, fds[0], next, {}});
+      running.push_back({pid, fds[0], next, {}, slot});
       ++next;
     }
     std::vector<pollfd> pfd;
     for (const auto& c : running) pfd.push_back({c.fd, POLLIN, 0});
-    if (::poll(pfd.data(), nfds_t(pfd.size()), -1) < 0 && errno != EINTR) throw Error("poll failed");
+    // a timeout, so that the progress line goes on while every child is inside a long instance
+    const int polled = ::poll(pfd.data(), nfds_t(pfd.size()), progress ? 250 : -1);
+    if (polled < 0 && errno != EINTR) throw Error("poll failed");
+    live.tick(progress);
+    if (polled <= 0) continue;
     for (size_t c = running.size(); c-- > 0;) {
       if (!(pfd[c].revents & (POLLIN | POLLHUP | POLLERR))) continue;
       char buf[1 << 16];
@@ -346,26 +414,30 @@ std::vector<InstanceOut> make_instances(const DatasetSpec& spec, const DatasetRu
       int st = 0;
       ::waitpid(running[c].pid, &st, 0);
       const long long k = running[c].k;
+      const int slot = running[c].slot;
       InstanceOut& o = out[size_t(k)];
-      if (WIFEXITED(st) && WEXITSTATUS(st) == 0 && decode_instance(running[c].bytes, &o)) {
+      std::string scene_text;
+      if (WIFEXITED(st) && WEXITSTATUS(st) == 0 && decode_instance(running[c].bytes, &o, &scene_text)) {
         const TaskSpec& task = task_spec(spec.task);
-        o.scene = task.sample_scene(dataset_scene_seed(spec, split, first + k));
+        o.scene = parse_scene_json(scene_text);  // the child's scene, exactly (scene_to_json round-trips)
         o.layout = variable_layout(task, *task.make_problem(o.scene));
-        done(o);
+        finish(k, slot);
       } else {
+        live.clear(slot);
         redo.push_back(k);  // died (a crash in a solve?): redone below with crash isolation
         std::fprintf(stderr, "dgcs dataset: instance %lld of %s: its process %s; redoing it through the crash-isolating pool\n",
                      first + k, split.c_str(),
                      WIFSIGNALED(st) ? ("died of signal " + std::to_string(WTERMSIG(st))).c_str()
                                      : ("exited with status " + std::to_string(WEXITSTATUS(st))).c_str());
       }
+      free_slots.push_back(slot);
       running.erase(running.begin() + std::ptrdiff_t(c));
     }
   }
   for (long long k : redo) {
-    out[size_t(k)] = make_instance(spec, run, split, first + k, 1);
+    out[size_t(k)] = make_instance(spec, run, split, first + k, 1, false, live.slot(0), [&] { live.tick(progress); });
     ++out[size_t(k)].crashed;
-    done(out[size_t(k)]);
+    finish(k, 0);
   }
   return out;
 }
@@ -384,9 +456,8 @@ namespace dataset_detail {
 json make_shard(const DatasetSpec& spec, const DatasetRun& run, const ShardId& id, Progress* progress) {
   const auto t0 = Clock::now();
   const std::string base = shard_base(run.out, id.split, id.shard);
-  const std::vector<InstanceOut> inst = make_instances(spec, run, id.split, id.first, id.count, [&](const InstanceOut& o) {
-    if (progress) progress->instance_done((long long)o.mode.size(), o.attempts);
-  });
+  const std::vector<InstanceOut> inst =
+      make_instances(spec, run, id.split, id.first, id.count, progress, [](const InstanceOut&) {});
   const size_t n = inst.size();
   const int dim = inst.empty() ? 0 : inst[0].layout.at("n").get<int>();
 
@@ -530,49 +601,78 @@ json read_record(const std::string& dir, const ShardId& id, std::string* why) {
 // ---------------------------------------------------------------------------------------------
 // Progress
 
-Progress::Progress(long long total_instances, int mode, bool quiet, std::string prefix)
-    : total_(total_instances), quiet_(quiet), prefix_(std::move(prefix)), t0_(Clock::now()) {
+Progress::Progress(long long total_instances, long long total_wanted, int mode, bool quiet, std::string prefix,
+                   double every_s)
+    : total_(total_instances), wanted_(total_wanted), quiet_(quiet), prefix_(std::move(prefix)), every_s_(every_s),
+      t0_(Clock::now()) {
   bar_ = mode < 0 ? ::isatty(2) : mode > 0;
 }
 
-void Progress::skip(long long instances) { total_ -= instances; }
+void Progress::skip(long long instances, long long wanted) {
+  total_ -= instances;
+  wanted_ -= wanted;
+}
 
-void Progress::instance_done(long long solutions, long long attempts) {
+void Progress::instance_done(long long solutions, long long attempts, long long projected, long long wanted) {
   ++instances_;
   solutions_ += solutions;
   attempts_ += attempts;
-  if (quiet_ || !bar_) return;
-  const double s = std::chrono::duration<double>(Clock::now() - t0_).count();
-  if (s - last_draw_ < 0.2 && instances_ < total_) return;
-  last_draw_ = s;
-  const double ips = s > 0 ? instances_ / s : 0, sps = s > 0 ? solutions_ / s : 0;
-  const double frac = total_ > 0 ? double(instances_) / double(total_) : 1;
-  const double eta = ips > 0 ? double(total_ - instances_) / ips : 0;
-  const int width = 30, filled = int(frac * width);
-  std::fprintf(stderr, "\r%s[%s%s] %lld/%lld  %.2f inst/s  %.2f sol/s  success %.1f%%  ETA %s   ", prefix_.c_str(),
-               std::string(size_t(filled), '#').c_str(), std::string(size_t(width - filled), '.').c_str(), instances_,
-               total_, ips, sps, attempts_ ? 100.0 * double(solutions_) / double(attempts_) : 0.0, format_eta(eta).c_str());
-  if (instances_ >= total_) std::fprintf(stderr, "\n");
-  std::fflush(stderr);
+  projections_ += projected;
+  shortfall_ += std::max(0ll, wanted - solutions);  // an instance short of its target is done all the same
+  if (bar_) tick(0, 0);
 }
 
-void Progress::log(const std::string& line) {
+// "projections P done, ~R to go; solutions S/W; instances I/N; X proj/s; success Y %; ETA h:mm:ss"
+std::string Progress::line(long long live_p, long long live_s, bool bar) const {
+  const double s = std::chrono::duration<double>(Clock::now() - t0_).count();
+  const long long p = projections_ + live_p, sol = solutions_ + live_s;
+  const long long left_sol = std::max(0ll, wanted_ - sol - shortfall_);
+  // success so far (before any solve: the datasets' first guess, 0.8; at least 2 %)
+  const double success = p > 0 ? std::max(0.02, double(sol) / double(p)) : 0.8;
+  const long long left_p = instances_ >= total_ ? 0 : (long long)std::ceil(double(left_sol) / success);
+  const double rate = s > 0 ? double(p) / s : 0;
+  const double eta = rate > 0 ? double(left_p) / rate : 0;
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "projections %lld done, ~%lld to go; solutions %lld/%lld; instances %lld/%lld; %.1f proj/s; success %.1f%%; "
+                "ETA %s",
+                p, left_p, sol, wanted_, instances_, total_, rate, p ? 100.0 * double(sol) / double(p) : 0.0,
+                format_eta(eta).c_str());
+  if (!bar) return buf;
+  const double frac = (p + left_p) > 0 ? double(p) / double(p + left_p) : 1;
+  const int width = 30, filled = std::min(width, int(frac * width));
+  return "[" + std::string(size_t(filled), '#') + std::string(size_t(width - filled), '.') + "] " + buf;
+}
+
+void Progress::tick(long long live_projections, long long live_solutions) {
+  if (quiet_) return;
+  const double s = std::chrono::duration<double>(Clock::now() - t0_).count();
+  if (s - last_draw_ < (bar_ ? 0.2 : every_s_) && !(bar_ && instances_ >= total_)) return;
+  last_draw_ = s;
+  if (bar_) {
+    std::fprintf(stderr, "\r%s%s   ", prefix_.c_str(), line(live_projections, live_solutions, true).c_str());
+    if (instances_ >= total_) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+    return;
+  }
+  log("progress: " + line(live_projections, live_solutions, false));
+}
+
+void Progress::log(const std::string& text) {
   if (quiet_) return;
   if (bar_) std::fprintf(stderr, "\r\033[K");
-  std::fprintf(stderr, "%s%s\n", prefix_.c_str(), line.c_str());
+  std::fprintf(stderr, "%s%s\n", prefix_.c_str(), text.c_str());
   std::fflush(stderr);
 }
 
 void Progress::shard_done(const ShardId& id) {
   if (quiet_ || bar_) return;
-  const double s = std::chrono::duration<double>(Clock::now() - t0_).count();
-  const double ips = s > 0 ? instances_ / s : 0;
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "shard %s/%05d done: %lld/%lld instances, %.2f inst/s, %.2f sol/s, success %.1f%%, ETA %s",
-                id.split.c_str(), id.shard, instances_, total_, ips, s > 0 ? solutions_ / s : 0.0,
-                attempts_ ? 100.0 * double(solutions_) / double(attempts_) : 0.0,
-                format_eta(ips > 0 ? double(total_ - instances_) / ips : 0).c_str());
-  log(buf);
+  log("shard " + id.split + "/" + [&] {
+    char b[16];
+    std::snprintf(b, sizeof b, "%05d", id.shard);
+    return std::string(b);
+  }() + " done: " + line(0, 0, false));
+  last_draw_ = std::chrono::duration<double>(Clock::now() - t0_).count();
 }
 
 std::string format_eta(double s) {

@@ -26,21 +26,37 @@ ProjectionOptions projection_options(const DatasetSpec& spec);
 
 std::string format_eta(double seconds);
 
+// Progress of a generate run, counted in projections (docs/dataset-format.md, "Progress"): the
+// solutions still wanted over the success rate seen so far are the projections still to do; the
+// ETA divides them by the projection rate. Instances still running count through the live
+// counters (LiveSlot, shared with the processes that run them), so a long shard reports from
+// inside: tick() prints at most every `every_s` seconds (a bar: 0.2 s).
+struct LiveSlot {  // in shared memory: one per running instance process (or the serial run)
+  long long projections, solutions;
+};
+
 class Progress {
  public:
-  Progress(long long total_instances, int mode, bool quiet, std::string prefix);
-  void skip(long long instances);
-  void instance_done(long long solutions, long long attempts);
+  Progress(long long total_instances, long long total_wanted, int mode, bool quiet, std::string prefix,
+           double every_s = 5);
+  void skip(long long instances, long long wanted);
+  // An instance finished: its solutions (of `wanted`), attempts used, projections made.
+  void instance_done(long long solutions, long long attempts, long long projected, long long wanted);
+  // The counts of the instances still running (summed over their live slots).
+  void tick(long long live_projections, long long live_solutions);
   void shard_done(const ShardId& id);
   void log(const std::string& line);
   long long instances() const { return instances_; }
   long long solutions() const { return solutions_; }
   long long attempts() const { return attempts_; }
+  long long projections() const { return projections_; }
 
  private:
-  long long total_ = 0, instances_ = 0, solutions_ = 0, attempts_ = 0;
+  std::string line(long long live_projections, long long live_solutions, bool bar) const;
+  long long total_ = 0, wanted_ = 0, instances_ = 0, solutions_ = 0, attempts_ = 0, projections_ = 0, shortfall_ = 0;
   bool bar_ = false, quiet_ = false;
   std::string prefix_;
+  double every_s_ = 5;
   std::chrono::steady_clock::time_point t0_;
   double last_draw_ = -1;
 };

@@ -130,10 +130,14 @@ GenerateSummary generate_dataset_ranks(const DatasetSpec& spec, const DatasetRun
   // 2. This rank's shards: skip intact ones, (re)make the others.
   const auto shards = all_shards(spec);
   sum.shards_total = int(shards.size());
-  long long mine_instances = 0;
-  for (size_t s = size_t(ranks.rank); s < shards.size(); s += size_t(ranks.size)) mine_instances += shards[s].count;
+  long long mine_instances = 0, mine_wanted = 0;
+  auto wanted = [&](const ShardId& id) { return id.count * (id.split == "test" ? spec.test_solutions : spec.solutions); };
+  for (size_t s = size_t(ranks.rank); s < shards.size(); s += size_t(ranks.size)) {
+    mine_instances += shards[s].count;
+    mine_wanted += wanted(shards[s]);
+  }
   std::string prefix = ranks.size > 1 ? "[rank " + std::to_string(ranks.rank) + "/" + std::to_string(ranks.size) + "] " : "";
-  Progress progress(mine_instances, ranks.size > 1 ? 0 : run.progress, run.quiet, prefix);
+  Progress progress(mine_instances, mine_wanted, ranks.size > 1 ? 0 : run.progress, run.quiet, prefix, run.progress_every_s);
   int failed = 0;
   std::string error;
   long long done_before = 0, made = 0, regenerated = 0;
@@ -143,7 +147,7 @@ GenerateSummary generate_dataset_ranks(const DatasetSpec& spec, const DatasetRun
       std::string why;
       if (!read_record(run.out, id, &why).is_null()) {
         ++done_before;
-        progress.skip(id.count);
+        progress.skip(id.count, wanted(id));
         continue;
       }
       if (why != "missing") {

@@ -25,6 +25,9 @@ struct DatasetSpec {
   int shard_size = 64;              // instances per shard
   long long max_attempts = 0;       // attempt cap per instance; 0: 4 x solutions + 16
   int max_iter = 300;               // Ipopt max_iter (no wall-clock budget: reproducible)
+  // The scene preset (TaskSpec::sample_scene): "hard" (default) or "easy". A version-2 dataset
+  // (before presets) reads as "easy".
+  std::string difficulty = "hard";
 };
 
 // How it is made (not part of the identity: results do not depend on these).
@@ -34,6 +37,7 @@ struct DatasetRun {
   double watchdog_ms = 60000;       // a solve running longer is killed (counts as a failed attempt)
   int progress = -1;                // 1 bar, 0 plain log lines, -1 bar iff stderr is a terminal
   bool quiet = false;               // no progress output at all
+  double progress_every_s = 5;      // plain log lines: at most one progress line this often
   // Test hook: called after each committed shard (split, shard index).
   std::function<void(const std::string&, int)> on_shard;
 };

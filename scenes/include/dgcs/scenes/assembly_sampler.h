@@ -44,7 +44,40 @@ struct AssemblyDistribution {
   static constexpr int kMaxFreshStreams = 64;
 };
 
-// One instance. Deterministic: a function of `seed` only.
+// The kHard preset (docs/assembly.md, "Difficulty presets"): the long side robot A stands at
+// drawn per instance; the nominal bases at opposite ends along y (so the T is assembled between
+// them, at both arms' stretch); each object towards the table's centre line, far from its own
+// robot; obstacles up to 0.4 m tall next to each object and in the middle of the table.
+struct AssemblyHardDistribution {
+  static constexpr std::uint64_t kStream = 0x5CE7E102;  // draw d: kStream + d * 0x100 (+ fresh k)
+  static constexpr double kPi = 3.141592653589793;
+  static constexpr double kTableSize[3] = {0.8, 1.6, 0.05};
+  static constexpr double kBaseX = 0.70;                         // |x| of both nominal bases
+  static constexpr double kBaseAbsYMin = 0.15, kBaseAbsYMax = 0.50;  // A at sy * U, B at -sy * U
+  static constexpr double kLongMin = 0.12, kLongMax = 0.22;
+  static constexpr double kShortMin = 0.035, kShortMax = 0.06;
+  // Object centres: |x| from the centre line towards its robot's edge, y within kObjectYRange of
+  // its robot's nominal y; footprint kObjectEdgeInset inside the edges.
+  static constexpr double kObjectXMin = 0.02, kObjectXMax = 0.25;
+  static constexpr double kObjectYRange = 0.30;
+  static constexpr double kObjectEdgeInset = 0.02;
+  // Obstacles: obstacle_0 next to object_1, obstacle_1 next to object_2, obstacle_2 in the middle
+  // (|x| <= kMiddleX, |y| <= kMiddleY, at least kMiddleHeightMin tall), the rest anywhere.
+  static constexpr int kObstaclesMin = 3, kObstaclesMax = 5;
+  static constexpr double kObstacleSideMin = 0.05, kObstacleSideMax = 0.16;
+  static constexpr double kObstacleHeightMin = 0.08, kObstacleHeightMax = 0.40;
+  static constexpr double kNearGapMin = 0.015, kNearGapMax = 0.05;
+  static constexpr double kMiddleX = 0.12, kMiddleY = 0.20, kMiddleHeightMin = 0.25;
+  static constexpr double kClearObject = 0.015, kClearObstacle = 0.005, kClearObjects = 0.05;
+
+  static constexpr int kMaxRejections = 1000;
+  static constexpr int kMaxFreshStreams = 64;
+};
+
+// One instance of the kEasy preset (the version-1 distribution). Deterministic: a function of
+// `seed` only.
 Scene sample_assembly_scene(std::uint64_t seed);
+// Draw `draw` of the kHard preset's geometry (unchecked: TaskSpec::sample_scene checks).
+Scene draw_hard_assembly_scene(std::uint64_t seed, int draw);
 
 }  // namespace dgcs

@@ -46,7 +46,46 @@ struct HandoverDistribution {
   static constexpr int kMaxFreshStreams = 64;
 };
 
-// One instance. Deterministic: a function of `seed` only.
+// The kHard preset (docs/handover.md, "Difficulty presets"): the long side robot A stands at
+// (and with it every x) drawn per instance, the object and the goal far apart at opposite ends
+// of the table near the robots' reach limit, a goal region that just fits the object, obstacles
+// up to 0.4 m tall next to the object, next to the goal and in the middle of the table (where
+// the handover happens), nominal bases near the object's / the goal's y.
+struct HandoverHardDistribution {
+  static constexpr std::uint64_t kStream = 0x5CE7E103;  // draw d: kStream + d * 0x100 (+ fresh k)
+  static constexpr double kPi = 3.141592653589793;
+  static constexpr double kTableSize[3] = {0.8, 1.6, 0.05};
+  static constexpr double kBaseX = 0.70;          // |x| of both nominal bases (A at sa * kBaseX)
+  static constexpr double kBaseYJitter = 0.15;    // nominal base y = the object's (goal's) y + U(+-)
+  static constexpr double kBaseYMax = 0.75;       // |nominal base y| clamped to this
+
+  static constexpr double kObjectSideMin = 0.03, kObjectSideMax = 0.07;
+  static constexpr double kObjectHeightMin = 0.04, kObjectHeightMax = 0.14;
+  // |x| measured from the table's centre towards the robot's own edge; |y| towards its end.
+  static constexpr double kObjectXMin = 0.0, kObjectXMax = 0.28;
+  static constexpr double kObjectAbsYMin = 0.45, kObjectAbsYMax = 0.72;
+  static constexpr double kGoalSlackMin = 0.01, kGoalSlackMax = 0.05;
+  static constexpr double kGoalXMin = 0.0, kGoalXMax = 0.25;
+  static constexpr double kGoalAbsYMin = 0.40, kGoalAbsYMax = 0.68;
+
+  // Obstacles: obstacle_0 next to the object, obstacle_1 next to the goal, obstacle_2 in the
+  // middle (|x| <= kMiddleX, |y| <= kMiddleY) at least kMiddleHeightMin tall, the rest anywhere.
+  static constexpr int kObstaclesMin = 3, kObstaclesMax = 5;
+  static constexpr double kObstacleSideMin = 0.05, kObstacleSideMax = 0.16;
+  static constexpr double kObstacleHeightMin = 0.08, kObstacleHeightMax = 0.40;
+  static constexpr double kNearGapMin = 0.015, kNearGapMax = 0.05;
+  static constexpr double kMiddleX = 0.12, kMiddleY = 0.20, kMiddleHeightMin = 0.25;
+  static constexpr double kObstacleXMax = 0.35, kObstacleYMax = 0.75;
+  static constexpr double kClearObject = 0.015, kClearGoal = 0.0, kClearObstacle = 0.005;
+
+  static constexpr int kMaxRejections = 1000;
+  static constexpr int kMaxFreshStreams = 64;
+};
+
+// One instance of the kEasy preset (the version-1 distribution). Deterministic: a function of
+// `seed` only.
 Scene sample_handover_scene(std::uint64_t seed);
+// Draw `draw` of the kHard preset's geometry (unchecked: TaskSpec::sample_scene checks).
+Scene draw_hard_handover_scene(std::uint64_t seed, int draw);
 
 }  // namespace dgcs

@@ -45,8 +45,52 @@ struct PickPlaceDistribution {
   static constexpr int kMaxFreshStreams = 64;
 };
 
-// One instance. Deterministic: a function of `seed` only.
+// The kHard preset (docs/scene-format.md, "Difficulty presets"): the object and the goal near the
+// arm's reach limit, a goal region that just fits the object, obstacles up to 0.4 m tall next to
+// the object, next to the goal and between the robot and the object. The knobs are named so they
+// can be re-tuned (the calibration: bench/results/trials_*_hard_*.json).
+struct PickPlaceHardDistribution {
+  static constexpr std::uint64_t kStream = 0x5CE7E101;  // draw d: kStream + d * 0x100 (+ fresh k)
+  static constexpr double kPi = 3.141592653589793;
+  static constexpr double kDeg = kPi / 180.0;
+  static constexpr double kTableSize[3] = {0.8, 1.6, 0.05};
+  static constexpr double kBaseX = -0.35;
+
+  // Object: sizes as kEasy; centre (r, a) around the base, further out.
+  static constexpr double kObjectSideMin = 0.03, kObjectSideMax = 0.07;
+  static constexpr double kObjectHeightMin = 0.04, kObjectHeightMax = 0.14;
+  static constexpr double kReachRMin = 0.50, kReachRMax = 0.78;
+  static constexpr double kReachAngle = 75 * kDeg;
+  // Goal region: each side = the object's larger footprint side + U[kGoalSlackMin, kGoalSlackMax).
+  static constexpr double kGoalSlackMin = 0.01, kGoalSlackMax = 0.05;
+  static constexpr double kGoalRMin = 0.45, kGoalRMax = 0.78;
+  static constexpr double kGoalObjectDistance = 0.30;
+
+  // Obstacles: obstacle_0 next to the object, obstacle_1 next to the goal, obstacle_2 between
+  // the base and the object, the rest anywhere in (kObstacleRMin..RMax, +-kObstacleAngle).
+  static constexpr int kObstaclesMin = 3, kObstaclesMax = 5;
+  static constexpr double kObstacleSideMin = 0.05, kObstacleSideMax = 0.16;
+  static constexpr double kObstacleHeightMin = 0.08, kObstacleHeightMax = 0.40;
+  static constexpr double kObstacleRMin = 0.25, kObstacleRMax = 0.80;
+  static constexpr double kObstacleAngle = 85 * kDeg;
+  // Next to the object / goal: bounding-circle gap U[kNearGapMin, kNearGapMax), direction uniform.
+  static constexpr double kNearGapMin = 0.015, kNearGapMax = 0.05;
+  // Between: at U[kBetweenMin, kBetweenMax) of the way from the base to the object, U(+-kBetweenLateral) aside.
+  static constexpr double kBetweenMin = 0.45, kBetweenMax = 0.80, kBetweenLateral = 0.08;
+  // Clearances (bounding circles): object, goal region, other obstacles; the base's keep-out radius.
+  static constexpr double kClearObject = 0.015, kClearGoal = 0.0, kClearObstacle = 0.005;
+  static constexpr double kBaseKeepOut = 0.15;  // obstacle circle at least this from the base
+
+  static constexpr int kMaxRejections = 1000;
+  static constexpr int kMaxFreshStreams = 64;
+};
+
+// One instance of the kEasy preset (the version-1 distribution). Deterministic: a function of
+// `seed` only.
 Scene sample_pick_place_scene(std::uint64_t seed);
+// Draw `draw` of the kHard preset's geometry (unchecked for solvability: TaskSpec::sample_scene
+// checks and redraws).
+Scene draw_hard_pick_place_scene(std::uint64_t seed, int draw);
 
 namespace detail {
 // The sampler with another rejection limit than kMaxRejections: for tests of the fresh-stream

@@ -18,6 +18,23 @@ namespace dgcs {
 class ScenePicture;
 struct Rgb;
 
+// The instance distributions of every task (docs/scene-format.md, "Difficulty presets"):
+// kEasy is the distribution of format version 1 (unchanged, bit for bit); kHard, the default, is
+// calibrated to the paper's Fig. 6 (Rand Data needs ~3-4.5 trials) and every kHard instance is
+// checked solvable by the task's dataset sequence (else redrawn). A scene file records its
+// preset ("difficulty": "easy" | "hard", or "none" for hand-made and version-1 files).
+enum class Difficulty { kEasy, kHard };
+constexpr Difficulty kDefaultDifficulty = Difficulty::kHard;
+std::string difficulty_name(Difficulty d);                 // "easy", "hard"
+Difficulty parse_difficulty(const std::string& name);     // throws dgcs::Error listing the presets
+const std::vector<std::string>& difficulty_names();        // {"easy", "hard"}
+
+// How a kHard instance was found (sample_scene's optional report).
+struct SampleReport {
+  int redraws = 0;          // geometric draws refused because the dataset sequence found no solution
+  long long attempts = 0;   // projections the solvability checks made, over every draw
+};
+
 class TaskSpec {
  public:
   virtual ~TaskSpec() = default;
@@ -25,8 +42,24 @@ class TaskSpec {
   virtual std::string name() const = 0;     // "pick-place", "assembly", "handover"
   virtual std::string summary() const = 0;  // one line for help texts
 
-  // A random instance, a function of `seed` only (the same scene on every machine).
-  virtual Scene sample_scene(std::uint64_t seed) const = 0;
+  // A random instance of a preset, a function of (seed, difficulty) only. kEasy: the same scene
+  // on every machine. kHard: draw k = 0, 1, ... of the preset's geometry until the task's dataset
+  // sequence (modes(), mode_seed(), the projection: kSolvableAttempts seeds, round robin over the
+  // modes) finds a feasible solution; so a kHard scene also depends on the constraint rows and on
+  // Ipopt's arithmetic, and is solvable by construction. report (optional) says how many draws
+  // were refused. Throws dgcs::Error after kMaxRedraws refused draws.
+  Scene sample_scene(std::uint64_t seed, Difficulty difficulty, SampleReport* report = nullptr) const;
+  Scene sample_scene(std::uint64_t seed) const { return sample_scene(seed, kDefaultDifficulty); }
+  static constexpr int kSolvableAttempts = 24;  // seeds of one solvability check
+  static constexpr int kSolvableMaxIter = 300;  // Ipopt max_iter of the check (the datasets')
+  static constexpr int kMaxRedraws = 200;
+  // Whether the dataset sequence finds a feasible solution of `scene` within `attempts` seeds
+  // (in this process, one solve after the other); *used: the projections made.
+  bool dataset_sequence_solves(const Scene& scene, int attempts, long long* used = nullptr) const;
+
+  // Draw number `draw` (0, 1, ...) of the preset's geometry, unchecked: for kEasy only draw 0
+  // exists (the version-1 distribution); for kHard every draw is a function of (seed, draw).
+  virtual Scene draw_scene(std::uint64_t seed, Difficulty difficulty, int draw) const = 0;
 
   // The constraint problem of a scene of this task. Throws dgcs::Error naming what is wrong
   // with the scene (wrong task, missing robot or object, too many obstacles, ...).
