@@ -184,7 +184,8 @@ int run(int argc, char** argv) {
                        {"solves", solves},
                        {"mean_solve_ms", solves ? solve_ms / double(solves) : 0.0},
                        {"wall_s", wall_s},
-                       {"histogram_mean_trials", h}};
+                       {"histogram_mean_trials", h},
+                       {"per_instance_mean_trials", instance_means}};
   std::printf("%s\n", report.dump(2).c_str());
   if (!json_out.empty()) dgcs::write_file_atomic(json_out, report.dump(2) + "\n");
   return 0;

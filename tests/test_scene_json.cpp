@@ -21,6 +21,8 @@
 #include "dgcs/error.h"
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/scene_json.h"
+#include "dgcs/scenes/assembly_sampler.h"
+#include "dgcs/scenes/handover_sampler.h"
 #include "dgcs/scenes/pick_place_sampler.h"
 
 namespace {
@@ -115,18 +117,15 @@ TEST(SceneJson, RoundTripIsBitExactForSampledScenes) {
 }
 
 TEST(SceneJson, RoundTripIsBitExactForAwkwardNumbers) {
+  // awkward numbers where the geometry rules (docs/scene-format.md, "Geometry") still hold
   Scene s = dgcs::sample_pick_place_scene(3);
   s.seed = std::numeric_limits<std::uint64_t>::max();
-  s.task = "handover";  // two mobile robots, one object, one goal
-  s.table.pose.position = {-0.0, 0.1, -1.0 / 3.0};
-  s.table.size = {std::numeric_limits<double>::denorm_min(), 20.0, 1e-300};
-  s.objects[0].pose.position = {100.0, -100.0, std::nextafter(1.0, 0.0)};
+  s.table.size.z = 1.0 / 3.0;
+  s.table.pose.position = {-0.0, 0.0, -s.table.size.z / 2};
   const double ang = 2.0 / 3.0;
   s.objects[0].pose.quat_wxyz = {std::cos(ang), 0.0, -0.0, std::sin(ang)};
-  s.objects[0].size = {0.07, 1e-5, 19.999999999999996};
-  s.robots.push_back(s.robots[0]);
-  s.robots[1].name = "panda_2";
-  s.robots[0].mobile = s.robots[1].mobile = true;
+  s.objects[0].size = {0.03, 1e-5, std::nextafter(0.1, 0.0)};
+  s.objects[0].pose.position.z = s.objects[0].size.z / 2;
   s.goals[0].size = {0.1 + 0.2, 5e-324};
   const std::string text = dgcs::scene_to_json(s);
   const Scene back = dgcs::parse_scene_json(text);
@@ -134,18 +133,34 @@ TEST(SceneJson, RoundTripIsBitExactForAwkwardNumbers) {
   EXPECT_EQ(dgcs::scene_to_json(back), text);
   EXPECT_NE(text.find("-0.0"), std::string::npos) << "a negative zero keeps its sign";
   EXPECT_NE(text.find("18446744073709551615"), std::string::npos);
+  EXPECT_NE(text.find("5e-324"), std::string::npos);
+}
+
+TEST(SceneJson, VersionOneIsReadWithDifficultyNone) {
+  ojson j = sampled_doc();
+  j["version"] = 1;
+  j.erase("difficulty");
+  const Scene s = dgcs::parse_scene_json(j.dump());
+  EXPECT_EQ(s.difficulty, "none");
+  EXPECT_EQ(s.version, 2);
+  const std::string text = dgcs::scene_to_json(s);
+  EXPECT_NE(text.find("\"version\": 2,"), std::string::npos);
+  EXPECT_NE(text.find("\"difficulty\": \"none\","), std::string::npos);
+  // a version-1 file with the version-2 key is refused as an unknown key
+  j["difficulty"] = "easy";
+  EXPECT_EQ(refusal(j.dump()).rfind("difficulty: unknown key", 0), 0u) << refusal(j.dump());
 }
 
 TEST(SceneJson, KeysComeInTheDocumentedOrder) {
   const std::string text = dgcs::scene_to_json(dgcs::sample_pick_place_scene(1));
   size_t at = 0;
-  for (const char* key : {"\"format\"", "\"version\"", "\"task\"", "\"seed\"", "\"units\"", "\"table\"", "\"robots\"",
+  for (const char* key : {"\"format\"", "\"version\"", "\"task\"", "\"seed\"", "\"difficulty\"", "\"units\"", "\"table\"", "\"robots\"",
                           "\"obstacles\"", "\"objects\"", "\"goals\""}) {
     const size_t p = text.find(key, at);
     ASSERT_NE(p, std::string::npos) << key;
     at = p;
   }
-  EXPECT_EQ(text.rfind("{\n  \"format\": \"dgcs-scene\",\n  \"version\": 1,\n  \"task\": \"pick-place\",\n", 0), 0u);
+  EXPECT_EQ(text.rfind("{\n  \"format\": \"dgcs-scene\",\n  \"version\": 2,\n  \"task\": \"pick-place\",\n", 0), 0u);
   EXPECT_NE(text.find("\"units\": \"m, rad\""), std::string::npos);
 }
 
@@ -178,16 +193,7 @@ TEST(SceneJson, TwoRobotTasksHaveTheirRules) {
   // a valid two-robot scene of each task, then each rule broken in turn
   for (const char* task : {"assembly", "handover"}) {
     const bool assembly = std::string(task) == "assembly";
-    ojson j = sampled_doc();
-    j["task"] = task;
-    j["robots"][0]["mobile"] = true;
-    j["robots"].push_back(j["robots"][0]);
-    j["robots"][1]["name"] = "panda_b";
-    if (assembly) {
-      j["objects"].push_back(j["objects"][0]);
-      j["objects"][1]["name"] = "object_2";
-      j["goals"] = ojson::array();
-    }
+    ojson j = ojson::parse(dgcs::scene_to_json(assembly ? dgcs::sample_assembly_scene(7) : dgcs::sample_handover_scene(7)));
     const Scene s = dgcs::parse_scene_json(j.dump());
     EXPECT_EQ(s.task, task);
     EXPECT_EQ(s.robots.size(), 2u);
@@ -206,6 +212,21 @@ TEST(SceneJson, TwoRobotTasksHaveTheirRules) {
     k["goals"] = assembly ? sampled_doc()["goals"] : ojson::array();
     EXPECT_EQ(refusal(k.dump()).rfind("goals: " + std::string(task) + " needs exactly " + (assembly ? "0" : "1"), 0), 0u)
         << refusal(k.dump());
+    // geometry: a nominal base on the table, or far from it; two objects in one place
+    k = j;
+    k["robots"][0]["base"]["position"] = {0.0, 0.0, 0.0};
+    EXPECT_EQ(refusal(k.dump()).rfind("robots[0].base.position: a mobile robot's nominal base must stand at the table's edge", 0), 0u)
+        << refusal(k.dump());
+    k = j;
+    k["robots"][1]["base"]["position"] = {2.0, 0.0, 0.0};
+    EXPECT_EQ(refusal(k.dump()).rfind("robots[1].base.position: a mobile robot's nominal base must stand at the table's edge", 0), 0u)
+        << refusal(k.dump());
+    if (assembly) {
+      k = j;
+      k["objects"][1]["pose"] = k["objects"][0]["pose"];
+      k["objects"][1]["size"] = k["objects"][0]["size"];
+      EXPECT_EQ(refusal(k.dump()).rfind("objects[1].pose: inside objects[0] ('object_1')", 0), 0u) << refusal(k.dump());
+    }
   }
 }
 
@@ -273,16 +294,16 @@ const std::vector<Malformed>& malformed_cases() {
       // format, version, units
       {"other format", [] { return with([](ojson& j) { j["format"] = "dgcs-dataset"; }); },
        "format: must be \"dgcs-scene\", got \"dgcs-dataset\""},
-      {"future version", [] { return with([](ojson& j) { j["version"] = 2; }); },
-       "version: unsupported version 2 (this build reads version 1)"},
+      {"future version", [] { return with([](ojson& j) { j["version"] = 3; }); },
+       "version: unsupported version 3 (this build reads versions 1 and 2)"},
       {"future version with new keys",
        [] {
          return with([](ojson& j) {
-           j["version"] = 2;
+           j["version"] = 3;
            j["lights"] = ojson::array();
          });
        },
-       "version: unsupported version 2"},
+       "version: unsupported version 3"},
       {"another file format", [] { return std::string(R"({"format": "dgcs-samples", "x": [1, 2]})"); },
        "format: must be \"dgcs-scene\", got \"dgcs-samples\""},
       {"other units", [] { return with([](ojson& j) { j["units"] = "mm, deg"; }); }, "units: must be \"m, rad\""},
@@ -368,6 +389,47 @@ const std::vector<Malformed>& malformed_cases() {
        "goals: pick-place needs exactly 1 goal region, got 0"},
       {"pick-place without a robot", [] { return with([](ojson& j) { j["robots"] = ojson::array(); }); },
        "robots: pick-place needs exactly 1 robot, got 0"},
+      // difficulty (version 2)
+      {"unknown difficulty", [] { return with([](ojson& j) { j["difficulty"] = "paper"; }); },
+       "difficulty: unknown difficulty \"paper\" (known: easy, hard, none)"},
+      {"version 2 without difficulty", [] { return with([](ojson& j) { j.erase("difficulty"); }); }, "difficulty: missing"},
+      // geometry the tasks rely on
+      {"object inside an obstacle",
+       [] {
+         return with([](ojson& j) {
+           j["objects"][0]["pose"]["position"][0] = j["obstacles"][2]["pose"]["position"][0];
+           j["objects"][0]["pose"]["position"][1] = j["obstacles"][2]["pose"]["position"][1];
+         });
+       },
+       "objects[0].pose: inside obstacles[2] ('obstacle_2')"},
+      {"goal 5 m off the table", [] { return with([](ojson& j) { j["goals"][0]["pose"]["position"][0] = 5.0; }); },
+       "goals[0].pose: the region must lie on the table top"},
+      {"goal above the table top", [] { return with([](ojson& j) { j["goals"][0]["pose"]["position"][2] = 0.05; }); },
+       "goals[0].pose.position[2]: must be 0"},
+      {"tilted goal", [] { return with([](ojson& j) { j["goals"][0]["pose"]["quat_wxyz"] = {0.8, 0.6, 0, 0}; }); },
+       "goals[0].pose.quat_wxyz: must turn the region about the vertical only"},
+      {"floating object",
+       [] { return with([](ojson& j) { j["objects"][0]["pose"]["position"][2] = j["objects"][0]["pose"]["position"][2].get<double>() + 0.1; }); },
+       "objects[0].pose.position[2]: must be size[2] / 2"},
+      {"tilted object", [] { return with([](ojson& j) { j["objects"][0]["pose"]["quat_wxyz"] = {0.8, 0.6, 0, 0}; }); },
+       "objects[0].pose.quat_wxyz: must turn the box about the vertical only"},
+      {"object off the table", [] { return with([](ojson& j) { j["objects"][0]["pose"]["position"][1] = 0.9; }); },
+       "objects[0].pose: its footprint must lie on the table top"},
+      {"floating obstacle", [] { return with([](ojson& j) { j["obstacles"][1]["pose"]["position"][2] = 0.5; }); },
+       "obstacles[1].pose.position[2]: must be size[2] / 2"},
+      {"obstacle beside the table", [] { return with([](ojson& j) { j["obstacles"][0]["pose"]["position"][0] = -0.6; }); },
+       "obstacles[0].pose: its footprint must lie on the table top"},
+      {"table off centre", [] { return with([](ojson& j) { j["table"]["pose"]["position"][1] = 0.2; }); },
+       "table.pose.position: the table must be centred at the origin in x and y"},
+      {"table top not at z = 0", [] { return with([](ojson& j) { j["table"]["pose"]["position"][2] = 0.0; }); },
+       "table.pose.position[2]: must be -size[2] / 2 = -0.025"},
+      {"rotated table", [] { return with([](ojson& j) { j["table"]["pose"]["quat_wxyz"] = {0.8, 0, 0, 0.6}; }); },
+       "table.pose.quat_wxyz: must be the identity"},
+      {"fixed robot in the middle of the table",
+       [] { return with([](ojson& j) { j["robots"][0]["base"]["position"][0] = 0.0; }); },
+       "robots[0].base.position: a fixed robot must stand at the table's edge"},
+      {"robot above the table top", [] { return with([](ojson& j) { j["robots"][0]["base"]["position"][2] = 0.1; }); },
+       "robots[0].base.position[2]: must be 0"},
       // JSON text
       {"duplicate key",
        [] {
@@ -497,14 +559,38 @@ CliResult run_cli(const std::string& args) {
 TEST(SceneJsonCli, NewWritesTheSampledSceneAndValidateAcceptsIt) {
   const std::string path = temp_path("cli_new.json");
   std::remove(path.c_str());
-  const CliResult r = run_cli("scene new --task pick-place --seed 5 --out '" + path + "'");
+  const CliResult r = run_cli("scene new --task pick-place --seed 5 --difficulty easy --out '" + path + "'");
   ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_EQ(r.out.rfind("wrote " + path + ": pick-place seed 5, ", 0), 0u) << r.out;
+  EXPECT_EQ(r.out.rfind("wrote " + path + ": pick-place seed 5 (easy), ", 0), 0u) << r.out;
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   expect_identical(dgcs::load_scene(path), dgcs::sample_pick_place_scene(5));
   const CliResult v = run_cli("scene validate '" + path + "'");
   EXPECT_EQ(v.code, 0) << v.out;
-  EXPECT_EQ(v.out.rfind("OK " + path + ": pick-place, version 1, seed 5: 1 robot, ", 0), 0u) << v.out;
+  EXPECT_EQ(v.out.rfind("OK " + path + ": pick-place, version 2, seed 5, difficulty easy: 1 robot, ", 0), 0u) << v.out;
+}
+
+TEST(SceneJsonCli, NewDefaultsToTheHardPresetAndRecordsIt) {
+  const std::string path = temp_path("cli_hard.json");
+  std::remove(path.c_str());
+  const CliResult r = run_cli("scene new --task handover --seed 5 --out '" + path + "'");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.rfind("wrote " + path + ": handover seed 5 (hard, solvable: the dataset sequence solved it, ", 0), 0u) << r.out;
+  EXPECT_EQ(dgcs::load_scene(path).difficulty, "hard");
+  const CliResult bad = run_cli("scene new --task handover --seed 5 --difficulty paper --out '" + path + "x'");
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("--difficulty: unknown difficulty 'paper' (known: easy, hard"), std::string::npos) << bad.out;
+  EXPECT_FALSE(std::ifstream(path + "x").good());
+}
+
+TEST(SceneJsonCli, ValidateRefusesAnObjectInsideAnObstacle) {
+  const std::string path = temp_path("cli_inside.json");
+  dgcs::write_file_atomic(path, with([](ojson& j) {
+    j["objects"][0]["pose"]["position"][0] = j["obstacles"][1]["pose"]["position"][0];
+    j["objects"][0]["pose"]["position"][1] = j["obstacles"][1]["pose"]["position"][1];
+  }));
+  const CliResult v = run_cli("scene validate '" + path + "'");
+  EXPECT_EQ(v.code, 1) << v.out;
+  EXPECT_NE(v.out.find(path + ": objects[0].pose: inside obstacles[1] ('obstacle_1')"), std::string::npos) << v.out;
 }
 
 TEST(SceneJsonCli, ValidateReportsTheField) {
@@ -518,7 +604,10 @@ TEST(SceneJsonCli, ValidateReportsTheField) {
 TEST(SceneJsonCli, ValidateAlsoAsksTheTaskModel) {
   // a valid file whose object fits the gripper on no axis: the pick-place model refuses it
   const std::string path = temp_path("cli_wide.json");
-  dgcs::write_file_atomic(path, with([](ojson& j) { j["objects"][0]["size"] = {0.2, 0.2, 0.2}; }));
+  dgcs::write_file_atomic(path, with([](ojson& j) {
+    j["objects"][0]["size"] = {0.09, 0.09, 0.09};  // wider than the gripper's 0.08 m on every axis
+    j["objects"][0]["pose"]["position"][2] = 0.045;  // resting on the table top
+  }));
   const CliResult v = run_cli("scene validate '" + path + "'");
   EXPECT_EQ(v.code, 1) << v.out;
   EXPECT_NE(v.out.find(path + ": a valid scene file, but the pick-place model refuses it: "), std::string::npos) << v.out;

@@ -29,9 +29,9 @@ class TwoRobotCli : public ::testing::TestWithParam<std::string> {};
 TEST_P(TwoRobotCli, SceneSolveCheckRender) {
   const std::string task = GetParam(), dir = temp_dir(task);
   const std::string scene = dir + "/s.json", sol = dir + "/s.npz", rep = dir + "/r.json";
-  auto r = run_cli("scene new --task " + task + " --seed 4 --out '" + scene + "'");
+  auto r = run_cli("scene new --task " + task + " --seed 4 --difficulty easy --out '" + scene + "'");
   ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_NE(r.out.find(task + " seed 4, 2 robots (mobile)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(task + " seed 4 (easy), 2 robots (mobile)"), std::string::npos) << r.out;
   r = run_cli("scene validate '" + scene + "'");
   EXPECT_EQ(r.status, 0) << r.out;
   r = run_cli("render '" + scene + "' --out '" + dir + "/s.png' --tau-out '" + dir + "/tau.npy'");
@@ -88,7 +88,7 @@ TEST_P(TwoRobotCli, DatasetGenerateAndInspect) {
 TEST(TwoRobotDataset, OneSolutionPerInstanceStillSpreadsOverModes) {
   const std::string dir = temp_dir("spread") + "/ds";
   auto r = run_cli("dataset generate --task handover --problems 12 --solutions 1 --max-attempts 1 --test-problems 0 "
-                   "--workers 2 --quiet --out '" + dir + "'");
+                   "--difficulty easy --workers 2 --quiet --out '" + dir + "'");
   ASSERT_EQ(r.status, 0) << r.out;
   r = run_cli("dataset inspect '" + dir + "' --json");
   ASSERT_EQ(r.status, 0) << r.out;
@@ -98,11 +98,11 @@ TEST(TwoRobotDataset, OneSolutionPerInstanceStillSpreadsOverModes) {
   // a dataset of the old format (another sequence) is not resumed
   const std::string m = dir + "/manifest.json";
   auto man = nlohmann::json::parse(dgcs::read_file(m));
-  EXPECT_EQ(man.at("version").get<int>(), 2);
+  EXPECT_EQ(man.at("version").get<int>(), 3);
   man["version"] = 1;
   dgcs::write_file_atomic(m, man.dump(2));
   r = run_cli("dataset generate --task handover --problems 12 --solutions 1 --max-attempts 1 --test-problems 0 "
-              "--workers 2 --quiet --out '" + dir + "'");
+              "--difficulty easy --workers 2 --quiet --out '" + dir + "'");
   EXPECT_NE(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("format version 1"), std::string::npos) << r.out;
   fs::remove_all(fs::path(dir).parent_path());
