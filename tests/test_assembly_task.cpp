@@ -65,7 +65,7 @@ TEST(AssemblyTask, ModeCodesRoundTripAndLabels) {
 TEST(AssemblyTask, ModesOfTheSceneDistribution) {
   const TaskSpec& T = assembly_task();
   for (std::uint64_t seed = 0; seed < 20; ++seed) {
-    const auto P = T.make_problem(T.sample_scene(seed));
+    const auto P = T.make_problem(T.sample_scene(seed, Difficulty::kEasy));
     const auto codes = T.modes(*P);
     // A: grasp=y approach -z, +x, -x; B: grasp=y approach -z, -x (assembly_task.h)
     ASSERT_EQ(codes.size(), 6u) << "seed " << seed;
@@ -82,7 +82,7 @@ TEST(AssemblyTask, ModesOfTheSceneDistribution) {
 
 TEST(AssemblyTask, ModeSeedsAreInTheirModeAndInsideTheBounds) {
   const TaskSpec& T = assembly_task();
-  const auto P = T.make_problem(T.sample_scene(3));
+  const auto P = T.make_problem(T.sample_scene(3, Difficulty::kEasy));
   int i = 0;
   for (int c : T.modes(*P))
     for (int rep = 0; rep < 4; ++rep, ++i) {
@@ -104,7 +104,7 @@ TEST(AssemblyTask, ModeSeedsAreInTheirModeAndInsideTheBounds) {
 
 TEST(AssemblyTask, ReferencePointAndRefusals) {
   const TaskSpec& T = assembly_task();
-  const auto P = T.make_problem(T.sample_scene(5));
+  const auto P = T.make_problem(T.sample_scene(5, Difficulty::kEasy));
   const auto x = T.reference_point(*P);
   expect_in_bounds_and_unit(*P, x, "reference");
   for (const auto& b : check_violation(*P, x.data()).blocks) {
@@ -113,14 +113,14 @@ TEST(AssemblyTask, ReferencePointAndRefusals) {
       EXPECT_LE(b.max_violation, 1e-12) << b.name;
     }
   }
-  auto scene = T.sample_scene(5);
+  auto scene = T.sample_scene(5, Difficulty::kEasy);
   scene.task = "pick-place";
   EXPECT_THROW(T.make_problem(scene), Error);
 }
 
 TEST(AssemblyTask, DrawsASolution) {
   const TaskSpec& T = assembly_task();
-  const Scene scene = T.sample_scene(3);
+  const Scene scene = T.sample_scene(3, Difficulty::kEasy);
   const auto P = T.make_problem(scene);
   PhiloxStream rng(1, 0);
   const auto x = T.mode_seed(*P, T.modes(*P)[0], rng);
@@ -131,7 +131,7 @@ TEST(AssemblyTask, DrawsASolution) {
 
 TEST(AssemblyTask, ModeSeedsOfAFixedSceneProjectToFeasibleSolutions) {
   const TaskSpec& T = assembly_task();
-  const auto P = T.make_problem(T.sample_scene(11));
+  const auto P = T.make_problem(T.sample_scene(11, Difficulty::kEasy));
   ProjectionOptions opt;
   opt.time_budget_ms = 0;  // deterministic
   const auto codes = T.modes(*P);
@@ -174,10 +174,10 @@ TEST(AssemblyTask, DISABLED_SeedSuccessRate) {
   const char* png = std::getenv("DGCS_ASM_PNG");  // a picture of scene 100's first solutions
   const int n_draw = std::min(4, env("DGCS_ASM_DRAW", 4));
   std::unique_ptr<ScenePicture> picture;
-  if (png) picture = std::make_unique<ScenePicture>(T.sample_scene(100));
+  if (png) picture = std::make_unique<ScenePicture>(T.sample_scene(100, Difficulty::kEasy));
   const Rgb solution_rgb[4] = {{230, 140, 20}, {120, 60, 200}, {200, 40, 140}, {90, 150, 30}};
   for (int s = 0; s < n_scenes; ++s) {
-    const auto P = T.make_problem(T.sample_scene(100 + s));
+    const auto P = T.make_problem(T.sample_scene(100 + s, Difficulty::kEasy));
     const auto codes = T.modes(*P);
     std::vector<std::vector<double>> seeds;
     for (int i = 0; i < n_seeds; ++i) {
@@ -227,7 +227,7 @@ TEST(AssemblyTask, DISABLED_RandAndRandDataSuccessRate) {
   opt.time_budget_ms = 0;
   std::vector<std::vector<double>> pool;
   for (int s = 0; s < n_scenes; ++s) {
-    const auto P = T.make_problem(T.sample_scene(200 + s));
+    const auto P = T.make_problem(T.sample_scene(200 + s, Difficulty::kEasy));
     const auto codes = T.modes(*P);
     std::vector<std::vector<double>> seeds;
     for (int i = 0; i < n_seeds; ++i) {
@@ -242,7 +242,7 @@ TEST(AssemblyTask, DISABLED_RandAndRandDataSuccessRate) {
   int ok[2] = {0, 0}, total = 0;
   double ms[2] = {0, 0};
   for (int s = 0; s < n_scenes; ++s) {
-    const auto P = T.make_problem(T.sample_scene(100 + s));
+    const auto P = T.make_problem(T.sample_scene(100 + s, Difficulty::kEasy));
     const auto rand = rand_seeds(*P, T.reference_point(*P), std::uint64_t(s), n_seeds);
     const auto data = rand_data_seeds(pool, P->num_variables(), std::uint64_t(s), n_seeds);
     int scene_ok[2] = {0, 0};

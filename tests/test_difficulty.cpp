@@ -80,12 +80,14 @@ TEST_P(Presets, HardGeometryHasTheDocumentedShape) {
       tall += o.size.z > 0.25;
       ++obstacles;
     }
-    // goals just fit the object: every side between the object's larger side + 1 and + 5 cm
+    // goals just fit the object: every side the object's larger side + the preset's slack
+    const double slack_lo = GetParam() == "pick-place" ? PickPlaceHardDistribution::kGoalSlackMin : HandoverHardDistribution::kGoalSlackMin;
+    const double slack_hi = GetParam() == "pick-place" ? PickPlaceHardDistribution::kGoalSlackMax : HandoverHardDistribution::kGoalSlackMax;
     for (const GoalRegion& g : a.goals) {
       const double fit = std::max(a.objects[0].size.x, a.objects[0].size.y);
       for (double side : g.size) {
-        EXPECT_GE(side, fit + 0.01 - 1e-12);
-        EXPECT_LT(side, fit + 0.05 + 1e-12);
+        EXPECT_GE(side, fit + slack_lo - 1e-12);
+        EXPECT_LT(side, fit + slack_hi + 1e-12);
       }
     }
     // two-robot tasks: the sides are drawn per instance, robots on opposite long edges

@@ -293,7 +293,7 @@ TEST(HandoverModes, DISABLED_SeedRandAndRandDataSuccessRate) {
   };
   std::vector<std::vector<double>> pool;
   for (int s = 0; s < n_scenes; ++s) {
-    const auto P = T.make_problem(T.sample_scene(2000 + s));
+    const auto P = T.make_problem(T.sample_scene(2000 + s, Difficulty::kEasy));
     for (const auto& r : project_all(*P, mode_seeds(*P, 2000 + s), 2, opt))
       if (r.feasible) pool.push_back(r.x);
   }
@@ -301,7 +301,7 @@ TEST(HandoverModes, DISABLED_SeedRandAndRandDataSuccessRate) {
   int ok[3] = {0, 0, 0}, total = 0;
   double ms[3] = {0, 0, 0};
   for (int s = 0; s < n_scenes; ++s) {
-    const auto P = T.make_problem(T.sample_scene(1000 + s));
+    const auto P = T.make_problem(T.sample_scene(1000 + s, Difficulty::kEasy));
     const std::vector<std::vector<double>> sets[3] = {
         mode_seeds(*P, 1000 + s), rand_seeds(*P, T.reference_point(*P), std::uint64_t(s), n_seeds),
         rand_data_seeds(pool, P->num_variables(), std::uint64_t(s), n_seeds)};

@@ -99,7 +99,8 @@ TEST(PickPlaceSampler, GoldenValuesForSeed1) {
 
 TEST(PickPlaceSampler, FixedPartsOfTheScene) {
   const Scene s = dgcs::sample_pick_place_scene(42);
-  EXPECT_EQ(s.version, 1);
+  EXPECT_EQ(s.version, 2);  // scene-format version 2 (the easy preset keeps the version-1 draws)
+  EXPECT_EQ(s.difficulty, "easy");
   EXPECT_EQ(s.task, "pick-place");
   EXPECT_EQ(s.seed, 42u);
   EXPECT_EQ(s.table.name, "table");

@@ -218,6 +218,9 @@ TEST(SceneJson, TwoRobotTasksHaveTheirRules) {
     EXPECT_EQ(refusal(k.dump()).rfind("robots[0].base.position: a mobile robot's nominal base must stand at the table's edge", 0), 0u)
         << refusal(k.dump());
     k = j;
+    k["robots"][0]["base"]["position"][2] = 0.1;
+    EXPECT_EQ(refusal(k.dump()).rfind("robots[0].base.position[2]: must be 0 for a mobile robot", 0), 0u) << refusal(k.dump());
+    k = j;
     k["robots"][1]["base"]["position"] = {2.0, 0.0, 0.0};
     EXPECT_EQ(refusal(k.dump()).rfind("robots[1].base.position: a mobile robot's nominal base must stand at the table's edge", 0), 0u)
         << refusal(k.dump());
@@ -428,8 +431,8 @@ const std::vector<Malformed>& malformed_cases() {
       {"fixed robot in the middle of the table",
        [] { return with([](ojson& j) { j["robots"][0]["base"]["position"][0] = 0.0; }); },
        "robots[0].base.position: a fixed robot must stand at the table's edge"},
-      {"robot above the table top", [] { return with([](ojson& j) { j["robots"][0]["base"]["position"][2] = 0.1; }); },
-       "robots[0].base.position[2]: must be 0"},
+      {"tilted robot", [] { return with([](ojson& j) { j["robots"][0]["base"]["quat_wxyz"] = {0.8, 0.6, 0, 0}; }); },
+       "robots[0].base.quat_wxyz: must turn the base about the vertical only"},
       // JSON text
       {"duplicate key",
        [] {

@@ -45,7 +45,7 @@ const char* const kKnownDifficulties[] = {"easy", "hard", "none"};
 // vertical only" when R_zz >= 1 - kUprightTol.
 constexpr double kGeomTol = 1e-6;
 constexpr double kUprightTol = 1e-9;
-constexpr double kFixedBaseEdge = 0.10;   // a fixed robot's link0 within this of the table's edge
+constexpr double kFixedBaseEdge = 0.20;   // a fixed robot's link0 within this of the table's edge
 constexpr double kMobileBaseRadius = 0.25;  // a mobile base's disc (core/include/dgcs/problem/mobile_rows.h)
 constexpr double kMobileBaseMaxEdge = 0.60; // a mobile nominal base's link0 at most this off the table
 
@@ -595,8 +595,10 @@ void check_geometry(const Scene& s) {
     const std::string path = index_path("robots", i) + ".base";
     const RobotPlacement& r = s.robots[i];
     if (!upright(r.base)) fail(path + ".quat_wxyz", "must turn the base about the vertical only");
-    if (!(std::fabs(r.base.position.z) <= kGeomTol))
-      fail(path + ".position[2]", "must be 0 (link0 at the table top's height), got " + num(r.base.position.z));
+    // a mobile base's link0 is at the table top's height (the bases' rows assume it); a fixed
+    // robot may stand on a pedestal, at any height
+    if (r.mobile && !(std::fabs(r.base.position.z) <= kGeomTol))
+      fail(path + ".position[2]", "must be 0 for a mobile robot (link0 at the table top's height), got " + num(r.base.position.z));
     const double x = r.base.position.x, y = r.base.position.y;
     if (r.mobile) {
       const double out = outside_distance(x, y, tx, ty);

@@ -175,7 +175,7 @@ Scene draw_hard_pick_place_scene(std::uint64_t seed, int draw) {
   const Circle gc{goal.pose.position.x, goal.pose.position.y, half_diagonal(goal.size[0], goal.size[1])};
 
   // 3. The obstacles: the count, then each (kind by index: next to the object, next to the goal,
-  //    between the base and the object, anywhere).
+  //    between the base and the object, next to the object, anywhere).
   const int n = H::kObstaclesMin + int(rng.below(std::uint32_t(H::kObstaclesMax - H::kObstaclesMin + 1)));
   std::vector<Circle> placed;
   for (int i = 0; i < n; ++i) {
@@ -187,8 +187,8 @@ Scene draw_hard_pick_place_scene(std::uint64_t seed, int draw) {
           c.sy = g.uniform(H::kObstacleSideMin, H::kObstacleSideMax);
           c.sz = g.uniform(H::kObstacleHeightMin, H::kObstacleHeightMax);
           const double rc = half_diagonal(c.sx, c.sy);
-          if (i == 0 || i == 1) {
-            const Circle& t = i == 0 ? oc : gc;
+          if (i == 0 || i == 1 || i == 3) {
+            const Circle& t = i == 1 ? gc : oc;
             const double d = t.r + rc + g.uniform(H::kNearGapMin, H::kNearGapMax), th = g.uniform(-H::kPi, H::kPi);
             c.x = t.x + d * std::cos(th);
             c.y = t.y + d * std::sin(th);

@@ -59,22 +59,23 @@ struct PickPlaceHardDistribution {
   // Object: sizes as kEasy; centre (r, a) around the base, further out.
   static constexpr double kObjectSideMin = 0.03, kObjectSideMax = 0.07;
   static constexpr double kObjectHeightMin = 0.04, kObjectHeightMax = 0.14;
-  static constexpr double kReachRMin = 0.50, kReachRMax = 0.78;
+  static constexpr double kReachRMin = 0.55, kReachRMax = 0.78;
   static constexpr double kReachAngle = 75 * kDeg;
   // Goal region: each side = the object's larger footprint side + U[kGoalSlackMin, kGoalSlackMax).
-  static constexpr double kGoalSlackMin = 0.01, kGoalSlackMax = 0.05;
+  static constexpr double kGoalSlackMin = 0.005, kGoalSlackMax = 0.03;
   static constexpr double kGoalRMin = 0.45, kGoalRMax = 0.78;
   static constexpr double kGoalObjectDistance = 0.30;
 
   // Obstacles: obstacle_0 next to the object, obstacle_1 next to the goal, obstacle_2 between
-  // the base and the object, the rest anywhere in (kObstacleRMin..RMax, +-kObstacleAngle).
+  // the base and the object, obstacle_3 next to the object again (another side blocked), the
+  // rest anywhere in (kObstacleRMin..RMax, +-kObstacleAngle).
   static constexpr int kObstaclesMin = 3, kObstaclesMax = 5;
   static constexpr double kObstacleSideMin = 0.05, kObstacleSideMax = 0.16;
   static constexpr double kObstacleHeightMin = 0.08, kObstacleHeightMax = 0.40;
   static constexpr double kObstacleRMin = 0.25, kObstacleRMax = 0.80;
   static constexpr double kObstacleAngle = 85 * kDeg;
   // Next to the object / goal: bounding-circle gap U[kNearGapMin, kNearGapMax), direction uniform.
-  static constexpr double kNearGapMin = 0.015, kNearGapMax = 0.05;
+  static constexpr double kNearGapMin = 0.01, kNearGapMax = 0.04;
   // Between: at U[kBetweenMin, kBetweenMax) of the way from the base to the object, U(+-kBetweenLateral) aside.
   static constexpr double kBetweenMin = 0.45, kBetweenMax = 0.80, kBetweenLateral = 0.08;
   // Clearances (bounding circles): object, goal region, other obstacles; the base's keep-out radius.
