@@ -142,7 +142,10 @@ TEST(AssemblyConstraints, LayoutNamesVariablesAndSparsity) {
   EXPECT_EQ(count["collision_arms"], 1);
   EXPECT_EQ(count["base_table"], 2);
   EXPECT_EQ(count["arm_above_base_plane"], 4);  // one per arm configuration
-  EXPECT_EQ(P.num_constraints(), 72 + 6 * n_obs);  // docs/assembly.md
+  EXPECT_EQ(count["self_collision"], 4);
+  EXPECT_EQ(count["hand_above_table_plane"], 4);
+  EXPECT_EQ(count["collision_arms_pick"], 1);
+  EXPECT_EQ(P.num_constraints(), 81 + 6 * n_obs);  // docs/assembly.md
   // the Jacobian is sparse
   EXPECT_LT(P.jacobian_nnz(), P.num_constraints() * P.num_variables() / 4);
   // bounds: bases and joints as agreed

@@ -145,6 +145,25 @@ std::vector<Case> cases(const Arms<double>& G) {
                    arm_arm_row(G.A, ka, mask, op, G.B, kb, kAllBodies, 0.03, mg, f, J, kN, kRa, kQa, kRb, kQb);
                  }});
   }
+  for (int arm = 0; arm < 2; ++arm) {
+    const int cr = arm == 0 ? kRa : kRb, cq = arm == 0 ? kQa : kQb;
+    const std::string sfx = arm == 0 ? "[A]" : "[B]";
+    c.push_back({"arm_self_row" + sfx, 1, [=, &G](const double* x, double* f, double* J) {
+                   panda::Kinematics<double> k;
+                   fk(x, arm, k);
+                   arm_self_row(arm == 0 ? G.A : G.B, k, op, 0.0, f, J, kN, cr, cq);
+                 }});
+    c.push_back({"arm_above_plane_row[hand]" + sfx, 1, [=, &G](const double* x, double* f, double* J) {
+                   panda::Kinematics<double> k;
+                   fk(x, arm, k);
+                   arm_above_plane_row(arm == 0 ? G.A : G.B, k, kHandBodies, op, 0.02, 0.0, f, J, kN, cr, cq);
+                 }});
+  }
+  c.push_back({"footprint_in_goal_rows", 4, [=, &G](const double* x, double* f, double* J) {
+                 const Posed X_WG{to_matrix(quat_from_yaw(0.6)), {0.05, -0.1, 0.0}};
+                 const double gh[2] = {0.08, 0.05};
+                 footprint_in_goal_rows(G.O.half, X_WG, gh, x + kP, f, J, kN, kP);
+               }});
   c.push_back({"object_box_row_table", 1, [=, &G](const double* x, double* f, double* J) {
                  object_box_row(G.O, x + kP, tab, mg, f, J, kN, kP);
                }});
@@ -208,7 +227,8 @@ TEST(MobileRows, JacobiansMatchCentralDifferencesAtRandomPoints) {
     // planar base moves no point up or down, arm_above_plane_row's base columns are zero, and
     // checked to be by the differences above)
     if (c.name.rfind("grasp", 0) != 0 && c.name.rfind("object_box_row", 0) != 0 &&
-        c.name.rfind("arm_above_plane", 0) != 0) {
+        c.name.rfind("arm_above_plane", 0) != 0 && c.name.rfind("arm_self_row", 0) != 0 &&
+        c.name.rfind("footprint", 0) != 0) {  // arm_self_row: both spheres move with the base, its columns cancel
       EXPECT_GT(st.nonzero_base, 0) << c.name << ": no base derivative was ever non-zero";
     }
   }
@@ -564,8 +584,8 @@ TEST(MobileRows, FloatAgreesWithDouble) {
   for (int trial = 0; trial < 20; ++trial) {
     const auto x = random_x(rng);
     std::vector<float> xf(x.begin(), x.end());
-    std::vector<double> fd(20), Jd(20 * kN, 0.0);
-    std::vector<float> ff(20), Jf(20 * kN, 0.f);
+    std::vector<double> fd(30), Jd(30 * kN, 0.0);
+    std::vector<float> ff(30), Jf(30 * kN, 0.f);
     panda::Kinematics<double> ka, kb;
     panda::Kinematics<float> kfa, kfb;
     mobile_fk(G.A, x.data() + kRa, x.data() + kQa, ka);
@@ -600,7 +620,19 @@ TEST(MobileRows, FloatAgreesWithDouble) {
          [&](float* f, float* J) { object_box_row(F.O, xf.data() + kP, boxf, 0.01f, f, J, kN, kP); }, 1);
     both([&](double* f, double* J) { arm_above_plane_row(G.A, ka, kAbovePlaneBodies, 0.05, 0.02, 0.01, f, J, kN, kRa, kQa); },
          [&](float* f, float* J) { arm_above_plane_row(F.A, kfa, kAbovePlaneBodies, 0.05f, 0.02f, 0.01f, f, J, kN, kRa, kQa); }, 1);
-    ASSERT_LE(r, 20);
+    both([&](double* f, double* J) { arm_self_row(G.A, ka, 0.05, 0.0, f, J, kN, kRa, kQa); },
+         [&](float* f, float* J) { arm_self_row(F.A, kfa, 0.05f, 0.0f, f, J, kN, kRa, kQa); }, 1);
+    both([&](double* f, double* J) { arm_above_plane_row(G.B, kb, kHandBodies, 0.05, 0.02, 0.0, f, J, kN, kRb, kQb); },
+         [&](float* f, float* J) { arm_above_plane_row(F.B, kfb, kHandBodies, 0.05f, 0.02f, 0.0f, f, J, kN, kRb, kQb); }, 1);
+    {
+      const Posed X_WG{to_matrix(quat_from_yaw(0.6)), {0.05, -0.1, 0.0}};
+      const Pose<float> X_WGf = to_float(X_WG);
+      const double gh[2] = {0.08, 0.05};
+      const float ghf[2] = {0.08f, 0.05f};
+      both([&](double* f, double* J) { footprint_in_goal_rows(G.O.half, X_WG, gh, x.data() + kP, f, J, kN, kP); },
+           [&](float* f, float* J) { footprint_in_goal_rows(F.O.half, X_WGf, ghf, xf.data() + kP, f, J, kN, kP); }, 4);
+    }
+    ASSERT_LE(r, 30);
     // the tolerances: see the comment above the test
     for (int i = 0; i < r; ++i) EXPECT_NEAR(ff[i], fd[i], 1e-5 * (1 + std::abs(fd[i]))) << "row " << i;
     int big = 0;

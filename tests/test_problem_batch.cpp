@@ -177,7 +177,10 @@ TEST(ProblemBatch, ScaledTermMatchesReferenceAndFiniteDifferencesForEveryTask) {
       }
     }
     EXPECT_GT(fd_checked, batch * n * 9 / 10);
-    EXPECT_LE(kinks, batch * n / 50) << "kinks at random points should be rare";
+    // each counted kink passed the one-sided test above; the piecewise rows (nearest sphere, pair
+    // or corner, the footprint's outermost corner, the grasp axis) switch inside [x - h, x + h]
+    // at a few percent of the entries of these rows
+    EXPECT_LE(kinks, batch * n / 20) << "kinks at random points should be rare";
   }
 }
 

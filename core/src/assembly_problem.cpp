@@ -20,13 +20,14 @@ const char* kFamily[as::kNumBlockKinds] = {
     "assembly_height",  "grasp_axis",         "grasp_center",       "grasp_on_face",    "grasp_palm_clear",
     "pick_position",    "pick_orientation",   "hold_position",      "hold_orientation", "collision_pick",
     "collision_assembly", "collision_arms",   "object_clear",       "base_table",       "base_base",
-    "arm_above_base_plane"};
+    "arm_above_base_plane", "self_collision", "hand_above_table_plane", "collision_arms_pick"};
 
 bool is_inequality(int kind) {
   switch (kind) {
     case as::kAssemblyAxisSign: case as::kAssemblyOnFace: case as::kAssemblyHeight: case as::kGraspOnFace:
     case as::kGraspPalmClear: case as::kCollisionPick: case as::kCollisionAssembly: case as::kCollisionArms:
     case as::kObjectClear: case as::kBaseTable: case as::kBaseBase: case as::kArmAboveBasePlane:
+    case as::kSelfCollision: case as::kHandAbovePlane: case as::kCollisionArmsPick:
       return true;
     default:
       return false;
@@ -36,8 +37,8 @@ bool is_inequality(int kind) {
 RowUnit unit_of(int kind) {
   switch (kind) {
     case as::kQuatNorm: case as::kAssemblyAxis: case as::kAssemblyAxisSign: case as::kGraspAxis: return RowUnit::kAngle;
-    case as::kPickOrientation: case as::kHoldOrientation: return RowUnit::kHalfAngle;
     case as::kGraspOnFace: return RowUnit::kMetreSquared;
+    case as::kPickOrientation: case as::kHoldOrientation: return RowUnit::kHalfAngle;
     default: return RowUnit::kMetre;
   }
 }
@@ -57,6 +58,7 @@ as::Params<float> to_float(const as::Params<double>& P) {
   F.table_top_z = float(P.table_top_z);
   F.collision_margin = float(P.collision_margin);
   F.finger_inset = float(P.finger_inset);
+  F.self_collision_margin = float(P.self_collision_margin);
   F.contact_half_x = float(P.contact_half_x);
   F.contact_half_z = float(P.contact_half_z);
   F.height_min = float(P.height_min);
@@ -79,7 +81,8 @@ as::Params<double> make_assembly_params(const Scene& scene, const AssemblyOption
     throw Error("assembly: at most " + std::to_string(as::kMaxObstacles) + " obstacles, the scene has " +
                 std::to_string(scene.obstacles.size()));
   if (!(opt.collision_margin >= 0 && opt.finger_inset >= 0 && opt.opening_clearance >= 0 && opt.contact_inset >= 0 &&
-        opt.middle_fraction > 0 && opt.middle_fraction <= 1 && opt.height_min <= opt.height_max && opt.base_radius > 0))
+        opt.middle_fraction > 0 && opt.middle_fraction <= 1 && opt.height_min <= opt.height_max && opt.base_radius > 0 &&
+        opt.self_collision_margin >= 0))
     throw Error("assembly options: margins and insets must be non-negative, middle_fraction in (0, 1], "
                 "height_min <= height_max, base_radius > 0");
   mobile::check_two_robot_scene(scene, "assembly");
@@ -110,6 +113,7 @@ as::Params<double> make_assembly_params(const Scene& scene, const AssemblyOption
   for (int i = 0; i < P.n_obstacles; ++i) P.obstacles[i] = box_geom(scene.obstacles[i]);
   P.collision_margin = opt.collision_margin;
   P.finger_inset = opt.finger_inset;
+  P.self_collision_margin = opt.self_collision_margin;
   const Vec3d h1 = P.object[0].half;
   P.contact_half_x = std::min(h1.x - opt.contact_inset, opt.middle_fraction * h1.x);
   P.contact_half_z = h1.z - opt.contact_inset;
@@ -176,7 +180,7 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
                      {"t_a", {"p_1", "r_a"}},
                      {"t_b", {"p_2", "r_b"}},
                      {"q_a1", {"r_a", "t_a"}},
-                     {"q_b1", {"r_b", "t_b"}},
+                     {"q_b1", {"r_b", "t_b", "q_a1", "r_a"}},
                      {"q_a2", {"r_a", "t_a", "p_1", "p_2"}},
                      {"q_b2", {"r_b", "t_b", "p_2", "q_a2", "r_a", "p_1"}}};
 
@@ -214,7 +218,7 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
       case as::kObjectClear:
         name += "[" + scene.objects[e.index / as::kMaxBoxes].name + "," + box_name(e.index % as::kMaxBoxes) + "]";
         break;
-      case as::kArmAboveBasePlane:
+      case as::kArmAboveBasePlane: case as::kSelfCollision: case as::kHandAbovePlane:
         name += std::string("[") + arm_name[e.index / 2] + (e.index % 2 == 0 ? ",pick]" : ",assembly]");
         break;
       default: break;

@@ -28,6 +28,7 @@ ho::Params<float> to_float(const ho::Params<double>& P) {
   F.table_top_z = float(P.table_top_z);
   F.collision_margin = float(P.collision_margin);
   F.finger_inset = float(P.finger_inset);
+  F.self_collision_margin = float(P.self_collision_margin);
   F.base_radius = float(P.base_radius);
   return F;
 }
@@ -39,7 +40,8 @@ const char* kFamily[ho::kNumBlockKinds] = {
     "place_position",      "place_orientation",    "collision_pick",        "collision_handover_a",
     "collision_handover_b", "collision_place",     "collision_pick_object", "collision_arms",
     "collision_handover_object", "collision_place_object", "object_handover_clear", "object_place_clear",
-    "base_table",          "base_base",            "arm_above_base_plane"};
+    "base_table",          "base_base",            "arm_above_base_plane",  "self_collision",
+    "hand_above_table_plane"};
 
 bool is_inequality(int kind) {
   switch (kind) {
@@ -47,7 +49,8 @@ bool is_inequality(int kind) {
     case ho::kCollisionHandoverA: case ho::kCollisionHandoverB: case ho::kCollisionPlace:
     case ho::kCollisionPickObject: case ho::kCollisionArms: case ho::kCollisionHandoverObject:
     case ho::kCollisionPlaceObject: case ho::kObjectHandoverClear: case ho::kObjectPlaceClear:
-    case ho::kBaseTable: case ho::kBaseBase: case ho::kArmAboveBasePlane:
+    case ho::kBaseTable: case ho::kBaseBase: case ho::kArmAboveBasePlane: case ho::kSelfCollision:
+    case ho::kHandAbovePlane:
       return true;
     default:
       return false;
@@ -57,8 +60,8 @@ bool is_inequality(int kind) {
 RowUnit unit_of(int kind) {
   switch (kind) {
     case ho::kQuatNorm: case ho::kPlaceUpright: case ho::kGraspAxis: return RowUnit::kAngle;
-    case ho::kPickOrientation: case ho::kHandoverOrientation: case ho::kPlaceOrientation: return RowUnit::kHalfAngle;
     case ho::kGraspOnFace: return RowUnit::kMetreSquared;
+    case ho::kPickOrientation: case ho::kHandoverOrientation: case ho::kPlaceOrientation: return RowUnit::kHalfAngle;
     default: return RowUnit::kMetre;
   }
 }
@@ -79,7 +82,8 @@ ho::Params<double> make_handover_params(const Scene& scene, const HandoverOption
   if (int(scene.obstacles.size()) > ho::kMaxObstacles)
     throw Error("handover: at most " + std::to_string(ho::kMaxObstacles) + " obstacles, the scene has " +
                 std::to_string(scene.obstacles.size()));
-  if (!(opt.collision_margin >= 0 && opt.finger_inset >= 0 && opt.opening_clearance >= 0 && opt.base_radius >= 0))
+  if (!(opt.collision_margin >= 0 && opt.finger_inset >= 0 && opt.opening_clearance >= 0 && opt.base_radius >= 0 &&
+        opt.self_collision_margin >= 0))
     throw Error("handover options must be non-negative");
   mobile::check_two_robot_scene(scene, "handover");
   ho::Params<double> P;
@@ -108,6 +112,7 @@ ho::Params<double> make_handover_params(const Scene& scene, const HandoverOption
   P.goal_half[1] = scene.goals[0].size[1] / 2;
   P.collision_margin = opt.collision_margin;
   P.finger_inset = opt.finger_inset;
+  P.self_collision_margin = opt.self_collision_margin;
   P.base_radius = opt.base_radius;
   return P;
 }
@@ -191,7 +196,7 @@ HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& opti
         break;
       case ho::kObjectPlaceClear: name += "[" + scene.obstacles[e.index].name + "]"; break;
       case ho::kCollisionPickObject: name += "[" + scene.objects[0].name + "]"; break;
-      case ho::kArmAboveBasePlane: {
+      case ho::kArmAboveBasePlane: case ho::kSelfCollision: case ho::kHandAbovePlane: {
         const char* config[4] = {"[pick]", "[handover_a]", "[handover_b]", "[place]"};
         name += config[e.index];
         break;

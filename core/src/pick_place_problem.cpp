@@ -47,10 +47,9 @@ pp::Params<float> to_float(const pp::Params<double>& P) {
   F.collision_margin = float(P.collision_margin);
   F.finger_inset = float(P.finger_inset);
   F.collision_per_box = P.collision_per_box;
+  F.self_collision_margin = float(P.self_collision_margin);
   for (int k = 0; k < 3; ++k) F.graspable[k] = P.graspable[k];
-  F.n_object_spheres = P.n_object_spheres;
-  for (int s = 0; s < P.n_object_spheres; ++s) F.object_sphere_c[s] = cast<float>(P.object_sphere_c[s]);
-  F.object_sphere_r = float(P.object_sphere_r);
+  F.object = mobile::to_float(P.object);
   static_cast<mobile::ArmGeom<float>&>(F) = mobile::to_float(static_cast<const mobile::ArmGeom<double>&>(P));
   return F;
 }
@@ -60,11 +59,12 @@ const char* kFamily[pp::kNumBlockKinds] = {
     "p_quat_norm",    "t_quat_norm",      "place_upright",  "place_height",      "place_in_goal",
     "grasp_axis",     "grasp_center",     "grasp_on_face",  "grasp_palm_clear",  "pick_position",
     "pick_orientation", "place_position", "place_orientation", "collision_pick", "collision_place",
-    "object_place_clear"};
+    "object_place_clear", "collision_place_object", "self_collision", "hand_above_table_plane"};
 
 bool is_inequality(int kind) {
   return kind == pp::kPlaceInGoal || kind == pp::kGraspOnFace || kind == pp::kGraspPalmClear ||
-         kind == pp::kCollisionPick || kind == pp::kCollisionPlace || kind == pp::kObjectPlaceClear;
+         kind == pp::kCollisionPick || kind == pp::kCollisionPlace || kind == pp::kObjectPlaceClear ||
+         kind == pp::kCollisionPlaceObject || kind == pp::kSelfCollision || kind == pp::kHandAbovePlane;
 }
 
 // What the rows of a block measure (docs/constraints.md, "Row scales").
@@ -106,36 +106,19 @@ pp::Params<double> make_pick_place_params(const Scene& scene, const PickPlaceOpt
   if (opt.collision_rows != "per-body" && opt.collision_rows != "per-box")
     throw Error("pick-place option collision_rows: '" + opt.collision_rows + "' (known: per-body, per-box)");
   P.collision_per_box = opt.collision_rows == "per-box";
-  bool any = false;
-  for (int k = 0; k < 3; ++k) {
-    P.graspable[k] = obj.size[k] <= panda::kMaxOpening - opt.opening_clearance &&
-                     std::min(obj.size[(k + 1) % 3], obj.size[(k + 2) % 3]) > 2 * opt.finger_inset;
-    any = any || P.graspable[k];
-  }
-  if (!any)
+  if (!(opt.self_collision_margin >= 0)) throw Error("pick-place option self_collision_margin must be non-negative");
+  P.self_collision_margin = opt.self_collision_margin;
+  // the object: graspable axes (the finger pads fit the faces), its spheres for the placement rows
+  P.object = mobile::make_object_geom<double>(obj.size, opt.opening_clearance, opt.finger_inset);
+  if (!mobile::any_graspable(P.object))
     throw Error("pick-place: the object '" + obj.name + "' fits the gripper on no axis (sides must be <= " +
                 std::to_string(panda::kMaxOpening - opt.opening_clearance) + " m)");
-  // The object as spheres: radius r = half its smallest side, centres on a grid inset by r
-  // with spacing at most r (at most kMaxObjectSpheres: the spacing grows if needed).
-  const Vec3d h = P.object_half;
-  const double r = std::min({h.x, h.y, h.z});
-  int n[3];
-  for (int k = 0; k < 3; ++k) n[k] = 1 + int(std::ceil((2 * (h[k] - r)) / r - 1e-9));
-  while (n[0] * n[1] * n[2] > pp::kMaxObjectSpheres) {
-    int kmax = 0;
-    for (int k = 1; k < 3; ++k) if (n[k] > n[kmax]) kmax = k;
-    --n[kmax];
-  }
-  P.object_sphere_r = r;
-  P.n_object_spheres = 0;
-  for (int i = 0; i < n[0]; ++i)
-    for (int j = 0; j < n[1]; ++j)
-      for (int l = 0; l < n[2]; ++l) {
-        const int idx[3] = {i, j, l};
-        Vec3d c;
-        for (int k = 0; k < 3; ++k) c[k] = n[k] == 1 ? 0.0 : -(h[k] - r) + 2 * (h[k] - r) * idx[k] / (n[k] - 1);
-        P.object_sphere_c[P.n_object_spheres++] = c;
-      }
+  if (!(P.object.graspable[0] || P.object.graspable[1]))
+    throw Error("pick-place: the object '" + obj.name + "' (scene.objects[0].size) fits the gripper only along its z "
+                "axis: resting on the table, one finger would be under it at the pick and the place");
+  // closing along z: one finger under the resting object; not graspable when x or y fits
+  mobile::drop_z_closing(P.object);
+  for (int k = 0; k < 3; ++k) P.graspable[k] = P.object.graspable[k];
   static_cast<mobile::ArmGeom<double>&>(P) = mobile::make_arm_geom<double>(P.X_W_base);
   return P;
 }
@@ -177,6 +160,10 @@ PickPlaceProblem::PickPlaceProblem(const Scene& scene, const PickPlaceOptions& o
       name += std::string("[") + panda_body_name(e.index / pp::kMaxBoxes) + "," + box_name(e.index % pp::kMaxBoxes) + "]";
     else if (e.kind == pp::kObjectPlaceClear)
       name += "[" + scene.obstacles[e.index].name + "]";
+    else if (e.kind == pp::kSelfCollision || e.kind == pp::kHandAbovePlane)
+      name += e.index == 0 ? "[pick]" : "[place]";
+    else if (e.kind == pp::kCollisionPlaceObject)
+      name += "[" + scene.objects[0].name + "]";
     const RowUnit unit = unit_of(e.kind);
     return BlockDescription{kFamily[e.kind], name,
                             is_inequality(e.kind) ? ConstraintType::kInequality : ConstraintType::kEquality, unit,

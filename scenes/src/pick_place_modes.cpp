@@ -58,11 +58,18 @@ std::vector<double> sample_pick_place_seed(const PickPlaceProblem& problem, cons
              "mode: the approach axis must differ from the grasp axis");
   const double kPi = panda::kPi;
   std::vector<double> x(pick_place::kNumX);
-  // p: in the goal region, on the table
-  const double u = rng.uniform(-0.8, 0.8) * P.goal_half[0], v = rng.uniform(-0.8, 0.8) * P.goal_half[1];
+  // p: the whole footprint in the goal region (place_in_goal), on the table; the draws as before
+  // (two fractions, then the yaw), the centre's range shrunk by the footprint's extent along the
+  // goal's axes at that yaw (0 when the footprint cannot fit: the centre at the goal's centre)
+  const double fu = rng.uniform(-0.8, 0.8), fv = rng.uniform(-0.8, 0.8);
+  const double yaw = rng.uniform(-kPi, kPi);
+  const double yaw_goal = std::atan2(P.X_WG.R.m[1][0], P.X_WG.R.m[0][0]);
+  const double cr = std::abs(std::cos(yaw - yaw_goal)), sr = std::abs(std::sin(yaw - yaw_goal));
+  const double ex = cr * P.object_half.x + sr * P.object_half.y, ey = sr * P.object_half.x + cr * P.object_half.y;
+  const double u = fu * std::max(0.0, P.goal_half[0] - ex), v = fv * std::max(0.0, P.goal_half[1] - ey);
   Vec3d pos = P.X_WG * Vec3d{u, v, 0.0};
   pos.z = P.table_top_z + P.object_half.z;
-  Quatd q_p = quat_from_yaw(rng.uniform(-kPi, kPi));
+  Quatd q_p = quat_from_yaw(yaw);
   if (mode.flipped) q_p = q_p * quat_axis_angle(Vec3d{1, 0, 0}, kPi);
   // t: the grasp
   const int k = mode.grasp_axis, a = mode.approach_axis, b = 3 - k - a;

@@ -74,6 +74,8 @@ enum BlockKind {
   kBaseTable,                                                         // index: arm
   kBaseBase,
   kArmAboveBasePlane,                                                 // index: arm * 2 + (0 pick, 1 assembly)
+  kSelfCollision, kHandAbovePlane,                                    // index: arm * 2 + (0 pick, 1 assembly)
+  kCollisionArmsPick,                                                 // A against B at the picks
   kNumBlockKinds
 };
 
@@ -88,7 +90,8 @@ struct Params {
   BoxGeom<T> obstacles[kMaxObstacles];
   T table_top_z;
   T collision_margin;                 // required clearance of every collision pair [m]
-  T finger_inset;                     // grasp contact at least this far inside a face's edges [m]
+  T finger_inset;                     // the finger pads at least this far inside a face's edges [m]
+  T self_collision_margin;            // between an arm's own spheres [m]
   T contact_half_x, contact_half_z;   // where object 2's axis may pierce object 1's +y face [m]
   T height_min, height_max;           // object 1's centre above the table top at the assembly [m]
   T base_radius;                      // the bases' footprint discs [m]
@@ -372,6 +375,32 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
                                   P.table_top_z, P.collision_margin, f, J, Vars::cols(m), Vars::col(m, vr[a]),
                                   Vars::col(m, vq));
     }
+  // --- every configuration against itself; its hand and fingers above the table top's plane
+  // (out of both bases and the floor beside the table)
+  for (int a = 0; a < 2; ++a)
+    for (int c = 0; c < 2; ++c) {
+      const int vq = c == 0 ? vq1[a] : vq2[a];
+      const int m = (1 << vr[a]) | (1 << vq);
+      f = sink.begin(kSelfCollision, a * 2 + c, 1, m, J);
+      mobile::arm_self_row(P.arm[a], c == 0 ? k1[a] : k2[a], opening[a], P.self_collision_margin, f, J, Vars::cols(m),
+                           Vars::col(m, vr[a]), Vars::col(m, vq));
+    }
+  for (int a = 0; a < 2; ++a)
+    for (int c = 0; c < 2; ++c) {
+      const int vq = c == 0 ? vq1[a] : vq2[a];
+      const int m = (1 << vr[a]) | (1 << vq);
+      f = sink.begin(kHandAbovePlane, a * 2 + c, 1, m, J);
+      mobile::arm_above_plane_row(P.arm[a], c == 0 ? k1[a] : k2[a], mobile::kHandBodies, opening[a], P.table_top_z,
+                                  T(0), f, J, Vars::cols(m), Vars::col(m, vr[a]), Vars::col(m, vq));
+    }
+  // --- A against B at the picks (both pick at the same keyframe), all bodies
+  {
+    const int m = (1 << kRA) | (1 << kRB) | (1 << kQA1) | (1 << kQB1);
+    f = sink.begin(kCollisionArmsPick, 0, 1, m, J);
+    mobile::arm_arm_row(P.arm[0], k1[0], mobile::kAllBodies, opening[0], P.arm[1], k1[1], mobile::kAllBodies,
+                        opening[1], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, kRA), Vars::col(m, kQA1),
+                        Vars::col(m, kRB), Vars::col(m, kQB1));
+  }
 }
 
 // The sink that writes f and J of every block consecutively (block_sinks.h).

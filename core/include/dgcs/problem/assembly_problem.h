@@ -3,7 +3,7 @@
 // q_a1, q_b1, q_a2, q_b2 and the constraints of assembly_eval.h, with names, bounds and the
 // constraint graph (sampling order p -> r -> t -> q):
 //   P(p_1) P(p_2|p_1) P(r_a|p_1) P(r_b|p_2,r_a) P(t_a|p_1,r_a) P(t_b|p_2,r_b)
-//   P(q_a1|r_a,t_a) P(q_b1|r_b,t_b) P(q_a2|r_a,t_a,p_1,p_2) P(q_b2|r_b,t_b,p_2,q_a2,r_a,p_1)
+//   P(q_a1|r_a,t_a) P(q_b1|r_b,t_b,q_a1,r_a) P(q_a2|r_a,t_a,p_1,p_2) P(q_b2|r_b,t_b,p_2,q_a2,r_a,p_1)
 // (every block's variables are its last-sampled variable and that variable's parents: A at the
 // assembly clears object 2, B clears object 1 and arm A).
 // docs/assembly.md explains the model.
@@ -30,6 +30,7 @@ struct AssemblyOptions {
   double height_min = 0.10;         // object 1's centre above the table top at the assembly [m]
   double height_max = 0.80;
   double base_radius = mobile::kBaseRadius;
+  double self_collision_margin = 0.0;  // between an arm's own spheres [m] (docs/constraints.md)
 };
 
 class AssemblyProblem final : public TaskProblem<assembly::Eval> {

@@ -62,6 +62,7 @@ enum BlockKind {
   kObjectHandoverClear /* index: box */, kObjectPlaceClear /* index: obstacle */,
   kBaseTable /* index: robot */, kBaseBase,
   kArmAboveBasePlane /* index: configuration (0 pick, 1 handover a, 2 handover b, 3 place) */,
+  kSelfCollision /* index: configuration */, kHandAbovePlane /* index: configuration */,
   kNumBlockKinds
 };
 
@@ -77,7 +78,8 @@ struct Params {
   T goal_half[2];
   T table_top_z;
   T collision_margin;
-  T finger_inset;
+  T finger_inset;                   // the finger pads this far inside a face's edges
+  T self_collision_margin;          // between an arm's own spheres
   T base_radius;                    // the bases' footprint discs
 };
 
@@ -126,19 +128,9 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     // the object's half extent along the world z: its z side when upright or flipped
     f[0] = xp[2] - P.table_top_z - P.object.half.z;
     if (J) J[2] = 1;
-    const Vec3<T> u = mul_transpose(P.X_WG.R, Vec3<T>{xp[0], xp[1], xp[2]} - P.X_WG.p);
+    // the whole footprint (its 4 corners) inside the goal rectangle
     f = sink.begin(kPlaceInGoal, 0, 4, bit(kP), J);
-    f[0] = u.x - P.goal_half[0];
-    f[1] = -u.x - P.goal_half[0];
-    f[2] = u.y - P.goal_half[1];
-    f[3] = -u.y - P.goal_half[1];
-    if (J)
-      for (int c = 0; c < 3; ++c) {
-        J[0 * 7 + c] = P.X_WG.R.m[c][0];
-        J[1 * 7 + c] = -P.X_WG.R.m[c][0];
-        J[2 * 7 + c] = P.X_WG.R.m[c][1];
-        J[3 * 7 + c] = -P.X_WG.R.m[c][1];
-      }
+    footprint_in_goal_rows(P.object.half, P.X_WG, P.goal_half, xp, f, J, 7, 0);
   }
 
   // --- grasps
@@ -248,6 +240,19 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
       f = sink.begin(kArmAboveBasePlane, c, 1, bit(rv[c]) | bit(qv[c]), J);
       arm_above_plane_row(P.arm[arm], *ks[c], kAbovePlaneBodies, arm == 0 ? open_a : open_b, P.table_top_z,
                           P.collision_margin, f, J, 10, 0, 3);
+    }
+    // each configuration against itself; its hand and fingers above the table top's plane (out
+    // of both bases and the floor beside the table)
+    for (int c = 0; c < 4; ++c) {
+      const int arm = c < 2 ? 0 : 1;
+      f = sink.begin(kSelfCollision, c, 1, bit(rv[c]) | bit(qv[c]), J);
+      arm_self_row(P.arm[arm], *ks[c], arm == 0 ? open_a : open_b, P.self_collision_margin, f, J, 10, 0, 3);
+    }
+    for (int c = 0; c < 4; ++c) {
+      const int arm = c < 2 ? 0 : 1;
+      f = sink.begin(kHandAbovePlane, c, 1, bit(rv[c]) | bit(qv[c]), J);
+      arm_above_plane_row(P.arm[arm], *ks[c], kHandBodies, arm == 0 ? open_a : open_b, P.table_top_z, T(0), f, J, 10,
+                          0, 3);
     }
   }
 }

@@ -22,6 +22,7 @@ struct HandoverOptions {
   double opening_clearance = 0.005; // an axis is graspable if the object is this much narrower
                                     // than the fingers' largest opening (0.08 m) [m]
   double base_radius = mobile::kBaseRadius;  // the bases' footprint discs [m]
+  double self_collision_margin = 0.0;  // between an arm's own spheres [m] (docs/constraints.md)
 };
 
 class HandoverProblem final : public TaskProblem<handover::Eval> {

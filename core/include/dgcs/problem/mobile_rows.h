@@ -167,7 +167,9 @@ DGCS_HD void grasp_center_row(const ObjectGeom<T>& O, const T* t, T* f, T* J, in
   if (J) J[c_t + ka] += 1;
 }
 
-// I, 2 rows: the TCP inside the faces, `inset` from their edges.
+// I, 2 rows: the TCP inside the faces, `inset` from their edges (m^2: t_i^2 - (h_i - inset)^2).
+// (The whole finger pad on the face, issue 12, waits for the mode seeders to place the pad
+// inside: docs/constraints.md, "Not modelled".)
 template <class T>
 DGCS_HD void grasp_on_face_rows(const ObjectGeom<T>& O, T inset, const T* t, T* f, T* J, int ld, int c_t) {
   const int ka = grasp_axis(O, t), ki = ka == 0 ? 1 : 0, kj = ka == 2 ? 1 : 2;
@@ -424,6 +426,99 @@ DGCS_HD void arm_above_plane_row(const ArmGeom<T>& A, const panda::Kinematics<T>
   point_jacobian(k, fmax, cmax, cols);
   detail::add_dof_row(k, cols, Vec3<T>{0, 0, 1}, T(-1), J, c_r, c_q);
 }
+
+// I, 4 rows [m]: the footprint of a box object resting at the pose p (its x-y rectangle, half
+// sides half.x, half.y: the object's z axis is vertical by place_upright) inside the goal
+// rectangle (frame X_WG, half sides goal_half): for each of the goal's sides +x, -x, +y, -y the
+// outermost of the 4 footprint corners, max_c (+-u_c) - goal_half, u_c the corner in the goal's
+// frame (piecewise linear in the corner's position: the outermost corner switches).
+template <class T>
+DGCS_HD void footprint_in_goal_rows(Vec3<T> half, const Pose<T>& X_WG, const T* goal_half, const T* p, T* f, T* J,
+                                    int ld, int c_p) {
+  const Quat<T> q{p[3], p[4], p[5], p[6]};
+  const Mat3<T> R = to_matrix(q);
+  const Vec3<T> pos{p[0], p[1], p[2]};
+  for (int r = 0; r < 4; ++r) {
+    const int axis = r / 2;             // goal x, goal x, goal y, goal y
+    const T s = r % 2 == 0 ? T(1) : T(-1);
+    T best = T(-1e30);
+    Vec3<T> best_c{0, 0, 0};
+    for (int c = 0; c < 4; ++c) {
+      const Vec3<T> corner{c & 1 ? half.x : -half.x, c & 2 ? half.y : -half.y, T(0)};
+      const Vec3<T> u = mul_transpose(X_WG.R, R * corner + pos - X_WG.p);
+      if (s * u[axis] > best) { best = s * u[axis]; best_c = corner; }
+    }
+    f[r] = best - goal_half[axis];
+    if (!J) continue;
+    // d u[axis] / d pos = R_G column axis; d / d q_k = R_G column axis . (dR/dq_k corner)
+    const Vec3<T> g{X_WG.R.m[0][axis], X_WG.R.m[1][axis], X_WG.R.m[2][axis]};
+    Vec3<T> dc[4];
+    rotate_derivative(q, best_c, dc);
+    for (int c = 0; c < 3; ++c) J[r * ld + c_p + c] += s * g[c];
+    for (int c = 0; c < 4; ++c) J[r * ld + c_p + 3 + c] += s * dot(g, dc[c]);
+  }
+}
+
+// Self-collision: the bodies of one Panda that may touch each other. Left out (never touching,
+// cuRobo's self_collision_ignore for the Panda): each body with the next ones in the chain that
+// the joints and their limits keep apart, link0-link1, link0-link2, link1-link2..link4,
+// link2-link3..link4, link3-link4, link3-link6, link4-link5..link7, link5-link6..fingers,
+// link6-link7..fingers, link7-hand..fingers, hand-fingers, finger-finger. The partners of
+// `body` among the bodies after it (bit j: body j), so every pair is listed once:
+//   link0: link3..link7, hand, fingers; link1, link2: link5..link7, hand, fingers;
+//   link3: link5, link7, hand, fingers; link4: hand, fingers; the others: none.
+DGCS_HD constexpr int self_collision_partners(int body) {
+  constexpr int kHandFingers = (1 << panda::kBodyHand) | (1 << panda::kBodyFingerLeft) | (1 << panda::kBodyFingerRight);
+  switch (body) {
+    case 0: return (1 << 3) | (1 << 4) | (1 << 5) | (1 << 6) | (1 << 7) | kHandFingers;
+    case 1: case 2: return (1 << 5) | (1 << 6) | (1 << 7) | kHandFingers;
+    case 3: return (1 << 5) | (1 << 7) | kHandFingers;
+    case 4: return kHandFingers;
+    default: return 0;
+  }
+}
+
+// I, 1 row: margin - the distance of the nearest pair of spheres of one arm over the bodies
+// self_collision_partners lists (the arm against itself).
+template <class T>
+DGCS_HD void arm_self_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, T opening, T margin, T* f, T* J, int ld,
+                          int c_r, int c_q) {
+  (void)ld;
+  Vec3<T> c[panda::kNumSpheres];
+  for (int s = 0; s < panda::kNumSpheres; ++s) c[s] = arm_sphere_world(A, k, s, opening);
+  T dmin = T(1e30);
+  int sa_min = -1, sb_min = -1;
+  for (int sa = 0; sa < panda::kNumSpheres; ++sa) {
+    const int partners = self_collision_partners(A.sphere_body[sa]);
+    if (!partners) continue;
+    for (int sb = 0; sb < panda::kNumSpheres; ++sb) {
+      if (!(partners & (1 << A.sphere_body[sb]))) continue;
+      const Vec3<T> d = c[sa] - c[sb];
+      const T rr = A.sphere_r[sa] + A.sphere_r[sb];
+      const T bound = dmin + rr;  // skip the square root when the pair cannot be nearer
+      const T d2 = dot(d, d);
+      if (bound > 0 && d2 >= bound * bound) continue;
+      const T dist = std::sqrt(d2) - rr;
+      if (dist < dmin) { dmin = dist; sa_min = sa; sb_min = sb; }
+    }
+  }
+  f[0] = margin - dmin;
+  if (!J || sa_min < 0) return;
+  Vec3<T> n = c[sa_min] - c[sb_min];
+  const T len = norm(n);
+  n = len > T(0) ? T(1) / len * n : Vec3<T>{0, 0, 1};
+  Vec3<T> cols[panda::kMaxDof];
+  point_jacobian(k, A.sphere_frame[sa_min], c[sa_min], cols);
+  detail::add_dof_row(k, cols, n, T(-1), J, c_r, c_q);
+  point_jacobian(k, A.sphere_frame[sb_min], c[sb_min], cols);
+  detail::add_dof_row(k, cols, n, T(1), J, c_r, c_q);
+}
+
+// Hand and fingers (the bodies the table-top-plane row of link2-link7 leaves out) above the
+// table top's plane: kHandBodies for arm_above_plane_row, with margin 0 (a finger may touch the
+// table top's plane; above the table the table rows keep it 1 cm off the box). Beside the table
+// this keeps the gripper out of the bases (discs standing up to that plane) and the floor.
+constexpr int kHandBodies = (1 << panda::kBodyHand) | (1 << panda::kBodyFingerLeft) | (1 << panda::kBodyFingerRight);
 
 // The base's disc (radius, at the base's x, y) outside the box's footprint (the table).
 // The footprint is the box's x-y rectangle (the box is taken upright: its z axis vertical).

@@ -38,7 +38,11 @@ constexpr int kMaxObjectSpheres = 64;
 enum BlockKind {
   kPQuatNorm, kTQuatNorm, kPlaceUpright, kPlaceHeight, kPlaceInGoal, kGraspAxis, kGraspCenter,
   kGraspOnFace, kGraspPalmClear, kPickPosition, kPickOrientation, kPlacePosition, kPlaceOrientation,
-  kCollisionPick, kCollisionPlace, kObjectPlaceClear, kNumBlockKinds
+  kCollisionPick, kCollisionPlace, kObjectPlaceClear,
+  kCollisionPlaceObject,  // the arm's links at the place against the held object at p
+  kSelfCollision,         // index: 0 pick, 1 place
+  kHandAbovePlane,        // index: 0 pick, 1 place
+  kNumBlockKinds
 };
 
 // Box indices of collision blocks: 0 table, 1..n obstacles, n+1 the object at its initial pose.
@@ -61,12 +65,12 @@ struct Params : mobile::ArmGeom<T> {
   T goal_half[2];                   // the goal region's half side lengths
   T table_top_z;
   T collision_margin;               // required clearance of every collision pair [m]
-  T finger_inset;                   // contact point at least this far inside a face's edge [m]
+  T finger_inset;                   // the finger pads at least this far inside a face's edges [m]
+  T self_collision_margin;          // required clearance between the arm's own spheres [m]
   int collision_per_box = 0;        // 1: one collision row per box (nearest sphere of all bodies)
   int graspable[3];                 // 1 where the object fits between the fingers on that axis
-  int n_object_spheres = 0;         // the object as spheres (in its own frame), for placement
-  Vec3<T> object_sphere_c[kMaxObjectSpheres];
-  T object_sphere_r;
+                                    // (= object.graspable: never z when x or y fits)
+  mobile::ObjectGeom<T> object;     // its half sides, graspable axes, spheres (for placement)
 };
 
 // Which collision pairs exist. Pick: every body against table, obstacles and the object at
@@ -209,19 +213,9 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     f = sink.begin(kPlaceHeight, 0, 1, mP, J);
     f[0] = pos_p.z - P.table_top_z - P.object_half.z;
     if (J) J[2] = 1;
-    const Vec3<T> u = mul_transpose(P.X_WG.R, pos_p - P.X_WG.p);
+    // the whole footprint (its 4 corners) inside the goal rectangle
     f = sink.begin(kPlaceInGoal, 0, 4, mP, J);
-    f[0] = u.x - P.goal_half[0];
-    f[1] = -u.x - P.goal_half[0];
-    f[2] = u.y - P.goal_half[1];
-    f[3] = -u.y - P.goal_half[1];
-    if (J)
-      for (int c = 0; c < 3; ++c) {  // du/dpos = R_G^T
-        J[0 * 7 + c] = P.X_WG.R.m[c][0];
-        J[1 * 7 + c] = -P.X_WG.R.m[c][0];
-        J[2 * 7 + c] = P.X_WG.R.m[c][1];
-        J[3 * 7 + c] = -P.X_WG.R.m[c][1];
-      }
+    mobile::footprint_in_goal_rows(P.object_half, P.X_WG, P.goal_half, xp, f, J, 7, 0);
   }
 
   // --- grasp: fingers on a pair of opposite faces, closing along an object axis
@@ -240,11 +234,9 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     f = sink.begin(kGraspCenter, 0, 1, mT, J);
     f[0] = pos_t[ka];
     if (J) J[ka] = 1;
+    // the whole finger pad inside the faces (mobile_rows.h)
     f = sink.begin(kGraspOnFace, 0, 2, mT, J);
-    const T li = P.object_half[ki] - P.finger_inset, lj = P.object_half[kj] - P.finger_inset;
-    f[0] = pos_t[ki] * pos_t[ki] - li * li;
-    f[1] = pos_t[kj] * pos_t[kj] - lj * lj;
-    if (J) { J[ki] = 2 * pos_t[ki]; J[7 + kj] = 2 * pos_t[kj]; }
+    mobile::grasp_on_face_rows(P.object, P.finger_inset, xt, f, J, 7, 0);
     // the palm's spheres, in the object frame, against the object
     f = sink.begin(kGraspPalmClear, 0, 1, mT, J);
     BoxGeom<T> obj{Pose<T>::identity(), P.object_half};
@@ -350,24 +342,28 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
       }
     }
   }
-  // the placed object against the obstacles (it rests on the table: no table row)
+  // the placed object against the obstacles (it rests on the table: no table row): its nearest
+  // sphere or corner (mobile::object_box_row)
   for (int o = 0; o < P.n_obstacles; ++o) {
     f = sink.begin(kObjectPlaceClear, o, 1, mP, J);
-    T dmin = T(1e30);
-    Vec3<T> gmin{0, 0, 0}, cmin{0, 0, 0};
-    for (int s = 0; s < P.n_object_spheres; ++s) {
-      const Vec3<T> c = R_p * P.object_sphere_c[s] + pos_p;
-      Vec3<T> gr;
-      const T d = point_box_distance(P.obstacles[o], c, gr) - P.object_sphere_r;
-      if (d < dmin) { dmin = d; gmin = gr; cmin = P.object_sphere_c[s]; }
-    }
-    f[0] = P.collision_margin - dmin;
-    if (J) {
-      Vec3<T> dc[4];
-      rotate_derivative(q_p, cmin, dc);
-      for (int c = 0; c < 3; ++c) J[c] = -gmin[c];
-      for (int c = 0; c < 4; ++c) J[3 + c] = -dot(gmin, dc[c]);
-    }
+    mobile::object_box_row(P.object, xp, P.obstacles[o], P.collision_margin, f, J, 7, 0);
+  }
+  // the arm's links (not hand and fingers, which hold it) at the place against the held object
+  {
+    const int m = mP | mQ2;
+    f = sink.begin(kCollisionPlaceObject, 0, 1, m, J);
+    mobile::arm_moving_box_row<T>(P, k2, mobile::kArmOnlyBodies, opening, P.object_half, xp, P.collision_margin, f, J,
+                                  Vars::cols(m), -1, Vars::col(m, kQ2), Vars::col(m, kP));
+  }
+  // each configuration against itself, and its hand and fingers above the table top's plane
+  for (int c = 0; c < 2; ++c) {
+    f = sink.begin(kSelfCollision, c, 1, c == 0 ? mQ1 : mQ2, J);
+    mobile::arm_self_row<T>(P, c == 0 ? k1 : k2, opening, P.self_collision_margin, f, J, 7, -1, 0);
+  }
+  for (int c = 0; c < 2; ++c) {
+    f = sink.begin(kHandAbovePlane, c, 1, c == 0 ? mQ1 : mQ2, J);
+    mobile::arm_above_plane_row<T>(P, c == 0 ? k1 : k2, mobile::kHandBodies, opening, P.table_top_z, T(0), f, J, 7, -1,
+                                   0);
   }
 }
 

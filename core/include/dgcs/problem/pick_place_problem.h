@@ -22,6 +22,7 @@ struct PickPlaceOptions {
   // the block LDL^T solver, CPU time on the loaded dev machine): per-body 43/64 feasible at
   // 136 ms a solve, per-box 48/64 at 57 ms (a smaller KKT system). docs/constraints.md.
   std::string collision_rows = "per-box";
+  double self_collision_margin = 0.0;  // clearance between the arm's own spheres [m] (docs/constraints.md)
 };
 
 class PickPlaceProblem final : public TaskProblem<pick_place::Eval> {
