@@ -353,6 +353,7 @@ class ToyPhi final : public dgcs::ProblemBatch {
   }
   int num_variables() const override { return n_; }
   int instances() const override { return inst_; }
+  bool scaled() const override { return false; }
   void violation_sq(const float* x, const int* instance, int batch, float* sq, float* grad, void* stream) const override {
     const Stream s{stream};
     std::vector<float> hx(std::size_t(batch) * n_), hs(static_cast<std::size_t>(batch)), hg(hx.size());
