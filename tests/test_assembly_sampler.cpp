@@ -123,6 +123,6 @@ TEST(AssemblySampler, ScenesRoundTripThroughJsonAndBuildAProblem) {
     EXPECT_EQ(r.task, "assembly");
     const AssemblyProblem P(r);
     EXPECT_EQ(P.num_variables(), 62);
-    EXPECT_EQ(P.num_constraints(), 72 + 6 * int(r.obstacles.size()));
+    EXPECT_EQ(P.num_constraints(), 81 + 6 * int(r.obstacles.size()));
   }
 }

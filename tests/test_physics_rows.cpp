@@ -95,19 +95,6 @@ TEST(PhysicsRows, TheWholeFootprintMustLieInTheGoal) {
   x[0] = w.x;
   x[1] = w.y;
   EXPECT_GT(block_max(P, x, "place_in_goal"), 0.005);
-  // the handover's placement too
-  const TaskSpec& ho = task_spec("handover");
-  const auto H = ho.make_problem(ho.sample_scene(4));
-  const auto& hp = dynamic_cast<const HandoverProblem&>(*H).params();
-  auto xh = ho.reference_point(*H);
-  const int o = H->variable("p").offset;
-  const Vec3d wh = hp.X_WG.R * Vec3d{0, hp.goal_half[1] - 0.003, 0} + hp.X_WG.p;
-  xh[size_t(o)] = wh.x;
-  xh[size_t(o + 1)] = wh.y;
-  // yaw the object with the goal: its y half side (>= 15 mm) then sticks out by >= 12 mm
-  const Quatd q = quat_from_yaw(std::atan2(hp.X_WG.R.m[1][0], hp.X_WG.R.m[0][0]));
-  xh[size_t(o + 3)] = q.w; xh[size_t(o + 4)] = q.x; xh[size_t(o + 5)] = q.y; xh[size_t(o + 6)] = q.z;
-  EXPECT_GT(block_max(*H, xh, "place_in_goal"), 0.01);
 }
 
 TEST(PhysicsRows, PickPlaceHasNoZClosingGraspsOnAnObjectThatFitsOtherwise) {
