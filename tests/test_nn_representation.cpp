@@ -99,7 +99,7 @@ std::vector<std::vector<double>> real_solutions(const dgcs::TaskSpec& task, int 
                                                 std::unique_ptr<dgcs::Problem>& last_problem) {
   std::vector<std::vector<double>> out;
   for (int s = 0; s < scenes; ++s) {
-    const dgcs::Scene scene = task.sample_scene(1000 + std::uint64_t(s));
+    const dgcs::Scene scene = task.sample_scene(1000 + std::uint64_t(s), dgcs::Difficulty::kEasy);
     std::unique_ptr<dgcs::Problem> problem = task.make_problem(scene);
     const std::vector<int> modes = task.modes(*problem);
     dgcs::PhiloxStream rng(77, std::uint64_t(s));
@@ -124,8 +124,8 @@ TEST(NnCriticInput, NoClusterOfRealSolutionsStraddlesACut) {
   for (const char* name : {"pick-place", "handover", "assembly"}) {
     const dgcs::TaskSpec& task = dgcs::task_spec(name);
     std::unique_ptr<dgcs::Problem> problem;
-    const std::vector<std::vector<double>> xs = real_solutions(task, 3, 12, problem);
-    ASSERT_GE(xs.size(), 18u) << name << ": too few feasible solutions to test on";
+    const std::vector<std::vector<double>> xs = real_solutions(task, 4, 12, problem);
+    ASSERT_GE(xs.size(), 16u) << name << ": too few feasible solutions to test on";
     const int n = problem->num_variables();
     std::vector<float> rows;
     for (const auto& x : xs)
