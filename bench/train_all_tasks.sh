@@ -5,7 +5,7 @@
 # measured one at a time (critic input identity / standard, row scales unit / rows).
 # Usage: bench/train_all_tasks.sh OUT_DIR [DGCS_BINARY]
 # Sizes (environment): PROBLEMS (300), STEPS (1000), THREADS per run (3), WORKERS (online CPUs),
-# EVAL_SCENES (4), EVAL_SEEDS (64). Results: OUT_DIR/summary.csv (one row per run) and the logs.
+# EVAL_SCENES (4), EVAL_SEEDS (64), ABLATIONS (1; 0: pick-place with the defaults only). Results: OUT_DIR/summary.csv (one row per run) and the logs.
 set -euo pipefail
 out=${1:?usage: train_all_tasks.sh OUT_DIR [DGCS]}
 dgcs=${2:-$(dirname "$0")/../build/apps/dgcs}
@@ -34,8 +34,10 @@ run() {
     $arch "$@" > "$out/$name.train.log" 2>&1
 }
 start=$(date +%s)
-run pp-identity-unit pick-place --critic-input identity --row-scales unit &
-run pp-standard-unit pick-place --critic-input standard --row-scales unit &
+if [ "${ABLATIONS:-1}" = 1 ]; then
+  run pp-identity-unit pick-place --critic-input identity --row-scales unit &
+  run pp-standard-unit pick-place --critic-input standard --row-scales unit &
+fi
 run pp-standard-rows pick-place &
 run handover handover &
 run assembly assembly &
@@ -60,6 +62,7 @@ echo "run,task,steps,heldout_sq_step0,heldout_sq_end,heldout_median_maxviol_end,
 for pair in pp-identity-unit:pick-place pp-standard-unit:pick-place pp-standard-rows:pick-place handover:handover assembly:assembly \
             untrained-pick-place:pick-place untrained-handover:handover untrained-assembly:assembly; do
   name=${pair%%:*}; task=${pair##*:}
+  [ -f "$out/$name.safetensors" ] || continue
   feas=0; total=0
   for i in $(seq 0 $(( eval_scenes - 1 ))); do
     "$dgcs" sample --model "$out/$name.safetensors" --scene "$out/$task-test$i.json" --n "$eval_seeds" --project --workers "$workers" \
