@@ -13,6 +13,7 @@ export LD_LIBRARY_PATH=$D/devlibs:/usr/local/cuda/lib64:${LD_LIBRARY_PATH:-}
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$out/gpu.txt"
 nproc >> "$out/gpu.txt"
 cd "$D/build"
+export DGCS_CLI=$D/build/apps/dgcs  # the CLI tests run this copy (tests/cli_runner.h)
 echo "=== parity tests"
 timeout 240 ./tests/dgcs_tests --gtest_filter='Gpu*' > "$out/parity.log" 2>&1
 echo "parity rc $?"

@@ -1,4 +1,6 @@
-// Runs the `dgcs` program of this build (DGCS_CLI) as a user would, for the CLI tests.
+// Runs the `dgcs` program of this build (DGCS_CLI) as a user would, for the CLI tests. The
+// environment variable DGCS_CLI, where set, names another copy of it (a build tree copied to the
+// GPU machine: bench/gpu_session.sh).
 #pragma once
 
 #include <sys/wait.h>
@@ -22,7 +24,9 @@ inline CliRun run_cli(const std::string& args) {
   static int counter = 0;
   const std::filesystem::path out = std::filesystem::temp_directory_path() /
                                     ("dgcs_cli_" + std::to_string(getpid()) + "_" + std::to_string(counter++) + ".txt");
-  const std::string cmd = std::string("'") + DGCS_CLI + "' " + args + " > '" + out.string() + "' 2>&1";
+  const char* env = std::getenv("DGCS_CLI");
+  const std::string program = env && *env ? env : DGCS_CLI;
+  const std::string cmd = "'" + program + "' " + args + " > '" + out.string() + "' 2>&1";
   const int st = std::system(cmd.c_str());
   CliRun r{WIFEXITED(st) ? WEXITSTATUS(st) : -1, dgcs::read_file(out.string())};
   std::filesystem::remove(out);

@@ -18,6 +18,9 @@
 #include "dgcs/io/png.h"
 #include "dgcs/nn/checkpoint.h"
 #include "dgcs/projection/seeders.h"
+#if defined(DGCS_WITH_CUDA)
+#include "dgcs/cuda/device.h"
+#endif
 
 namespace {
 
@@ -48,6 +51,14 @@ int csv_rows(const std::string& path) {
   while (std::getline(in, line))
     if (!line.empty()) ++n;
   return n;
+}
+
+bool have_gpu() {
+#if defined(DGCS_WITH_CUDA)
+  return dgcs::cuda::cuda_device_count() > 0;
+#else
+  return false;
+#endif
 }
 
 const char* kTiny = " --encoder-channels 2 --feature-dim 8 --hidden 16 --z-dim 4 --batch 4 --critic-steps 1 --seed 3";
@@ -311,11 +322,19 @@ TEST_F(NnCli, RefusesBadInputs) {
   CliRun r = run_cli("train --data '" + p("no-such-dir") + "' --out '" + p("x.safetensors") + "' --steps 1");
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("no such folder"), std::string::npos) << r.out;
-  r = run_cli("train --data '" + p("data") + "' --device cuda --out '" + p("x.safetensors") + "' --steps 1");
-  EXPECT_EQ(r.status, 1) << r.out;
-  EXPECT_NE(r.out.find("cuda training not implemented yet"), std::string::npos) << r.out;
+  if (!have_gpu()) {  // --device cuda on a machine without one: refused, saying why (tests/gpu/ runs it where one is)
+    r = run_cli("train --data '" + p("data") + "' --device cuda --out '" + p("x.safetensors") + "' --steps 1");
+    EXPECT_EQ(r.status, 1) << r.out;
+    EXPECT_TRUE(r.out.find("--device cuda: no CUDA device") != std::string::npos ||
+                r.out.find("--device cuda: this dgcs was built without CUDA") != std::string::npos)
+        << r.out;
+    r = run_cli("sample --model '" + p("no-such.safetensors") + "' --scene '" + p("scene.json") + "' --device cuda --out '" + p("y.npz") + "'");
+    EXPECT_EQ(r.status, 1) << r.out;
+    EXPECT_NE(r.out.find("--device cuda: "), std::string::npos) << r.out;
+  }
   r = run_cli("train --data '" + p("data") + "' --device tpu --out '" + p("x.safetensors") + "' --steps 1");
   EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--device must be cpu, cuda or auto, got 'tpu'"), std::string::npos) << r.out;
   r = run_cli("train --data '" + p("data") + "' --model factored --out '" + p("x.safetensors") + "' --steps 1");
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("not implemented yet"), std::string::npos) << r.out;

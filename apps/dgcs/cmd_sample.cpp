@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,7 +17,7 @@
 
 #include "cli.h"
 #include "projection_npz.h"
-#include "dgcs/cpu/nn_backend.h"
+#include "device_option.h"
 #include "dgcs/error.h"
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
@@ -40,9 +41,7 @@ int run_sample(const std::vector<std::string>& argv) {
   const std::string model_path = args.require("model");
   const std::string scene_path = args.require("scene");
   const std::string out = args.require("out");
-  const std::string device = args.get("device").value_or("cpu");
-  if (device == "cuda") throw Error("--device cuda: cuda sampling not implemented yet");
-  if (device != "cpu") throw UsageError{"--device must be cpu, got '" + device + "'"};
+  const cli::Device device = cli::resolve_device(args.get("device").value_or("auto"));
   const long long n = cli::parse_int(args.get("n").value_or("100"), "--n");
   if (n < 1 || n > 10000000) throw UsageError{"--n must be in 1 .. 1e7, got " + std::to_string(n)};
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
@@ -93,7 +92,8 @@ int run_sample(const std::vector<std::string>& argv) {
     throw Error(model_path + ": the model's tau has " + std::to_string(nn::numel(ck.model.tau_shape)) + " values, render_tau " +
                 std::to_string(tau.data.size()));
 
-  cpu::CpuNnBackend backend;
+  const std::unique_ptr<nn::NnBackend> backend_ptr = cli::make_nn_backend(device);
+  nn::NnBackend& backend = *backend_ptr;
   std::vector<float> xs(size_t(n) * size_t(dim));
   const nn::Array<float> gparams = nn::to_backend(backend, ck.generator);
   nn::sample_generator(backend, ck.model, gparams.data(), tau.data.data(), int(n), std::uint64_t(seed), 0, xs.data());
@@ -134,6 +134,7 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"model", model_path},
                   {"model_iteration", ck.iteration},
                   {"seed", seed},
+                  {"device", cli::device_name(device)},
                   {"projected", project},
                   {"n_seeds", N},
                   {"n_feasible", n_feasible},
@@ -142,8 +143,8 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"workers", project ? stats.workers : 0},
                   {"wall_s", stats.wall_ms / 1000},
                   {"status_counts", statuses}};
-  std::printf("dgcs sample: %zu seeds from %s (step %lld) for %s%s\n", N, model_path.c_str(), (long long)ck.iteration,
-              scene_path.c_str(), project ? ", projected" : "");
+  std::printf("dgcs sample: %zu seeds from %s (step %lld) for %s on %s%s\n", N, model_path.c_str(), (long long)ck.iteration,
+              scene_path.c_str(), cli::device_name(device), project ? ", projected" : "");
   std::printf("  feasible:   %zu / %zu (%.1f %%), tolerance %.0e\n", n_feasible, N, 100.0 * double(n_feasible) / double(N),
               opt.feasibility_tolerance);
 
@@ -154,9 +155,10 @@ int run_sample(const std::vector<std::string>& argv) {
 
 const bool registered = dgcs::cli::register_command(
     {"sample", "draw seeds from a trained model for a scene, optionally projected (Ipopt)",
-     "dgcs sample --model M.safetensors --scene F.json --out S.npz [--n N] [--seed S] [--device cpu]\n"
+     "dgcs sample --model M.safetensors --scene F.json --out S.npz [--n N] [--seed S] [--device cpu|cuda|auto]\n"
      "       [--project [--workers W] [--max-iter K] [--time-budget-ms B]]\n"
-     "  defaults: --n 100, --seed 0, --workers = online CPUs (0: in this process), projection options as `dgcs solve`.\n"
+     "  defaults: --n 100, --seed 0, --device auto (the generator on the GPU where one is present; projection on\n"
+     "  the CPU), --workers = online CPUs (0: in this process), projection options as `dgcs solve`.\n"
      "  Without --project, x = the seeds and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.",
      run_sample});
 

@@ -1,8 +1,8 @@
-// `dgcs train --data DIR --out M.safetensors [--model joint] [--beta B] [--device cpu] [--steps N]
+// `dgcs train --data DIR --out M.safetensors [--model joint] [--beta B] [--device cpu|cuda|auto] [--steps N]
 //  [--batch B] [--seed S] [--log L.csv] [size options]`: trains the joint generative model (eq. (6),
 // beta times the analytic term of the dataset's task: pick-place, handover or assembly) on a
-// dataset's train split (docs/dataset-format.md) with the CPU reference backend; resumes from --out
-// when it holds a run of the same settings.
+// dataset's train split (docs/dataset-format.md) on the CPU reference backend or the CUDA backend
+// (--device, device_option.h); resumes from --out when it holds a run of the same settings.
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -19,6 +19,7 @@
 
 #include "cli.h"
 #include "dgcs/backend.h"
+#include "device_option.h"
 #include "dgcs/cpu/cpu_backend.h"
 #include "dgcs/cpu/nn_backend.h"
 #include "dgcs/cpu/nn_parallel.h"
@@ -183,9 +184,7 @@ int run_train(const std::vector<std::string>& argv) {
   const std::string critic_input = args.get("critic-input").value_or("standard");
   if (critic_input != "standard" && critic_input != "identity")
     throw UsageError{"--critic-input must be standard or identity, got '" + critic_input + "'"};
-  const std::string device = args.get("device").value_or("cpu");
-  if (device == "cuda") throw Error("--device cuda: cuda training not implemented yet");
-  if (device != "cpu") throw UsageError{"--device must be cpu (cuda training not implemented yet), got '" + device + "'"};
+  const cli::Device device = cli::resolve_device(args.get("device").value_or("auto"));
   const long long steps = cli::parse_int(args.get("steps").value_or("1000"), "--steps");
   if (steps < 1 || steps > 100000000) throw UsageError{"--steps must be in 1 .. 1e8, got " + std::to_string(steps)};
   const long long save_every = cli::parse_int(args.get("save-every").value_or("100"), "--save-every");
@@ -278,10 +277,10 @@ int run_train(const std::vector<std::string>& argv) {
   const TaskProblems problems(task, split.scenes);
   const TaskProblems held_problems(task, held.scenes);
   const Problem& problem0 = problems.problem(0);
-  const cpu::CpuBackend constraint_backend{int(threads)};
+  const std::unique_ptr<Backend> constraint_backend = cli::make_constraint_backend(device, int(threads));
   BatchOptions batch_options;
   batch_options.unit_scales = config.unit_row_scales;
-  const std::unique_ptr<ProblemBatch> phi = constraint_backend.prepare(problems.problems, batch_options);
+  const std::unique_ptr<ProblemBatch> phi = constraint_backend->prepare(problems.problems, batch_options);
   if (problem0.num_variables() != x_dim)
     throw Error(data_dir + ": its solutions have " + std::to_string(x_dim) + " values, the " + task.name() + " problem " +
                 std::to_string(problem0.num_variables()) + " variables");
@@ -301,7 +300,8 @@ int run_train(const std::vector<std::string>& argv) {
   held_set.tau = held.data.tau;
   for (size_t i = 0; i < held.scenes.size(); ++i) held_set.problems.push_back(&held_problems.problem(i));
 
-  cpu::CpuNnBackend backend;
+  const std::unique_ptr<nn::NnBackend> backend_ptr = cli::make_nn_backend(device);
+  nn::NnBackend& backend = *backend_ptr;
   std::unique_ptr<nn::GanTrainer> trainer;
   std::string csv = kCsvHeader;
   if (fs::exists(out)) {
@@ -336,13 +336,15 @@ int run_train(const std::vector<std::string>& argv) {
   } else {
     trainer = std::make_unique<nn::GanTrainer>(model, config, backend, split.data, phi.get());
   }
+  const std::string gpu_name = cli::device_description(device);
+  const std::string device_text = std::string(cli::device_name(device)) + (gpu_name.empty() ? "" : " (" + gpu_name + ")");
   std::fprintf(stderr,
                "dgcs train: %s, %lld solutions of %zu instances from %s, critic input %s%s, joint model (%lld + %lld "
-               "parameters), beta %g, batch %d, cpu, %lld thread(s)\n",
+               "parameters), beta %g, batch %d, %s, %lld thread(s)\n",
                task.name().c_str(), (long long)split.data.size(), split.scenes.size(), data_dir.c_str(), critic_input.c_str(),
                critic_input == "identity" ? (" (" + std::to_string(split.flipped) + " quaternion signs flipped to w >= 0)").c_str() : "",
                (long long)nn::conditional_param_count(model.generator), (long long)nn::conditional_param_count(model.critic), config.beta,
-               config.batch, threads);
+               config.batch, device_text.c_str(), threads);
   const bool evaluating = eval_every > 0 && held_set.scenes() > 0;
   if (evaluating)
     std::fprintf(stderr, "dgcs train: held-out metric every %lld steps on %s, %lld seeds each\n", eval_every, held_from.c_str(), eval_seeds);
@@ -390,13 +392,14 @@ int run_train(const std::vector<std::string>& argv) {
 }
 
 const bool registered = dgcs::cli::register_command(
-    {"train", "train the generative model on a dataset's train split (CPU)",
-     "dgcs train --data DIR --out M.safetensors [--model joint] [--beta B] [--device cpu] [--steps N]\n"
+    {"train", "train the generative model on a dataset's train split (CPU or GPU)",
+     "dgcs train --data DIR --out M.safetensors [--model joint] [--beta B] [--device cpu|cuda|auto] [--steps N]\n"
      "       [--batch B] [--seed S] [--log L.csv [--plot P.png]] [--save-every K] [--print-every K] [--critic-steps C]\n"
      "       [--z-dim Z] [--encoder-channels C1,C2,..] [--feature-dim F] [--hidden H1,H2,..]\n"
      "       [--eval-every K] [--eval-scenes S] [--eval-seeds N] [--threads T] [--critic-input standard|identity]\n"
      "       [--row-scales rows|unit]\n"
-     "  defaults: --model joint, --beta 0, --device cpu, --steps 1000, --batch 64, --seed 0, --save-every 100,\n"
+     "  defaults: --model joint, --beta 0, --device auto (cuda where a GPU is present, else cpu), --steps 1000,\n"
+     "  --batch 64, --seed 0, --save-every 100,"
      "  --critic-steps 5, the docs/nn.md architecture, --threads = online CPUs (the same bits for any count),\n"
      "  --critic-input standard (the critic sees positions, rotations, joints and bases standardized, docs/nn.md;\n"
      "  identity: x as it is, quaternions made w >= 0), --row-scales rows (the analytic term's rows scaled by their\n"

@@ -22,6 +22,17 @@ int cuda_device_count() {
   return n;
 }
 
+std::string cuda_device_name() {
+  if (cuda_device_count() == 0) return "";
+  int dev = 0;
+  cudaDeviceProp prop{};
+  if (cudaGetDevice(&dev) != cudaSuccess || cudaGetDeviceProperties(&prop, dev) != cudaSuccess) {
+    (void)cudaGetLastError();
+    return "";
+  }
+  return prop.name;
+}
+
 void* device_malloc(std::size_t bytes) {
   void* p = nullptr;
   DGCS_CUDA_CHECK(cudaMalloc(&p, bytes));

@@ -18,6 +18,8 @@ namespace dgcs::cuda {
 
 // The number of CUDA devices; 0 (never an exception) where there is no driver or no GPU.
 int cuda_device_count();
+// The current device's name ("NVIDIA H100 80GB HBM3"); "" where there is none.
+std::string cuda_device_name();
 
 // Raw device memory and synchronous copies; throw dgcs::Error on failure. device_free never
 // throws (it runs in destructors): a failure there is reported on stderr.

@@ -1,0 +1,29 @@
+// `--device cpu|cuda|auto` of `dgcs train` and `dgcs sample`: which backend runs the networks and
+// the analytic term. auto: the GPU when this build has CUDA and a CUDA device is present, else the
+// CPU. The CPU reference and the CUDA backend give the same results within the tolerances of
+// tests/gpu/test_gpu_nn_parity.cpp (not the same bits); the Ipopt projection always runs on the CPU.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "dgcs/backend.h"
+#include "dgcs/nn/nn_backend.h"
+
+namespace dgcs::cli {
+
+enum class Device { cpu, cuda };
+
+// Parses the option's text. UsageError for anything but cpu, cuda, auto; dgcs::Error for cuda
+// where this build has no CUDA or no CUDA device is present (saying which).
+Device resolve_device(const std::string& option);
+const char* device_name(Device d);
+// The GPU's name for the log line ("" on the CPU).
+std::string device_description(Device d);
+
+std::unique_ptr<nn::NnBackend> make_nn_backend(Device d);
+// The backend that prepares the analytic term (Backend::prepare) in memory the network backend's
+// ops read: host memory with `threads` threads on the CPU, device memory on CUDA.
+std::unique_ptr<Backend> make_constraint_backend(Device d, int threads);
+
+}  // namespace dgcs::cli
