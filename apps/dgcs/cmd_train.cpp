@@ -367,8 +367,9 @@ int run_train(const std::vector<std::string>& argv) {
     if (plot) plot_losses(*plot, csv);
     nn::save_checkpoint(out, trainer->checkpoint(problem0.task(), problem0.variables()));
   };
+  cli::StepRunner runner(device, *trainer);
   while (trainer->iteration() < steps) {
-    const nn::GanStepLog l = trainer->step();
+    const nn::GanStepLog l = runner.step();
     const bool eval_now = evaluating && l.iteration % eval_every == 0;
     nn::HeldOutMetric h;
     if (eval_now) h = evaluate();

@@ -9,6 +9,7 @@
 #include "dgcs/cuda/cuda_backend.h"
 #include "dgcs/cuda/device.h"
 #include "dgcs/kernels/nn_backend.h"
+#include "dgcs/kernels/nn_graph.h"
 #endif
 
 namespace dgcs::cli {
@@ -53,6 +54,33 @@ std::unique_ptr<Backend> make_constraint_backend(Device d, int threads) {
 #endif
   if (d == Device::cuda) throw Error("--device cuda: this dgcs was built without CUDA");
   return std::make_unique<cpu::CpuBackend>(threads);
+}
+
+#if defined(DGCS_WITH_CUDA)
+struct StepRunner::Graph {
+  cuda::StepGraph graph;
+  explicit Graph(nn::GanTrainer& t) : graph(t) {}
+};
+#else
+struct StepRunner::Graph {};
+#endif
+
+StepRunner::StepRunner(Device d, nn::GanTrainer& trainer) : device_(d), trainer_(trainer) {}
+StepRunner::~StepRunner() = default;
+
+nn::GanStepLog StepRunner::step() {
+#if defined(DGCS_WITH_CUDA)
+  if (device_ == Device::cuda) {
+    if (!graph_) {
+      const nn::GanStepLog first = trainer_.step();  // uncaptured: sizes the contexts and the workspace
+      graph_ = std::make_unique<Graph>(trainer_);
+      return first;
+    }
+    graph_->graph.replay();
+    return trainer_.last_log();
+  }
+#endif
+  return trainer_.step();
 }
 
 }  // namespace dgcs::cli

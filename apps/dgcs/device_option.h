@@ -8,6 +8,7 @@
 #include <string>
 
 #include "dgcs/backend.h"
+#include "dgcs/nn/gan_trainer.h"
 #include "dgcs/nn/nn_backend.h"
 
 namespace dgcs::cli {
@@ -25,5 +26,23 @@ std::unique_ptr<nn::NnBackend> make_nn_backend(Device d);
 // The backend that prepares the analytic term (Backend::prepare) in memory the network backend's
 // ops read: host memory with `threads` threads on the CPU, device memory on CUDA.
 std::unique_ptr<Backend> make_constraint_backend(Device d, int threads);
+
+// Runs a trainer's steps. On CUDA the step is captured in a CUDA graph once a first step has
+// run uncaptured (it sizes the buffers) and replayed from then on (the same bits:
+// GpuNnParity.CapturedStepEqualsTheUncapturedStep); on the CPU each step is enqueued.
+class StepRunner {
+ public:
+  StepRunner(Device d, nn::GanTrainer& trainer);
+  ~StepRunner();
+  StepRunner(const StepRunner&) = delete;
+  StepRunner& operator=(const StepRunner&) = delete;
+  nn::GanStepLog step();  // one step and its losses (synchronizes)
+
+ private:
+  struct Graph;
+  Device device_;
+  nn::GanTrainer& trainer_;
+  std::unique_ptr<Graph> graph_;
+};
 
 }  // namespace dgcs::cli

@@ -233,7 +233,7 @@ Checkpoint GanTrainer::checkpoint(const std::string& task, const std::vector<Var
   c.generator = params_to_host(g_, stream_);
   c.critic = params_to_host(d_, stream_);
   c.has_training_state = true;
-  c.iteration = iteration_;
+  c.iteration = to_host(it_, stream_).at(0);  // the device counter: right after graph replays too
   c.generator_adam = adam_to_host(g_, stream_);
   c.critic_adam = adam_to_host(d_, stream_);
   return c;
@@ -271,9 +271,14 @@ void GanTrainer::enqueue_step() {
   ++iteration_;
 }
 
+std::int64_t GanTrainer::sync_iteration() {
+  iteration_ = to_host(it_, stream_).at(0);
+  return iteration_;
+}
+
 GanStepLog GanTrainer::last_log() {
   GanStepLog log;
-  log.iteration = iteration_;
+  log.iteration = sync_iteration();
   const GeneratorLossValues g = to_host(gen_values_, stream_).at(0);
   if (config_.adversarial_weight > 0) log.critic = to_host(critic_values_, stream_).at(0);
   log.gen_adversarial = g.adversarial;

@@ -23,6 +23,7 @@ StepGraph::StepGraph(dgcs::nn::GanTrainer& trainer) {
   }
   DGCS_CUDA_CHECK(cudaStreamEndCapture(s, &g));
   graph_ = g;
+  trainer.sync_iteration();  // the capture advanced the host mirror, not the device counter
   DGCS_CUDA_CHECK(cudaGraphGetNodes(g, nullptr, &nodes_));
   cudaGraphExec_t e = nullptr;
   DGCS_CUDA_CHECK(cudaGraphInstantiate(&e, g, 0));

@@ -547,6 +547,10 @@ TEST(GpuNnParity, CapturedStepEqualsTheUncapturedStep) {
   EXPECT_EQ(graphed.generator_params(), plain.generator_params()) << "replays give other bits than uncaptured steps";
   EXPECT_EQ(graphed.critic_params(), plain.critic_params());
   EXPECT_EQ(adam_to_host(graphed.critic()).step, adam_to_host(plain.critic()).step);
+  EXPECT_EQ(graphed.iteration(), 1) << "the capture must not advance the step count";
+  EXPECT_EQ(graphed.sync_iteration(), plain.iteration()) << "the device counter does not count the replays";
+  EXPECT_EQ(graphed.checkpoint("toy", {}).iteration, kSteps);
+  EXPECT_EQ(graphed.last_log().iteration, kSteps);
 }
 
 TEST(GpuNnParity, MisuseIsRefusedWithAnError) {

@@ -109,10 +109,14 @@ class GanTrainer {
   GanStepLog step();
   // The same ops without reading anything back (what a captured step runs).
   void enqueue_step();
-  // The losses of the last enqueued step (synchronizes).
+  // The losses of the last enqueued step (synchronizes; also sync_iteration()).
   GanStepLog last_log();
 
+  // The steps done: a host mirror of the counter in backend memory that the draws read. step()
+  // and enqueue_step() advance both; a replayed CUDA graph (dgcs/kernels/nn_graph.h) advances
+  // only the device counter: sync_iteration() reads it back into the mirror and returns it.
   std::int64_t iteration() const { return iteration_; }
+  std::int64_t sync_iteration();
   const GanModel& model() const { return model_; }
   const GanTrainConfig& config() const { return config_; }
   NnBackend& backend() const { return backend_; }

@@ -5,8 +5,9 @@
 // Before capturing, run at least one step uncaptured (it sizes the contexts' and workspace's
 // buffers; growing them during capture throws). The analytic term's ProblemBatch must be
 // capturable too (device work only on the given stream; no host synchronization).
-// Caveat: the trainer's host mirror of the iteration (GanTrainer::iteration(), and so the
-// checkpoint's iteration) advances once, at capture, not at replays.
+// The trainer's host mirror of the iteration (GanTrainer::iteration()) is restored after the
+// capture (which runs nothing) and does not see replays: GanTrainer::last_log() and
+// sync_iteration() read the device counter back; checkpoint() reads it directly.
 #pragma once
 
 #include "dgcs/nn/gan_trainer.h"
