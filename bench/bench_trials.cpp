@@ -3,13 +3,17 @@
 // the first seed whose projection is feasible (1-based), or `trials` when none is (the paper
 // counts an unsolved instance as solved with the maximum, 10). A plain program, not a Google
 // Benchmark: one measurement is many projections.
-//   bench_trials --data DIR [--seeder rand-data|rand] [--trials 10] [--repeats 1]
-//                [--test-problems M] [--workers W] [--seed S] [--max-iter I] [--json OUT.json]
-//                [--difficulty hard|easy]
+//   bench_trials --data DIR [--seeder rand-data|rand|deep --model M.safetensors] [--trials 10]
+//                [--repeats 1] [--test-problems M] [--workers W] [--seed S] [--max-iter I]
+//                [--json OUT.json] [--difficulty hard|easy] [--device cpu|cuda]
 // --difficulty: the scene preset the dataset must have been made with (refused otherwise); the
 // report records the dataset's preset either way.
 // rand-data: seeds drawn uniformly from the train split's solutions (other instances of the same
-// family); rand: the task's reference point plus noise (seeders.h). Ipopt as in datasets: no
+// family); rand: the task's reference point plus noise (seeders.h); deep: the trained generator of
+// --model (a `dgcs train` checkpoint of the dataset's task) conditioned on the instance's tau
+// (render_tau), `trials` seeds per instance from z ~ PhiloxStream(seed', 0) (seed' as for the other
+// seeders), on the CPU backend (--device cuda: the CUDA one, where built); the report adds the
+// generator's time (tau rendering included) and its share of the wall time. Ipopt as in datasets: no
 // wall-clock budget, max_iter I (default 150, the projector's default).
 // Reports per repeat: instances solved within the trials, mean trials over instances; over the
 // repeats their mean; the standard deviation over instances of their mean trials (the paper's
@@ -28,12 +32,19 @@
 
 #include <nlohmann/json.hpp>
 
+#include "dgcs/cpu/nn_backend.h"
 #include "dgcs/dataset/dataset_reader.h"
 #include "dgcs/error.h"
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
+#include "dgcs/nn/checkpoint.h"
+#include "dgcs/nn/gan_trainer.h"
 #include "dgcs/scenes/task.h"
+#include "dgcs/scenes/tau.h"
+#if defined(DGCS_WITH_CUDA)
+#include "dgcs/kernels/nn_backend.h"
+#endif
 
 namespace {
 
@@ -61,7 +72,7 @@ long long parse_int(const std::string& opt, const std::string& v, long long lo) 
 
 int run(int argc, char** argv) {
   using nlohmann::json;
-  std::string data, seeder = "rand-data", json_out, difficulty;
+  std::string data, seeder = "rand-data", json_out, difficulty, model_path, device = "cpu";
   int trials = 10, repeats = 1, workers = dgcs::online_cpus(), max_iter = 150;
   long long test_problems = -1;
   unsigned long long seed = 0;
@@ -78,11 +89,15 @@ int run(int argc, char** argv) {
     else if (a == "--seed") seed = (unsigned long long)parse_int(a, v, 0);
     else if (a == "--max-iter") max_iter = int(parse_int(a, v, 1));
     else if (a == "--json") json_out = v;
+    else if (a == "--model") model_path = v;
+    else if (a == "--device") device = v;
     else if (a == "--difficulty") difficulty = dgcs::difficulty_name(dgcs::parse_difficulty(v));
     else throw dgcs::Error("unknown option " + a);
   }
   if (data.empty()) throw dgcs::Error("--data DIR (a dataset with train and test splits) is required");
-  if (seeder != "rand-data" && seeder != "rand") throw dgcs::Error("--seeder must be rand-data or rand");
+  if (seeder != "rand-data" && seeder != "rand" && seeder != "deep") throw dgcs::Error("--seeder must be rand-data, rand or deep");
+  if ((seeder == "deep") != !model_path.empty()) throw dgcs::Error("--model M.safetensors goes with --seeder deep (and it needs one)");
+  if (device != "cpu" && device != "cuda") throw dgcs::Error("--device must be cpu or cuda, got '" + device + "'");
   if (!json_out.empty()) {  // fail now, not after the run
     const auto parent = std::filesystem::absolute(json_out).parent_path();
     if (!std::filesystem::is_directory(parent)) throw dgcs::Error("--json: the folder " + parent.string() + " does not exist");
@@ -97,6 +112,35 @@ int run(int argc, char** argv) {
   long long M = (long long)test.scenes.size();
   if (test_problems >= 0) M = std::min(M, test_problems);
   if (M < 1) throw dgcs::Error(data + ": no test instances");
+
+  // The deep seeder's model, checked against the dataset's task, and its backend.
+  dgcs::nn::Checkpoint ck;
+  std::unique_ptr<dgcs::nn::NnBackend> backend;
+  dgcs::nn::Array<float> gparams;
+  if (seeder == "deep") {
+    ck = dgcs::nn::load_checkpoint(model_path);
+    const std::unique_ptr<dgcs::Problem> p0 = task.make_problem(test.scenes.at(0));
+    dgcs::nn::check_checkpoint_matches(ck, p0->task(), p0->variables());
+#if defined(DGCS_WITH_CUDA)
+    if (device == "cuda") backend = std::make_unique<dgcs::cuda::CudaNnBackend>();
+#endif
+    if (device == "cuda" && !backend) throw dgcs::Error("--device cuda: this build has no CUDA");
+    if (!backend) backend = std::make_unique<dgcs::cpu::CpuNnBackend>();
+    gparams = dgcs::nn::to_backend(*backend, ck.generator);
+  }
+  double generator_s = 0;
+  auto deep_seeds = [&](const dgcs::Scene& scene, int dim, std::uint64_t s, int n) {
+    const auto g0 = std::chrono::steady_clock::now();
+    const dgcs::Tau tau = dgcs::render_tau(scene);
+    if (dgcs::nn::numel(ck.model.tau_shape) != std::int64_t(tau.data.size())) throw dgcs::Error(model_path + ": the model's tau shape is not render_tau's");
+    std::vector<float> x(size_t(n) * size_t(dim));
+    dgcs::nn::sample_generator(*backend, ck.model, gparams.data(), tau.data.data(), n, s, 0, x.data());
+    std::vector<std::vector<double>> out(static_cast<size_t>(n), std::vector<double>(static_cast<size_t>(dim)));
+    for (size_t i = 0; i < size_t(n); ++i)
+      for (size_t k = 0; k < size_t(dim); ++k) out[i][k] = x[i * size_t(dim) + k];
+    generator_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - g0).count();
+    return out;
+  };
 
   dgcs::ProjectionOptions opt;
   opt.time_budget_ms = 0;
@@ -123,6 +167,7 @@ int run(int argc, char** argv) {
       const dgcs::Problem& problem = *problems[size_t(j)];
       const std::uint64_t s = (std::uint64_t(seed) << 40) ^ (std::uint64_t(r) << 24) ^ std::uint64_t(j);
       const auto sj = seeder == "rand-data" ? dgcs::rand_data_seeds(train.x, problem.num_variables(), s, trials)
+                      : seeder == "deep"    ? deep_seeds(test.scenes[size_t(j)], problem.num_variables(), s, trials)
                                             : dgcs::rand_seeds(problem, task.reference_point(problem), s, trials);
       for (const auto& x : sj) {
         seeds.push_back(x);
@@ -184,6 +229,10 @@ int run(int argc, char** argv) {
                        {"solves", solves},
                        {"mean_solve_ms", solves ? solve_ms / double(solves) : 0.0},
                        {"wall_s", wall_s},
+                       {"model", model_path},
+                       {"device", seeder == "deep" ? device : std::string()},
+                       {"generator_s", generator_s},
+                       {"generator_share_of_wall", wall_s > 0 ? generator_s / wall_s : 0.0},
                        {"histogram_mean_trials", h},
                        {"per_instance_mean_trials", instance_means}};
   std::printf("%s\n", report.dump(2).c_str());
