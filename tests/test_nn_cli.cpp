@@ -318,6 +318,40 @@ TEST_F(NnCli, EveryTaskLearnsWithTheAnalyticTerm) {
   }
 }
 
+// `dgcs model strip` keeps the networks (the same seeds) and drops the optimizer state; `info` reads it.
+TEST_F(NnCli, ModelStripKeepsTheNetworksAndDropsTheState) {
+  const std::string ck = p("strip-ck.safetensors"), m = p("strip-m.safetensors");
+  ASSERT_EQ(run_cli("train --data '" + p("data") + "' --out '" + ck + "' --steps 2 --eval-every 0" + kTiny).status, 0);
+  CliRun r = run_cli("model strip --in '" + ck + "' --out '" + m + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const dgcs::nn::Checkpoint a = dgcs::nn::load_checkpoint(ck), b = dgcs::nn::load_checkpoint(m);
+  EXPECT_TRUE(a.has_training_state);
+  EXPECT_FALSE(b.has_training_state);
+  EXPECT_EQ(a.generator, b.generator);
+  EXPECT_EQ(a.critic, b.critic);
+  EXPECT_LT(fs::file_size(m) * 2, fs::file_size(ck));
+  for (const std::string& f : {ck, m})
+    ASSERT_EQ(run_cli("sample --model '" + f + "' --scene '" + p("scene.json") + "' --n 3 --device cpu --out '" + f + ".npz'").status, 0);
+  EXPECT_EQ(dgcs::decode_npy(*dgcs::read_npz(ck + ".npz").find("seeds")).values<double>(),
+            dgcs::decode_npy(*dgcs::read_npz(m + ".npz").find("seeds")).values<double>());
+  r = run_cli("model info '" + m + "' --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("task"), "pick-place");
+  EXPECT_EQ(j.at("training_state"), false);
+  EXPECT_EQ(j.at("generator_parameters"), a.generator.size());
+  // a stripped model cannot be resumed; bad inputs are refused, naming them
+  r = run_cli("train --data '" + p("data") + "' --out '" + m + "' --steps 3 --eval-every 0" + kTiny);
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("without training state"), std::string::npos) << r.out;
+  r = run_cli("model strip --in '" + p("scene.json") + "' --out '" + p("x.safetensors") + "'");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("not a usable dgcs checkpoint"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(p("x.safetensors")));
+  EXPECT_EQ(run_cli("model strip --in '" + m + "' --out '" + m + "'").status, 2);
+  EXPECT_EQ(run_cli("model frobnicate").status, 2);
+}
+
 TEST_F(NnCli, RefusesBadInputs) {
   CliRun r = run_cli("train --data '" + p("no-such-dir") + "' --out '" + p("x.safetensors") + "' --steps 1");
   EXPECT_EQ(r.status, 1) << r.out;

@@ -1,0 +1,85 @@
+// `dgcs model strip --in CK.safetensors --out M.safetensors`: the model of a training checkpoint
+// without its optimizer state (Adam's moments, about 2/3 of the file): what a shipped model holds
+// (models/). `dgcs model info M.safetensors [--json]`: its task, architecture, training settings
+// and step.
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli.h"
+#include "dgcs/error.h"
+#include "dgcs/nn/checkpoint.h"
+#include "dgcs/nn/model.h"
+#include "dgcs/nn/train_config.h"
+
+namespace {
+
+using dgcs::cli::Args;
+using dgcs::cli::UsageError;
+
+dgcs::nn::Checkpoint load(const std::string& path, const std::string& what) {
+  if (!std::filesystem::is_regular_file(path)) throw dgcs::Error(what + " '" + path + "': no such file");
+  try {
+    return dgcs::nn::load_checkpoint(path);
+  } catch (const dgcs::Error& e) {
+    throw dgcs::Error(what + " '" + path + "': not a usable dgcs checkpoint: " + e.what());
+  }
+}
+
+int run_model(const std::vector<std::string>& argv) {
+  using namespace dgcs;
+  if (argv.empty()) throw UsageError{"name a subcommand: strip or info"};
+  const std::string sub = argv[0];
+  const std::vector<std::string> rest(argv.begin() + 1, argv.end());
+  if (sub == "strip") {
+    Args args(rest, {"in", "out"});
+    args.expect_positional(0, "no positional argument");
+    const std::string in = args.require("in"), out = args.require("out");
+    std::error_code ec;
+    if (std::filesystem::exists(out) && std::filesystem::equivalent(in, out, ec))
+      throw UsageError{"--out '" + out + "' is --in: write the stripped model to another file"};
+    nn::Checkpoint ck = load(in, "--in");
+    ck.has_training_state = false;
+    ck.generator_adam = {};
+    ck.critic_adam = {};
+    nn::save_checkpoint(out, ck);  // atomic
+    std::printf("dgcs model strip: %s (%s, step %lld) without its optimizer state -> %s (%lld bytes)\n", in.c_str(), ck.task.c_str(),
+                (long long)ck.iteration, out.c_str(), (long long)std::filesystem::file_size(out));
+    return 0;
+  }
+  if (sub == "info") {
+    Args args(rest, {}, {"json"});
+    args.expect_positional(1, "one model file");
+    const std::string path = args.positional()[0];
+    const nn::Checkpoint ck = load(path, "model");
+    nlohmann::json j = {{"file", path},
+                        {"task", ck.task},
+                        {"iteration", ck.iteration},
+                        {"training_state", ck.has_training_state},
+                        {"generator_parameters", ck.generator.size()},
+                        {"critic_parameters", ck.critic.size()},
+                        {"architecture", nlohmann::json::parse(nn::model_to_json(ck.model))},
+                        {"training_config", nlohmann::json::parse(nn::train_config_to_json(ck.config))}};
+    if (args.flag("json")) {
+      std::printf("%s\n", j.dump(2).c_str());
+    } else {
+      std::printf("%s: task %s, step %lld, %zu + %zu parameters%s\n  architecture %s\n  training %s\n", path.c_str(), ck.task.c_str(),
+                  (long long)ck.iteration, ck.generator.size(), ck.critic.size(), ck.has_training_state ? ", with optimizer state" : "",
+                  nn::model_to_json(ck.model).c_str(), nn::train_config_to_json(ck.config).c_str());
+    }
+    return 0;
+  }
+  throw UsageError{"unknown subcommand '" + sub + "' (strip or info)"};
+}
+
+const bool registered = dgcs::cli::register_command(
+    {"model", "a trained model file: strip the optimizer state, or print what it holds",
+     "dgcs model strip --in CK.safetensors --out M.safetensors\n"
+     "dgcs model info M.safetensors [--json]\n"
+     "  strip: the model without Adam's state and step count (sampling needs only the networks); it cannot be resumed.",
+     run_model});
+
+}  // namespace
