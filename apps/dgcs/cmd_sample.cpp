@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,6 +19,7 @@
 #include "cli.h"
 #include "projection_npz.h"
 #include "device_option.h"
+#include "shipped_models.h"
 #include "dgcs/error.h"
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
@@ -38,8 +40,8 @@ int run_sample(const std::vector<std::string>& argv) {
   using namespace dgcs;
   Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device"}, {"project"});
   args.expect_positional(0, "no positional argument");
-  const std::string model_path = args.require("model");
   const std::string scene_path = args.require("scene");
+  const std::optional<std::string> model_option = args.get("model");
   const std::string out = args.require("out");
   const cli::Device device = cli::resolve_device(args.get("device").value_or("auto"));
   const long long n = cli::parse_int(args.get("n").value_or("100"), "--n");
@@ -67,10 +69,13 @@ int run_sample(const std::vector<std::string>& argv) {
     if (fs::is_directory(out)) throw Error("--out '" + out + "': is a folder");
     if (::access(parent.c_str(), W_OK) != 0) throw Error("--out '" + out + "': the folder '" + parent.string() + "' is not writable");
     std::error_code ec;
-    for (const std::string& in : {model_path, scene_path})
+    for (const std::string& in : {model_option.value_or(scene_path), scene_path})
       if (fs::exists(out) && fs::equivalent(out, in, ec)) throw UsageError{"--out '" + out + "' is an input (--model or --scene): it would be overwritten"};
   }
 
+  const Scene scene = load_scene(scene_path);
+  // without --model: the task's shipped model (models/, shipped_models.h)
+  const std::string model_path = model_option ? *model_option : cli::shipped_model(scene.task);
   if (!std::filesystem::is_regular_file(model_path)) throw Error("--model '" + model_path + "': no such file");
   nn::Checkpoint ck;
   try {
@@ -78,7 +83,6 @@ int run_sample(const std::vector<std::string>& argv) {
   } catch (const Error& e) {
     throw Error("--model '" + model_path + "': not a usable dgcs checkpoint: " + e.what());
   }
-  const Scene scene = load_scene(scene_path);
   const std::unique_ptr<Problem> problem_ptr = task_spec(scene.task).make_problem(scene);
   const Problem& problem = *problem_ptr;
   try {
@@ -155,9 +159,10 @@ int run_sample(const std::vector<std::string>& argv) {
 
 const bool registered = dgcs::cli::register_command(
     {"sample", "draw seeds from a trained model for a scene, optionally projected (Ipopt)",
-     "dgcs sample --model M.safetensors --scene F.json --out S.npz [--n N] [--seed S] [--device cpu|cuda|auto]\n"
+     "dgcs sample [--model M.safetensors] --scene F.json --out S.npz [--n N] [--seed S] [--device cpu|cuda|auto]\n"
      "       [--project [--workers W] [--max-iter K] [--time-budget-ms B]]\n"
-     "  defaults: --n 100, --seed 0, --device auto (the generator on the GPU where one is present; projection on\n"
+     "  defaults: --model the scene task's shipped model (models/<task>.safetensors; DGCS_MODELS names another\n"
+     "  folder), --n 100, --seed 0, --device auto (the generator on the GPU where one is present; projection on\n"
      "  the CPU), --workers = online CPUs (0: in this process), projection options as `dgcs solve`.\n"
      "  Without --project, x = the seeds and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.",
      run_sample});
