@@ -2,7 +2,8 @@
 // GanModelConfig defaults, x_dim 28; no analytic term; 5 critic updates + 1 generator update a
 // step), batch 64 / 256 / 1024, uncaptured (GanTrainer::enqueue_step) and replayed from a CUDA
 // graph (dgcs::cuda::StepGraph). Prints the GPU's name and one JSON line per measurement.
-// Compare with bench/torch_gan_step.py run on the same GPU in the same call.
+// Then generator inference in seeds per second, one shared scene (batch 4096 .. 2^20) and a scene
+// per seed (256, 1024). Compare with bench/torch_gan_step.py run on the same GPU in the same call.
 // Usage: bench_nn_gpu [steps per measurement, default 50] [batches, default 64,256,1024]
 #include <cuda_runtime.h>
 
@@ -84,6 +85,41 @@ int main(int argc, char** argv) {
                 "\"graph_steps_per_s\": %.2f, \"graph_nodes\": %zu, \"critic_loss\": %.5g}\n",
                 prop.name, B, steps, eager, graph, g.nodes(), double(log.critic.loss));
     std::fflush(stdout);
+  }
+
+  // Generator inference (seeds per second): G(z, tau) with z drawn on the device, (a) one shared
+  // scene (tau_rows 1: the encoder once, its features broadcast to every row), batch up to 2^20,
+  // and (b) a scene per seed (the encoder on every row). Output stays on the device.
+  std::vector<float> gp_host(std::size_t(conditional_param_count(model.generator)));
+  {
+    dgcs::PhiloxStream r(7, 0);
+    for (float& v : gp_host) v = float(r.normal() * 0.05);
+  }
+  Array<float> gp = to_backend(be, gp_host.data(), std::int64_t(gp_host.size()));
+  std::vector<float> tau_host(std::size_t(4 * 64 * 128) * 1024);
+  {
+    dgcs::PhiloxStream r(8, 0);
+    for (float& v : tau_host) v = float(r.uniform());
+  }
+  Array<float> tau_all = to_backend(be, tau_host.data(), std::int64_t(tau_host.size()));
+  auto ws = be.make_workspace();
+  for (int per_seed : {0, 1}) {
+    for (int n : per_seed ? std::vector<int>{256, 1024} : std::vector<int>{4096, 65536, 1 << 20}) {
+      auto ctx = be.make_context(model.generator, n);
+      Array<float> z(be, std::int64_t(n) * model.z_dim);
+      const int tau_rows = per_seed ? n : 1;
+      be.draw_normal(1, {0, nullptr}, 0, 0, z.size(), z.data(), {});
+      be.forward(model.generator, gp.data(), z.data(), tau_all.data(), tau_rows, *ctx, *ws, {});  // warm-up, sizes buffers
+      be.synchronize({});
+      const int reps = n >= (1 << 20) ? 5 : 20;
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int k = 0; k < reps; ++k) be.forward(model.generator, gp.data(), z.data(), tau_all.data(), tau_rows, *ctx, *ws, {});
+      be.synchronize({});
+      const double sps = double(n) * reps / seconds_since(t0);
+      std::printf("{\"bench\": \"dgcs_cuda_generator\", \"gpu\": \"%s\", \"scene\": \"%s\", \"batch\": %d, \"seeds_per_s\": %.4g}\n",
+                  prop.name, per_seed ? "per seed" : "shared", n, sps);
+      std::fflush(stdout);
+    }
   }
   return 0;
 }

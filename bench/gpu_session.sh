@@ -21,16 +21,16 @@ grep -E "^\[  (FAILED|PASSED) |^\[ RUN|^\[       OK|Failure|expected|Which is" "
 grep -E "^  parity|adam:|captured|SEED" "$out/parity.log" | cut -c1-220 | head -60
 if [ "${SAN:-1}" = 1 ]; then
   echo "=== memcheck"
-  timeout 150 compute-sanitizer --tool memcheck --leak-check full --error-exitcode 9 ./tests/dgcs_tests \
+  timeout 130 compute-sanitizer --tool memcheck --leak-check full --error-exitcode 9 ./tests/dgcs_tests \
     --gtest_filter='GpuNnParity.*:-GpuNnParity.FiveTrainingStepsDefaultModel' > "$out/memcheck.log" 2>&1
   echo "memcheck rc $?"
   grep -E "ERROR SUMMARY|LEAK SUMMARY|PASSED|FAILED|Invalid" "$out/memcheck.log" | head -20
 fi
 if [ "${BENCH:-1}" = 1 ]; then
   echo "=== bench: dgcs training step"
-  timeout 80 ./bench/bench_nn_gpu 30 2>&1 | tee "$out/bench_dgcs.log"
+  timeout 100 ./bench/bench_nn_gpu 30 2>&1 | tee "$out/bench_dgcs.log"
   echo "=== bench: PyTorch training step"
-  (cd "$repo" && PYTHONUNBUFFERED=1 timeout 80 python3 bench/torch_gan_step.py 30 2>&1) | tee "$out/bench_torch.log"
+  (cd "$repo" && PYTHONUNBUFFERED=1 timeout 100 python3 bench/torch_gan_step.py 30 2>&1) | tee "$out/bench_torch.log"
   if [ -x ./bench/bench_constraints ]; then
     echo "=== bench: constraints"
     timeout 50 ./bench/bench_constraints --benchmark_min_time=0.2s --benchmark_filter='Gpu|Cuda|Batch' \

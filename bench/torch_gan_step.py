@@ -8,7 +8,8 @@ One step: 5 critic updates (batch rows and tau gathered on the device, z ~ N(0, 
 without grad, eps ~ U(0, 1), D's encoder once, D's MLP on [real; fake] and at x^ with the same
 features, the gradient penalty by double backward, lambda 10, Adam lr 1e-4, betas (0, 0.9)),
 then one generator update (-E D(G(z))). FP32: TF32 off for matmul and cuDNN.
-Eager and whole-step CUDA graph (torch.cuda.graph, capturable Adam). Skips without torch or a GPU.
+Eager and whole-step CUDA graph (torch.cuda.graph, capturable Adam). Then generator inference in
+seeds per second (bench/bench_nn_gpu.cpp's cases). Skips without torch or a GPU.
 Usage: python3 bench/torch_gan_step.py [steps, default 50] [batches, default 64,256,1024]
 """
 import json
@@ -120,6 +121,31 @@ def run(batch, steps, graphed):
     return steps / (time.perf_counter() - t0)
 
 
+def generator_seeds_per_s(n, per_seed):
+    """G(z, tau) under no_grad: one shared scene (the encoder once, features expanded to n rows) or
+    a scene per seed (the encoder on n images); z drawn on the GPU; output left on the GPU."""
+    torch.manual_seed(2)
+    G = Cond(Z_DIM, X_DIM).to(dev).eval()
+    tau = torch.rand(n if per_seed else 1, 4, 64, 128, device=dev)
+    z = torch.randn(n, Z_DIM, device=dev)
+
+    def fwd():
+        with torch.no_grad():
+            f = G.enc(tau)
+            if not per_seed:
+                f = f.expand(n, -1)
+            return G.mlp(torch.cat([z, f], 1))
+
+    fwd()
+    torch.cuda.synchronize()
+    reps = 5 if n >= (1 << 20) else 20
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        fwd()
+    torch.cuda.synchronize()
+    return n * reps / (time.perf_counter() - t0)
+
+
 def main():
     steps = int(sys.argv[1]) if len(sys.argv) > 1 else 50
     batches = [int(b) for b in sys.argv[2].split(",")] if len(sys.argv) > 2 else [64, 256, 1024]
@@ -133,6 +159,11 @@ def main():
         except Exception as e:  # report, keep the eager number
             r["graph_error"] = str(e)[:200]
         print(json.dumps(r), flush=True)
+    for per_seed, ns in ((0, (4096, 65536, 1 << 20)), (1, (256, 1024))):
+        for n in ns:
+            r = {"bench": "torch_generator", "gpu": name, "scene": "per seed" if per_seed else "shared", "batch": n,
+                 "seeds_per_s": float(f"{generator_seeds_per_s(n, per_seed):.4g}")}
+            print(json.dumps(r), flush=True)
 
 
 if __name__ == "__main__":
