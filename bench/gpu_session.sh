@@ -21,7 +21,7 @@ grep -E "^\[  (FAILED|PASSED) |^\[ RUN|^\[       OK|Failure|expected|Which is" "
 grep -E "^  parity|adam:|captured|SEED" "$out/parity.log" | cut -c1-220 | head -60
 if [ "${SAN:-1}" = 1 ]; then
   echo "=== memcheck"
-  timeout 130 compute-sanitizer --tool memcheck --leak-check full --error-exitcode 9 ./tests/dgcs_tests \
+  timeout 100 compute-sanitizer --tool memcheck --leak-check full --error-exitcode 9 ./tests/dgcs_tests \
     --gtest_filter='GpuNnParity.*:-GpuNnParity.FiveTrainingStepsDefaultModel' > "$out/memcheck.log" 2>&1
   echo "memcheck rc $?"
   grep -E "ERROR SUMMARY|LEAK SUMMARY|PASSED|FAILED|Invalid" "$out/memcheck.log" | head -20
@@ -33,7 +33,7 @@ if [ "${BENCH:-1}" = 1 ]; then
   (cd "$repo" && PYTHONUNBUFFERED=1 timeout 100 python3 bench/torch_gan_step.py 30 2>&1) | tee "$out/bench_torch.log"
   if [ -x ./bench/bench_constraints ]; then
     echo "=== bench: constraints"
-    timeout 50 ./bench/bench_constraints --benchmark_min_time=0.2s --benchmark_filter='Gpu|Cuda|Batch' \
+    timeout 40 ./bench/bench_constraints --benchmark_min_time=0.2s --benchmark_filter='Gpu|Cuda|Batch' \
       > "$out/bench_constraints.log" 2>&1
     tail -25 "$out/bench_constraints.log"
   fi
