@@ -19,6 +19,8 @@ using json = nlohmann::json;
 std::string quoted(const std::string& s) { return json(s).dump(-1, ' ', false, json::error_handler_t::replace); }
 [[noreturn]] void fail(const std::string& what) { throw Error("checkpoint: " + what); }
 
+}  // namespace
+
 std::string layout_to_json(const std::vector<VariableInfo>& vars) {
   json a = json::array();
   for (const VariableInfo& v : vars)
@@ -76,6 +78,8 @@ std::vector<VariableInfo> layout_from_json(const std::string& text) {
   }
   return vars;
 }
+
+namespace {
 
 const std::string& meta(const SafetensorsFile& f, const std::string& key) {
   auto it = f.metadata.find(key);

@@ -2,6 +2,7 @@
 #include "dgcs/nn/gan_trainer.h"
 
 #include <algorithm>
+#include <functional>
 
 #include "dgcs/backend.h"
 #include "dgcs/error.h"
@@ -101,14 +102,9 @@ std::int64_t canonicalize_quaternions(Tensor& x, const std::vector<VariableInfo>
   return flipped;
 }
 
-HeldOutMetric evaluate_held_out(NnBackend& backend, const GanModel& model, const float* gparams, const HeldOutSet& set,
-                                int seeds_per_scene, std::uint64_t seed) {
+HeldOutMetric held_out_metric(const HeldOutSet& set, int seeds_per_scene, int d,
+                              const std::function<void(std::int64_t scene, float* x)>& sample) {
   DGCS_CHECK(set.scenes() >= 1 && seeds_per_scene >= 1, "evaluate_held_out: needs at least one scene and one seed per scene");
-  const std::int64_t tau_n = numel(model.tau_shape);
-  DGCS_CHECK(set.tau.rank() >= 1 && set.tau.dim(0) == set.scenes() && set.tau.size() == set.scenes() * tau_n,
-             "evaluate_held_out: tau has shape " + shape_str(set.tau.shape()) + ", expected [" + std::to_string(set.scenes()) +
-                 "] + " + shape_str(model.tau_shape));
-  const int d = model.x_dim;
   std::vector<float> x(std::size_t(seeds_per_scene) * std::size_t(d));
   std::vector<double> xd(static_cast<std::size_t>(d)), maxv;
   HeldOutMetric m;
@@ -118,8 +114,7 @@ HeldOutMetric evaluate_held_out(NnBackend& backend, const GanModel& model, const
     const Problem& p = *set.problems[std::size_t(s)];
     DGCS_CHECK(p.num_variables() == d, "evaluate_held_out: scene " + std::to_string(s) + "'s problem has " +
                                            std::to_string(p.num_variables()) + " variables, the model " + std::to_string(d));
-    sample_generator(backend, model, gparams, set.tau.data() + s * tau_n, seeds_per_scene, seed, kHeldOutStream + std::uint64_t(s),
-                     x.data());
+    sample(s, x.data());
     for (int i = 0; i < seeds_per_scene; ++i) {
       for (int k = 0; k < d; ++k) xd[std::size_t(k)] = x[std::size_t(i) * d + k];
       sum += problem_violation_sq(p, xd.data(), nullptr);
@@ -135,6 +130,18 @@ HeldOutMetric evaluate_held_out(NnBackend& backend, const GanModel& model, const
   const std::size_t h = maxv.size() / 2;
   m.median_max_violation = maxv.size() % 2 ? maxv[h] : 0.5 * (maxv[h - 1] + maxv[h]);
   return m;
+}
+
+HeldOutMetric evaluate_held_out(NnBackend& backend, const GanModel& model, const float* gparams, const HeldOutSet& set,
+                                int seeds_per_scene, std::uint64_t seed) {
+  DGCS_CHECK(set.scenes() >= 1 && seeds_per_scene >= 1, "evaluate_held_out: needs at least one scene and one seed per scene");
+  const std::int64_t tau_n = numel(model.tau_shape);
+  DGCS_CHECK(set.tau.rank() >= 1 && set.tau.dim(0) == set.scenes() && set.tau.size() == set.scenes() * tau_n,
+             "evaluate_held_out: tau has shape " + shape_str(set.tau.shape()) + ", expected [" + std::to_string(set.scenes()) +
+                 "] + " + shape_str(model.tau_shape));
+  return held_out_metric(set, seeds_per_scene, model.x_dim, [&](std::int64_t s, float* x) {
+    sample_generator(backend, model, gparams, set.tau.data() + s * tau_n, seeds_per_scene, seed, kHeldOutStream + std::uint64_t(s), x);
+  });
 }
 
 NetState make_net_state(NnBackend& be, const std::vector<float>& params, Stream s) {

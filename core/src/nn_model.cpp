@@ -669,6 +669,31 @@ GanModel model_from_json(const std::string& text) {
   return m;
 }
 
+std::string conditional_net_to_json(const ConditionalNet& net) { return conditional_to_json(net).dump(); }
+ConditionalNet conditional_net_from_json(const std::string& text, const std::string& path) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::exception& e) {
+    throw Error(path + ": " + json_error(e));
+  }
+  return conditional_from_json(j, path);
+}
+std::string critic_input_json_text(const CriticInput& input) { return critic_input_to_json(input).dump(); }
+CriticInput critic_input_from_json_text(const std::string& text, const std::string& path) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::exception& e) {
+    throw Error(path + ": " + json_error(e));
+  }
+  return critic_input_from_json(j, path);
+}
+void validate_conditional_net(const ConditionalNet& net, const std::string& name, const Shape& tau_shape, int side_dim,
+                              std::int64_t out_dim) {
+  validate_conditional(net, name.c_str(), tau_shape, side_dim, out_dim);
+}
+
 // ---- initialization ----
 
 namespace {

@@ -1,6 +1,7 @@
 #include "dgcs/cpu/cpu_backend.h"
 
 #include <algorithm>
+#include <cmath>
 #include <thread>
 #include <vector>
 
@@ -71,12 +72,15 @@ struct RowWork {
 class CpuProblemBatch final : public ProblemBatch {
  public:
   CpuProblemBatch(const std::vector<const Problem*>& problems, const BatchOptions& options, int threads)
-      : problems_(problems), unit_(options.unit_scales), threads_(threads) {
+      : problems_(problems), unit_(options.unit_scales), weighted_(bool(options.block_weight)), threads_(threads) {
     n_ = problems_[0]->num_variables();
     for (const Problem* p : problems_) {
       std::vector<double> s(size_t(p->num_constraints()), 1.0);
-      for (const BlockInfo& b : p->blocks())
-        for (int r = b.row; r < b.row + b.rows; ++r) s[size_t(r)] = b.scale;
+      for (const BlockInfo& b : p->blocks()) {
+        const double w = weighted_ ? options.block_weight(b) : 1.0;
+        DGCS_CHECK(std::isfinite(w) && w >= 0, "cpu ProblemBatch: block_weight of " + b.name + " must be finite and >= 0");
+        for (int r = b.row; r < b.row + b.rows; ++r) s[size_t(r)] = (unit_ ? 1.0 : b.scale) * w;
+      }
       scales_.push_back(std::move(s));
     }
   }
@@ -103,7 +107,7 @@ class CpuProblemBatch final : public ProblemBatch {
         const Problem& P = *problems_[size_t(i)];
         if (!work[size_t(i)]) work[size_t(i)] = std::make_unique<RowWork>(P);
         for (int k = 0; k < n; ++k) xd[size_t(k)] = x[size_t(b) * n + k];
-        const double s = work[size_t(i)]->run(P, unit_ ? nullptr : scales_[size_t(i)].data(), xd.data(),
+        const double s = work[size_t(i)]->run(P, unit_ && !weighted_ ? nullptr : scales_[size_t(i)].data(), xd.data(),
                                                grad ? gd.data() : nullptr);
         sq[b] = float(s);
         if (grad)
@@ -115,7 +119,7 @@ class CpuProblemBatch final : public ProblemBatch {
  private:
   std::vector<const Problem*> problems_;
   std::vector<std::vector<double>> scales_;
-  bool unit_;
+  bool unit_, weighted_;
   int threads_, n_ = 0;
 };
 

@@ -153,4 +153,25 @@ void CpuNnBackend::adam_step(const dnn::AdamConfig& config, dnn::NetState& state
   nn::adam_update(config, t, state.size(), state.params.data(), state.grads.data(), state.adam_m.data(), state.adam_v.data());
 }
 
+void CpuNnBackend::axpby_columns(int rows, int cols, float a, const float* src, int src_stride, float b, float* dst, int dst_stride,
+                                 Stream) {
+  DGCS_CHECK(rows >= 0 && cols >= 0 && src_stride >= cols && dst_stride >= cols,
+             "axpby_columns: rows, cols >= 0 and strides >= cols needed");
+  for (int r = 0; r < rows; ++r) {
+    const float* x = src + std::size_t(r) * std::size_t(src_stride);
+    float* y = dst + std::size_t(r) * std::size_t(dst_stride);
+    if (b == 0.f)
+      for (int c = 0; c < cols; ++c) y[c] = a * x[c];
+    else
+      for (int c = 0; c < cols; ++c) y[c] = a * x[c] + b * y[c];
+  }
+}
+
+void CpuNnBackend::mean_column(int n, const float* x, int stride, float a, float* out, Stream) {
+  DGCS_CHECK(n >= 1 && stride >= 1, "mean_column: n >= 1 and stride >= 1 needed");
+  double sum = 0;
+  for (int i = 0; i < n; ++i) sum += double(x[std::size_t(i) * std::size_t(stride)]);
+  out[0] = float(double(a) * sum / double(n));
+}
+
 }  // namespace dgcs::cpu

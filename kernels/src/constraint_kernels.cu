@@ -181,7 +181,10 @@ class CudaProblemBatch final : public ProblemBatch {
                       std::to_string(kMaxBlockRows) + " rows and " + std::to_string(kMaxBlockValues) + " values");
         int mask = 0;
         for (int v : b.vars) mask |= 1 << v;
-        rows.push_back({b.rows, mask, b.type == ConstraintType::kInequality ? 1 : 0, unit_ ? 1.f : float(b.scale)});
+        const double w = options.block_weight ? options.block_weight(b) : 1.0;
+        if (!(w >= 0 && w < 1e30))
+          throw Error("cuda backend: prepare: block_weight of " + b.name + " must be finite and >= 0");
+        rows.push_back({b.rows, mask, b.type == ConstraintType::kInequality ? 1 : 0, float((unit_ ? 1.0 : b.scale) * w)});
       }
       begin.push_back(int(rows.size()));
     }

@@ -9,6 +9,7 @@
 // its gradient without the caller building J (docs/constraints.md, "The analytic term").
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -42,6 +43,10 @@ struct BatchOptions {
   // true: every row's scale s_r = 1 (the plain ||phi||^2 of dgcs::nn::problem_violation_sq);
   // false (default): s_r = the row's BlockInfo::scale.
   bool unit_scales = false;
+  // A weight per block, multiplying its rows' scales (empty: every weight 1). Weight 0 leaves a
+  // block out of sq and grad: the factored model's term of variable v keeps only the blocks whose
+  // last-sampled variable is v (docs/factored.md). Called once per block of every problem, in prepare.
+  std::function<double(const BlockInfo&)> block_weight;
 };
 
 class Backend {

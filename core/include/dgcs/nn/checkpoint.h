@@ -43,6 +43,12 @@ Checkpoint decode_checkpoint(const std::string& bytes);  // messages "checkpoint
 void save_checkpoint(const std::string& path, const Checkpoint& ckpt);  // atomic
 Checkpoint load_checkpoint(const std::string& path);                    // the path in messages
 
+// The "variable_layout" metadata (JSON list of {name, kind, meaning, offset, size}) and back;
+// check_layout throws "checkpoint: WHERE[i]...." unless the variables tile [0, x_dim) in order.
+std::string layout_to_json(const std::vector<VariableInfo>& variables);
+std::vector<VariableInfo> layout_from_json(const std::string& text);
+void check_layout(const std::vector<VariableInfo>& variables, int x_dim, const std::string& where);
+
 // Throws dgcs::Error when a checkpoint does not fit a problem: another task, or another variable
 // layout (names, kinds, offsets, sizes; the first difference named).
 void check_checkpoint_matches(const Checkpoint& ckpt, const std::string& task, const std::vector<VariableInfo>& variables);

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -81,6 +82,11 @@ constexpr std::uint64_t kHeldOutStream = std::uint64_t(3) << 62;
 // gparams: the generator's parameters in backend memory.
 HeldOutMetric evaluate_held_out(NnBackend& backend, const GanModel& model, const float* gparams, const HeldOutSet& set,
                                 int seeds_per_scene, std::uint64_t seed);
+
+// The metric's arithmetic for any sampler: sample(scene, x) writes seeds_per_scene rows of x_dim
+// values for scene `scene` (what evaluate_held_out does with the joint generator).
+HeldOutMetric held_out_metric(const HeldOutSet& set, int seeds_per_scene, int x_dim,
+                              const std::function<void(std::int64_t scene, float* x)>& sample);
 
 // Streams of the run's draws (PhiloxStream(seed, stream)).
 constexpr std::uint64_t kInitStreamGenerator = std::uint64_t(1) << 62;

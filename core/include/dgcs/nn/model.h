@@ -178,6 +178,17 @@ CriticInput critic_input_for_variables(const std::vector<VariableInfo>& variable
 std::string model_to_json(const GanModel& model);
 GanModel model_from_json(const std::string& text);
 
+// The pieces of the architecture JSON, for models made of several networks (the factored model,
+// dgcs/nn/factored_model.h): a conditional net, a critic input form; reading checks every field
+// and names it with `path`. validate_conditional_net: the shape checks validate_model makes of one
+// network (side_dim, the encoder's input tau_shape, the MLP's output out_dim).
+std::string conditional_net_to_json(const ConditionalNet& net);
+ConditionalNet conditional_net_from_json(const std::string& text, const std::string& path);
+std::string critic_input_json_text(const CriticInput& input);
+CriticInput critic_input_from_json_text(const std::string& text, const std::string& path);
+void validate_conditional_net(const ConditionalNet& net, const std::string& name, const Shape& tau_shape, int side_dim,
+                              std::int64_t out_dim);
+
 // He/Kaiming-uniform initialization, deterministic: weight ~ U(-b, b), b = gain sqrt(3 / fan_in),
 // gain = sqrt(2 / (1 + slope^2)) when the next layer is a leaky_relu, else 1; biases 0;
 // layer_norm gain 1, bias 0. Tensor k of the network draws from PhiloxStream(seed, stream + k).

@@ -194,6 +194,16 @@ class NnBackend {
                                    Workspace& ws, Stream st) = 0;
   // One Adam step on state (its adam_step incremented first, then used for the bias corrections).
   virtual void adam_step(const AdamConfig& config, NetState& state, Stream st) = 0;
+
+  // --- glue of the factored model (docs/factored.md): column blocks of row-major batches.
+  // These have host defaults (nn_backend.cpp: download, compute, upload; correct on every backend,
+  // synchronous, not capturable); a backend may override them with its own kernels.
+  // dst[r * dst_stride + c] = a * src[r * src_stride + c] + b * dst[r * dst_stride + c] for r < rows,
+  // c < cols, in float; b == 0: dst is not read (it may hold anything). src and dst must not overlap.
+  virtual void axpby_columns(int rows, int cols, float a, const float* src, int src_stride, float b, float* dst, int dst_stride,
+                             Stream st);
+  // out[0] = a * (sum_i x[i * stride], i < n, summed in double in i order) / n (n >= 1).
+  virtual void mean_column(int n, const float* x, int stride, float a, float* out, Stream st);
 };
 
 template <class T>

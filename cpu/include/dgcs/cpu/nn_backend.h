@@ -47,6 +47,9 @@ class CpuNnBackend final : public dgcs::nn::NnBackend {
                            double adversarial_weight, dgcs::nn::NetContext& gctx, dgcs::nn::NetContext& dctx,
                            dgcs::nn::GeneratorLossValues* values, dgcs::nn::Workspace& ws, Stream st) override;
   void adam_step(const dgcs::nn::AdamConfig& config, dgcs::nn::NetState& state, Stream st) override;
+  void axpby_columns(int rows, int cols, float a, const float* src, int src_stride, float b, float* dst, int dst_stride,
+                     Stream st) override;
+  void mean_column(int n, const float* x, int stride, float a, float* out, Stream st) override;
 };
 
 }  // namespace dgcs::cpu
