@@ -316,9 +316,13 @@ TEST_F(NnCli, RefusesBadInputs) {
   EXPECT_NE(r.out.find("cuda training not implemented yet"), std::string::npos) << r.out;
   r = run_cli("train --data '" + p("data") + "' --device tpu --out '" + p("x.safetensors") + "' --steps 1");
   EXPECT_EQ(r.status, 2) << r.out;
-  r = run_cli("train --data '" + p("data") + "' --model factored --out '" + p("x.safetensors") + "' --steps 1");
-  EXPECT_EQ(r.status, 1) << r.out;
-  EXPECT_NE(r.out.find("not implemented yet"), std::string::npos) << r.out;
+  r = run_cli("train --data '" + p("data") + "' --model structured --out '" + p("x.safetensors") + "' --steps 1");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--model must be joint or factored"), std::string::npos) << r.out;
+  r = run_cli("train --data '" + p("data") + "' --model factored --critic-input identity --out '" + p("x.safetensors") + "' --steps 1");
+  EXPECT_EQ(r.status, 2) << r.out;
+  r = run_cli("train --data '" + p("data") + "' --model joint --betas t=1 --out '" + p("x.safetensors") + "' --steps 1");
+  EXPECT_EQ(r.status, 2) << r.out;
   r = run_cli("train --data '" + p("data") + "' --out '" + p("x.safetensors") + "' --steps 1 --plot '" + p("x.png") + "'");
   EXPECT_EQ(r.status, 2) << r.out;  // --plot without --log
   r = run_cli("train --data '" + p("data") + "' --out '" + p("x.safetensors") + "' --steps 0");

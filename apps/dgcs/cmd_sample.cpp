@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.h"
+#include "model_sampler.h"
 #include "projection_npz.h"
 #include "dgcs/cpu/nn_backend.h"
 #include "dgcs/error.h"
@@ -72,31 +73,19 @@ int run_sample(const std::vector<std::string>& argv) {
       if (fs::exists(out) && fs::equivalent(out, in, ec)) throw UsageError{"--out '" + out + "' is an input (--model or --scene): it would be overwritten"};
   }
 
-  if (!std::filesystem::is_regular_file(model_path)) throw Error("--model '" + model_path + "': no such file");
-  nn::Checkpoint ck;
-  try {
-    ck = nn::load_checkpoint(model_path);
-  } catch (const Error& e) {
-    throw Error("--model '" + model_path + "': not a usable dgcs checkpoint: " + e.what());
-  }
+  cli::ModelSampler model(model_path);
   const Scene scene = load_scene(scene_path);
   const std::unique_ptr<Problem> problem_ptr = task_spec(scene.task).make_problem(scene);
   const Problem& problem = *problem_ptr;
-  try {
-    nn::check_checkpoint_matches(ck, problem.task(), problem.variables());
-  } catch (const Error& e) {
-    throw Error("--model '" + model_path + "' does not fit --scene '" + scene_path + "': " + e.what());
-  }
+  model.check_fits(problem, "--scene '" + scene_path + "'");
   const int dim = problem.num_variables();
   const Tau tau = render_tau(scene);
-  if (nn::numel(ck.model.tau_shape) != std::int64_t(tau.data.size()))
-    throw Error(model_path + ": the model's tau has " + std::to_string(nn::numel(ck.model.tau_shape)) + " values, render_tau " +
+  if (model.tau_numel() != std::int64_t(tau.data.size()))
+    throw Error(model_path + ": the model's tau has " + std::to_string(model.tau_numel()) + " values, render_tau " +
                 std::to_string(tau.data.size()));
 
-  cpu::CpuNnBackend backend;
   std::vector<float> xs(size_t(n) * size_t(dim));
-  const nn::Array<float> gparams = nn::to_backend(backend, ck.generator);
-  nn::sample_generator(backend, ck.model, gparams.data(), tau.data.data(), int(n), std::uint64_t(seed), 0, xs.data());
+  model.sample(tau.data.data(), int(n), std::uint64_t(seed), 0, xs.data());
   std::vector<std::vector<double>> seeds(static_cast<size_t>(n), std::vector<double>(static_cast<size_t>(dim)));
   for (size_t i = 0; i < size_t(n); ++i)
     for (int k = 0; k < dim; ++k) {
@@ -132,7 +121,8 @@ int run_sample(const std::vector<std::string>& argv) {
   json summary = {{"scene", scene_path},
                   {"seeder", "model"},
                   {"model", model_path},
-                  {"model_iteration", ck.iteration},
+                  {"model_iteration", model.iteration()},
+                  {"model_kind", model.kind()},
                   {"seed", seed},
                   {"projected", project},
                   {"n_seeds", N},
@@ -142,7 +132,7 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"workers", project ? stats.workers : 0},
                   {"wall_s", stats.wall_ms / 1000},
                   {"status_counts", statuses}};
-  std::printf("dgcs sample: %zu seeds from %s (step %lld) for %s%s\n", N, model_path.c_str(), (long long)ck.iteration,
+  std::printf("dgcs sample: %zu seeds from %s (step %lld) for %s%s\n", N, model_path.c_str(), (long long)model.iteration(),
               scene_path.c_str(), project ? ", projected" : "");
   std::printf("  feasible:   %zu / %zu (%.1f %%), tolerance %.0e\n", n_feasible, N, 100.0 * double(n_feasible) / double(N),
               opt.feasibility_tolerance);
@@ -154,7 +144,7 @@ int run_sample(const std::vector<std::string>& argv) {
 
 const bool registered = dgcs::cli::register_command(
     {"sample", "draw seeds from a trained model for a scene, optionally projected (Ipopt)",
-     "dgcs sample --model M.safetensors --scene F.json --out S.npz [--n N] [--seed S] [--device cpu]\n"
+     "dgcs sample --model M.safetensors (joint or factored) --scene F.json --out S.npz [--n N] [--seed S] [--device cpu]\n"
      "       [--project [--workers W] [--max-iter K] [--time-budget-ms B]]\n"
      "  defaults: --n 100, --seed 0, --workers = online CPUs (0: in this process), projection options as `dgcs solve`.\n"
      "  Without --project, x = the seeds and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.",

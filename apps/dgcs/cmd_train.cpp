@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -18,6 +19,8 @@
 
 
 #include "cli.h"
+#include "train_factored.h"
+#include "train_log.h"
 #include "dgcs/backend.h"
 #include "dgcs/cpu/cpu_backend.h"
 #include "dgcs/cpu/nn_backend.h"
@@ -40,6 +43,10 @@
 namespace {
 
 using dgcs::cli::Args;
+using dgcs::cli::check_writable;
+using dgcs::cli::csv_row;
+using dgcs::cli::kCsvHeader;
+using dgcs::cli::plot_losses;
 using dgcs::cli::UsageError;
 namespace fs = std::filesystem;
 
@@ -83,106 +90,24 @@ std::vector<int> parse_int_list(const std::string& text, const std::string& what
   return out;
 }
 
-// One CSV row: the step's losses (nan on row 0, before training) and the held-out metric (nan
-// on the steps without an evaluation).
-std::string csv_row(long long step, const dgcs::nn::GanStepLog* l, const dgcs::nn::HeldOutMetric* h) {
-  char a[512] = "nan,nan,nan,nan,nan,nan,nan,nan", b[128] = "nan,nan,nan";
-  if (l)
-    std::snprintf(a, sizeof a, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", l->critic.loss, l->critic.d_real, l->critic.d_fake, l->critic.gp,
-                  l->critic.grad_norm, l->gen_loss, l->gen_adversarial, l->gen_analytic);
-  if (h) std::snprintf(b, sizeof b, "%.9g,%.9g,%.9g", h->mean_sq, h->median_max_violation, h->feasible_fraction);
-  return std::to_string(step) + "," + a + "," + b + "\n";
-}
-constexpr const char* kCsvHeader =
-    "step,critic_loss,d_real,d_fake,gp,grad_norm,gen_loss,gen_adversarial,gen_analytic,heldout_mean_sq,heldout_median_max_violation,"
-    "heldout_feasible\n";
-
-// The loss log as a picture: five panels stacked, each over its own range (no labels: the CSV has
-// the numbers), x = the CSV row: critic loss (red), generator adversarial term (blue), the training
-// batches' analytic term (green), the held-out mean ||phi||^2 (purple) and median max violation
-// (orange), the last two drawn through their evaluation steps only.
-void plot_losses(const std::string& path, const std::string& csv) {
-  constexpr int kPanels = 5;
-  const int columns[kPanels] = {1, 7, 8, 9, 10};
-  std::vector<std::vector<double>> series(kPanels);
-  std::istringstream in(csv);
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    std::vector<double> v;
-    std::istringstream ls(line);
-    std::string cell;
-    while (std::getline(ls, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
-    if (v.size() < 9) continue;
-    v.resize(12, std::nan(""));
-    for (int k = 0; k < kPanels; ++k) series[size_t(k)].push_back(v[size_t(columns[k])]);
-  }
-  const int W = 640, P = 160, H = kPanels * P;
-  std::vector<std::uint8_t> px(size_t(W) * H * 3, 255);
-  auto put = [&](int x, int y, const std::uint8_t* c) {
-    if (x < 0 || x >= W || y < 0 || y >= H) return;
-    std::uint8_t* q = &px[(size_t(y) * W + size_t(x)) * 3];
-    q[0] = c[0]; q[1] = c[1]; q[2] = c[2];
-  };
-  const std::uint8_t colors[kPanels][3] = {{200, 30, 30}, {30, 60, 200}, {20, 150, 40}, {130, 40, 170}, {230, 120, 0}},
-                     frame[3] = {160, 160, 160};
-  for (int k = 0; k < kPanels; ++k) {
-    const int top = k * P + 6, bottom = (k + 1) * P - 6, left = 6, right = W - 7;
-    for (int x = left; x <= right; ++x) { put(x, top, frame); put(x, bottom, frame); }
-    for (int y = top; y <= bottom; ++y) { put(left, y, frame); put(right, y, frame); }
-    const auto& v = series[size_t(k)];
-    double lo = 0, hi = 0;
-    bool any = false;
-    for (double a : v)
-      if (std::isfinite(a)) { lo = any ? std::min(lo, a) : a; hi = any ? std::max(hi, a) : a; any = true; }
-    if (!any) continue;
-    if (hi - lo < 1e-12) { lo -= 1; hi += 1; }
-    int px_prev = -1, py_prev = -1;
-    for (size_t i = 0; i < v.size(); ++i) {
-      if (!std::isfinite(v[i])) continue;
-      const int x = left + 2 + int(double(right - left - 4) * (v.size() > 1 ? double(i) / double(v.size() - 1) : 0.5));
-      const int y = bottom - 2 - int(double(bottom - top - 4) * (v[i] - lo) / (hi - lo));
-      if (px_prev >= 0) {
-        const int steps = std::max(std::abs(x - px_prev), std::abs(y - py_prev));
-        for (int t = 0; t <= steps; ++t)
-          put(px_prev + (x - px_prev) * t / std::max(steps, 1), py_prev + (y - py_prev) * t / std::max(steps, 1), colors[k]);
-      } else {
-        put(x, y, colors[k]);
-      }
-      if (k >= 3)  // the sparse held-out points, as dots
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) put(x + dx, y + dy, colors[k]);
-      px_prev = x;
-      py_prev = y;
-    }
-  }
-  dgcs::write_png(path, W, H, 3, px.data());
-}
-
-// A path we are about to write: its folder must exist and be writable, and it must not be a folder.
-void check_writable(const std::string& option, const std::string& p) {
-  using dgcs::Error;
-  if (p.empty()) throw dgcs::cli::UsageError{option + ": an empty path"};
-  const fs::path parent = fs::path(p).parent_path().empty() ? fs::path(".") : fs::path(p).parent_path();
-  if (!fs::is_directory(parent)) throw Error(option + " '" + p + "': the folder '" + parent.string() + "' does not exist");
-  if (fs::is_directory(p)) throw Error(option + " '" + p + "': is a folder");
-  if (::access(parent.c_str(), W_OK) != 0) throw Error(option + " '" + p + "': the folder '" + parent.string() + "' is not writable");
-}
-
 int run_train(const std::vector<std::string>& argv) {
   using namespace dgcs;
   Args args(argv, {"data", "model", "beta", "device", "out", "steps", "batch", "seed", "log", "plot", "save-every", "print-every",
                    "z-dim", "encoder-channels", "feature-dim", "hidden", "critic-steps", "eval-every", "eval-scenes", "eval-seeds",
-                   "threads", "critic-input", "row-scales"});
+                   "threads", "critic-input", "row-scales", "betas"});
   args.expect_positional(0, "no positional argument");
   const std::string data_dir = args.require("data");
   const std::string out = args.require("out");
   const std::string model_kind = args.get("model").value_or("joint");
-  if (model_kind == "factored") throw Error("--model factored: factored training not implemented yet");
-  if (model_kind != "joint") throw UsageError{"--model must be joint (factored: not implemented yet), got '" + model_kind + "'"};
+  if (model_kind != "joint" && model_kind != "factored") throw UsageError{"--model must be joint or factored, got '" + model_kind + "'"};
+  const bool factored = model_kind == "factored";
   const std::string critic_input = args.get("critic-input").value_or("standard");
   if (critic_input != "standard" && critic_input != "identity")
     throw UsageError{"--critic-input must be standard or identity, got '" + critic_input + "'"};
+  if (factored && critic_input != "standard")
+    throw UsageError{"--model factored: the parents enter in the standard critic input form; --critic-input identity is the joint model's"};
+  if (!factored && args.get("betas")) throw UsageError{"--betas (beta per variable) goes with --model factored"};
+  const std::map<std::string, double> betas = args.get("betas") ? dgcs::cli::parse_betas(*args.get("betas")) : std::map<std::string, double>{};
   const std::string device = args.get("device").value_or("cpu");
   if (device == "cuda") throw Error("--device cuda: cuda training not implemented yet");
   if (device != "cpu") throw UsageError{"--device must be cpu (cuda training not implemented yet), got '" + device + "'"};
@@ -301,6 +226,25 @@ int run_train(const std::vector<std::string>& argv) {
   held_set.tau = held.data.tau;
   for (size_t i = 0; i < held.scenes.size(); ++i) held_set.problems.push_back(&held_problems.problem(i));
 
+  if (factored) {
+    cli::FactoredTrainInputs in;
+    in.task = task.name();
+    in.problems = problems.problems;
+    in.data = &split.data;
+    in.held = &held_set;
+    in.held_from = held_from;
+    in.data_dir = data_dir;
+    in.config = config;
+    in.betas = betas;
+    in.sizes = mc;
+    in.threads = int(threads);
+    in.steps = steps, in.save_every = save_every, in.print_every = print_every, in.eval_every = eval_every, in.eval_seeds = eval_seeds;
+    in.out = out;
+    in.log = log;
+    in.plot = plot;
+    return cli::run_train_factored(in);
+  }
+
   cpu::CpuNnBackend backend;
   std::unique_ptr<nn::GanTrainer> trainer;
   std::string csv = kCsvHeader;
@@ -391,11 +335,13 @@ int run_train(const std::vector<std::string>& argv) {
 
 const bool registered = dgcs::cli::register_command(
     {"train", "train the generative model on a dataset's train split (CPU)",
-     "dgcs train --data DIR --out M.safetensors [--model joint] [--beta B] [--device cpu] [--steps N]\n"
+     "dgcs train --data DIR --out M.safetensors [--model joint|factored] [--beta B] [--betas v=B,..] [--device cpu] [--steps N]\n"
      "       [--batch B] [--seed S] [--log L.csv [--plot P.png]] [--save-every K] [--print-every K] [--critic-steps C]\n"
      "       [--z-dim Z] [--encoder-channels C1,C2,..] [--feature-dim F] [--hidden H1,H2,..]\n"
      "       [--eval-every K] [--eval-scenes S] [--eval-seeds N] [--threads T] [--critic-input standard|identity]\n"
      "       [--row-scales rows|unit]\n"
+     "  --model factored: one generator and critic per variable of the task's graph, sampled in its order\n"
+     "  (docs/factored.md); --beta is every factor's beta_v unless --betas names the variable.\n"
      "  defaults: --model joint, --beta 0, --device cpu, --steps 1000, --batch 64, --seed 0, --save-every 100,\n"
      "  --critic-steps 5, the docs/nn.md architecture, --threads = online CPUs (the same bits for any count),\n"
      "  --critic-input standard (the critic sees positions, rotations, joints and bases standardized, docs/nn.md;\n"

@@ -1,0 +1,41 @@
+// A trained model of either kind (joint: dgcs-checkpoint, factored: dgcs-factored-checkpoint),
+// loaded for sampling on the CPU backend: `dgcs sample` and `dgcs evaluate` read both.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dgcs/cpu/nn_backend.h"
+#include "dgcs/nn/checkpoint.h"
+#include "dgcs/nn/factored_checkpoint.h"
+#include "dgcs/problem/problem.h"
+
+namespace dgcs::cli {
+
+class ModelSampler {
+ public:
+  // Throws dgcs::Error "--model 'PATH': ..." naming why the file is not a usable checkpoint.
+  explicit ModelSampler(const std::string& path);
+  const std::string& kind() const { return kind_; }  // "joint" or "factored"
+  const std::string& task() const { return task_; }
+  std::int64_t iteration() const { return iteration_; }
+  std::int64_t tau_numel() const;
+  // Throws dgcs::Error "--model 'PATH' does not fit WHAT: ..." when the model is of another task,
+  // variable layout or (factored) graph than `problem`.
+  void check_fits(const Problem& problem, const std::string& what) const;
+  // n seeds for one tau (host), PhiloxStream(seed, stream ...) as sample_generator / sample_factored.
+  void sample(const float* tau, int n, std::uint64_t seed, std::uint64_t stream, float* x);
+  int x_dim() const;
+
+ private:
+  std::string path_, kind_, task_;
+  std::int64_t iteration_ = 0;
+  nn::Checkpoint joint_;
+  nn::FactoredCheckpoint factored_;
+  cpu::CpuNnBackend backend_;
+  std::vector<nn::Array<float>> params_;
+};
+
+}  // namespace dgcs::cli

@@ -1,0 +1,128 @@
+// `dgcs train --model factored`, `dgcs sample` and `dgcs evaluate` through the real program
+// (DGCS_CLI) for every task: a tiny dataset (easy preset), a few steps, the Table 1 metrics as JSON;
+// refusals naming what is wrong.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "cli_runner.h"
+#include "dgcs/io/atomic_file.h"
+#include "dgcs/nn/factored_checkpoint.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using dgcs::test::CliRun;
+using dgcs::test::run_cli;
+
+const char* kTinyArch = " --encoder-channels 2 --feature-dim 4 --hidden 8 --z-dim 3 --batch 4 --critic-steps 1 --seed 2 --threads 1";
+
+class FactoredCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("dgcs_factored_cli_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static std::string p(const std::string& name) { return (dir_ / name).string(); }
+  static fs::path dir_;
+};
+fs::path FactoredCli::dir_;
+
+// The JSON object in a command's output (the first '{' to the end).
+nlohmann::json json_of(const std::string& out) { return nlohmann::json::parse(out.substr(out.find('{'))); }
+
+TEST_F(FactoredCli, EveryTaskTrainsSamplesAndEvaluates) {
+  for (const std::string task : {"pick-place", "handover", "assembly"}) {
+    const std::string data = p("data-" + task), model = p(task + ".safetensors");
+    CliRun r = run_cli("dataset generate --task " + task + " --difficulty easy --out '" + data +
+                       "' --problems 2 --solutions 2 --test-problems 2 --test-solutions 2 --shard-size 4 --workers 1 --progress log");
+    ASSERT_EQ(r.status, 0) << r.out;
+    r = run_cli("train --data '" + data + "' --model factored --beta 1 --betas " + (task == "pick-place" ? "q2=2" : "r_a=2") +
+                " --out '" + model + "' --log '" + p(task + ".csv") + "' --steps 3 --eval-every 3 --eval-seeds 2" + kTinyArch);
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_NE(r.out.find("factored model"), std::string::npos) << r.out;
+    const dgcs::nn::FactoredCheckpoint ck = dgcs::nn::load_factored_checkpoint(model);
+    EXPECT_EQ(ck.iteration, 3);
+    EXPECT_EQ(ck.task, task);
+    for (const auto& f : ck.model.factors) EXPECT_EQ(f.beta, f.variable == (task == "pick-place" ? "q2" : "r_a") ? 2.0 : 1.0) << f.variable;
+    // sample reads the factored checkpoint
+    const auto scenes = nlohmann::json::parse(dgcs::read_file(data + "/test/shard-00000.scenes.json"));
+    dgcs::write_file_atomic(p(task + "-scene.json"), scenes.at(0).dump());
+    r = run_cli("sample --model '" + model + "' --scene '" + p(task + "-scene.json") + "' --n 3 --out '" + p(task + "-s.npz") + "'");
+    ASSERT_EQ(r.status, 0) << r.out;
+    // evaluate: the table as JSON, 2 test instances, 3 seeds each, projected
+    r = run_cli("evaluate --model '" + model + "' --data '" + data + "' --json --test-instances 2 --n 3 --workers 1 --max-iter 20");
+    ASSERT_EQ(r.status, 0) << r.out;
+    const nlohmann::json j = json_of(r.out);
+    EXPECT_EQ(j.at("task"), task);
+    EXPECT_EQ(j.at("test_instances"), 2);
+    ASSERT_EQ(j.at("instances").size(), 2u);
+    const auto& m = j.at("mean");
+    EXPECT_EQ(m.at("seeds"), 6);
+    EXPECT_EQ(m.at("references"), 4);
+    for (const char* k : {"error", "seed_precision", "seed_coverage", "success_rate", "mode_coverage", "reference_scale"}) {
+      ASSERT_TRUE(m.at(k).is_number()) << task << " " << k << ": " << r.out;
+      EXPECT_GE(m.at(k).get<double>(), 0.0) << k;
+    }
+    EXPECT_GT(m.at("error").get<double>(), 0.0);
+    EXPECT_LE(m.at("success_rate").get<double>(), 1.0);
+    EXPECT_GT(m.at("seed_precision").get<double>(), 0.0);  // untrained seeds are not the references
+  }
+}
+
+TEST_F(FactoredCli, EvaluatesAJointModelAndRefusesBadInputs) {
+  const std::string data = p("data-pick-place"), joint = p("joint.safetensors");
+  if (!fs::exists(data)) {
+    const CliRun g = run_cli("dataset generate --task pick-place --difficulty easy --out '" + data +
+                             "' --problems 2 --solutions 2 --test-problems 2 --test-solutions 2 --shard-size 4 --workers 1 --progress log");
+    ASSERT_EQ(g.status, 0) << g.out;
+  }
+  CliRun r = run_cli("train --data '" + data + "' --model joint --out '" + joint + "' --steps 2 --eval-every 0" + std::string(kTinyArch));
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli("evaluate --model '" + joint + "' --data '" + data + "' --test-instances 1 --n 2 --no-project");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("joint model"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("mean"), std::string::npos) << r.out;
+  // the Rand baseline through the same table
+  r = run_cli("evaluate --seeder rand --data '" + data + "' --test-instances 1 --n 2 --json --no-project");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_GT(json_of(r.out).at("mean").at("seed_precision").get<double>(), 0.0) << r.out;
+  r = run_cli("evaluate --seeder rand --model '" + joint + "' --data '" + data + "'");
+  EXPECT_EQ(r.status, 2) << r.out;
+  // a model of another task
+  if (fs::exists(p("handover.safetensors"))) {
+    r = run_cli("evaluate --model '" + p("handover.safetensors") + "' --data '" + data + "' --n 2 --no-project");
+    EXPECT_EQ(r.status, 1) << r.out;
+    EXPECT_NE(r.out.find("does not fit"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("handover"), std::string::npos) << r.out;
+  }
+  // not a checkpoint, a missing file, bad numbers
+  dgcs::write_file_atomic(p("junk.safetensors"), "not a safetensors file");
+  r = run_cli("evaluate --model '" + p("junk.safetensors") + "' --data '" + data + "'");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("not a usable dgcs checkpoint"), std::string::npos) << r.out;
+  r = run_cli("evaluate --model '" + p("none.safetensors") + "' --data '" + data + "'");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("no such file"), std::string::npos) << r.out;
+  r = run_cli("evaluate --model '" + joint + "' --data '" + data + "' --n 0");
+  EXPECT_EQ(r.status, 2) << r.out;
+  r = run_cli("evaluate --model '" + joint + "' --data '" + data + "' --no-project --workers 2");
+  EXPECT_EQ(r.status, 2) << r.out;
+  // --betas naming no variable of the task
+  r = run_cli("train --data '" + data + "' --model factored --betas r_a=1 --out '" + p("x.safetensors") + "' --steps 1" + kTinyArch);
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("'r_a' is not a variable of pick-place"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(p("x.safetensors")));
+  // resuming a factored run into a joint --out (and back) is refused
+  r = run_cli("train --data '" + data + "' --model factored --out '" + joint + "' --steps 3" + std::string(kTinyArch));
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("not a factored dgcs checkpoint"), std::string::npos) << r.out;
+}
+
+}  // namespace
