@@ -353,6 +353,28 @@ TEST(NnFactored, CheckpointRoundTripAndRefusals) {
   EXPECT_NO_THROW(nn::check_factored_checkpoint_matches(back, "toy-circle", run.problem->variables(), run.problem->sampling_order()));
 }
 
+// A run resumed from its checkpoint continues exactly as the uninterrupted run (the draws follow
+// the iteration counter, Adam's state and every factor's parameters come back).
+TEST(NnFactored, ResumeContinuesTheSameRun) {
+  const nn::GanDataset d = circle_data(64, 4);
+  dgcs::cpu::CpuNnBackend be;
+  CircleRun straight = make_run(be, true, d);
+  for (int i = 0; i < 4; ++i) straight.trainer->step();
+  CircleRun first = make_run(be, true, d);
+  for (int i = 0; i < 2; ++i) first.trainer->step();
+  const nn::FactoredCheckpoint c = nn::factored_checkpoint_from_safetensors(
+      nn::decode_safetensors(nn::encode_safetensors(nn::factored_checkpoint_to_safetensors(first.trainer->checkpoint("toy-circle", first.problem->variables())))));
+  nn::FactoredTrainer resumed(c, be, d, {nullptr, first.phi_y.get()});
+  EXPECT_EQ(resumed.iteration(), 2);
+  for (int i = 0; i < 2; ++i) resumed.step();
+  const nn::FactoredCheckpoint a = straight.trainer->checkpoint("toy-circle", straight.problem->variables());
+  const nn::FactoredCheckpoint b = resumed.checkpoint("toy-circle", first.problem->variables());
+  EXPECT_EQ(a.generator, b.generator);
+  EXPECT_EQ(a.critic, b.critic);
+  EXPECT_EQ(a.generator_adam[1].v, b.generator_adam[1].v);
+  EXPECT_NE(a.generator, c.generator);  // the two steps after the checkpoint did move the parameters
+}
+
 // The glue ops against their definition, the CPU override and the host default (what the CUDA
 // backend inherits: NnBackend::axpby_columns called non-virtually) alike.
 TEST(NnFactored, GlueOps) {
