@@ -149,9 +149,22 @@ TEST(AssemblyConstraints, LayoutNamesVariablesAndSparsity) {
   // the Jacobian is sparse
   EXPECT_LT(P.jacobian_nnz(), P.num_constraints() * P.num_variables() / 4);
   // bounds: bases and joints as agreed
-  EXPECT_EQ(P.lower()[as::var_offset(as::kRA)], -1.2);
-  EXPECT_EQ(P.upper()[as::var_offset(as::kRB) + 1], 1.5);
-  EXPECT_NEAR(P.upper()[as::var_offset(as::kRB) + 2], 2 * panda::kPi, 1e-12);
+  // (the base boxes: the nominal poses +- 0.30 m in x and y, +- 30 degrees in yaw)
+  EXPECT_DOUBLE_EQ(P.lower()[as::var_offset(as::kRA)], P.scene().robots[0].base.position.x - 0.30);
+  EXPECT_DOUBLE_EQ(P.upper()[as::var_offset(as::kRB) + 1], P.scene().robots[1].base.position.y + 0.30);
+  EXPECT_NEAR(P.upper()[as::var_offset(as::kRB) + 2], P.nominal_base(1)[2] + panda::kPi / 6, 1e-12);
+  EXPECT_NEAR(std::abs(P.nominal_base(1)[2]), panda::kPi, 1e-12);  // B faces -x
+  EXPECT_NEAR(P.lower()[as::var_offset(as::kRA) + 2], -panda::kPi / 6, 1e-12);
+  {
+    AssemblyOptions b;
+    b.base_box_xy = -1;
+    try {
+      AssemblyProblem{P.scene(), b};
+      ADD_FAILURE() << "a negative base box accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("assembly options: base_box_xy"), std::string::npos) << e.what();
+    }
+  }
   EXPECT_EQ(P.lower()[as::var_offset(as::kQB2) + 3], panda::kJointLower[3]);
   // the sampling order p -> r -> t -> q
   ASSERT_EQ(P.sampling_order().size(), 10u);

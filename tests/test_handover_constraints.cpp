@@ -108,11 +108,15 @@ TEST(HandoverConstraints, LayoutNamesVariablesBoundsAndSamplingOrder) {
   EXPECT_EQ(P.variable("t_b").kind, "pose_wxyz");
   EXPECT_EQ(P.variable("q_b3").kind, "joints");
   EXPECT_EQ(P.variable("q_b3").offset, 55);
-  // bounds: bases, joint limits, quaternion components
-  const int ra = P.variable("r_a").offset;
-  EXPECT_EQ(P.lower()[ra], -1.2);
-  EXPECT_EQ(P.upper()[ra + 1], 1.5);
-  EXPECT_NEAR(P.upper()[ra + 2], 2 * panda::kPi, 1e-15);
+  // bounds: bases in their boxes around the nominal poses, joint limits, quaternion components
+  const int ra = P.variable("r_a").offset, rb = P.variable("r_b").offset;
+  EXPECT_DOUBLE_EQ(P.lower()[ra], scene.robots[0].base.position.x - 0.30);
+  EXPECT_DOUBLE_EQ(P.upper()[ra + 1], scene.robots[0].base.position.y + 0.30);
+  EXPECT_NEAR(P.upper()[ra + 2], 0 + panda::kPi / 6, 1e-15);  // A faces +x: yaw 0
+  EXPECT_DOUBLE_EQ(P.lower()[rb], scene.robots[1].base.position.x - 0.30);
+  EXPECT_NEAR(P.lower()[rb + 2], panda::kPi - panda::kPi / 6, 1e-12);  // B faces -x: yaw pi
+  EXPECT_NEAR(P.upper()[rb + 2], panda::kPi + panda::kPi / 6, 1e-12);
+  EXPECT_EQ(P.nominal_base(1)[0], scene.robots[1].base.position.x);
   EXPECT_EQ(P.lower()[P.variable("q_a2").offset + 3], panda::kJointLower[3]);
   EXPECT_EQ(P.upper()[P.variable("p_h").offset + 3], 1.0);
   // the sampling order p -> r -> t -> q
@@ -400,4 +404,53 @@ TEST(HandoverConstraints, FloatGeometryIsTheDoubleOneAtTheGraspableBoundary) {
   P.evaluate(xf.data(), ff.data(), nullptr);
   for (const auto& b : P.blocks())
     for (int r = b.row; r < b.row + b.rows; ++r) EXPECT_NEAR(ff[r], f[r], 2e-5 * (1 + std::abs(f[r]))) << b.name;
+}
+
+// The base box: options change the bounds, nonsense options are refused naming the option, and
+// a seed whose yaw is B's heading written as -pi + e (outside [5 pi / 6, 7 pi / 6]) is shifted by
+// 2 pi into the bounds before the projection (wrap_seed_yaws); one inside is left alone.
+TEST(HandoverConstraints, BaseBoxBoundsOptionsAndYawWrap) {
+  const Scene scene = sample_handover_scene(3);
+  HandoverOptions o;
+  o.base_box_xy = 0.1;
+  o.base_box_yaw = 0.2;
+  const HandoverProblem P(scene, o);
+  const int rb = P.variable("r_b").offset;
+  EXPECT_DOUBLE_EQ(P.upper()[rb], scene.robots[1].base.position.x + 0.1);
+  EXPECT_DOUBLE_EQ(P.lower()[rb + 1], scene.robots[1].base.position.y - 0.1);
+  EXPECT_NEAR(P.upper()[rb + 2] - P.lower()[rb + 2], 0.4, 1e-12);
+  for (double bad : {0.0, -0.1, std::nan("")}) {
+    HandoverOptions b;
+    b.base_box_xy = bad;
+    try {
+      HandoverProblem{scene, b};
+      ADD_FAILURE() << "base_box_xy " << bad << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("base_box_xy"), std::string::npos) << e.what();
+    }
+  }
+  for (double bad : {0.0, 4.0}) {
+    HandoverOptions b;
+    b.base_box_yaw = bad;
+    try {
+      HandoverProblem{scene, b};
+      ADD_FAILURE() << "base_box_yaw " << bad << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("base_box_yaw"), std::string::npos) << e.what();
+    }
+  }
+  const HandoverProblem D(scene);
+  std::vector<double> x(size_t(D.num_variables()), 0.0);
+  const int ra = D.variable("r_a").offset, rbd = D.variable("r_b").offset;
+  x[size_t(ra + 2)] = 2 * panda::kPi + 0.1;  // A's yaw 0.1, written one turn up
+  x[size_t(rbd + 2)] = -panda::kPi + 0.1;    // B's yaw pi + 0.1
+  x[0] = 123.0;                              // not a yaw: untouched even out of bounds
+  const auto w = wrap_seed_yaws(D, x);
+  EXPECT_NEAR(w[size_t(ra + 2)], 0.1, 1e-12);
+  EXPECT_NEAR(w[size_t(rbd + 2)], panda::kPi + 0.1, 1e-12);
+  EXPECT_GE(w[size_t(rbd + 2)], D.lower()[size_t(rbd + 2)]);
+  EXPECT_EQ(w[0], 123.0);
+  x[size_t(rbd + 2)] = panda::kPi - 0.2;  // inside: unchanged
+  EXPECT_EQ(wrap_seed_yaws(D, x)[size_t(rbd + 2)], panda::kPi - 0.2);
+  EXPECT_THROW(wrap_seed_yaws(D, std::vector<double>(3, 0.0)), Error);
 }

@@ -147,8 +147,8 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
       {"q_b1", "joints", "B's 7 arm joints at its pick [rad]", 0, 7},
       {"q_a2", "joints", "A's 7 arm joints at the assembly [rad]", 0, 7},
       {"q_b2", "joints", "B's 7 arm joints at the assembly [rad]", 0, 7}};
-  // bounds: poses within 0.5 m of the table's footprint, up to 1.2 m above it; bases around the
-  // table; grasps within 0.3 m of the object's centre; joint limits
+  // bounds: poses within 0.5 m of the table's footprint, up to 1.2 m above it; bases in their
+  // boxes around the nominal poses; grasps within 0.3 m of the object's centre; joint limits
   const Box& table = scene.table;
   const double tx = table.size.x / 2 + 0.5, ty = table.size.y / 2 + 0.5, tz = params_.table_top_z;
   const Vec3d tc = table.pose.position;
@@ -159,7 +159,10 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
     upper_.insert(upper_.end(), hi, hi + 7);
   }
   for (int k = 0; k < 2; ++k) {
-    const double lo[3] = {-1.2, -1.5, -2 * panda::kPi}, hi[3] = {1.2, 1.5, 2 * panda::kPi};
+    double lo[3], hi[3];
+    mobile::nominal_base_se2(scene.robots[k].base, nominal_base_[k]);
+    mobile::base_box_bounds(nominal_base_[k], options.base_box_xy, options.base_box_yaw, lo, hi,
+                            "assembly options: base_box_xy", "assembly options: base_box_yaw");
     lower_.insert(lower_.end(), lo, lo + 3);
     upper_.insert(upper_.end(), hi, hi + 3);
   }

@@ -120,12 +120,11 @@ ho::Params<double> make_handover_params(const Scene& scene, const HandoverOption
 HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& options)
     : TaskProblem(make_handover_params(scene, options), {}), options_(options) {
   params_f_ = to_float(params_);
+  double base_lo[2][3], base_hi[2][3];
   for (int a = 0; a < 2; ++a) {
-    const PoseWxyz& b = scene.robots[a].base;
-    const Mat3d R = b.to_pose().R;
-    nominal_base_[a][0] = b.position.x;
-    nominal_base_[a][1] = b.position.y;
-    nominal_base_[a][2] = std::atan2(R.m[1][0], R.m[0][0]);
+    mobile::nominal_base_se2(scene.robots[a].base, nominal_base_[a]);
+    mobile::base_box_bounds(nominal_base_[a], options.base_box_xy, options.base_box_yaw, base_lo[a], base_hi[a],
+                            "handover options: base_box_xy", "handover options: base_box_yaw");
   }
   const char* meaning[ho::kNumVars] = {
       "X_WH: the object at the handover (position, quat_wxyz)",
@@ -142,18 +141,18 @@ HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& opti
     const char* kind = v == ho::kRa || v == ho::kRb ? "base_se2" : (v >= ho::kQa1 ? "joints" : "pose_wxyz");
     variables_.push_back({kVarNames[v], kind, meaning[v], 0, ho::var_size(v)});
   }
-  // bounds: object poses over the table's footprint +- 0.5 m, grasps near the object, bases
-  // around the table, joint limits
+  // bounds: object poses over the table's footprint +- 0.5 m, grasps near the object, bases in
+  // their boxes around the nominal poses, joint limits
   const Vec3d tc = params_.table.X_WB.p;
   const double tx = params_.table.half_size.x + 0.5, ty = params_.table.half_size.y + 0.5, tz = params_.table_top_z;
-  const double kPi = panda::kPi;
   for (int v = 0; v < ho::kNumVars; ++v) {
     if (v == ho::kPh || v == ho::kP) {
       lower_.insert(lower_.end(), {tc.x - tx, tc.y - ty, tz - 0.1, -1, -1, -1, -1});
       upper_.insert(upper_.end(), {tc.x + tx, tc.y + ty, tz + 1.2, 1, 1, 1, 1});
     } else if (v == ho::kRa || v == ho::kRb) {
-      lower_.insert(lower_.end(), {-1.2, -1.5, -2 * kPi});
-      upper_.insert(upper_.end(), {1.2, 1.5, 2 * kPi});
+      const int a = v == ho::kRa ? 0 : 1;
+      lower_.insert(lower_.end(), base_lo[a], base_lo[a] + 3);
+      upper_.insert(upper_.end(), base_hi[a], base_hi[a] + 3);
     } else if (v == ho::kTa || v == ho::kTb) {
       lower_.insert(lower_.end(), {-0.3, -0.3, -0.3, -1, -1, -1, -1});
       upper_.insert(upper_.end(), {0.3, 0.3, 0.3, 1, 1, 1, 1});

@@ -150,4 +150,31 @@ template ArmGeom<float> make_arm_geom<float>(const Pose<float>&);
 template ObjectGeom<double> make_object_geom<double>(const Vec3<double>&, double, double);
 template ObjectGeom<float> make_object_geom<float>(const Vec3<float>&, float, float);
 
+void nominal_base_se2(const PoseWxyz& base, double out[3]) {
+  const Mat3d R = base.to_pose().R;
+  out[0] = base.position.x;
+  out[1] = base.position.y;
+  out[2] = std::atan2(R.m[1][0], R.m[0][0]);
+}
+
+void base_box_bounds(const double nominal[3], double xy, double yaw, double lower[3], double upper[3],
+                     const char* what_xy, const char* what_yaw) {
+  constexpr double kPi = 3.141592653589793;
+  if (!(std::isfinite(xy) && xy > 0))
+    throw Error(std::string(what_xy) + " must be a positive number of metres, it is " + std::to_string(xy));
+  if (!(std::isfinite(yaw) && yaw > 0 && yaw <= kPi))
+    throw Error(std::string(what_yaw) + " must be in (0, pi] radians, it is " + std::to_string(yaw));
+  for (int i = 0; i < 3; ++i) {
+    const double h = i < 2 ? xy : yaw;
+    lower[i] = nominal[i] - h;
+    upper[i] = nominal[i] + h;
+  }
+}
+
+double wrap_yaw_near(double yaw, double centre) {
+  constexpr double kTwoPi = 2 * 3.141592653589793;
+  if (!std::isfinite(yaw) || !std::isfinite(centre)) return yaw;
+  return yaw - kTwoPi * std::floor((yaw - centre) / kTwoPi + 0.5);
+}
+
 }  // namespace dgcs::mobile

@@ -259,16 +259,21 @@ std::vector<double> sample_assembly_seed(const AssemblyProblem& problem, const A
   const double ux = rng.uniform(-0.9, 0.9) * P.contact_half_x, uz = rng.uniform(-0.9, 0.9) * P.contact_half_z;
   const Posed X_W2 = stem_pose(P, X_W1, spin, ux, uz);
   // r_a, r_b: outside the table's long side nearest the object, facing the midpoint of its
-  // object's initial and assembled positions
+  // object's initial and assembled positions; then clamped into 90 % of the base box around the
+  // nominal pose (the yaw first shifted by 2 pi next to the nominal yaw)
   const Vec3d tc = P.table.X_WB.p;
+  const double box_xy = 0.9 * problem.options().base_box_xy, box_yaw = 0.9 * problem.options().base_box_yaw;
   double r[2][3];
   for (int a = 0; a < 2; ++a) {
     const Vec3d obj = a == 0 ? o1 : o2, held = a == 0 ? X_W1.p : X_W2.p;
     const double side = obj.x < tc.x ? -1.0 : (obj.x > tc.x ? 1.0 : (a == 0 ? -1.0 : 1.0));
     const Vec3d m = 0.5 * (obj + held);
     r[a][0] = tc.x + side * (P.table.half_size.x + P.base_radius + P.collision_margin + rng.uniform(0.01, 0.08));
-    r[a][1] = std::clamp(m.y + rng.uniform(-0.2, 0.2), -1.2, 1.2);
+    r[a][1] = m.y + rng.uniform(-0.2, 0.2);
     r[a][2] = std::atan2(m.y - r[a][1], m.x - r[a][0]) + rng.uniform(-0.3, 0.3);
+    const double* nom = problem.nominal_base(a);
+    for (int k = 0; k < 2; ++k) r[a][k] = std::clamp(r[a][k], nom[k] - box_xy, nom[k] + box_xy);
+    r[a][2] = std::clamp(mobile::wrap_yaw_near(r[a][2], nom[2]), nom[2] - box_yaw, nom[2] + box_yaw);
   }
   // t_a, t_b: inside the mode, away from the T's contact
   const Posed X_1Ga = sample_grasp(P.object[0], P.finger_inset, mode.a, ux >= 0 ? -1.0 : 1.0, rng);

@@ -193,8 +193,10 @@ std::vector<double> sample_handover_seed(const HandoverProblem& problem, const H
 
   // 3. r_a, r_b: on their nominal sides of the table, 0.27-0.35 m out from the long edge,
   //    y between the object (goal) and the handover point; facing the middle of the two
-  //    targets, +- 0.3 rad.
+  //    targets, +- 0.3 rad; then clamped into 90 % of the base box around the nominal pose
+  //    (the yaw first shifted by 2 pi next to the nominal yaw).
   const double edge = P.table.half_size.x;
+  const double box_xy = 0.9 * problem.options().base_box_xy, box_yaw = 0.9 * problem.options().base_box_yaw;
   double r[2][3];
   for (int i = 0; i < 2; ++i) {
     const double* nom = problem.nominal_base(i);
@@ -204,6 +206,8 @@ std::vector<double> sample_handover_seed(const HandoverProblem& problem, const H
     r[i][1] = first.y + rng.uniform(0.2, 0.6) * (pos_h.y - first.y);
     const Vec3d mid = 0.5 * (first + pos_h);
     r[i][2] = std::atan2(mid.y - r[i][1], mid.x - r[i][0]) + rng.uniform(-0.3, 0.3);
+    for (int k = 0; k < 2; ++k) r[i][k] = std::clamp(r[i][k], nom[k] - box_xy, nom[k] + box_xy);
+    r[i][2] = std::clamp(mobile::wrap_yaw_near(r[i][2], nom[2]), nom[2] - box_yaw, nom[2] + box_yaw);
   }
 
   // 4. t_a, t_b: the modes' grasps (closing sign uniform, tilt about the closing axis

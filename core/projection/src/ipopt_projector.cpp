@@ -357,16 +357,34 @@ Projector::Projector(const ProjectionOptions& options) : options_(options), impl
 
 Projector::~Projector() = default;
 
-ProjectionResult Projector::project(const Problem& problem, const std::vector<double>& seed) {
+std::vector<double> wrap_seed_yaws(const Problem& problem, const std::vector<double>& seed) {
+  DGCS_CHECK(int(seed.size()) == problem.num_variables(), "wrap_seed_yaws: the seed's size is not the problem's");
+  constexpr double kTwoPi = 2 * 3.141592653589793;
+  std::vector<double> s = seed;
+  const auto& lo = problem.lower();
+  const auto& hi = problem.upper();
+  for (const auto& v : problem.variables()) {
+    if (v.kind != "base_se2" || v.size != 3) continue;
+    const int i = v.offset + 2;
+    if (!std::isfinite(s[size_t(i)]) || (s[size_t(i)] >= lo[size_t(i)] && s[size_t(i)] <= hi[size_t(i)])) continue;
+    const double mid = 0.5 * (lo[size_t(i)] + hi[size_t(i)]);
+    if (!std::isfinite(mid)) continue;
+    s[size_t(i)] -= kTwoPi * std::floor((s[size_t(i)] - mid) / kTwoPi + 0.5);
+  }
+  return s;
+}
+
+ProjectionResult Projector::project(const Problem& problem, const std::vector<double>& seed_in) {
   const auto t0 = Clock::now();
   ProjectionResult r;
-  r.x = seed;
+  r.x = seed_in;
   const int n = problem.num_variables();
-  if (int(seed.size()) != n) {
-    r.error = "seed has " + std::to_string(seed.size()) + " values, the problem " + std::to_string(n);
+  if (int(seed_in.size()) != n) {
+    r.error = "seed has " + std::to_string(seed_in.size()) + " values, the problem " + std::to_string(n);
     r.max_violation = std::numeric_limits<double>::infinity();
     return r;
   }
+  const std::vector<double> seed = wrap_seed_yaws(problem, seed_in);
   Ipopt::SmartPtr<ProjectionTNLP> nlp = new ProjectionTNLP(problem, seed, options_, t0);
   try {
     r.status = int(impl_->app->OptimizeTNLP(Ipopt::GetRawPtr(nlp)));

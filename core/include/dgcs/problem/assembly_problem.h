@@ -31,6 +31,10 @@ struct AssemblyOptions {
   double height_max = 0.80;
   double base_radius = mobile::kBaseRadius;
   double self_collision_margin = 0.0;  // between an arm's own spheres [m] (docs/constraints.md)
+  // The base box (docs/assembly.md): each base within +- base_box_xy of its nominal pose in world
+  // x and y and +- base_box_yaw in yaw (the base variables' bounds).
+  double base_box_xy = mobile::kBaseBoxXY;    // [m]
+  double base_box_yaw = mobile::kBaseBoxYaw;  // [rad]
 };
 
 class AssemblyProblem final : public TaskProblem<assembly::Eval> {
@@ -44,10 +48,13 @@ class AssemblyProblem final : public TaskProblem<assembly::Eval> {
   // evaluate (double, float), params(), params_float(): TaskProblem's
   const AssemblyOptions& options() const { return options_; }
   const Scene& scene() const { return scene_; }
+  // The robots' nominal base poses of the scene, as (x, y, yaw): the centres of the base boxes.
+  const double* nominal_base(int robot) const { return nominal_base_[robot]; }
 
  private:
   AssemblyOptions options_;
   Scene scene_;
+  double nominal_base_[2][3];
 };
 
 // The plain-data parameters of the constraints for a scene.

@@ -23,6 +23,10 @@ struct HandoverOptions {
                                     // than the fingers' largest opening (0.08 m) [m]
   double base_radius = mobile::kBaseRadius;  // the bases' footprint discs [m]
   double self_collision_margin = 0.0;  // between an arm's own spheres [m] (docs/constraints.md)
+  // The base box (docs/handover.md): each base within +- base_box_xy of its nominal pose in world
+  // x and y and +- base_box_yaw in yaw (the base variables' bounds).
+  double base_box_xy = mobile::kBaseBoxXY;    // [m]
+  double base_box_yaw = mobile::kBaseBoxYaw;  // [rad]
 };
 
 class HandoverProblem final : public TaskProblem<handover::Eval> {

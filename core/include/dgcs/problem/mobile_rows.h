@@ -25,6 +25,7 @@
 
 namespace dgcs {
 struct Scene;
+struct PoseWxyz;
 }
 
 namespace dgcs::mobile {
@@ -604,6 +605,24 @@ inline void drop_z_closing(ObjectGeom<T>& O) {
 // table top's height (arm_above_base_plane keeps the arms above the table top's plane, which is
 // the bases' top only then). Tolerance: 1e-9 m, 1e-9 on rotation-matrix entries.
 void check_two_robot_scene(const Scene& scene, const char* task);
+
+// The box a mobile base may move in (host only): the problems' bounds on a base variable
+// (x, y, yaw) are the scene's nominal base pose +- xy in world x and in world y and +- yaw in
+// yaw (docs/handover.md, "The base box"). Sampled scenes' nominal bases face +-x from a long
+// edge, so world x is across the table's edge and world y along it.
+constexpr double kBaseBoxXY = 0.30;                   // [m]
+constexpr double kBaseBoxYaw = 3.141592653589793 / 6; // [rad], 30 degrees
+// The nominal base of a robot placement as (x, y, yaw): yaw = atan2(R[1][0], R[0][0]) of its
+// rotation, in (-pi, pi].
+void nominal_base_se2(const PoseWxyz& base, double out[3]);
+// The bounds of one base variable around `nominal` (x, y, yaw). Throws dgcs::Error naming
+// `what` (e.g. "handover options: base_box_xy") unless 0 < xy and 0 < yaw <= pi, both finite.
+void base_box_bounds(const double nominal[3], double xy, double yaw, double lower[3], double upper[3],
+                     const char* what_xy, const char* what_yaw);
+// `yaw` shifted by a multiple of 2 pi into [centre - pi, centre + pi) (a base's heading is
+// periodic; the seeders use it so that a seed's yaw lands inside the yaw bounds when some
+// equivalent heading does).
+double wrap_yaw_near(double yaw, double centre);
 
 // Whether any axis of an object geometry fits the gripper.
 template <class T>

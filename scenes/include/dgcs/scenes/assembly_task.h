@@ -21,7 +21,8 @@
 //        U(-0.9, 0.9) x the allowed half extents of the face;
 //   r_a, r_b  each base outside the table at the long side nearest its object, 1-8 cm beyond
 //        the clearance, along that side at the midpoint of its object's initial and assembled
-//        positions +- 0.2 m, facing that midpoint +- 0.3 rad;
+//        positions +- 0.2 m, facing that midpoint +- 0.3 rad; then clamped into 90 % of the
+//        problem's base box around the nominal pose (the yaw shifted by 2 pi next to it first);
 //   t_a, t_b  fingers closing along +-e_k (sign uniform); top approaches tilted about e_k by
 //        U(-30, 30) deg, end approaches by 20-40 deg downwards (the hand above the table at the
 //        pick; below 45, the boundary with the top approach's mode); the TCP midway between the faces, 8-22 mm behind the entry face, and along the

@@ -17,6 +17,12 @@
 // (check_violation(problem, x).max_violation() <= options.feasibility_tolerance), never by
 // Ipopt's status; the status and the iteration count are kept for every solve.
 //
+// Periodic yaws: the yaw of a "base_se2" variable (its third value) is an angle; a seed whose
+// yaw lies outside that variable's bounds is shifted by the multiple of 2 pi that puts it
+// nearest the bounds' middle before the solve (Rand Data seeds come from instances whose base
+// boxes differ: B's yaw pi and -pi are one heading). The objective and `objective` then measure
+// from the shifted seed. wrap_seed_yaws does it (exposed for tests).
+//
 // Failures never throw out of project(): an exception in the evaluation, a NaN/Inf value (the
 // callback returns false and Ipopt reports it), a time budget exceeded — each becomes a result
 // with feasible = false and a message in `error`.
@@ -85,6 +91,11 @@ struct ProjectionResult {
   std::string error;               // empty unless something went wrong (exception, NaN, budget)
   std::string status_name() const { return ipopt_status_name(status); }
 };
+
+// `seed` with every "base_se2" yaw outside its bounds shifted by 2 pi k into [mid - pi, mid + pi),
+// mid the middle of its bounds (see above); other values unchanged. `seed` must have the
+// problem's size.
+std::vector<double> wrap_seed_yaws(const Problem& problem, const std::vector<double>& seed);
 
 // Holds one IpoptApplication with the options set, reused for every solve (a solve builds its
 // algorithm afresh, so a result does not depend on earlier solves). Not thread-safe.
