@@ -159,7 +159,10 @@ TEST(NnCriticInput, NoClusterOfRealSolutionsStraddlesACut) {
           } else if (s.kind == InputKind::kAngle) {
             const double d = std::remainder(xi[0] - xj[0], 2 * kPi);
             ASSERT_LE(norm_diff(ci, cj, 2), std::fabs(d) + 1e-6) << name << " rows " << i << ", " << j;
-            if (std::fabs(d) < 10 * kPi / 180 && std::fabs(xi[0] - xj[0]) > 6) ++yaw_cut_pairs;
+            // the control: the yaw as an angle in (-pi, pi] (the base box keeps B's stored yaw in
+            // [150, 210] deg, so the stored value itself no longer crosses +-pi)
+            const double ai = std::atan2(std::sin(xi[0]), std::cos(xi[0])), aj = std::atan2(std::sin(xj[0]), std::cos(xj[0]));
+            if (std::fabs(d) < 10 * kPi / 180 && std::fabs(ai - aj) > 6) ++yaw_cut_pairs;
           }
         }
       c_at += out;
