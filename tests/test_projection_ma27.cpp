@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <vector>
 
 #include "dgcs/error.h"
@@ -319,4 +320,49 @@ TEST(ProjectionMa27, DenseSolverLoadsFromItsFolder) {
   const std::string p = dense_solver_library_path();
   EXPECT_EQ(p.substr(p.size() - 14), "libdgcs_hsl.so");
   EXPECT_EQ(p.front(), '/');
+}
+
+// The per-thread symbolic cache (hsl_dense_ldlt.cpp, SymbolicCache): factors and solutions are
+// bit-identical with it and without it (DGCS_HSL_NO_CACHE=1), for patterns interleaved A B A C
+// (C: the same n and nz as A, other positions: a stale hit would give a wrong factor), with
+// delays (tiny pivots force them) and refactorizations of the same pattern with new values.
+TEST(ProjectionMa27, SymbolicCacheIsBitIdenticalToNoCache) {
+  ASSERT_TRUE(lib().bd) << "libdgcs_hsl.so did not load";
+  PhiloxStream rng(77, 0);
+  const Ma27Triplets A = kkt(rng, 12, 8, 5, 1e-8), B = kkt(rng, 9, 6, 4, 0.0);
+  Ma27Triplets C = A;  // same n, nz; a permuted pattern
+  for (size_t e = 0; e < C.irn.size(); ++e) {
+    C.irn[e] = (C.irn[e] % C.n) + 1;
+    C.icn[e] = (C.icn[e] % C.n) + 1;
+  }
+  Ma27Triplets A2 = A;  // same pattern as A, new values (tiny diagonal: delayed pivots)
+  for (size_t e = 0; e < A2.a.size(); ++e) A2.a[e] = A2.irn[e] == A2.icn[e] ? 1e-14 * rng.normal() : rng.normal();
+  const std::vector<const Ma27Triplets*> seq = {&A, &B, &A, &C, &A2, &A, &C};
+  auto run = [&](bool cache) {
+    if (cache) unsetenv("DGCS_HSL_NO_CACHE");
+    else setenv("DGCS_HSL_NO_CACHE", "1", 1);
+    std::vector<std::vector<double>> out;
+    for (const auto* T : seq) {
+      Ma27Factor F = factorize(*T);
+      std::vector<double> b(size_t(T->n));
+      for (int i = 0; i < T->n; ++i) b[size_t(i)] = std::sin(1.0 + i);
+      out.push_back(F.A);
+      out.push_back(std::vector<double>(F.iw.begin(), F.iw.end()));
+      out.push_back(std::vector<double>(F.ikeep.begin(), F.ikeep.end()));
+      const std::vector<double> x = solve(*T, F, b);
+      out.push_back(x);
+      out.push_back({double(F.info[0]), double(F.info[1]), double(F.info[14])});
+      if (F.info[0] == 0 && T != &A2) {
+        EXPECT_LT(rel_residual(*T, x, b), 1e-10);
+      }
+    }
+    unsetenv("DGCS_HSL_NO_CACHE");
+    return out;
+  };
+  const auto with = run(true), without = run(false), again = run(true);
+  ASSERT_EQ(with.size(), without.size());
+  for (size_t k = 0; k < with.size(); ++k) {
+    EXPECT_EQ(with[k], without[k]) << "item " << k % 5 << " of system " << k / 5;
+    EXPECT_EQ(with[k], again[k]) << "item " << k % 5 << " of system " << k / 5;
+  }
 }

@@ -16,14 +16,22 @@
 //     (MA27's warning, on which Ipopt regularizes).
 //   ma27cd_: forward / block-diagonal / backward substitution; the core with dsytrs.
 // Storage: the factor lives in the last n*n doubles of A (A's first NZ entries, the matrix
-// values, are left untouched), the structure in IW. No global or static state: every call
-// works only on its arguments (and local scratch), so concurrent solves in one process are safe.
+// values, are left untouched), the structure in IW. No shared state: every call works on its
+// arguments, local scratch and a THREAD-LOCAL cache, so concurrent solves in one process are safe.
+// The cache (SymbolicCache below) keeps, per thread, the last few sparsity patterns with their
+// graph, their minimum-degree order (ma27ad_) and the block structure of the last pivot order
+// ma27bd_ used: Ipopt calls ma27ad_ once per solve and ma27bd_ once or more per iteration, always
+// with the same pattern for one problem shape, and both used to rebuild all of it every call.
+// Everything cached is a deterministic function of its key (pattern; pattern + order), so the
+// factors are bit-identical with and without it. DGCS_HSL_NO_CACHE=1 in the environment (looked up
+// on every call) turns it off, for measuring what it buys (bench/bench_pool_waste.cpp).
 // Sizes: ma27ad_ reports INFO(5) = NZ + n*n (LA) and INFO(6) (LIW); when ma27bd_ finds LA or LIW
 // too small it returns INFO(1) = -4 or -3 with the needed size in INFO(2), as MA27 does (Ipopt
 // enlarges the arrays and calls again).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -119,6 +127,74 @@ Symbolic symbolic(int n, const Graph& g, const int* perm, const int* kind, int s
     }
   }
   return S;
+}
+
+// Per-thread cache of the symbolic work, keyed by the exact pattern (n, nz, irn, icn); a few
+// patterns (several problems in one worker), least recently used replaced.
+struct PatternEntry {
+  int n = -1, nz = -1;
+  std::vector<int> irn, icn;
+  Graph g;
+  std::vector<int> order;   // ma27ad_'s IKEEP (2n + 1): the initial order, before any delay
+  std::vector<int> sym_key; // the IKEEP that `sym` was built for (order after delays)
+  Symbolic sym;
+  bool has_order = false, has_sym = false;
+  unsigned long long used = 0;
+};
+
+struct SymbolicCache {
+  static constexpr int kEntries = 4;
+  PatternEntry e[kEntries];
+  unsigned long long clock = 0;
+  long hits = 0, misses = 0;
+  // The entry of this pattern (built when missing); nullptr when the cache is off
+  // (DGCS_HSL_NO_CACHE set and not "0", looked up on every call).
+  PatternEntry* find(int n, int nz, const int* irn, const int* icn) {
+    const char* off = std::getenv("DGCS_HSL_NO_CACHE");
+    if (off && *off && std::strcmp(off, "0") != 0) return nullptr;
+    ++clock;
+    PatternEntry* lru = &e[0];
+    for (auto& x : e) {
+      if (x.n == n && x.nz == nz && std::memcmp(x.irn.data(), irn, sizeof(int) * size_t(nz)) == 0 &&
+          std::memcmp(x.icn.data(), icn, sizeof(int) * size_t(nz)) == 0) {
+        x.used = clock;
+        ++hits;
+        return &x;
+      }
+      if (x.used < lru->used) lru = &x;
+    }
+    ++misses;
+    PatternEntry& x = *lru;
+    x = PatternEntry{};
+    x.n = n;
+    x.nz = nz;
+    x.irn.assign(irn, irn + nz);
+    x.icn.assign(icn, icn + nz);
+    x.g = pattern(n, nz, irn, icn);
+    x.used = clock;
+    return &x;
+  }
+};
+
+SymbolicCache& cache() {
+  thread_local SymbolicCache c;
+  return c;
+}
+
+// The block structure of the order in ikeep (perm, kind, s): the cached one when it was built
+// for the same ikeep, else built (into the cache, or into `local` when the cache is off).
+const Symbolic& symbolic_cached(PatternEntry* pe, int n, const Graph& g, const int* ikeep, Symbolic& local) {
+  const size_t k = size_t(2 * n + 1);
+  if (pe && pe->has_sym && std::memcmp(pe->sym_key.data(), ikeep, sizeof(int) * k) == 0) return pe->sym;
+  Symbolic S = symbolic(n, g, ikeep, ikeep + n, ikeep[2 * n]);
+  if (!pe) {
+    local = std::move(S);
+    return local;
+  }
+  pe->sym = std::move(S);
+  pe->sym_key.assign(ikeep, ikeep + k);
+  pe->has_sym = true;
+  return pe->sym;
 }
 
 long liw_needed(int n, const Symbolic& S) {
@@ -259,11 +335,24 @@ void ma27ad_(const int* N, const int* NZ, const int* irn, const int* icn, int* /
     info[1] = nz;
     return;
   }
-  const Graph g = pattern(n, nz, irn, icn);
-  int s = 0;
-  order(n, g, ikeep, ikeep + n, &s);
-  ikeep[2 * n] = s;
-  const Symbolic S = symbolic(n, g, ikeep, ikeep + n, s);
+  PatternEntry* pe = cache().find(n, nz, irn, icn);
+  Graph local;
+  if (!pe) local = pattern(n, nz, irn, icn);
+  const Graph& g = pe ? pe->g : local;
+  if (pe && pe->has_order) {
+    std::memcpy(ikeep, pe->order.data(), sizeof(int) * size_t(2 * n + 1));
+  } else {
+    int s = 0;
+    order(n, g, ikeep, ikeep + n, &s);
+    ikeep[2 * n] = s;
+    if (pe) {
+      pe->order.assign(ikeep, ikeep + 2 * n + 1);
+      pe->has_order = true;
+    }
+  }
+  const int s = ikeep[2 * n];
+  Symbolic built;
+  const Symbolic& S = symbolic_cached(pe, n, g, ikeep, built);
   const long la = long(nz) + long(n) * n;
   const long liw = liw_needed(n, S);
   info[4] = int(std::min<long>(la, 2147483647L));
@@ -293,13 +382,17 @@ void ma27bd_(const int* N, const int* NZ, const int* irn, const int* icn, double
   int* kind = ikeep + n;
   int& s = ikeep[2 * n];
   const double u = std::min(0.5, std::max(cntl[0], 0.01));
-  const Graph g = pattern(n, nz, irn, icn);
+  PatternEntry* pe = cache().find(n, nz, irn, icn);
+  Graph local;
+  if (!pe) local = pattern(n, nz, irn, icn);
+  const Graph& g = pe ? pe->g : local;
   const size_t ld = size_t(n);
   double* F = A + (*LA - long(n) * n);  // column-major, lower triangle, positions in pivot order
   std::vector<int> pos(n);
   std::vector<double> t1, t2, l1, l2;
   for (int restart = 0;; ++restart) {
-    const Symbolic S = symbolic(n, g, perm, kind, s);
+    Symbolic built;
+    const Symbolic& S = symbolic_cached(pe, n, g, ikeep, built);
     const long liw_need = liw_needed(n, S);
     if (long(*LIW) < liw_need) {
       info[0] = -3;
