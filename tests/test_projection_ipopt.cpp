@@ -162,3 +162,47 @@ TEST(ProjectionIpopt, FiniteDifferenceHessianMostlyConverges) {
   }
   EXPECT_GE(feasible, 4);
 }
+
+// The early stop (ProjectionOptions::stall_*): an infeasible problem whose infeasibility cannot
+// shrink is stopped by the rule, well before it would end by itself; a solvable one is not
+// touched (bit-identical result); the rule's errors name the field.
+TEST(ProjectionIpopt, StallRuleStopsAHopelessSolveOnly) {
+  const test::SphereProblem bad(3, test::Misbehave::kInfeasible);
+  ProjectionOptions off;
+  off.stall_iterations = 0;
+  off.time_budget_ms = 0;
+  off.max_iter = 300;
+  off.record_infeasibility = true;
+  const auto r0 = project(bad, {0.5, 2.0, -1.0}, off);
+  ASSERT_FALSE(r0.feasible);
+  EXPECT_FALSE(r0.stopped_early);
+  // one inf_pr per callback: iterations 0 .. last, and a few more around a restoration phase
+  EXPECT_GE(int(r0.infeasibility.size()), r0.iterations + 1);
+  ProjectionOptions on = off;
+  on.stall_iterations = 5;
+  on.stall_factor = 0.5;
+  on.stall_min_infeasibility = 1e-3;
+  const auto r1 = project(bad, {0.5, 2.0, -1.0}, on);
+  EXPECT_FALSE(r1.feasible);
+  if (r0.iterations > 10) {  // Ipopt ran long enough for the rule to matter
+    EXPECT_TRUE(r1.stopped_early) << r1.status_name() << " after " << r1.iterations;
+    EXPECT_LT(r1.iterations, r0.iterations);
+    EXPECT_EQ(r1.status, 5) << r1.status_name();  // User_Requested_Stop
+    EXPECT_EQ(r1.error.rfind("stopped early: infeasibility", 0), 0u) << r1.error;
+  }
+  // A solvable problem converges exactly as without the rule.
+  const test::SphereProblem good(3);
+  const auto g0 = project(good, {0.5, 2.0, -1.0}, off), g1 = project(good, {0.5, 2.0, -1.0}, on);
+  ASSERT_TRUE(g0.feasible);
+  EXPECT_FALSE(g1.stopped_early);
+  EXPECT_EQ(g0.x, g1.x);
+  EXPECT_EQ(g0.iterations, g1.iterations);
+  ProjectionOptions wrong;
+  wrong.stall_factor = 0;
+  try {
+    Projector p{wrong};
+    ADD_FAILURE() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("stall_factor"), std::string::npos) << e.what();
+  }
+}

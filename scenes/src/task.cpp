@@ -38,6 +38,7 @@ bool TaskSpec::dataset_sequence_solves(const Scene& scene, int attempts, long lo
   ProjectionOptions opt;
   opt.time_budget_ms = 0;  // reproducible: no wall-clock cut
   opt.max_iter = kSolvableMaxIter;
+  opt.stall_iterations = 0;  // no early stop: the kHard distribution stays what it was calibrated as
   PoolOptions pool;
   pool.workers = 0;  // in this process, one solve after the other
   for (int j = 0; j < attempts; ++j) {

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <algorithm>
 #include <exception>
 #include <limits>
 #include <mutex>
@@ -171,12 +172,28 @@ class ProjectionTNLP final : public Ipopt::TNLP {
     return true;
   }
 
-  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number, Number, Number, Number,
-                             Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number inf_pr, Number, Number, Number, Number,
+                             Number, Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
+    if (opt_.record_infeasibility) trace_.push_back(inf_pr);
     if (opt_.time_budget_ms > 0 && ms_since(t0_) > opt_.time_budget_ms) {
       over_budget_ = true;
       return false;
+    }
+    if (opt_.stall_iterations > 0) {
+      // best_[k]: the smallest inf_pr of callbacks 0..k (one per iteration, a few more around a
+      // restoration phase: k counts callbacks, as ProjectionResult::infeasibility does).
+      const double prev = best_.empty() ? inf_pr : best_.back();
+      best_.push_back(std::isfinite(inf_pr) ? std::min(prev, inf_pr) : prev);
+      const int k = int(best_.size()) - 1, K = opt_.stall_iterations;
+      if (k >= K && best_[size_t(k)] > opt_.stall_factor * best_[size_t(k - K)] &&
+          !(inf_pr <= opt_.stall_min_infeasibility)) {
+        stalled_ = true;
+        stall_msg_ = "stopped early: infeasibility " + std::to_string(inf_pr) + " at iteration " + std::to_string(iter) +
+                     ", best " + std::to_string(best_[size_t(k)]) + " (not below " + std::to_string(opt_.stall_factor) +
+                     " x " + std::to_string(best_[size_t(k - K)]) + " of " + std::to_string(K) + " iterations before)";
+        return false;
+      }
     }
     return true;
   }
@@ -190,6 +207,9 @@ class ProjectionTNLP final : public Ipopt::TNLP {
   const std::vector<double>& x_out() const { return x_out_; }
   int iterations() const { return iterations_; }
   bool over_budget() const { return over_budget_; }
+  bool stalled() const { return stalled_; }
+  const std::string& stall_message() const { return stall_msg_; }
+  std::vector<double>& trace() { return trace_; }
   const std::string& error() const { return error_; }
 
  private:
@@ -227,7 +247,9 @@ class ProjectionTNLP final : public Ipopt::TNLP {
   std::vector<double> f_, jac_, x_cached_, x_out_;
   std::vector<int> jrow_, jcol_;                     // Jacobian structure (finite-difference Hessian)
   std::vector<double> g0_, g1_, H_, xh_, fh_, jh_;   // its work space
-  bool have_cache_ = false, cache_ok_ = false, over_budget_ = false;
+  std::vector<double> trace_, best_;               // inf_pr per iteration; its running minimum
+  std::string stall_msg_;
+  bool have_cache_ = false, cache_ok_ = false, over_budget_ = false, stalled_ = false;
   int iterations_ = 0;
   std::string error_;
 };
@@ -308,6 +330,10 @@ void validate(const ProjectionOptions& o) {
   DGCS_CHECK(o.feasibility_tolerance >= 0 && std::isfinite(o.feasibility_tolerance),
              "projection option feasibility_tolerance must be >= 0");
   DGCS_CHECK(o.limited_memory_max_history > 0, "projection option limited_memory_max_history must be > 0");
+  DGCS_CHECK(o.stall_iterations >= 0, "projection option stall_iterations must be >= 0 (0: no early stop)");
+  DGCS_CHECK(o.stall_factor > 0 && o.stall_factor <= 1, "projection option stall_factor must be in (0, 1]");
+  DGCS_CHECK(o.stall_min_infeasibility >= 0 && std::isfinite(o.stall_min_infeasibility),
+             "projection option stall_min_infeasibility must be >= 0");
   DGCS_CHECK(o.mumps_mem_percent >= 0, "projection option mumps_mem_percent must be >= 0");
   DGCS_CHECK(!o.linear_solver.empty(), "projection option linear_solver must not be empty");
 }
@@ -383,6 +409,9 @@ ProjectionResult Projector::project(const Problem& problem, const std::vector<do
   if (nlp->over_budget() && r.error.empty())
     r.error = "time budget exceeded (" + std::to_string(options_.time_budget_ms) + " ms)";
   if (r.status == int(Ipopt::Maximum_CpuTime_Exceeded) && r.error.empty()) r.error = "CPU time budget exceeded";
+  r.stopped_early = nlp->stalled();
+  if (r.stopped_early && r.error.empty()) r.error = nlp->stall_message();
+  r.infeasibility = std::move(nlp->trace());
   double obj = 0;
   for (int i = 0; i < n; ++i) { const double d = r.x[i] - seed[i]; obj += d * d; }
   r.objective = obj;

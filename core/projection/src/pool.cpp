@@ -76,6 +76,9 @@ std::string encode(std::int64_t index, const ProjectionResult& r) {
   put(p, r.objective);
   put(p, std::uint32_t(r.x.size()));
   p.append(reinterpret_cast<const char*>(r.x.data()), sizeof(double) * r.x.size());
+  put(p, std::uint8_t(r.stopped_early));
+  put(p, std::uint32_t(r.infeasibility.size()));
+  p.append(reinterpret_cast<const char*>(r.infeasibility.data()), sizeof(double) * r.infeasibility.size());
   put(p, std::uint32_t(r.error.size()));
   p += r.error;
   std::string msg;
@@ -95,6 +98,13 @@ bool decode(const std::string& p, std::int64_t& index, ProjectionResult& r) {
   r.x.resize(nx);
   std::memcpy(r.x.data(), p.data() + pos, sizeof(double) * nx);
   pos += sizeof(double) * nx;
+  std::uint8_t se;
+  std::uint32_t nt;
+  if (!get(p, pos, se) || !get(p, pos, nt) || pos + sizeof(double) * size_t(nt) > p.size()) return false;
+  r.stopped_early = se != 0;
+  r.infeasibility.resize(nt);
+  std::memcpy(r.infeasibility.data(), p.data() + pos, sizeof(double) * nt);
+  pos += sizeof(double) * nt;
   if (!get(p, pos, ne) || pos + ne != p.size()) return false;
   r.error.assign(p.data() + pos, ne);
   r.status = st;

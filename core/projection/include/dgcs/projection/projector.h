@@ -63,6 +63,22 @@ struct ProjectionOptions {
   int limited_memory_max_history = 2;
   // The independent check: feasible iff check_violation(...).max_violation() <= this.
   double feasibility_tolerance = kFeasibilityTolerance;
+  // Early stop of hopeless solves (Ipopt's intermediate callback): with b(k) the smallest primal
+  // infeasibility inf_pr of iterations 0..k, the solve stops at iteration k >= stall_iterations
+  // when b(k) > stall_factor * b(k - stall_iterations) and the current inf_pr > stall_min_infeasibility:
+  // the infeasibility has not shrunk by the factor over the last stall_iterations iterations and
+  // is still far from feasible. The result then has status User_Requested_Stop and error
+  // "stopped early: ...". 0: never. The defaults (80, 0.99, 0.1): the only rule of those tried
+  // that lost (almost) nothing on 2 x 960 Rand solves of every task and preset: 1 of 1098
+  // feasible solutions lost, 2.4 % of the iterations saved; faster rules lose more
+  // (docs/solve-format.md, "Early stop"; bench/bench_pool_waste.cpp). Ipopt's inf_pr plateaus
+  // for tens of iterations before many late successes, so it is a weak predictor.
+  int stall_iterations = 80;
+  double stall_factor = 0.99;
+  double stall_min_infeasibility = 0.1;
+  // Keep inf_pr of every intermediate callback (one per iteration, a few more around a
+  // restoration phase; the rule's k counts these) in ProjectionResult::infeasibility.
+  bool record_infeasibility = false;
 };
 
 // Ipopt's ApplicationReturnStatus codes, as ints (IpReturnCodes_inc.h) — kept here so that
@@ -82,7 +98,9 @@ struct ProjectionResult {
   double wall_ms = 0;              // wall time of the solve
   double max_violation = 0;        // check_violation(problem, x).max_violation() (inf if NaN)
   double objective = 0;            // ||x - x~||^2 at x
-  std::string error;               // empty unless something went wrong (exception, NaN, budget)
+  std::string error;               // empty unless something went wrong (exception, NaN, budget, early stop)
+  bool stopped_early = false;      // the stall rule stopped it (ProjectionOptions::stall_iterations)
+  std::vector<double> infeasibility;  // inf_pr per iteration (ProjectionOptions::record_infeasibility)
   std::string status_name() const { return ipopt_status_name(status); }
 };
 
