@@ -6,6 +6,7 @@ find_package(benchmark REQUIRED)
 # this folder: no library reaches into bench/).
 set(DGCS_BENCH_LINKS_bench_projection dgcs_projection)
 set(DGCS_BENCH_LINKS_bench_dataset dgcs_dataset dgcs_projection nlohmann_json::nlohmann_json)
+set(DGCS_BENCH_LINKS_bench_batched dgcs_projection nlohmann_json::nlohmann_json)
 set(DGCS_BENCH_LINKS_bench_pool_waste dgcs_projection nlohmann_json::nlohmann_json)
 set(DGCS_BENCH_LINKS_bench_trials dgcs_dataset dgcs_projection nlohmann_json::nlohmann_json)
 file(GLOB DGCS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)

@@ -14,6 +14,7 @@
 #include "IpIpoptApplication.hpp"
 #include "IpTNLP.hpp"
 #include "dgcs/error.h"
+#include "dgcs/projection/batched.h"
 #include "dgcs/projection/projector.h"
 
 namespace dgcs {
@@ -318,6 +319,11 @@ std::string ipopt_status_name(int s) {
     case kStatusNotRun: return "Not_Run";
     case kStatusWorkerCrashed: return "Worker_Crashed";
     case kStatusWatchdogKilled: return "Watchdog_Killed";
+    case kStatusBatchedConverged: return "Batched_Converged";
+    case kStatusBatchedStalled: return "Batched_Stalled";
+    case kStatusBatchedMaxIter: return "Batched_Maximum_Iterations";
+    case kStatusBatchedNonFinite: return "Batched_NaN_Or_Inf";
+    case kStatusBatchedLayoutMismatch: return "Batched_Layout_Mismatch";
     default: return "Unknown(" + std::to_string(s) + ")";
   }
 }

@@ -1,0 +1,213 @@
+// The batched projector on CPU threads (batched.h).
+#include "dgcs/projection/batched.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+#include "dgcs/error.h"
+#include "dgcs/problem/assembly_eval.h"
+#include "dgcs/problem/handover_eval.h"
+#include "dgcs/problem/pick_place_eval.h"
+#include "dgcs/problem/task_problem.h"
+#include "dgcs/projection/batched_projector.h"
+
+namespace dgcs {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+template <class F>
+bool with_task(const Problem& problem, const F& f) {
+  if (const auto* p = dynamic_cast<const TaskProblem<pick_place::Eval>*>(&problem)) return f(*p), true;
+  if (const auto* p = dynamic_cast<const TaskProblem<handover::Eval>*>(&problem)) return f(*p), true;
+  if (const auto* p = dynamic_cast<const TaskProblem<assembly::Eval>*>(&problem)) return f(*p), true;
+  return false;
+}
+
+int to_status(int s) {
+  switch (s) {
+    case batched::kConverged: return kStatusBatchedConverged;
+    case batched::kStalled: return kStatusBatchedStalled;
+    case batched::kMaxIter: return kStatusBatchedMaxIter;
+    case batched::kNonFinite: return kStatusBatchedNonFinite;
+    default: return kStatusBatchedLayoutMismatch;
+  }
+}
+
+template <class T>
+batched::Settings<T> settings(const BatchedOptions& o, bool polish) {
+  batched::Settings<T> s;
+  s.max_iter = o.max_iter;
+  s.tol = T(std::is_same<T, float>::value ? o.float_tol : o.tol);
+  s.seed_pull = T(polish ? 0.0 : o.seed_pull);
+  s.seed_pull_decay = T(o.seed_pull_decay);
+  s.stall_iterations = o.stall_iterations;
+  s.stall_factor = T(o.stall_factor);
+  s.stall_floor = T(o.stall_floor);
+  if (std::is_same<T, float>::value) {
+    s.mu_min = T(1e-6);
+    s.ineq_target = T(1e-6);
+  }
+  return s;
+}
+
+// One problem's layout and work space in precision T, built once per thread.
+template <class T>
+struct Prepared {
+  std::vector<unsigned char> row_ineq;
+  std::vector<T> lower, upper, reals, x, seed;
+  std::vector<int> ints;
+  std::vector<unsigned char> flags;
+  batched::Layout<T> layout;
+  Prepared(const Problem& p, int K) : row_ineq(size_t(p.num_constraints()), 0) {
+    for (const auto& b : p.blocks())
+      for (int r = 0; r < b.rows; ++r) row_ineq[size_t(b.row + r)] = b.type == ConstraintType::kInequality;
+    lower.assign(p.lower().begin(), p.lower().end());
+    upper.assign(p.upper().begin(), p.upper().end());
+    const int n = p.num_variables(), m = p.num_constraints(), nnz = p.jacobian_nnz(), nb = int(p.blocks().size());
+    reals.resize(size_t(batched::work_reals(n, m, nnz, K)));
+    ints.resize(size_t(batched::work_ints(n, nb)));
+    flags.resize(size_t(m));
+    x.resize(size_t(n));
+    seed.resize(size_t(n));
+    layout = {n, m, nnz, nb, row_ineq.data(), lower.data(), upper.data()};
+  }
+  template <class Eval>
+  int run(const typename Eval::template Params<T>& params, const batched::Settings<T>& s, int* it, T* viol) {
+    return batched::project_one<Eval, T>(params, layout, seed.data(), x.data(), s, {reals.data(), ints.data(), flags.data()}, it, viol);
+  }
+};
+
+template <class Eval>
+void solve_range(const TaskProblem<Eval>& P, const std::vector<std::vector<double>>& seeds, const BatchedOptions& o,
+                 std::atomic<size_t>& next, std::vector<ProjectionResult>& out) {
+  Prepared<double> D(P, o.stall_iterations);
+  Prepared<float> F(P, o.stall_iterations);
+  const auto sd = settings<double>(o, false), sp = settings<double>(o, true);
+  const auto sf = settings<float>(o, false);
+  const int n = P.num_variables();
+  for (size_t i; (i = next.fetch_add(1)) < seeds.size();) {
+    const auto t0 = Clock::now();
+    const std::vector<double>& seed = seeds[i];
+    ProjectionResult& r = out[i];
+    int it = 0, st;
+    double viol = 0;
+    if (o.precision == "float") {
+      for (int k = 0; k < n; ++k) F.seed[size_t(k)] = float(seed[size_t(k)]);
+      float vf = 0;
+      const int sfl = F.template run<Eval>(P.params_float(), sf, &it, &vf);
+      // The double polish from the float iterate (no seed pull: feasibility only), unless the
+      // float iteration found the problem hopeless or broke.
+      for (int k = 0; k < n; ++k) D.seed[size_t(k)] = double(F.x[size_t(k)]);
+      int it2 = 0;
+      st = sfl == batched::kStalled || sfl == batched::kNonFinite ? sfl : D.template run<Eval>(P.params(), sp, &it2, &viol);
+      if (st == sfl && (sfl == batched::kStalled || sfl == batched::kNonFinite)) D.x = D.seed;
+      it += it2;
+    } else {
+      for (int k = 0; k < n; ++k) D.seed[size_t(k)] = seed[size_t(k)];
+      st = D.template run<Eval>(P.params(), sd, &it, &viol);
+    }
+    r.x = D.x;
+    r.status = to_status(st);
+    r.iterations = it;
+    double obj = 0;
+    for (int k = 0; k < n; ++k) obj += (r.x[size_t(k)] - seed[size_t(k)]) * (r.x[size_t(k)] - seed[size_t(k)]);
+    r.objective = obj;
+    try {
+      r.max_violation = check_violation(P, r.x.data()).max_violation();
+    } catch (const std::exception& e) {
+      r.max_violation = std::numeric_limits<double>::infinity();
+      r.error = std::string("violation check threw: ") + e.what();
+    }
+    if (!std::isfinite(r.max_violation)) r.max_violation = std::numeric_limits<double>::infinity();
+    r.feasible = r.max_violation <= o.feasibility_tolerance;
+    if (st == batched::kLayoutMismatch) r.error = "batched projector: the task emitted other blocks than the problem's layout";
+    r.wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  }
+}
+
+}  // namespace
+
+void validate(const BatchedOptions& o) {
+  DGCS_CHECK(o.max_iter >= 0, "batched option max_iter must be >= 0");
+  DGCS_CHECK(o.precision == "double" || o.precision == "float",
+             "batched option precision must be \"double\" or \"float\", got \"" + o.precision + "\"");
+  DGCS_CHECK(o.tol > 0 && std::isfinite(o.tol), "batched option tol must be > 0");
+  DGCS_CHECK(o.float_tol > 0 && std::isfinite(o.float_tol), "batched option float_tol must be > 0");
+  DGCS_CHECK(o.seed_pull >= 0 && std::isfinite(o.seed_pull), "batched option seed_pull must be >= 0");
+  DGCS_CHECK(o.seed_pull_decay >= 0 && o.seed_pull_decay <= 1, "batched option seed_pull_decay must be in [0, 1]");
+  DGCS_CHECK(o.stall_iterations >= 0, "batched option stall_iterations must be >= 0 (0: no stall test)");
+  DGCS_CHECK(o.stall_factor > 0 && o.stall_factor <= 1, "batched option stall_factor must be in (0, 1]");
+  DGCS_CHECK(o.stall_floor >= 0, "batched option stall_floor must be >= 0");
+  DGCS_CHECK(o.feasibility_tolerance >= 0 && std::isfinite(o.feasibility_tolerance),
+             "batched option feasibility_tolerance must be >= 0");
+}
+
+bool batched_supports(const Problem& problem) {
+  return with_task(problem, [](const auto&) {});
+}
+
+std::vector<ProjectionResult> project_batched(const Problem& problem, const std::vector<std::vector<double>>& seeds,
+                                              const BatchedOptions& options) {
+  validate(options);
+  const int n = problem.num_variables();
+  for (size_t i = 0; i < seeds.size(); ++i)
+    DGCS_CHECK(int(seeds[i].size()) == n, "batched projector: seed " + std::to_string(i) + " has " +
+                                              std::to_string(seeds[i].size()) + " values, the problem " + std::to_string(n));
+  std::vector<ProjectionResult> out(seeds.size());
+  const int threads = std::max(1, std::min<int>(options.threads < 0 ? online_cpus() : options.threads,
+                                                int(std::max<size_t>(1, seeds.size()))));
+  const bool known = with_task(problem, [&](const auto& P) {
+    std::atomic<size_t> next{0};
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back([&] { solve_range(P, seeds, options, next, out); });
+    solve_range(P, seeds, options, next, out);
+    for (auto& th : pool) th.join();
+  });
+  if (!known) throw Error("batched projector: task \"" + problem.task() + "\" is not supported (pick-place, handover, assembly)");
+  return out;
+}
+
+const char* projection_path_name(ProjectionPath p) {
+  switch (p) {
+    case ProjectionPath::kBatched: return "batched";
+    case ProjectionPath::kBatchedIpopt: return "batched+ipopt";
+    default: return "ipopt";
+  }
+}
+
+std::vector<ProjectionResult> project_hybrid(const Problem& problem, const std::vector<std::vector<double>>& seeds,
+                                             const HybridOptions& options, std::vector<ProjectionPath>* paths) {
+  DGCS_CHECK(options.warm_start_violation >= 0, "hybrid option warm_start_violation must be >= 0");
+  std::vector<ProjectionResult> out = project_batched(problem, seeds, options.batched);
+  std::vector<ProjectionPath> path(seeds.size(), ProjectionPath::kBatched);
+  std::vector<std::vector<double>> again;
+  std::vector<size_t> which;
+  for (size_t i = 0; i < out.size(); ++i) {
+    if (out[i].feasible) continue;
+    const bool warm = out[i].max_violation <= options.warm_start_violation;
+    path[i] = warm ? ProjectionPath::kBatchedIpopt : ProjectionPath::kIpopt;
+    again.push_back(warm ? out[i].x : seeds[i]);
+    which.push_back(i);
+  }
+  if (!again.empty()) {
+    const auto res = project_all(problem, again, options.ipopt, options.pool);
+    for (size_t k = 0; k < which.size(); ++k) {
+      ProjectionResult r = res[k];
+      r.wall_ms += out[which[k]].wall_ms;
+      r.iterations += out[which[k]].iterations;
+      double obj = 0;  // the distance to the original seed, whatever Ipopt started from
+      for (size_t j = 0; j < r.x.size(); ++j) obj += (r.x[j] - seeds[which[k]][j]) * (r.x[j] - seeds[which[k]][j]);
+      r.objective = obj;
+      out[which[k]] = std::move(r);
+    }
+  }
+  if (paths) *paths = std::move(path);
+  return out;
+}
+
+}  // namespace dgcs
