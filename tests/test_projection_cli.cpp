@@ -87,3 +87,29 @@ TEST(ProjectionCli, BadInputIsRefusedAndWritesNothing) {
 }
 
 }  // namespace
+
+// --projector: batched and auto project and certify, the report says which path each took;
+// an unknown name is refused naming the choices.
+TEST(ProjectionCli, ProjectorBatchedAndAuto) {
+  Dir d;
+  save_scene(d / "scene.json", test::hand_made_pick_place().scene);
+  for (const std::string p : {"batched", "auto"}) {
+    ASSERT_EQ(run_cli("solve " + (d / "scene.json") + " --n 6 --workers 2 --projector " + p + " --out " + (d / "s.npz") +
+                          " --report " + (d / "r.json"),
+                      d / "log"),
+              0)
+        << read_file(d / "log");
+    const auto rep = nlohmann::json::parse(read_file(d / "r.json"));
+    EXPECT_EQ(rep["projector"], p);
+    int paths = 0;
+    for (const auto& [k, v] : rep["path_counts"].items()) paths += v.get<int>();
+    EXPECT_EQ(paths, 6) << rep["path_counts"].dump();
+    if (p == "batched") EXPECT_EQ(rep["path_counts"]["batched"], 6);
+    EXPECT_GT(rep["n_feasible"].get<int>(), 0);
+    EXPECT_LE(rep["max_violation"].get<double>(), 1e-6);
+  }
+  EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --projector gpu --out " + (d / "t.npz"), d / "log"), 2);
+  EXPECT_NE(read_file(d / "log").find("--projector must be ipopt, batched or auto"), std::string::npos)
+      << read_file(d / "log");
+  EXPECT_FALSE(fs::exists(d / "t.npz"));
+}

@@ -16,6 +16,7 @@
 
 #include "cli.h"
 #include "projection_npz.h"
+#include "projector_choice.h"
 #include "dgcs/cpu/nn_backend.h"
 #include "dgcs/error.h"
 #include "dgcs/io/npy.h"
@@ -35,7 +36,7 @@ using nlohmann::json;
 
 int run_sample(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device"}, {"project"});
+  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device", "projector"}, {"project"});
   args.expect_positional(0, "no positional argument");
   const std::string model_path = args.require("model");
   const std::string scene_path = args.require("scene");
@@ -48,8 +49,10 @@ int run_sample(const std::vector<std::string>& argv) {
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
   if (seed < 0) throw UsageError{"--seed must be >= 0"};
   const bool project = args.flag("project");
-  if (!project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms")))
-    throw UsageError{"--workers, --max-iter and --time-budget-ms go with --project"};
+  if (!project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms") || args.get("projector")))
+    throw UsageError{"--workers, --max-iter, --time-budget-ms and --projector go with --project"};
+  const std::string projector = args.get("projector").value_or("ipopt");
+  cli::require_projector(projector);
   const long long workers = args.get("workers") ? cli::parse_int(*args.get("workers"), "--workers") : online_cpus();
   if (workers < 0 || workers > 4096) throw UsageError{"--workers must be in 0 .. 4096 (0: in this process)"};
   ProjectionOptions opt;
@@ -106,10 +109,9 @@ int run_sample(const std::vector<std::string>& argv) {
 
   std::vector<ProjectionResult> results;
   PoolStats stats;
+  std::map<std::string, int> paths;
   if (project) {
-    PoolOptions pool;
-    pool.workers = int(workers);
-    results = project_all(problem, seeds, opt, pool, &stats);
+    results = cli::run_projector(projector, problem, seeds, opt, int(workers), &stats, &paths);
   } else {
     for (const auto& s : seeds) {
       ProjectionResult r;
@@ -135,6 +137,8 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"model_iteration", ck.iteration},
                   {"seed", seed},
                   {"projected", project},
+                  {"projector", project ? projector : std::string("none")},
+                  {"path_counts", paths},
                   {"n_seeds", N},
                   {"n_feasible", n_feasible},
                   {"success_rate", double(n_feasible) / double(N)},
@@ -155,7 +159,7 @@ int run_sample(const std::vector<std::string>& argv) {
 const bool registered = dgcs::cli::register_command(
     {"sample", "draw seeds from a trained model for a scene, optionally projected (Ipopt)",
      "dgcs sample --model M.safetensors --scene F.json --out S.npz [--n N] [--seed S] [--device cpu]\n"
-     "       [--project [--workers W] [--max-iter K] [--time-budget-ms B]]\n"
+     "       [--project [--workers W] [--max-iter K] [--time-budget-ms B] [--projector ipopt|batched|auto]]\n"
      "  defaults: --n 100, --seed 0, --workers = online CPUs (0: in this process), projection options as `dgcs solve`.\n"
      "  Without --project, x = the seeds and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.",
      run_sample});

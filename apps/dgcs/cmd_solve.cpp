@@ -24,6 +24,7 @@
 #include "dgcs/scenes/task.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
+#include "projector_choice.h"
 
 namespace {
 
@@ -48,7 +49,7 @@ void check_parent_dir(const std::string& path, const std::string& what) {
 
 int run_solve(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"seeder", "n", "workers", "out", "report", "data", "seed", "max-iter", "time-budget-ms", "hessian", "mu-strategy", "linear-solver", "lbfgs-history"});
+  Args args(argv, {"seeder", "n", "workers", "out", "report", "data", "seed", "max-iter", "time-budget-ms", "hessian", "mu-strategy", "linear-solver", "lbfgs-history", "projector"});
   args.expect_positional(1, "one scene file (F.json)");
   const std::string scene_path = args.positional()[0];
   const std::string seeder = args.get("seeder").value_or("rand");
@@ -60,6 +61,8 @@ int run_solve(const std::vector<std::string>& argv) {
   if (workers < 0 || workers > 4096) throw UsageError{"--workers must be in 0 .. 4096 (0: in this process)"};
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
   if (seed < 0) throw UsageError{"--seed must be >= 0"};
+  const std::string projector = args.get("projector").value_or("ipopt");
+  cli::require_projector(projector);
   const std::string out = args.require("out");
   const auto report = args.get("report");
   ProjectionOptions opt;
@@ -107,10 +110,9 @@ int run_solve(const std::vector<std::string>& argv) {
     seeds = rand_data_seeds(sols, dim, std::uint64_t(seed), int(n));
   }
 
-  PoolOptions pool;
-  pool.workers = int(workers);
   PoolStats stats;
-  const auto results = project_all(problem, seeds, opt, pool, &stats);
+  std::map<std::string, int> paths;
+  const auto results = cli::run_projector(projector, problem, seeds, opt, int(workers), &stats, &paths);
 
   // --- summary
   const size_t N = results.size();
@@ -152,6 +154,8 @@ int run_solve(const std::vector<std::string>& argv) {
                   {"wall_s", stats.wall_ms / 1000},
                   {"projections_per_s", stats.wall_ms > 0 ? 1000.0 * double(N) / stats.wall_ms : 0.0},
                   {"status_counts", statuses},
+                  {"projector", projector},
+                  {"path_counts", paths},
                   {"options",
                    {{"tol", opt.tol},
                     {"constr_viol_tol", opt.constr_viol_tol},
@@ -173,7 +177,9 @@ int run_solve(const std::vector<std::string>& argv) {
     std::printf("  max constraint violation of the kept samples: %.3g\n", max_violation);
   else
     std::printf("  max constraint violation of the kept samples: - (none kept)\n");
-  std::printf("  status:");
+  std::printf("  projector %s, paths:", projector.c_str());
+  for (const auto& [k, v] : paths) std::printf(" %s %d;", k.c_str(), v);
+  std::printf("\n  status:");
   for (const auto& [k, v] : by_status) std::printf(" %s %d;", k.c_str(), v);
   std::printf("\n  wall %.2f s, %.1f projections/s", stats.wall_ms / 1000, summary["projections_per_s"].get<double>());
   if (stats.crashed || stats.watchdog_killed)
@@ -195,8 +201,10 @@ const bool registered = dgcs::cli::register_command(
      "dgcs solve F.json --out S.npz [--seeder rand|rand-data] [--data D.npz] [--n N] [--workers W]\n"
      "       [--report R.json] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|fd|objective]\n"
      "       [--mu-strategy adaptive|monotone] [--linear-solver dense|mumps] [--lbfgs-history H]\n"
+     "       [--projector ipopt|batched|auto]\n"
      "  defaults: --seeder rand, --n 100, --workers = online CPUs (0: in this process), --seed 0,\n"
-     "  --max-iter 150, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver dense, --lbfgs-history 2. docs/solve-format.md.",
+     "  --max-iter 150, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver dense, --lbfgs-history 2,\n"
+     "  --projector ipopt (batched: the batched projector on W threads; auto: batched, then Ipopt on what it leaves). docs/solve-format.md.",
      run_solve});
 
 }  // namespace
