@@ -21,6 +21,7 @@
 #include "projection_npz.h"
 #include "device_option.h"
 #include "shipped_models.h"
+#include "projector_choice.h"
 #include "dgcs/error.h"
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
@@ -39,7 +40,7 @@ using nlohmann::json;
 
 int run_sample(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device"}, {"project"});
+  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device", "projector"}, {"project"});
   args.expect_positional(0, "no positional argument");
   const std::string scene_path = args.require("scene");
   const std::optional<std::string> model_option = args.get("model");
@@ -50,8 +51,10 @@ int run_sample(const std::vector<std::string>& argv) {
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
   if (seed < 0) throw UsageError{"--seed must be >= 0"};
   const bool project = args.flag("project");
-  if (!project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms")))
-    throw UsageError{"--workers, --max-iter and --time-budget-ms go with --project"};
+  if (!project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms") || args.get("projector")))
+    throw UsageError{"--workers, --max-iter, --time-budget-ms and --projector go with --project"};
+  const std::string projector = args.get("projector").value_or("ipopt");
+  cli::require_projector(projector);
   const long long workers = args.get("workers") ? cli::parse_int(*args.get("workers"), "--workers") : online_cpus();
   if (workers < 0 || workers > 4096) throw UsageError{"--workers must be in 0 .. 4096 (0: in this process)"};
   ProjectionOptions opt;
@@ -99,10 +102,9 @@ int run_sample(const std::vector<std::string>& argv) {
 
   std::vector<ProjectionResult> results;
   PoolStats stats;
+  std::map<std::string, int> paths;
   if (project) {
-    PoolOptions pool;
-    pool.workers = int(workers);
-    results = project_all(problem, seeds, opt, pool, &stats);
+    results = cli::run_projector(projector, problem, seeds, opt, int(workers), &stats, &paths);
   } else {
     for (const auto& s : seeds) {
       ProjectionResult r;
@@ -130,6 +132,8 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"seed", seed},
                   {"device", cli::device_name(device)},
                   {"projected", project},
+                  {"projector", project ? projector : std::string("none")},
+                  {"path_counts", paths},
                   {"n_seeds", N},
                   {"n_feasible", n_feasible},
                   {"success_rate", double(n_feasible) / double(N)},
@@ -150,7 +154,7 @@ int run_sample(const std::vector<std::string>& argv) {
 const bool registered = dgcs::cli::register_command(
     {"sample", "draw seeds from a trained model for a scene, optionally projected (Ipopt)",
      "dgcs sample [--model M.safetensors] (joint or factored) --scene F.json --out S.npz [--n N] [--seed S] [--device cpu|cuda|auto]\n"
-     "       [--project [--workers W] [--max-iter K] [--time-budget-ms B]]\n"
+     "       [--project [--workers W] [--max-iter K] [--time-budget-ms B] [--projector ipopt|batched|auto]]\n"
      "  defaults: --model the scene task's shipped model (models/<task>.safetensors; DGCS_MODELS names another\n"
      "  folder), --n 100, --seed 0, --device auto (the generator on the GPU where one is present; projection on\n"
      "  the CPU), --workers = online CPUs (0: in this process), projection options as `dgcs solve`.\n"
