@@ -10,6 +10,10 @@ target_compile_definitions(dgcs_tests PRIVATE DGCS_SOURCE_DIR="${PROJECT_SOURCE_
   DGCS_CLI="$<TARGET_FILE:dgcs>")
 add_dependencies(dgcs_tests dgcs)
 gtest_discover_tests(dgcs_tests DISCOVERY_TIMEOUT 60)
+# The float kernels' SSE path (cpu/src/nn_gemm.cpp, taken where the CPU has no AVX) must give the
+# same bits as the AVX path and the serial loops: the bit-exact tests again with it forced.
+add_test(NAME nn_kernels_sse COMMAND dgcs_tests --gtest_filter=NnThreads.*:NnPort.*)
+set_tests_properties(nn_kernels_sse PROPERTIES ENVIRONMENT DGCS_NN_SIMD=sse)
 
 # GPU tests are compiled in every build: without CUDA they report themselves skipped, saying why.
 if(DGCS_WITH_CUDA)

@@ -167,9 +167,12 @@ struct ThreadsGuard {
 TEST(NnThreads, ConvolutionsAreBitIdenticalToTheSerialLoops) {
   ThreadsGuard guard;
   // (c, h, w, o, k, stride, pad, batch): odd sizes and channel counts (the kernels' tails), the
-  // model's first layer, and a batch larger than the backward's sample group (16).
-  const int cases[][8] = {{3, 7, 9, 5, 3, 1, 1, 3}, {2, 8, 8, 4, 4, 2, 1, 2}, {1, 5, 6, 3, 2, 3, 2, 4}, {4, 16, 32, 16, 4, 2, 1, 18},
-                          {5, 9, 11, 7, 5, 2, 0, 1}, {6, 4, 8, 9, 4, 2, 1, 5}};
+  // model's first layer, a batch larger than the backward's sample group (16), the model's last
+  // two layers (long sums: 512 and 1024 terms) and a stride-1 layer of 13 x 21 positions (the tiled
+  // kernels' column tails).
+  const int cases[][8] = {{3, 7, 9, 5, 3, 1, 1, 3},     {2, 8, 8, 4, 4, 2, 1, 2},     {1, 5, 6, 3, 2, 3, 2, 4},
+                          {4, 16, 32, 16, 4, 2, 1, 18}, {5, 9, 11, 7, 5, 2, 0, 1},    {6, 4, 8, 9, 4, 2, 1, 5},
+                          {32, 16, 32, 64, 4, 2, 1, 3}, {64, 8, 16, 64, 4, 2, 1, 2},  {7, 13, 21, 6, 3, 1, 1, 2}};
   for (const auto& c : cases) {
     Conv2dGeom g;
     g.c = c[0], g.h = c[1], g.w = c[2], g.o = c[3], g.k = c[4], g.stride = c[5], g.pad = c[6];

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
 
 #include "dgcs/cpu/nn_parallel.h"
 #include "dgcs/error.h"
+#include "nn_gemm.h"
 
 namespace dgcs::cpu::nn {
 
@@ -33,6 +35,13 @@ template <class T>
 void linear_forward(const T* x, int batch, int in, int out, const T* w, const T* b, T* y) {
   // Rows are independent: threads over the batch, each row as the serial loop computes it.
   parallel_for(batch, rows_grain(std::int64_t(in) * out), [&](std::int64_t n0, std::int64_t n1) {
+    if constexpr (std::is_same_v<T, float>) {  // the same sums through the tiled kernel (nn_gemm.h)
+      for (std::int64_t n = n0; n < n1; ++n)
+        for (int o = 0; o < out; ++o) y[std::size_t(n) * out + std::size_t(o)] = b ? b[o] : 0.f;
+      detail::dot_rows4(int(n1 - n0), out, std::size_t(in), x + std::size_t(n0) * in, std::size_t(in), w, std::size_t(in),
+                        y + std::size_t(n0) * out, std::size_t(out));
+      return;
+    }
     for (std::int64_t n = n0; n < n1; ++n) {
       const T* xn = x + std::size_t(n) * in;
       T* yn = y + std::size_t(n) * out;
@@ -60,6 +69,12 @@ void linear_backward(const T* x, int batch, int in, int out, const T* w, const T
   // dx: rows independent (threads over the batch); dx[n][i] = sum_o (o ascending) dy[n][o] w[o][i].
   if (dx)
     parallel_for(batch, rows_grain(work), [&](std::int64_t n0, std::int64_t n1) {
+      if constexpr (std::is_same_v<T, float>) {  // the same chains (o ascending, from 0) through the tiled kernel
+        std::fill(dx + std::size_t(n0) * in, dx + std::size_t(n1) * in, 0.f);
+        detail::gemm_acc(int(n1 - n0), in, out, dy + std::size_t(n0) * out, out, 1, w, std::size_t(in), dx + std::size_t(n0) * in,
+                         std::size_t(in));
+        return;
+      }
       for (std::int64_t n = n0; n < n1; ++n) {
         const T* dyn = dy + std::size_t(n) * out;
         T* dxn = dx + std::size_t(n) * in;
@@ -76,6 +91,15 @@ void linear_backward(const T* x, int batch, int in, int out, const T* w, const T
   if (dw || db)
     parallel_for(out, std::max<std::int64_t>(1, (1 << 16) / std::max<std::int64_t>(1, std::int64_t(in) * batch)),
                  [&](std::int64_t o0, std::int64_t o1) {
+                   if constexpr (std::is_same_v<T, float>) {  // db: n ascending; dw: the same chains, tiled
+                     if (db)
+                       for (std::int64_t o = o0; o < o1; ++o)
+                         for (int n = 0; n < batch; ++n) db[o] += dy[std::size_t(n) * out + std::size_t(o)];
+                     if (dw)
+                       detail::gemm_acc(int(o1 - o0), in, batch, dy + o0, 1, out, x, std::size_t(in), dw + std::size_t(o0) * in,
+                                        std::size_t(in));
+                     return;
+                   }
                    for (std::int64_t o = o0; o < o1; ++o) {
                      T* dwo = dw ? dw + std::size_t(o) * in : nullptr;
                      for (int n = 0; n < batch; ++n) {
@@ -122,7 +146,15 @@ void im2col(const Conv2dGeom& g, const T* x, T* cols) {
           }
           const std::ptrdiff_t base = (std::ptrdiff_t(c) * g.h + ih) * g.w - g.pad + q;  // + j stride >= 0 for j >= jlo
           for (int j = 0; j < jlo; ++j) row[j] = T(0);
-          for (int j = jlo; j < jhi; ++j) row[j] = x[base + std::ptrdiff_t(j) * g.stride];
+          const T* xs = x + (base + std::ptrdiff_t(jlo) * g.stride);  // x[base + j stride] for j = jlo
+          T* rs = row + jlo;
+          const int nj = jhi - jlo;
+          if (g.stride == 2)  // the model's encoders: a constant stride the compiler vectorizes
+            for (int j = 0; j < nj; ++j) rs[j] = xs[2 * j];
+          else if (g.stride == 1)
+            std::copy(xs, xs + nj, rs);
+          else
+            for (int j = 0; j < nj; ++j) rs[j] = xs[std::ptrdiff_t(j) * g.stride];
           for (int j = jhi; j < wo; ++j) row[j] = T(0);
         }
       }
@@ -257,6 +289,23 @@ void gemm_conv_dw(const T* dy, const T* cols, int o0, int o1, std::size_t nr, st
       dw[std::size_t(o) * nr + r] += (s0 + s1) + (s2 + s3);
     }
   }
+}
+
+// The float products through the register-tiled kernels of nn_gemm.h: the same sums in the same
+// order as the loops above (bit-identical; tests/test_nn_threads.cpp), 2-4x faster. The double
+// instances (the gradient checks) keep the loops.
+void gemm_conv_forward(const float* w, const float* b, const float* cols, int no, std::size_t nr, std::size_t npos, float* y) {
+  for (int o = 0; o < no; ++o) std::fill(y + std::size_t(o) * npos, y + std::size_t(o + 1) * npos, b ? b[o] : 0.f);
+  detail::gemm_acc(no, int(npos), int(nr), w, std::ptrdiff_t(nr), 1, cols, npos, y, npos);
+}
+
+void gemm_conv_dcols(const float* w, const float* dy, int no, std::size_t nr, std::size_t npos, float* dcols) {
+  std::fill(dcols, dcols + nr * npos, 0.f);
+  detail::gemm_acc(int(nr), int(npos), no, w, 1, std::ptrdiff_t(nr), dy, npos, dcols, npos);
+}
+
+void gemm_conv_dw(const float* dy, const float* cols, int o0, int o1, std::size_t nr, std::size_t npos, float* dw) {
+  detail::dot_rows4(o1 - o0, int(nr), npos, dy + std::size_t(o0) * npos, npos, cols, npos, dw + std::size_t(o0) * nr, nr);
 }
 
 }  // namespace
