@@ -13,6 +13,7 @@
 //   NnCriticLossGrad/threads:T    the critic's loss and parameter gradient on one batch
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <memory>
 #include <vector>
@@ -42,7 +43,8 @@ struct Setup {
     config.batch = env_int("DGCS_BENCH_BATCH", 64);
     config.critic_steps = env_int("DGCS_BENCH_CRITIC_STEPS", 5);
     config.seed = 1;
-    const int instances = 64, per = 2;
+    // At least one instance per batch row: NnGeneratorForward reads B taus, NnCriticLossGrad 2 B rows.
+    const int instances = std::max(64, config.batch), per = 2;
     dgcs::PhiloxStream rng(11, 0);
     data.tau = Tensor({instances, 4, 64, 128});
     for (float& v : data.tau.values()) v = float(rng.uniform());
