@@ -1,4 +1,5 @@
-# dgcs_cpu: the reference backend, plain loops; the ground truth of the tests.
+# dgcs_cpu: the reference backend, plain loops (the network ops' float products register-tiled,
+# in the loops' order); the ground truth of the tests.
 file(GLOB DGCS_CPU_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(dgcs_cpu ${DGCS_CPU_SOURCES})
 add_library(dgcs::cpu ALIAS dgcs_cpu)

@@ -1,5 +1,7 @@
 // The reference network ops: plain loops, one forward and one backward per op, templated on the
 // scalar so that the gradient checks run them in double (instantiated for float and double).
+// The float instances run their matrix products through register-tiled kernels
+// (cpu/src/nn_gemm.cpp) that keep every sum in the loops' order: the same bits, faster.
 // Threads (nn_parallel.h) over the batch or the output channels, each output element summed in
 // one fixed order: the same bits for every thread count (docs/nn.md, "Threads and speed").
 // Layouts: batches row-major [batch][...], images NCHW, weights as in dgcs/nn/model.h.
