@@ -7,6 +7,7 @@
 #   RUN_DIR: the OUT_DIR of bench/train_all_tasks.sh (summary.csv, *.safetensors, *.train.log, data-*)
 #   MACHINE_TEXT: where the run ran (for the card), e.g. "GPU machine's 16 CPU cores (Intel Xeon)"
 # Retrain and ship in one go (the README): bench/train_all_tasks.sh RUN && scripts/ship-models.sh RUN
+# SHIP_TASKS (default "pick-place handover assembly"): which tasks' models to ship.
 set -euo pipefail
 run=${1:?usage: ship-models.sh RUN_DIR [DGCS] [MACHINE_TEXT]}
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -16,13 +17,14 @@ machine=${3:-$(uname -n), $(nproc) CPUs}
 mkdir -p "$here/models"
 for pair in pp-standard-rows:pick-place handover:handover assembly:assembly; do
   name=${pair%%:*}; task=${pair##*:}
+  case " ${SHIP_TASKS:-pick-place handover assembly} " in *" $task "*) ;; *) continue ;; esac
   ck="$run/$name.safetensors"
   [ -f "$ck" ] || { echo "ship-models.sh: $ck not found" >&2; exit 1; }
   tmp="$here/models/.$task.safetensors.tmp"
   "$dgcs" model strip --in "$ck" --out "$tmp" > /dev/null
   row=$(grep "^$name," "$run/summary.csv")
   ctl=$(grep "^untrained-$task," "$run/summary.csv" || true)
-  info=$("$dgcs" model info "$tmp")
+  info=$("$dgcs" model info "$tmp" | sed "s|$tmp|models/$task.safetensors|")
   manifest="$run/data-$task/manifest.json"
   card="$here/models/.$task.md.tmp"
   {
