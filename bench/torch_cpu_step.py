@@ -26,32 +26,12 @@ import time
 
 try:
     import torch
-    import torch.nn as nn
 except ImportError:
     print("torch_cpu_step.py: no torch here; skipped")
     sys.exit(0)
 
 dev = torch.device("cpu")
-X_DIM, Z_DIM, FEAT, LAMBDA, CRITIC_STEPS = 28, 16, 64, 10.0, 5
-
-
-def encoder():
-    layers, c = [], 4
-    for o in (16, 32, 64, 64):
-        layers += [nn.Conv2d(c, o, 4, 2, 1), nn.LeakyReLU(0.2)]
-        c = o
-    return nn.Sequential(*layers, nn.Flatten(), nn.Linear(64 * 4 * 8, FEAT), nn.LeakyReLU(0.2))
-
-
-def mlp(inp, out):
-    return nn.Sequential(nn.Linear(inp, 256), nn.LeakyReLU(0.2), nn.Linear(256, 256), nn.LeakyReLU(0.2),
-                         nn.Linear(256, 256), nn.LeakyReLU(0.2), nn.Linear(256, out))
-
-
-class Cond(nn.Module):
-    def __init__(self, side, out):
-        super().__init__()
-        self.enc, self.mlp = encoder(), mlp(side + FEAT, out)
+from torch_gan_model import CRITIC_STEPS, LAMBDA, X_DIM, Z_DIM, Cond  # noqa: E402 (after the torch check)
 
 
 def make(batch):

@@ -18,7 +18,6 @@ import time
 
 try:
     import torch
-    import torch.nn as nn
 except ImportError:
     print("torch_gan_step.py: no torch here; skipped")
     sys.exit(0)
@@ -31,26 +30,7 @@ torch.backends.cuda.matmul.allow_tf32 = False
 torch.backends.cudnn.allow_tf32 = False
 torch.backends.cudnn.benchmark = True
 dev = torch.device("cuda")
-X_DIM, Z_DIM, FEAT, LAMBDA, CRITIC_STEPS = 28, 16, 64, 10.0, 5
-
-
-def encoder():
-    layers, c = [], 4
-    for o in (16, 32, 64, 64):
-        layers += [nn.Conv2d(c, o, 4, 2, 1), nn.LeakyReLU(0.2)]
-        c = o
-    return nn.Sequential(*layers, nn.Flatten(), nn.Linear(64 * 4 * 8, FEAT), nn.LeakyReLU(0.2))
-
-
-def mlp(inp, out):
-    return nn.Sequential(nn.Linear(inp, 256), nn.LeakyReLU(0.2), nn.Linear(256, 256), nn.LeakyReLU(0.2),
-                         nn.Linear(256, 256), nn.LeakyReLU(0.2), nn.Linear(256, out))
-
-
-class Cond(nn.Module):
-    def __init__(self, side, out):
-        super().__init__()
-        self.enc, self.mlp = encoder(), mlp(side + FEAT, out)
+from torch_gan_model import CRITIC_STEPS, LAMBDA, X_DIM, Z_DIM, Cond  # noqa: E402 (after the torch check)
 
 
 def run(batch, steps, graphed):

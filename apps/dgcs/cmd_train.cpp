@@ -202,10 +202,6 @@ int run_train(const std::vector<std::string>& argv) {
   const TaskProblems problems(task, split.scenes);
   const TaskProblems held_problems(task, held.scenes);
   const Problem& problem0 = problems.problem(0);
-  const std::unique_ptr<Backend> constraint_backend = cli::make_constraint_backend(device, int(threads));
-  BatchOptions batch_options;
-  batch_options.unit_scales = config.unit_row_scales;
-  const std::unique_ptr<ProblemBatch> phi = constraint_backend->prepare(problems.problems, batch_options);
   if (problem0.num_variables() != x_dim)
     throw Error(data_dir + ": its solutions have " + std::to_string(x_dim) + " values, the " + task.name() + " problem " +
                 std::to_string(problem0.num_variables()) + " variables");
@@ -245,6 +241,11 @@ int run_train(const std::vector<std::string>& argv) {
     return cli::run_train_factored(in);
   }
 
+  // the joint model's analytic term (the factored trainer prepares one per factor)
+  const std::unique_ptr<Backend> constraint_backend = cli::make_constraint_backend(device, int(threads));
+  BatchOptions batch_options;
+  batch_options.unit_scales = config.unit_row_scales;
+  const std::unique_ptr<ProblemBatch> phi = constraint_backend->prepare(problems.problems, batch_options);
   const std::unique_ptr<nn::NnBackend> backend_ptr = cli::make_nn_backend(device);
   nn::NnBackend& backend = *backend_ptr;
   std::unique_ptr<nn::GanTrainer> trainer;
