@@ -1,6 +1,7 @@
 // The worker-process pool (pool.h): a stress test (a thousand cheap projections over several
 // workers, bit-identical to the serial run), Pick-and-Place seeds likewise, a worker killed by
-// SIGSEGV on one seed losing only that seed, and the watchdog killing a hanging solve.
+// SIGSEGV on one seed losing only that seed, the watchdog killing a hanging solve, and the early
+// stop after K feasible results.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -211,6 +212,70 @@ TEST(ProjectionPool, FailuresInWorkersAreResults) {
     EXPECT_FALSE(x.feasible);
     EXPECT_NE(x.error.find("NaN"), std::string::npos) << x.error;
   }
+}
+
+// stop_after_feasible: the call returns once K feasible results are in; a worker busy with a
+// hanging solve is killed, not waited for; every unfinished seed is cancelled; first_feasible_ms
+// times the first feasible result from the call's start.
+TEST(ProjectionPool, StopAfterFeasibleCancelsTheRestAndKillsBusyWorkers) {
+  const test::SphereProblem P(3, test::Misbehave::kHangOnMagic);
+  auto seeds = sphere_seeds(40, 3, 45);
+  seeds[0][0] = test::SphereProblem::kMagic;  // worker 1 hangs on it (30 s) until the pool kills it
+  ProjectionOptions opt;
+  opt.time_budget_ms = 0;
+  PoolOptions po;
+  po.workers = 2;
+  po.watchdog_ms = -1;  // only the early stop can end the hanging solve
+  po.stop_after_feasible = 3;
+  PoolStats stats;
+  const auto r = project_all(P, seeds, opt, po, &stats);
+  ASSERT_EQ(r.size(), seeds.size());
+  EXPECT_EQ(r[0].status, kStatusCancelled);
+  EXPECT_NE(r[0].error.find("cancelled"), std::string::npos) << r[0].error;
+  int feasible = 0, cancelled = 0;
+  for (const auto& x : r) {
+    feasible += x.feasible;
+    if (x.status == kStatusCancelled) {
+      ++cancelled;
+      EXPECT_FALSE(x.feasible);
+    }
+  }
+  EXPECT_GE(feasible, 3);
+  EXPECT_LE(feasible, 3 + po.workers - 1);  // results of one poll round are all kept
+  EXPECT_EQ(cancelled, stats.cancelled);
+  EXPECT_EQ(feasible + cancelled, int(seeds.size()));  // the sphere's other seeds all project feasibly
+  EXPECT_GT(stats.first_feasible_ms, 0);
+  EXPECT_LE(stats.first_feasible_ms, stats.wall_ms);
+  EXPECT_LT(stats.wall_ms, 20000);  // the hanging solve would take 30 s (loose: a loaded CI machine)
+
+  // in this process (workers 0): exactly the first K seeds that project feasibly, the rest cancelled
+  const test::SphereProblem Q(3);
+  PoolOptions serial;
+  serial.workers = 0;
+  serial.stop_after_feasible = 2;
+  PoolStats s2;
+  const auto q = project_all(Q, sphere_seeds(10, 3, 46), opt, serial, &s2);
+  int k = 0;
+  for (const auto& x : q) {
+    if (k < 2) {
+      EXPECT_NE(x.status, kStatusCancelled);
+      k += x.feasible;
+    } else {
+      EXPECT_EQ(x.status, kStatusCancelled);
+    }
+  }
+  EXPECT_EQ(k, 2);
+  EXPECT_GT(s2.first_feasible_ms, 0);
+
+  // no feasible result: nothing cancelled, no first time; a negative count is refused
+  const test::SphereProblem none(3, test::Misbehave::kInfeasible);
+  PoolStats s3;
+  const auto n = project_all(none, sphere_seeds(4, 3, 47), opt, po, &s3);
+  for (const auto& x : n) EXPECT_NE(x.status, kStatusCancelled);
+  EXPECT_EQ(s3.first_feasible_ms, -1);
+  EXPECT_EQ(s3.cancelled, 0);
+  po.stop_after_feasible = -1;
+  EXPECT_THROW(project_all(Q, sphere_seeds(2, 3, 48), opt, po), Error);
 }
 
 }  // namespace

@@ -319,6 +319,7 @@ std::string ipopt_status_name(int s) {
     case kStatusNotRun: return "Not_Run";
     case kStatusWorkerCrashed: return "Worker_Crashed";
     case kStatusWatchdogKilled: return "Watchdog_Killed";
+    case kStatusCancelled: return "Cancelled";
     case kStatusBatchedConverged: return "Batched_Converged";
     case kStatusBatchedStalled: return "Batched_Stalled";
     case kStatusBatchedMaxIter: return "Batched_Maximum_Iterations";

@@ -161,9 +161,9 @@ class Pool {
  public:
   Pool(const std::vector<const Problem*>& problems, const std::vector<int>& problem_of,
        const std::vector<std::vector<double>>& seeds, const ProjectionOptions& options, int n_workers,
-       double watchdog_ms)
+       double watchdog_ms, int stop_after_feasible, Clock::time_point t0)
       : problems_(problems), problem_of_(problem_of), seeds_(seeds), options_(options), watchdog_ms_(watchdog_ms),
-        workers_(size_t(n_workers)) {}
+        stop_after_(stop_after_feasible), t0_(t0), workers_(size_t(n_workers)) {}
 
   ~Pool() {  // whatever happened: no child outlives the call
     for (auto& w : workers_) stop(w, true);
@@ -174,7 +174,7 @@ class Pool {
     std::vector<ProjectionResult> results(n);
     std::vector<bool> done(n, false);
     size_t next = 0, n_done = 0;
-    int idle_deaths = 0;
+    int idle_deaths = 0, n_feasible = 0;
     for (auto& w : workers_) start(w);
     stats.workers = int(workers_.size());
     while (n_done < n) {
@@ -230,10 +230,15 @@ class Pool {
           reap(w, results, done, n_done, stats, idle_deaths);
           continue;
         }
+        if (r.feasible && n_feasible++ == 0) stats.first_feasible_ms = ms_between(t0_, Clock::now());
         results[size_t(idx)] = std::move(r);
         done[size_t(idx)] = true;
         ++n_done;
         w.task = -1;
+      }
+      if (stop_after_ > 0 && n_feasible >= stop_after_) {
+        cancel_remaining(results, done, n_done, next, stats);
+        break;
       }
       // watchdog
       if (watchdog_ms_ > 0) {
@@ -328,6 +333,25 @@ class Pool {
     w.task = -1;
   }
 
+  // stop_after_feasible is met: the busy workers are killed, every unfinished seed is cancelled.
+  void cancel_remaining(std::vector<ProjectionResult>& results, std::vector<bool>& done, size_t& n_done, size_t& next,
+                        PoolStats& stats) {
+    for (auto& w : workers_)
+      if (w.task >= 0) stop(w, true);
+    for (size_t i = 0; i < results.size(); ++i) {
+      if (done[i]) continue;
+      results[i] = ProjectionResult{};
+      results[i].x = seeds_[i];
+      results[i].status = kStatusCancelled;
+      results[i].max_violation = std::numeric_limits<double>::infinity();
+      results[i].error = "cancelled: " + std::to_string(stop_after_) + " feasible result(s) were in";
+      done[i] = true;
+      ++n_done;
+      ++stats.cancelled;
+    }
+    next = results.size();
+  }
+
   void fail_remaining(std::vector<ProjectionResult>& results, std::vector<bool>& done, size_t& n_done, size_t& next,
                       const std::string& why) {
     for (size_t i = 0; i < results.size(); ++i) {
@@ -348,6 +372,8 @@ class Pool {
   const std::vector<std::vector<double>>& seeds_;
   const ProjectionOptions& options_;
   double watchdog_ms_;
+  int stop_after_;
+  Clock::time_point t0_;
   std::vector<Worker> workers_;
   int started_ = 0;
 };
@@ -364,6 +390,8 @@ std::vector<ProjectionResult> project_all(const std::vector<const Problem*>& pro
                                           const ProjectionOptions& options, const PoolOptions& pool,
                                           PoolStats* stats_out) {
   validate(options);
+  if (pool.stop_after_feasible < 0)
+    throw Error("project_all: stop_after_feasible must be >= 0, got " + std::to_string(pool.stop_after_feasible));
   if (problem_of.size() != seeds.size())
     throw Error("project_all: " + std::to_string(problem_of.size()) + " problem indices for " +
                 std::to_string(seeds.size()) + " seeds");
@@ -380,12 +408,26 @@ std::vector<ProjectionResult> project_all(const std::vector<const Problem*>& pro
   if (workers == 0) {
     Projector projector(options);
     results.reserve(seeds.size());
-    for (size_t i = 0; i < seeds.size(); ++i) results.push_back(projector.project(*problems[size_t(problem_of[i])], seeds[i]));
+    int n_feasible = 0;
+    for (size_t i = 0; i < seeds.size(); ++i) {
+      if (pool.stop_after_feasible > 0 && n_feasible >= pool.stop_after_feasible) {
+        ProjectionResult r;
+        r.x = seeds[i];
+        r.status = kStatusCancelled;
+        r.max_violation = std::numeric_limits<double>::infinity();
+        r.error = "cancelled: " + std::to_string(pool.stop_after_feasible) + " feasible result(s) were in";
+        results.push_back(std::move(r));
+        ++stats.cancelled;
+        continue;
+      }
+      results.push_back(projector.project(*problems[size_t(problem_of[i])], seeds[i]));
+      if (results.back().feasible && n_feasible++ == 0) stats.first_feasible_ms = ms_between(t0, Clock::now());
+    }
   } else {
     { Projector check(options); }  // invalid Ipopt options fail here, in the caller's process
     double watchdog = pool.watchdog_ms;
     if (watchdog == 0) watchdog = options.time_budget_ms > 0 ? 4 * options.time_budget_ms + 2000 : -1;
-    Pool p(problems, problem_of, seeds, options, workers, watchdog);
+    Pool p(problems, problem_of, seeds, options, workers, watchdog, pool.stop_after_feasible, t0);
     results = p.run(stats);
   }
   stats.wall_ms = ms_between(t0, Clock::now());

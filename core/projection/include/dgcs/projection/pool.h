@@ -35,6 +35,11 @@ struct PoolOptions {
   // Kill a worker whose current solve has run this long [ms]. 0: automatic, 4 x the solve's
   // time budget + 2000 ms (no watchdog when the options have no time budget). < 0: never.
   double watchdog_ms = 0;
+  // > 0: stop once this many feasible results are in (a user who wants the first solution of an
+  // instance fast). Busy workers are killed; every seed not finished by then, started or not, gets
+  // kStatusCancelled (x = the seed). Which seeds finish first depends on timing, so with it the
+  // results are no longer those of a serial run. 0: project every seed.
+  int stop_after_feasible = 0;
 };
 
 struct PoolStats {
@@ -43,6 +48,8 @@ struct PoolStats {
   int crashed = 0;            // seeds lost to a dying worker
   int watchdog_killed = 0;    // seeds whose worker the watchdog killed
   double wall_ms = 0;         // the whole call
+  double first_feasible_ms = -1;  // from the call's start to the first feasible result in (-1: none)
+  int cancelled = 0;          // seeds left unfinished by stop_after_feasible
 };
 
 // Results in the order of `seeds`. Throws dgcs::Error only for invalid options or when no worker

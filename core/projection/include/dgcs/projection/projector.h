@@ -92,6 +92,7 @@ struct ProjectionOptions {
 constexpr int kStatusNotRun = -1000;         // the solve never started (e.g. bad seed size)
 constexpr int kStatusWorkerCrashed = -1001;  // pool: the worker process died on this seed
 constexpr int kStatusWatchdogKilled = -1002; // pool: the worker ran far past its budget, killed
+constexpr int kStatusCancelled = -1003;      // pool: not finished when PoolOptions::stop_after_feasible was met
 
 // "Solve_Succeeded", "Infeasible_Problem_Detected", ... ("Unknown(17)" for an unknown code).
 std::string ipopt_status_name(int status);
