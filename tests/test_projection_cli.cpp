@@ -124,3 +124,36 @@ TEST(ProjectionCli, ProjectorBatchedAndAuto) {
     EXPECT_FALSE(fs::exists(d / "g.npz"));
   }
 }
+
+// --stop-after K: the call returns once K seeds projected feasibly; the report has the time to the
+// first feasible result and the cancelled count, the npz every seed (the cancelled ones as seeds,
+// not feasible); refused with a batched projector and without --project in `dgcs sample`.
+TEST(ProjectionCli, StopAfterReturnsAtTheFirstFeasibleAndTimesIt) {
+  Dir d;
+  save_scene(d / "scene.json", test::hand_made_pick_place().scene);
+  // Rand Data seeds from the hand-made solution itself: every seed projects feasibly at once
+  ASSERT_EQ(run_cli("solve " + (d / "scene.json") + " --n 4 --workers 0 --time-budget-ms 0 --out " + (d / "s.npz"), d / "log"), 0)
+      << read_file(d / "log");
+  ASSERT_EQ(run_cli("solve " + (d / "scene.json") + " --seeder rand-data --data " + (d / "s.npz") +
+                        " --n 40 --workers 2 --stop-after 1 --out " + (d / "s2.npz") + " --report " + (d / "r.json"),
+                    d / "log"),
+            0)
+      << read_file(d / "log");
+  const auto rep = nlohmann::json::parse(read_file(d / "r.json"));
+  EXPECT_EQ(rep["stop_after"], 1);
+  EXPECT_GE(rep["n_feasible"].get<int>(), 1);
+  EXPECT_LE(rep["n_feasible"].get<int>(), 2);  // one poll round of the 2 workers may bring two
+  EXPECT_EQ(rep["cancelled"].get<int>() + rep["n_feasible"].get<int>(), 40) << rep.dump();
+  EXPECT_EQ(rep["status_counts"]["Cancelled"], rep["cancelled"]);
+  EXPECT_GT(rep["first_feasible_ms"].get<double>(), 0);
+  EXPECT_LE(rep["first_feasible_ms"].get<double>(), 1000 * rep["wall_s"].get<double>());
+  EXPECT_NE(read_file(d / "log").find("first feasible result after"), std::string::npos) << read_file(d / "log");
+  EXPECT_EQ(decode_npy(*read_npz(d / "s2.npz").find("feasible")).shape, (std::vector<std::size_t>{40}));
+
+  EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --n 4 --projector batched --stop-after 1 --out " + (d / "o.npz"),
+                    d / "log"),
+            2);
+  EXPECT_NE(read_file(d / "log").find("--stop-after goes with --projector ipopt"), std::string::npos);
+  EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --n 4 --stop-after 0 --out " + (d / "o.npz"), d / "log"), 2);
+  EXPECT_FALSE(fs::exists(d / "o.npz"));
+}

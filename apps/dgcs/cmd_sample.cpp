@@ -2,6 +2,7 @@
 //  [--seed S] [--max-iter K] [--time-budget-ms B]`: seeds from the trained generator conditioned on
 // the scene's tau (render_tau), optionally projected with Ipopt, written in the layout `dgcs solve`
 // writes (docs/solve-format.md) so that `dgcs check` and `dgcs render --solutions` read it.
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -40,7 +41,7 @@ using nlohmann::json;
 
 int run_sample(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device", "projector"}, {"project"});
+  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device", "projector", "stop-after"}, {"project"});
   args.expect_positional(0, "no positional argument");
   const std::string scene_path = args.require("scene");
   const std::optional<std::string> model_option = args.get("model");
@@ -51,10 +52,12 @@ int run_sample(const std::vector<std::string>& argv) {
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
   if (seed < 0) throw UsageError{"--seed must be >= 0"};
   const bool project = args.flag("project");
-  if (!project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms") || args.get("projector")))
-    throw UsageError{"--workers, --max-iter, --time-budget-ms and --projector go with --project"};
+  if (!project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms") || args.get("projector") ||
+                   args.get("stop-after")))
+    throw UsageError{"--workers, --max-iter, --time-budget-ms, --projector and --stop-after go with --project"};
   const std::string projector = args.get("projector").value_or("ipopt");
   cli::require_projector(projector);
+  const int stop_after = cli::parse_stop_after(args.get("stop-after"), projector);
   const long long workers = args.get("workers") ? cli::parse_int(*args.get("workers"), "--workers") : online_cpus();
   if (workers < 0 || workers > 4096) throw UsageError{"--workers must be in 0 .. 4096 (0: in this process)"};
   ProjectionOptions opt;
@@ -91,8 +94,10 @@ int run_sample(const std::vector<std::string>& argv) {
     throw Error(model_path + ": the model's tau has " + std::to_string(model.tau_numel()) + " values, render_tau " +
                 std::to_string(tau.data.size()));
 
+  const auto g0 = std::chrono::steady_clock::now();
   std::vector<float> xs(size_t(n) * size_t(dim));
   model.sample(tau.data.data(), int(n), std::uint64_t(seed), 0, xs.data());
+  const double generator_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
   std::vector<std::vector<double>> seeds(static_cast<size_t>(n), std::vector<double>(static_cast<size_t>(dim)));
   for (size_t i = 0; i < size_t(n); ++i)
     for (int k = 0; k < dim; ++k) {
@@ -103,8 +108,10 @@ int run_sample(const std::vector<std::string>& argv) {
   std::vector<ProjectionResult> results;
   PoolStats stats;
   std::map<std::string, int> paths;
+  double projection_start_ms = 0;  // after the generator's start
   if (project) {
-    results = cli::run_projector(projector, problem, seeds, opt, int(workers), &stats, &paths);
+    projection_start_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
+    results = cli::run_projector(projector, problem, seeds, opt, int(workers), &stats, &paths, stop_after);
   } else {
     for (const auto& s : seeds) {
       ProjectionResult r;
@@ -140,11 +147,25 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"feasibility_tolerance", opt.feasibility_tolerance},
                   {"workers", project ? stats.workers : 0},
                   {"wall_s", stats.wall_ms / 1000},
+                  {"generator_ms", generator_ms},
+                  {"stop_after", stop_after},
+                  {"cancelled", stats.cancelled},
+                  // from the generator's start: the time a user waits for the first solution
+                  {"first_feasible_ms", project && stats.first_feasible_ms >= 0 ? projection_start_ms + stats.first_feasible_ms : -1.0},
                   {"status_counts", statuses}};
   std::printf("dgcs sample: %zu seeds from %s (step %lld) for %s on %s%s\n", N, model_path.c_str(), (long long)model.iteration(),
               scene_path.c_str(), cli::device_name(device), project ? ", projected" : "");
   std::printf("  feasible:   %zu / %zu (%.1f %%), tolerance %.0e\n", n_feasible, N, 100.0 * double(n_feasible) / double(N),
               opt.feasibility_tolerance);
+  if (project) {
+    std::printf("  generator %.1f ms; first feasible result ", generator_ms);
+    if (stats.first_feasible_ms >= 0) std::printf("%.1f ms after the generator's start", projection_start_ms + stats.first_feasible_ms);
+    else std::printf("none");
+    if (stop_after && stats.first_feasible_ms >= 0 && stats.cancelled)
+      std::printf("; stopped after %d feasible, %d seed(s) cancelled", stop_after, stats.cancelled);
+    else if (stop_after) std::printf("; --stop-after %d not reached", stop_after);
+    std::printf("\n");
+  }
 
   cli::save_projection_npz(out, problem, scene, seeds, results, summary);
   std::printf("  wrote %s\n", out.c_str());
@@ -154,10 +175,11 @@ int run_sample(const std::vector<std::string>& argv) {
 const bool registered = dgcs::cli::register_command(
     {"sample", "draw seeds from a trained model for a scene, optionally projected (Ipopt)",
      "dgcs sample [--model M.safetensors] (joint or factored) --scene F.json --out S.npz [--n N] [--seed S] [--device cpu|cuda|auto]\n"
-     "       [--project [--workers W] [--max-iter K] [--time-budget-ms B] [--projector ipopt|batched|gpu|auto]]\n"
+     "       [--project [--workers W] [--max-iter K] [--time-budget-ms B] [--projector ipopt|batched|gpu|auto] [--stop-after K]]\n"
      "  defaults: --model the scene task's shipped model (models/<task>.safetensors; DGCS_MODELS names another\n"
      "  folder), --n 100, --seed 0, --device auto (the generator on the GPU where one is present; the projection\n"
-     "  on the CPU unless --projector gpu or auto with a GPU), --workers = online CPUs (0: in this process), projection options as `dgcs solve`.\n"
+     "  on the CPU unless --projector gpu or auto with a GPU), --workers = online CPUs (0: in this process), projection options as `dgcs solve`\n"
+     "  (--stop-after K: return once K seeds projected feasibly; the report's first_feasible_ms counts from the generator's start).\n"
      "  Without --project, x = the seeds and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.",
      run_sample});
 

@@ -49,7 +49,7 @@ void check_parent_dir(const std::string& path, const std::string& what) {
 
 int run_solve(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"seeder", "n", "workers", "out", "report", "data", "seed", "max-iter", "time-budget-ms", "hessian", "mu-strategy", "linear-solver", "lbfgs-history", "projector"});
+  Args args(argv, {"seeder", "n", "workers", "out", "report", "data", "seed", "max-iter", "time-budget-ms", "hessian", "mu-strategy", "linear-solver", "lbfgs-history", "projector", "stop-after"});
   args.expect_positional(1, "one scene file (F.json)");
   const std::string scene_path = args.positional()[0];
   const std::string seeder = args.get("seeder").value_or("rand");
@@ -63,6 +63,7 @@ int run_solve(const std::vector<std::string>& argv) {
   if (seed < 0) throw UsageError{"--seed must be >= 0"};
   const std::string projector = args.get("projector").value_or("ipopt");
   cli::require_projector(projector);
+  const int stop_after = cli::parse_stop_after(args.get("stop-after"), projector);
   const std::string out = args.require("out");
   const auto report = args.get("report");
   ProjectionOptions opt;
@@ -112,7 +113,7 @@ int run_solve(const std::vector<std::string>& argv) {
 
   PoolStats stats;
   std::map<std::string, int> paths;
-  const auto results = cli::run_projector(projector, problem, seeds, opt, int(workers), &stats, &paths);
+  const auto results = cli::run_projector(projector, problem, seeds, opt, int(workers), &stats, &paths, stop_after);
 
   // --- summary
   const size_t N = results.size();
@@ -151,6 +152,9 @@ int run_solve(const std::vector<std::string>& argv) {
                   {"workers", stats.workers},
                   {"workers_crashed", stats.crashed},
                   {"watchdog_killed", stats.watchdog_killed},
+                  {"stop_after", stop_after},
+                  {"cancelled", stats.cancelled},
+                  {"first_feasible_ms", stats.first_feasible_ms},
                   {"wall_s", stats.wall_ms / 1000},
                   {"projections_per_s", stats.wall_ms > 0 ? 1000.0 * double(N) / stats.wall_ms : 0.0},
                   {"status_counts", statuses},
@@ -185,6 +189,14 @@ int run_solve(const std::vector<std::string>& argv) {
   if (stats.crashed || stats.watchdog_killed)
     std::printf(", %d worker crash(es), %d killed by the watchdog", stats.crashed, stats.watchdog_killed);
   std::printf("\n");
+  if (stats.first_feasible_ms >= 0)
+    std::printf("  first feasible result after %.1f ms (from the projection's start)", stats.first_feasible_ms);
+  else
+    std::printf("  first feasible result: none");
+  if (stop_after && stats.first_feasible_ms >= 0 && stats.cancelled)
+      std::printf("; stopped after %d feasible, %d seed(s) cancelled", stop_after, stats.cancelled);
+    else if (stop_after) std::printf("; --stop-after %d not reached", stop_after);
+  std::printf("\n");
 
   // --- files
   cli::save_projection_npz(out, problem, scene, seeds, results, summary);
@@ -201,11 +213,12 @@ const bool registered = dgcs::cli::register_command(
      "dgcs solve F.json --out S.npz [--seeder rand|rand-data] [--data D.npz] [--n N] [--workers W]\n"
      "       [--report R.json] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|fd|objective]\n"
      "       [--mu-strategy adaptive|monotone] [--linear-solver dense|mumps] [--lbfgs-history H]\n"
-     "       [--projector ipopt|batched|gpu|auto]\n"
+     "       [--projector ipopt|batched|gpu|auto] [--stop-after K]\n"
      "  defaults: --seeder rand, --n 100, --workers = online CPUs (0: in this process), --seed 0,\n"
      "  --max-iter 150, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver dense, --lbfgs-history 2,\n"
      "  --projector ipopt (batched: the batched projector on W threads; gpu: the batched projector on the GPU, then Ipopt on what it\n"
-     "  leaves; auto: the same on the GPU where one is present, else batched on W threads, then Ipopt). docs/solve-format.md.",
+     "  leaves; auto: the same on the GPU where one is present, else batched on W threads, then Ipopt). --stop-after K (ipopt):\n"
+     "  return once K seeds projected feasibly, the unfinished ones Cancelled (the first solution fast). docs/solve-format.md.",
      run_solve});
 
 }  // namespace

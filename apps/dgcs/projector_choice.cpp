@@ -33,11 +33,20 @@ bool gpu_projector_usable() {
 std::vector<ProjectionResult> run_projector(const std::string& name, const Problem& problem,
                                             const std::vector<std::vector<double>>& seeds,
                                             const ProjectionOptions& options, int workers, PoolStats* stats,
-                                            std::map<std::string, int>* paths) {
+                                            std::map<std::string, int>* paths, int stop_after_feasible) {
   require_projector(name);
+  if (stop_after_feasible < 0) throw UsageError{"--stop-after must be >= 1"};
+  if (stop_after_feasible > 0 && name != "ipopt")
+    throw UsageError{"--stop-after goes with --projector ipopt (the batched projectors give every result at once)"};
   PoolOptions pool;
   pool.workers = workers;
+  pool.stop_after_feasible = stop_after_feasible;
   std::vector<ProjectionResult> res;
+  const auto any_feasible = [&res] {
+    for (const auto& r : res)
+      if (r.feasible) return true;
+    return false;
+  };
   if (name == "ipopt") {
     res = project_all(problem, seeds, options, pool, stats);
     if (paths) (*paths)["ipopt"] += int(res.size());
@@ -54,6 +63,7 @@ std::vector<ProjectionResult> run_projector(const std::string& name, const Probl
     res = project_batched(problem, seeds, b);
     if (paths) (*paths)["batched"] += int(res.size());
     if (stats) stats->wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (stats && any_feasible()) stats->first_feasible_ms = stats->wall_ms;
     return res;
   }
   HybridOptions h;
@@ -81,7 +91,17 @@ std::vector<ProjectionResult> run_projector(const std::string& name, const Probl
     }
   if (stats) stats->workers = workers;
   if (stats) stats->wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (stats && any_feasible()) stats->first_feasible_ms = stats->wall_ms;
   return res;
+}
+
+int parse_stop_after(const std::optional<std::string>& value, const std::string& projector) {
+  if (!value) return 0;
+  const long long k = parse_int(*value, "--stop-after");
+  if (k < 1 || k > (1ll << 30)) throw UsageError{"--stop-after must be in 1 .. 2^30 (feasible results), got " + *value};
+  if (projector != "ipopt")
+    throw UsageError{"--stop-after goes with --projector ipopt (the batched projectors give every result at once)"};
+  return int(k);
 }
 
 }  // namespace dgcs::cli

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,10 +26,15 @@ void require_projector(const std::string& name);
 
 // Runs the named projector; *paths counts the path each result took ("ipopt", "batched",
 // "batched+ipopt", or on the GPU "gpu", "gpu+ipopt"), *stats the pool's (zero workers when no
-// pool ran).
+// pool ran). stop_after_feasible > 0 (`--stop-after K`, ipopt only: the batched projectors give
+// every result at once): return once K feasible results are in, the rest Cancelled
+// (PoolOptions::stop_after_feasible). stats->first_feasible_ms: the pool's; for batched, gpu and
+// auto the call's wall time when any result is feasible (their results come together).
 std::vector<ProjectionResult> run_projector(const std::string& name, const Problem& problem,
                                             const std::vector<std::vector<double>>& seeds,
                                             const ProjectionOptions& options, int workers, PoolStats* stats,
-                                            std::map<std::string, int>* paths);
+                                            std::map<std::string, int>* paths, int stop_after_feasible = 0);
+// Parses `--stop-after K` (absent: 0) and refuses it with a projector other than ipopt.
+int parse_stop_after(const std::optional<std::string>& value, const std::string& projector);
 
 }  // namespace dgcs::cli
