@@ -6,6 +6,7 @@
 //   bench_trials --data DIR [--seeder rand-data|rand|deep --model M.safetensors] [--trials 10]
 //                [--repeats 1] [--test-problems M] [--workers W] [--seed S] [--max-iter I]
 //                [--json OUT.json] [--difficulty hard|easy] [--device cpu|cuda] [--pool DIR]
+//                [--first-feasible N]
 // --pool DIR: the Rand Data pool from the train split of another dataset of the same task and preset
 // (default: --data's own), so a dataset made only for its test split can be measured against a large pool.
 // --difficulty: the scene preset the dataset must have been made with (refused otherwise); the
@@ -17,6 +18,12 @@
 // seeders), on the CPU backend (--device cuda: the CUDA one, where built); the report adds the
 // generator's time (tau rendering included) and its share of the wall time. Ipopt as in datasets: no
 // wall-clock budget, max_iter I (default 150, the projector's default).
+// --first-feasible N: then, per test instance, the time a user waits for its first solution: N fresh
+// seeds (the seeder's own time counted: for deep, tau's rendering and the generator) projected by the
+// pool with stop_after_feasible 1 (one pool call per instance, its workers' start included), from the
+// seeder's start to the first feasible result; median and p95 over the instances solved, and how many
+// were not solved by N seeds. Also reported from the trials: distinct feasible solutions (per instance,
+// none within 1e-3 in x of another) per second of the whole trials run.
 // Reports per repeat: instances solved within the trials, mean trials over instances; over the
 // repeats their mean; the standard deviation over instances of their mean trials (the paper's
 // "+-"), that over repeats of the mean (its noise); a histogram of per-instance mean trials.
@@ -63,6 +70,15 @@ double stddev(const std::vector<double>& v) {
   return std::sqrt(s / double(v.size() - 1));
 }
 
+// The q-quantile (0..1) of v by linear interpolation between order statistics; 0 when empty.
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * double(v.size() - 1);
+  const size_t lo = size_t(pos), hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - double(lo)) * (v[hi] - v[lo]);
+}
+
 long long parse_int(const std::string& opt, const std::string& v, long long lo) {
   char* end = nullptr;
   errno = 0;
@@ -75,7 +91,7 @@ long long parse_int(const std::string& opt, const std::string& v, long long lo) 
 int run(int argc, char** argv) {
   using nlohmann::json;
   std::string data, pool_dir, seeder = "rand-data", json_out, difficulty, model_path, device = "cpu";
-  int trials = 10, repeats = 1, workers = dgcs::online_cpus(), max_iter = 150;
+  int trials = 10, repeats = 1, workers = dgcs::online_cpus(), max_iter = 150, first_feasible = 0;
   long long test_problems = -1;
   unsigned long long seed = 0;
   for (int i = 1; i < argc; i += 2) {
@@ -91,6 +107,7 @@ int run(int argc, char** argv) {
     else if (a == "--workers") workers = int(parse_int(a, v, 0));
     else if (a == "--seed") seed = (unsigned long long)parse_int(a, v, 0);
     else if (a == "--max-iter") max_iter = int(parse_int(a, v, 1));
+    else if (a == "--first-feasible") first_feasible = int(parse_int(a, v, 1));
     else if (a == "--json") json_out = v;
     else if (a == "--model") model_path = v;
     else if (a == "--device") device = v;
@@ -156,7 +173,8 @@ int run(int argc, char** argv) {
 
   std::vector<std::vector<double>> per_instance_trials(static_cast<size_t>(M));  // over repeats
   std::vector<double> solved_frac, mean_trials;
-  long long solves = 0, feasible = 0;
+  long long solves = 0, feasible = 0, distinct = 0;
+  std::vector<std::vector<std::vector<double>>> kept(static_cast<size_t>(M));  // distinct feasible x per instance
   double solve_ms = 0;
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::unique_ptr<dgcs::Problem>> problems;
@@ -194,6 +212,16 @@ int run(int argc, char** argv) {
           ++feasible;
           if (!ok) first = k + 1;
           ok = true;
+          bool seen = false;
+          for (const auto& y : kept[size_t(j)]) {
+            double d2 = 0;
+            for (size_t c = 0; c < y.size(); ++c) d2 += (y[c] - res.x[c]) * (y[c] - res.x[c]);
+            if (d2 < 1e-6) seen = true;
+          }
+          if (!seen) {
+            kept[size_t(j)].push_back(res.x);
+            ++distinct;
+          }
         }
       }
       solved += ok;
@@ -206,6 +234,30 @@ int run(int argc, char** argv) {
                  trials_sum / double(M));
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  const double trials_generator_s = generator_s;  // the pass below adds its own
+  // the time to an instance's first solution (--first-feasible N)
+  std::vector<double> first_ms;
+  long long first_unsolved = 0;
+  if (first_feasible > 0) {
+    dgcs::PoolOptions fp = pool;
+    fp.stop_after_feasible = 1;
+    for (long long j = 0; j < M; ++j) {
+      const dgcs::Problem& problem = *problems[size_t(j)];
+      const std::uint64_t s = (std::uint64_t(seed) << 40) ^ (std::uint64_t(repeats + 1) << 24) ^ std::uint64_t(j) ^ (1ull << 39);
+      const auto c0 = std::chrono::steady_clock::now();
+      const auto sj = seeder == "rand-data" ? dgcs::rand_data_seeds(train.x, problem.num_variables(), s, first_feasible)
+                      : seeder == "deep"    ? deep_seeds(test.scenes[size_t(j)], problem.num_variables(), s, first_feasible)
+                                            : dgcs::rand_seeds(problem, task.reference_point(problem), s, first_feasible);
+      const double seeding_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c0).count();
+      dgcs::PoolStats st;
+      (void)dgcs::project_all(problem, sj, opt, fp, &st);
+      if (st.first_feasible_ms >= 0) first_ms.push_back(seeding_ms + st.first_feasible_ms);
+      else ++first_unsolved;
+    }
+    std::fprintf(stderr, "first feasible: median %.1f ms, p95 %.1f ms over %zu instances; %lld not solved by %d seeds\n",
+                 percentile(first_ms, 0.5), percentile(first_ms, 0.95), first_ms.size(), first_unsolved, first_feasible);
+  }
   std::map<int, int> hist;  // per-instance mean trials, rounded to the nearest integer
   std::vector<double> instance_means;
   for (const auto& v : per_instance_trials) {
@@ -238,8 +290,14 @@ int run(int argc, char** argv) {
                        {"wall_s", wall_s},
                        {"model", model_path},
                        {"device", seeder == "deep" ? device : std::string()},
-                       {"generator_s", generator_s},
-                       {"generator_share_of_wall", wall_s > 0 ? generator_s / wall_s : 0.0},
+                       {"generator_s", trials_generator_s},
+                       {"generator_share_of_wall", wall_s > 0 ? trials_generator_s / wall_s : 0.0},
+                       {"distinct_feasible", distinct},
+                       {"distinct_feasible_per_s", wall_s > 0 ? double(distinct) / wall_s : 0.0},
+                       {"first_feasible_seeds", first_feasible},
+                       {"first_feasible_ms_median", first_ms.empty() ? -1.0 : percentile(first_ms, 0.5)},
+                       {"first_feasible_ms_p95", first_ms.empty() ? -1.0 : percentile(first_ms, 0.95)},
+                       {"first_feasible_unsolved", first_unsolved},
                        {"histogram_mean_trials", h},
                        {"per_instance_mean_trials", instance_means}};
   std::printf("%s\n", report.dump(2).c_str());
