@@ -9,7 +9,9 @@
 #include "dgcs/cpu/nn_backend.h"
 #include "dgcs/math/philox.h"
 #include "dgcs/nn/gan_trainer.h"
+#include "dgcs/problem/handover_problem.h"
 #include "dgcs/problem/pick_place_problem.h"
+#include "dgcs/scenes/handover_sampler.h"
 #include "dgcs/scenes/pick_place_example.h"
 
 namespace {
@@ -140,6 +142,29 @@ TEST(NnData, TheHeldOutMetricIsTheMeanSquareAndTheMedianMaxViolation) {
   bad.problems.pop_back();
   EXPECT_THROW(evaluate_held_out(be, f.model, f.g.data(), bad, n, 11), dgcs::Error);
   EXPECT_THROW(evaluate_held_out(be, f.model, f.g.data(), f.set, 0, 11), dgcs::Error);
+}
+
+// The held-out metric checks a seed as the projection starts from it: a mobile base's yaw one
+// turn off its bounds is the same heading, so it is no bound violation of ~2 pi (as it read before).
+TEST(NnData, HeldOutMetricWrapsBaseYawsAsTheProjectionDoes) {
+  const dgcs::Scene scene = dgcs::sample_handover_scene(3);
+  const dgcs::HandoverProblem P(scene);
+  const int d = P.num_variables();
+  std::vector<double> mid(static_cast<size_t>(d));
+  for (int k = 0; k < d; ++k) mid[size_t(k)] = double(float(0.5 * (P.lower()[size_t(k)] + P.upper()[size_t(k)])));
+  std::vector<double> turned = mid;
+  const int yaw_b = P.variable("r_b").offset + 2;
+  turned[size_t(yaw_b)] = double(float(mid[size_t(yaw_b)] - 2 * 3.141592653589793));
+  HeldOutSet set;
+  set.problems = {&P};
+  const HeldOutMetric m = held_out_metric(set, 1, d, [&](std::int64_t, float* x) {
+    for (int k = 0; k < d; ++k) x[k] = float(turned[size_t(k)]);
+  });
+  const double wrapped = dgcs::check_violation(P, dgcs::wrap_seed_yaws(P, turned).data()).max_violation();
+  const double unwrapped = dgcs::check_violation(P, turned.data()).max_violation();
+  EXPECT_EQ(m.median_max_violation, wrapped);
+  EXPECT_GT(unwrapped, 5.0);  // the bound violation the metric no longer sees
+  EXPECT_LT(m.median_max_violation, unwrapped);
 }
 
 }  // namespace

@@ -118,7 +118,8 @@ HeldOutMetric held_out_metric(const HeldOutSet& set, int seeds_per_scene, int d,
     for (int i = 0; i < seeds_per_scene; ++i) {
       for (int k = 0; k < d; ++k) xd[std::size_t(k)] = x[std::size_t(i) * d + k];
       sum += problem_violation_sq(p, xd.data(), nullptr);
-      const double v = check_violation(p, xd.data()).max_violation();
+      // a base yaw 2 pi off its bounds is the same heading: checked as the projection starts from it
+      const double v = check_violation(p, wrap_seed_yaws(p, xd).data()).max_violation();
       maxv.push_back(v);
       feasible += v <= kFeasibilityTolerance;
     }

@@ -390,23 +390,6 @@ Projector::Projector(const ProjectionOptions& options) : options_(options), impl
 
 Projector::~Projector() = default;
 
-std::vector<double> wrap_seed_yaws(const Problem& problem, const std::vector<double>& seed) {
-  DGCS_CHECK(int(seed.size()) == problem.num_variables(), "wrap_seed_yaws: the seed's size is not the problem's");
-  constexpr double kTwoPi = 2 * 3.141592653589793;
-  std::vector<double> s = seed;
-  const auto& lo = problem.lower();
-  const auto& hi = problem.upper();
-  for (const auto& v : problem.variables()) {
-    if (v.kind != "base_se2" || v.size != 3) continue;
-    const int i = v.offset + 2;
-    if (!std::isfinite(s[size_t(i)]) || (s[size_t(i)] >= lo[size_t(i)] && s[size_t(i)] <= hi[size_t(i)])) continue;
-    const double mid = 0.5 * (lo[size_t(i)] + hi[size_t(i)]);
-    if (!std::isfinite(mid)) continue;
-    s[size_t(i)] -= kTwoPi * std::floor((s[size_t(i)] - mid) / kTwoPi + 0.5);
-  }
-  return s;
-}
-
 ProjectionResult Projector::project(const Problem& problem, const std::vector<double>& seed_in) {
   const auto t0 = Clock::now();
   ProjectionResult r;

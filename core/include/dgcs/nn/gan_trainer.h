@@ -64,7 +64,8 @@ int canonicalize_quaternions(double* x, int x_dim, const std::vector<VariableInf
 // only with the parameters):
 //   mean_sq              mean over all seeds of ||phi(x)||^2, the paper's phi (inequality rows as
 //                        max(0, phi); problem_violation_sq, unscaled rows);
-//   median_max_violation the median over all seeds of check_violation(problem, x).max_violation():
+//   median_max_violation the median over all seeds of check_violation(problem, wrap_seed_yaws(x)).max_violation()
+//                        (a base yaw 2 pi off its bounds is the same heading):
 //                        the largest row violation (equality |phi|, inequality max(0, phi), bounds),
 //                        what `dgcs sample` calls feasible when <= 1e-6.
 struct HeldOutSet {

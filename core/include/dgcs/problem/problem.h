@@ -124,6 +124,12 @@ struct ViolationReport {
 
 ViolationReport check_violation(const Problem& problem, const double* x);
 
+// `seed` with every "base_se2" yaw (an angle: its third value) outside its bounds shifted by
+// 2 pi k into [mid - pi, mid + pi), mid the middle of its bounds; other values unchanged. The
+// projection starts from it (a yaw 2 pi off is the same heading), and the held-out metric of
+// training checks the seeds after it. `seed` must have the problem's size.
+std::vector<double> wrap_seed_yaws(const Problem& problem, const std::vector<double>& seed);
+
 // Default feasibility tolerance of the constraint check (metres, radians-ish units of phi).
 constexpr double kFeasibilityTolerance = 1e-6;
 

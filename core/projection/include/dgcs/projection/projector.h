@@ -111,10 +111,7 @@ struct ProjectionResult {
   std::string status_name() const { return ipopt_status_name(status); }
 };
 
-// `seed` with every "base_se2" yaw outside its bounds shifted by 2 pi k into [mid - pi, mid + pi),
-// mid the middle of its bounds (see above); other values unchanged. `seed` must have the
-// problem's size.
-std::vector<double> wrap_seed_yaws(const Problem& problem, const std::vector<double>& seed);
+// wrap_seed_yaws (dgcs/problem/problem.h) shifts such yaws; the projection applies it to every seed.
 
 // Holds one IpoptApplication with the options set, reused for every solve (a solve builds its
 // algorithm afresh, so a result does not depend on earlier solves). Not thread-safe.
