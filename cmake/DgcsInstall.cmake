@@ -50,6 +50,12 @@ install(TARGETS ${_dgcs_export_targets}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS dgcs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The shipped models and their cards, where an installed dgcs looks (bin/../share/dgcs/models:
+# apps/dgcs/shipped_models.cpp).
+if(EXISTS ${PROJECT_SOURCE_DIR}/models)
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dgcs/models
+    FILES_MATCHING PATTERN "*.safetensors" PATTERN "*.md")
+endif()
 
 foreach(_root IN LISTS _dgcs_include_roots)
   install(DIRECTORY ${_root}/

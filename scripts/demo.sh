@@ -34,6 +34,10 @@ step "a picture of a few solutions: the arm's spheres at pick (faint) and place 
   "$dgcs" render "$out/scene.json" --solutions "$out/solutions.npz" --max-solutions 3 --out "$out/solutions.png"
 step "the constraint check of the first feasible solution: each constraint's violation (feasible: exit 0)" \
   "$dgcs" check "$out/scene.json" "$out/solutions.npz" --row 0
+step "32 seeds of the shipped Pick-and-Place generator (models/pick-place.safetensors), projected the same way" \
+  "$dgcs" sample --scene "$out/scene.json" --n 32 --seed 1 --project --out "$out/model-solutions.npz"
+step "a picture of a few of the generator's solutions" \
+  "$dgcs" render "$out/scene.json" --solutions "$out/model-solutions.npz" --max-solutions 3 --out "$out/model-solutions.png"
 
 # The two-robot tasks, the same pipeline: two mobile Pandas (their bases are variables too).
 for task in handover assembly; do
@@ -44,8 +48,6 @@ for task in handover assembly; do
   step "a picture of its solutions: both arms at every keyframe" \
     "$dgcs" render "$out/$task.json" --solutions "$out/$task-solutions.npz" --max-solutions 2 --out "$out/$task-solutions.png"
 done
-
-# ---- Later: `dgcs sample` (the trained generator's seeds + projection) goes here. --------------
 
 # A sanity check of the constraint model on a hand-made scene whose exact solution is known.
 step "a hand-made Pick-and-Place scene and an exact solution of it" \

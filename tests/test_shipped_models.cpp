@@ -1,0 +1,90 @@
+// The trained models in models/ (issue 14): `dgcs sample` without --model finds the task's shipped
+// model, and its seeds project feasibly more often than Rand's on scenes no training set has.
+// CPU only, small n: 4 fresh scenes x 16 seeds per seeder, Ipopt with max_iter 150 and no wall-clock
+// budget, so that the counts do not depend on the machine's load (the same counts on every run).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "cli_runner.h"
+#include "dgcs/io/atomic_file.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using dgcs::test::CliRun;
+using dgcs::test::run_cli;
+
+// The tasks whose model is shipped: each must be there (a missing file fails, never skips).
+const std::vector<std::string> kShippedTasks = {"pick-place"};
+
+// Scene seeds far from every dataset's train range (instance i of seed 0 is scene i) and from the
+// test range (2^31 + j): fresh scenes.
+const std::vector<int> kFreshSceneSeeds = {900001, 900002, 900003, 900004};
+
+struct Counts {
+  long long model = 0, rand = 0, seeds = 0;
+};
+
+class ShippedModel : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ShippedModel, IsFoundWithoutModelAndProjectsMoreOftenThanRandOnFreshScenes) {
+  const std::string task = GetParam();
+  const fs::path shipped = fs::path(DGCS_SOURCE_DIR) / "models" / (task + ".safetensors");
+  ASSERT_TRUE(fs::is_regular_file(shipped)) << shipped << " is not in the repository";
+  ASSERT_TRUE(fs::is_regular_file(fs::path(DGCS_SOURCE_DIR) / "models" / (task + ".md"))) << "no model card for " << task;
+
+  const fs::path dir = fs::temp_directory_path() / ("dgcs_shipped_" + std::to_string(::getpid()) + "_" + task);
+  fs::create_directories(dir);
+  Counts c;
+  std::string per_scene;
+  for (const int seed : kFreshSceneSeeds) {
+    const std::string scene = (dir / ("scene" + std::to_string(seed) + ".json")).string();
+    CliRun r = run_cli("scene new --task " + task + " --seed " + std::to_string(seed) + " --out '" + scene + "'");
+    ASSERT_EQ(r.status, 0) << r.out;
+
+    const std::string model_out = (dir / "model.npz").string();
+    r = run_cli("sample --scene '" + scene + "' --n 16 --seed 3 --device cpu --project --workers 2 --max-iter 150 --time-budget-ms 0 --out '" +
+                model_out + "'");
+    ASSERT_EQ(r.status, 0) << r.out;
+    // "dgcs sample: 16 seeds from PATH (step K) ..." and "  feasible:   F / 16 ..."
+    const std::string from = "seeds from ";
+    const size_t a = r.out.find(from), b = r.out.find(" (step ");
+    ASSERT_TRUE(a != std::string::npos && b != std::string::npos && b > a) << r.out;
+    EXPECT_EQ(fs::canonical(r.out.substr(a + from.size(), b - a - from.size())), fs::canonical(shipped))
+        << "not the shipped model: " << r.out;
+    const size_t f = r.out.find("feasible:");
+    ASSERT_NE(f, std::string::npos) << r.out;
+    const long long fm = std::stoll(r.out.substr(f + 9));
+
+    const std::string rand_out = (dir / "rand.npz").string();
+    const std::string rand_report = (dir / "rand.json").string();
+    r = run_cli("solve '" + scene + "' --seeder rand --n 16 --seed 3 --workers 2 --max-iter 150 --time-budget-ms 0 --out '" + rand_out +
+                "' --report '" + rand_report + "'");
+    ASSERT_EQ(r.status, 0) << r.out;
+    const nlohmann::json rr = nlohmann::json::parse(dgcs::read_file(rand_report));
+    const long long fr = rr.at("n_feasible").get<long long>();
+    c.model += fm;
+    c.rand += fr;
+    c.seeds += 16;
+    per_scene += " " + std::to_string(fm) + "/" + std::to_string(fr);
+  }
+  fs::remove_all(dir);
+  std::printf("  %s: feasible after projection, shipped model %lld vs Rand %lld of %lld seeds (per scene model/rand:%s)\n",
+              task.c_str(), c.model, c.rand, c.seeds, per_scene.c_str());
+  EXPECT_GT(c.model, c.rand) << "the shipped " << task << " model does not beat Rand on fresh scenes";
+}
+
+INSTANTIATE_TEST_SUITE_P(Tasks, ShippedModel, ::testing::ValuesIn(kShippedTasks),
+                         [](const auto& info) {
+                           std::string s = info.param;
+                           for (char& ch : s)
+                             if (ch == '-') ch = '_';
+                           return s;
+                         });
+
+}  // namespace
