@@ -172,6 +172,7 @@ int run(int argc, char** argv) {
   pool.workers = workers;
 
   std::vector<std::vector<double>> per_instance_trials(static_cast<size_t>(M));  // over repeats
+  std::vector<std::vector<int>> per_instance_first(static_cast<size_t>(M));       // over repeats; 0: unsolved
   std::vector<double> solved_frac, mean_trials;
   long long solves = 0, feasible = 0, distinct = 0;
   std::vector<std::vector<std::vector<double>>> kept(static_cast<size_t>(M));  // distinct feasible x per instance
@@ -227,6 +228,7 @@ int run(int argc, char** argv) {
       solved += ok;
       trials_sum += first;
       per_instance_trials[size_t(j)].push_back(first);
+      per_instance_first[size_t(j)].push_back(ok ? first : 0);
     }
     solved_frac.push_back(double(solved) / double(M));
     mean_trials.push_back(trials_sum / double(M));
@@ -299,7 +301,10 @@ int run(int argc, char** argv) {
                        {"first_feasible_ms_p95", first_ms.empty() ? -1.0 : percentile(first_ms, 0.95)},
                        {"first_feasible_unsolved", first_unsolved},
                        {"histogram_mean_trials", h},
-                       {"per_instance_mean_trials", instance_means}};
+                       {"per_instance_mean_trials", instance_means},
+                       // per instance, per repeat: the first feasible trial (1-based), 0 when none was
+                       // (the cumulative solved-vs-trials curve, Fig. 7: bench_trials_plot --cumulative)
+                       {"per_instance_first_trial", per_instance_first}};
   std::printf("%s\n", report.dump(2).c_str());
   if (!json_out.empty()) dgcs::write_file_atomic(json_out, report.dump(2) + "\n");
   return 0;
