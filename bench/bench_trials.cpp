@@ -184,16 +184,20 @@ int run(int argc, char** argv) {
     problems.push_back(task.make_problem(test.scenes[size_t(j)]));
     problem_ptrs.push_back(problems.back().get());
   }
+  // test instance j's n seeds from the chosen seeder, stream s
+  auto instance_seeds = [&](long long j, std::uint64_t s, int n) {
+    const dgcs::Problem& problem = *problems[size_t(j)];
+    return seeder == "rand-data" ? dgcs::rand_data_seeds(train.x, problem.num_variables(), s, n)
+           : seeder == "deep"    ? deep_seeds(test.scenes[size_t(j)], problem.num_variables(), s, n)
+                                 : dgcs::rand_seeds(problem, task.reference_point(problem), s, n);
+  };
   for (int r = 0; r < repeats; ++r) {
     // every instance's trials in one pool: the workers stay busy across instances
     std::vector<std::vector<double>> seeds;
     std::vector<int> problem_of;
     for (long long j = 0; j < M; ++j) {
-      const dgcs::Problem& problem = *problems[size_t(j)];
       const std::uint64_t s = (std::uint64_t(seed) << 40) ^ (std::uint64_t(r) << 24) ^ std::uint64_t(j);
-      const auto sj = seeder == "rand-data" ? dgcs::rand_data_seeds(train.x, problem.num_variables(), s, trials)
-                      : seeder == "deep"    ? deep_seeds(test.scenes[size_t(j)], problem.num_variables(), s, trials)
-                                            : dgcs::rand_seeds(problem, task.reference_point(problem), s, trials);
+      const auto sj = instance_seeds(j, s, trials);
       for (const auto& x : sj) {
         seeds.push_back(x);
         problem_of.push_back(int(j));
@@ -217,7 +221,10 @@ int run(int argc, char** argv) {
           for (const auto& y : kept[size_t(j)]) {
             double d2 = 0;
             for (size_t c = 0; c < y.size(); ++c) d2 += (y[c] - res.x[c]) * (y[c] - res.x[c]);
-            if (d2 < 1e-6) seen = true;
+            if (d2 < 1e-6) {
+              seen = true;
+              break;
+            }
           }
           if (!seen) {
             kept[size_t(j)].push_back(res.x);
@@ -248,9 +255,7 @@ int run(int argc, char** argv) {
       const dgcs::Problem& problem = *problems[size_t(j)];
       const std::uint64_t s = (std::uint64_t(seed) << 40) ^ (std::uint64_t(repeats + 1) << 24) ^ std::uint64_t(j) ^ (1ull << 39);
       const auto c0 = std::chrono::steady_clock::now();
-      const auto sj = seeder == "rand-data" ? dgcs::rand_data_seeds(train.x, problem.num_variables(), s, first_feasible)
-                      : seeder == "deep"    ? deep_seeds(test.scenes[size_t(j)], problem.num_variables(), s, first_feasible)
-                                            : dgcs::rand_seeds(problem, task.reference_point(problem), s, first_feasible);
+      const auto sj = instance_seeds(j, s, first_feasible);
       const double seeding_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c0).count();
       dgcs::PoolStats st;
       (void)dgcs::project_all(problem, sj, opt, fp, &st);

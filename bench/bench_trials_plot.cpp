@@ -100,16 +100,20 @@ int run(int argc, char** argv) {
   };
   const int panel_w = 760, panel_h = 260, margin = 50;
   Canvas c(panel_w, int(tasks.size()) * panel_h);
+  // a panel's frame: gridlines at 0, 25, 50, 75, 100 %, the y labels 0 and 1, the axes
+  const auto frame = [&](Canvas& cv, int top, int bottom, int left, int right) {
+    for (int k = 0; k <= 4; ++k) {
+      const int y = bottom - (bottom - top) * k / 4;
+      cv.rect(left, y, right, y, light);
+    }
+    cv.text(4, top - 8, "1", axis, 2);
+    cv.text(4, bottom - 8, "0", axis, 2);
+    cv.rect(left, top, left, bottom, axis);
+    cv.rect(left, bottom, right, bottom, axis);
+  };
   for (size_t p = 0; p < tasks.size(); ++p) {
     const int top = int(p) * panel_h + 50, bottom = int(p + 1) * panel_h - 40, left = margin, right = panel_w - 20;
-    for (int k = 0; k <= 4; ++k) {  // gridlines at 0, 25, 50, 75, 100 %
-      const int y = bottom - (bottom - top) * k / 4;
-      c.rect(left, y, right, y, light);
-    }
-    c.text(4, top - 8, "1", axis, 2);
-    c.text(4, bottom - 8, "0", axis, 2);
-    c.rect(left, top, left, bottom, axis);
-    c.rect(left, bottom, right, bottom, axis);
+    frame(c, top, bottom, left, right);
     const double bin_w = double(right - left) / max_trials;
     int legend_x = left + 8;
     for (size_t si = 0; si < seeders.size(); ++si) {
@@ -142,11 +146,7 @@ int run(int argc, char** argv) {
   Canvas cc(panel_w, int(tasks.size()) * panel_h);
   for (size_t p = 0; p < tasks.size(); ++p) {
     const int top = int(p) * panel_h + 50, bottom = int(p + 1) * panel_h - 40, left = margin, right = panel_w - 20;
-    for (int k = 0; k <= 4; ++k) cc.rect(left, bottom - (bottom - top) * k / 4, right, bottom - (bottom - top) * k / 4, light);
-    cc.text(4, top - 8, "1", axis, 2);
-    cc.text(4, bottom - 8, "0", axis, 2);
-    cc.rect(left, top, left, bottom, axis);
-    cc.rect(left, bottom, right, bottom, axis);
+    frame(cc, top, bottom, left, right);
     const double step = max_trials > 1 ? double(right - left - 20) / (max_trials - 1) : 0.0;
     int legend_x = left + 8;
     for (const auto& sd : seeders) {

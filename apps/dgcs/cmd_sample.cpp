@@ -157,15 +157,11 @@ int run_sample(const std::vector<std::string>& argv) {
               scene_path.c_str(), cli::device_name(device), project ? ", projected" : "");
   std::printf("  feasible:   %zu / %zu (%.1f %%), tolerance %.0e\n", n_feasible, N, 100.0 * double(n_feasible) / double(N),
               opt.feasibility_tolerance);
-  if (project) {
-    std::printf("  generator %.1f ms; first feasible result ", generator_ms);
-    if (stats.first_feasible_ms >= 0) std::printf("%.1f ms after the generator's start", projection_start_ms + stats.first_feasible_ms);
-    else std::printf("none");
-    if (stop_after && stats.first_feasible_ms >= 0 && stats.cancelled)
-      std::printf("; stopped after %d feasible, %d seed(s) cancelled", stop_after, stats.cancelled);
-    else if (stop_after) std::printf("; --stop-after %d not reached", stop_after);
-    std::printf("\n");
-  }
+  if (project)
+    std::printf("  generator %.1f ms; %s\n", generator_ms,
+                cli::first_feasible_line(summary["first_feasible_ms"].get<double>(), "the generator's start", stop_after,
+                                         stats.cancelled)
+                    .c_str());
 
   cli::save_projection_npz(out, problem, scene, seeds, results, summary);
   std::printf("  wrote %s\n", out.c_str());

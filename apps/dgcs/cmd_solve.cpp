@@ -189,14 +189,8 @@ int run_solve(const std::vector<std::string>& argv) {
   if (stats.crashed || stats.watchdog_killed)
     std::printf(", %d worker crash(es), %d killed by the watchdog", stats.crashed, stats.watchdog_killed);
   std::printf("\n");
-  if (stats.first_feasible_ms >= 0)
-    std::printf("  first feasible result after %.1f ms (from the projection's start)", stats.first_feasible_ms);
-  else
-    std::printf("  first feasible result: none");
-  if (stop_after && stats.first_feasible_ms >= 0 && stats.cancelled)
-      std::printf("; stopped after %d feasible, %d seed(s) cancelled", stop_after, stats.cancelled);
-    else if (stop_after) std::printf("; --stop-after %d not reached", stop_after);
-  std::printf("\n");
+  std::printf("  %s\n",
+              cli::first_feasible_line(stats.first_feasible_ms, "the projection's start", stop_after, stats.cancelled).c_str());
 
   // --- files
   cli::save_projection_npz(out, problem, scene, seeds, results, summary);

@@ -1,6 +1,7 @@
 #include "projector_choice.h"
 
 #include <chrono>
+#include <cstdio>
 
 #include "cli.h"
 #include "dgcs/error.h"
@@ -35,9 +36,7 @@ std::vector<ProjectionResult> run_projector(const std::string& name, const Probl
                                             const ProjectionOptions& options, int workers, PoolStats* stats,
                                             std::map<std::string, int>* paths, int stop_after_feasible) {
   require_projector(name);
-  if (stop_after_feasible < 0) throw UsageError{"--stop-after must be >= 1"};
-  if (stop_after_feasible > 0 && name != "ipopt")
-    throw UsageError{"--stop-after goes with --projector ipopt (the batched projectors give every result at once)"};
+  require_stop_after_fits(stop_after_feasible, name);
   PoolOptions pool;
   pool.workers = workers;
   pool.stop_after_feasible = stop_after_feasible;
@@ -95,13 +94,31 @@ std::vector<ProjectionResult> run_projector(const std::string& name, const Probl
   return res;
 }
 
+void require_stop_after_fits(long long stop_after_feasible, const std::string& projector) {
+  if (stop_after_feasible < 0 || stop_after_feasible > (1ll << 30))
+    throw UsageError{"--stop-after must be in 1 .. 2^30 (feasible results), got " + std::to_string(stop_after_feasible)};
+  if (stop_after_feasible > 0 && projector != "ipopt")
+    throw UsageError{"--stop-after goes with --projector ipopt (the batched projectors give every result at once)"};
+}
+
 int parse_stop_after(const std::optional<std::string>& value, const std::string& projector) {
   if (!value) return 0;
   const long long k = parse_int(*value, "--stop-after");
-  if (k < 1 || k > (1ll << 30)) throw UsageError{"--stop-after must be in 1 .. 2^30 (feasible results), got " + *value};
-  if (projector != "ipopt")
-    throw UsageError{"--stop-after goes with --projector ipopt (the batched projectors give every result at once)"};
+  if (k < 1) throw UsageError{"--stop-after must be in 1 .. 2^30 (feasible results), got " + *value};
+  require_stop_after_fits(k, projector);
   return int(k);
+}
+
+std::string first_feasible_line(double first_feasible_ms, const char* from, int stop_after, int cancelled) {
+  char buf[128];
+  if (first_feasible_ms >= 0) std::snprintf(buf, sizeof buf, "first feasible result after %.1f ms (from %s)", first_feasible_ms, from);
+  else std::snprintf(buf, sizeof buf, "first feasible result: none");
+  std::string s = buf;
+  if (stop_after && first_feasible_ms >= 0 && cancelled)
+    s += "; stopped after " + std::to_string(stop_after) + " feasible, " + std::to_string(cancelled) + " seed(s) cancelled";
+  else if (stop_after)
+    s += "; --stop-after " + std::to_string(stop_after) + " not reached";
+  return s;
 }
 
 }  // namespace dgcs::cli

@@ -36,5 +36,10 @@ std::vector<ProjectionResult> run_projector(const std::string& name, const Probl
                                             std::map<std::string, int>* paths, int stop_after_feasible = 0);
 // Parses `--stop-after K` (absent: 0) and refuses it with a projector other than ipopt.
 int parse_stop_after(const std::optional<std::string>& value, const std::string& projector);
+// Throws UsageError unless 0 <= K <= 2^30 and (K == 0 or the projector is ipopt).
+void require_stop_after_fits(long long stop_after_feasible, const std::string& projector);
+// "first feasible result after 12.3 ms (from FROM)[; stopped after K feasible, N seed(s) cancelled]"
+// (or "first feasible result: none", "; --stop-after K not reached"): the printed report line.
+std::string first_feasible_line(double first_feasible_ms, const char* from, int stop_after, int cancelled);
 
 }  // namespace dgcs::cli

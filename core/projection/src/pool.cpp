@@ -157,6 +157,21 @@ std::string describe_exit(int wstatus) {
   return "worker ended";
 }
 
+// The result of a seed the pool could not (or did not) finish: x = the seed, not feasible.
+ProjectionResult unfinished(const std::vector<double>& seed, int status, std::string error, double wall_ms = 0) {
+  ProjectionResult r;
+  r.x = seed;
+  r.status = status;
+  r.wall_ms = wall_ms;
+  r.max_violation = std::numeric_limits<double>::infinity();
+  r.error = std::move(error);
+  return r;
+}
+
+std::string cancelled_error(int stop_after) {
+  return "cancelled: " + std::to_string(stop_after) + " feasible result(s) were in";
+}
+
 class Pool {
  public:
   Pool(const std::vector<const Problem*>& problems, const std::vector<int>& problem_of,
@@ -248,14 +263,10 @@ class Pool {
           const std::int64_t idx = w.task;
           const double ran = ms_between(w.started, t);
           stop(w, true);
-          ProjectionResult& r = results[size_t(idx)];
-          r = ProjectionResult{};
-          r.x = seeds_[size_t(idx)];
-          r.status = kStatusWatchdogKilled;
-          r.wall_ms = ran;
-          r.max_violation = std::numeric_limits<double>::infinity();
-          r.error = "killed by the watchdog after " + std::to_string(int(ran)) + " ms (limit " +
-                    std::to_string(int(watchdog_ms_)) + " ms)";
+          results[size_t(idx)] = unfinished(seeds_[size_t(idx)], kStatusWatchdogKilled,
+                                            "killed by the watchdog after " + std::to_string(int(ran)) + " ms (limit " +
+                                                std::to_string(int(watchdog_ms_)) + " ms)",
+                                            ran);
           done[size_t(idx)] = true;
           ++n_done;
           ++stats.watchdog_killed;
@@ -315,13 +326,7 @@ class Pool {
     const std::string why = got == w.pid ? describe_exit(st) : "worker lost";
     if (w.task >= 0) {
       const size_t idx = size_t(w.task);
-      ProjectionResult& r = results[idx];
-      r = ProjectionResult{};
-      r.x = seeds_[idx];
-      r.status = kStatusWorkerCrashed;
-      r.wall_ms = ms_between(w.started, Clock::now());
-      r.max_violation = std::numeric_limits<double>::infinity();
-      r.error = why;
+      results[idx] = unfinished(seeds_[idx], kStatusWorkerCrashed, why, ms_between(w.started, Clock::now()));
       done[idx] = true;
       ++n_done;
       ++stats.crashed;
@@ -338,33 +343,27 @@ class Pool {
                         PoolStats& stats) {
     for (auto& w : workers_)
       if (w.task >= 0) stop(w, true);
-    for (size_t i = 0; i < results.size(); ++i) {
-      if (done[i]) continue;
-      results[i] = ProjectionResult{};
-      results[i].x = seeds_[i];
-      results[i].status = kStatusCancelled;
-      results[i].max_violation = std::numeric_limits<double>::infinity();
-      results[i].error = "cancelled: " + std::to_string(stop_after_) + " feasible result(s) were in";
-      done[i] = true;
-      ++n_done;
-      ++stats.cancelled;
-    }
-    next = results.size();
+    stats.cancelled += finish_remaining(results, done, n_done, next, kStatusCancelled, cancelled_error(stop_after_));
   }
 
   void fail_remaining(std::vector<ProjectionResult>& results, std::vector<bool>& done, size_t& n_done, size_t& next,
                       const std::string& why) {
+    finish_remaining(results, done, n_done, next, kStatusWorkerCrashed, why);
+  }
+
+  // Every seed not done gets `status` and `error`; nothing is handed out after. Returns how many.
+  int finish_remaining(std::vector<ProjectionResult>& results, std::vector<bool>& done, size_t& n_done, size_t& next,
+                       int status, const std::string& error) {
+    int count = 0;
     for (size_t i = 0; i < results.size(); ++i) {
       if (done[i]) continue;
-      results[i] = ProjectionResult{};
-      results[i].x = seeds_[i];
-      results[i].status = kStatusWorkerCrashed;
-      results[i].max_violation = std::numeric_limits<double>::infinity();
-      results[i].error = why;
+      results[i] = unfinished(seeds_[i], status, error);
       done[i] = true;
       ++n_done;
+      ++count;
     }
     next = results.size();
+    return count;
   }
 
   const std::vector<const Problem*>& problems_;
@@ -411,12 +410,7 @@ std::vector<ProjectionResult> project_all(const std::vector<const Problem*>& pro
     int n_feasible = 0;
     for (size_t i = 0; i < seeds.size(); ++i) {
       if (pool.stop_after_feasible > 0 && n_feasible >= pool.stop_after_feasible) {
-        ProjectionResult r;
-        r.x = seeds[i];
-        r.status = kStatusCancelled;
-        r.max_violation = std::numeric_limits<double>::infinity();
-        r.error = "cancelled: " + std::to_string(pool.stop_after_feasible) + " feasible result(s) were in";
-        results.push_back(std::move(r));
+        results.push_back(unfinished(seeds[i], kStatusCancelled, cancelled_error(pool.stop_after_feasible)));
         ++stats.cancelled;
         continue;
       }
