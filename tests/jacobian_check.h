@@ -9,6 +9,10 @@
 //     1e-4 + 1e-4 |a|. A smooth function's one-sided differences differ by h |f''| only (~1e-6
 //     for the curvatures here), so a smooth but wrong entry cannot pass as a kink: its error,
 //     the central difference's, is reported (a planted error of 5e-5 is caught: test_mobile_rows).
+//     A kink whose two slopes differ by little (at an active min-over-spheres row of a projected
+//     solution two spheres often touch at once: slopes 6.6e-5 apart were seen) also counts when
+//     the one-sided differences disagree by more than the central tolerance (1e-5, ten times the
+//     smooth h |f''|) and a matches one of them within that same tolerance.
 //   - anything else is a mismatch; the worst mismatch error is returned.
 // Kinks are counted so that the tests can keep their number small at random points.
 #pragma once
@@ -40,9 +44,10 @@ inline FdVerdict fd_verdict(double a, double f0, double fp, double fm, const FdT
   if (e <= tol.central_abs + tol.central_rel * std::abs(a)) return FdVerdict::kMatch;
   const double fwd = (fp - f0) / tol.h, bwd = (f0 - fm) / tol.h;
   const double one_tol = tol.one_sided_abs + tol.one_sided_rel * std::abs(a);
-  const bool disagree = std::abs(fwd - bwd) > one_tol;
-  const bool matches_one = std::min(std::abs(fwd - a), std::abs(bwd - a)) <= one_tol;
-  if (disagree && matches_one) return FdVerdict::kKink;
+  const double central_tol = tol.central_abs + tol.central_rel * std::abs(a);
+  const double gap = std::abs(fwd - bwd), nearest = std::min(std::abs(fwd - a), std::abs(bwd - a));
+  if (gap > one_tol && nearest <= one_tol) return FdVerdict::kKink;
+  if (gap > central_tol && nearest <= central_tol) return FdVerdict::kKink;  // a kink of near slopes
   *err = e;
   return FdVerdict::kMismatch;
 }
