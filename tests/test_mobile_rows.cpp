@@ -561,6 +561,63 @@ TEST(MobileRows, KinematicRowsVanishAtAConsistentGraspAndObjectGeometryIsPickPla
   EXPECT_LT(f[0], 0);  // the palm (~0.1 m above the TCP) clears the top
 }
 
+// The whole finger pad on the face (issue 12): a 16 mm square turned with the grasp. A grasp
+// turned 45 degrees about its closing axis with the TCP 10 mm inside an edge passed the former
+// point row (8 mm) but hangs 1.3 mm of its pad over the edge; 12 mm inside it is on the face.
+TEST(MobileRows, GraspOnFaceHoldsTheWholeTurnedPad) {
+  const Arms<double> G;  // object 0.05 x 0.06 x 0.12: half 0.025, 0.03, 0.06
+  const double pad = 0.008;
+  auto grasp = [](double turn, double tx, double tz) {  // closing along y, approach -z turned about y
+    const Vec3d y_G{0, -1, 0};
+    const Vec3d z_G = to_matrix(quat_axis_angle(Vec3d{0, 1, 0}, turn)) * Vec3d{0, 0, -1};
+    const Vec3d x_G = cross(y_G, z_G);
+    const Quatd q = to_quat(Mat3d{{{x_G.x, y_G.x, z_G.x}, {x_G.y, y_G.y, z_G.y}, {x_G.z, y_G.z, z_G.z}}});
+    return std::vector<double>{tx, 0.0, tz, q.w, q.x, q.y, q.z};
+  };
+  double f[2];
+  const double kQuarter = std::atan(1.0);
+  // square to the face: exactly the former point row t^2 - (h - pad)^2
+  std::vector<double> t = grasp(0.0, 0.015, 0.04);
+  ASSERT_EQ(grasp_axis(G.O, t.data()), 1);
+  grasp_on_face_rows(G.O, pad, t.data(), f, static_cast<double*>(nullptr), kN, 0);
+  EXPECT_NEAR(f[0], 0.015 * 0.015 - 0.017 * 0.017, 1e-15);
+  EXPECT_NEAR(f[1], 0.04 * 0.04 - 0.052 * 0.052, 1e-15);
+  // turned 45 degrees: the pad reaches 8 sqrt(2) = 11.3 mm along x and z
+  t = grasp(kQuarter, 0.015, 0.04);
+  EXPECT_NEAR(finger_pad_reach(to_matrix(Quatd{t[3], t[4], t[5], t[6]}), 0, pad), pad * std::sqrt(2.0), 1e-15);
+  grasp_on_face_rows(G.O, pad, t.data(), f, static_cast<double*>(nullptr), kN, 0);
+  EXPECT_GT(f[0], 0) << "10 mm inside the edge, 1.3 mm of the turned pad off the face";
+  EXPECT_LT(f[1], 0);
+  t = grasp(kQuarter, -0.013, 0.04);
+  grasp_on_face_rows(G.O, pad, t.data(), f, static_cast<double*>(nullptr), kN, 0);
+  EXPECT_LT(f[0], 0) << "12 mm inside the edge: the turned pad is on the face";
+  // the approach axis too: the pad may not hang over the entry face (z = 0.06)
+  t = grasp(kQuarter, 0.0, 0.06 - 0.010);
+  grasp_on_face_rows(G.O, pad, t.data(), f, static_cast<double*>(nullptr), kN, 0);
+  EXPECT_GT(f[1], 0);
+  // a pad wider than the face is violated even at the face's middle (d < 0)
+  t = grasp(0.0, 0.0, 0.0);
+  grasp_on_face_rows(G.O, 0.03, t.data(), f, static_cast<double*>(nullptr), kN, 0);
+  EXPECT_GT(f[0], 0);
+  // over random turns and positions: f <= 0 exactly when |t_i| + reach_i <= h_i
+  PhiloxStream rng(7, 0);
+  int checked = 0;
+  for (int n = 0; n < 2000; ++n) {
+    t = grasp(rng.uniform(-3.2, 3.2), rng.uniform(-0.03, 0.03), rng.uniform(-0.07, 0.07));
+    const Mat3d R = to_matrix(Quatd{t[3], t[4], t[5], t[6]});
+    grasp_on_face_rows(G.O, pad, t.data(), f, static_cast<double*>(nullptr), kN, 0);
+    const int axes[2] = {0, 2};
+    for (int r = 0; r < 2; ++r) {
+      const int i = axes[r];
+      const double margin = G.O.half[i] - std::abs(t[i]) - finger_pad_reach(R, i, pad);
+      if (std::abs(margin) < 1e-9) continue;
+      EXPECT_EQ(f[r] <= 0, margin > 0) << "turn sample " << n << " axis " << i;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 3900);
+}
+
 // Float against double: the same code in float rounds at ~6e-8 relative; through the mobile
 // FK (a base and 7 joints: ~10 chained rotations, lever arms up to ~1 m) that grows to a few
 // 1e-7 relative in values and Jacobian entries (measured: at most 2.3e-7 in values, 2.1e-6 in

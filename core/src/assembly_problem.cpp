@@ -57,7 +57,7 @@ as::Params<float> to_float(const as::Params<double>& P) {
   for (int i = 0; i < P.n_obstacles; ++i) F.obstacles[i] = mobile::to_float(P.obstacles[i]);
   F.table_top_z = float(P.table_top_z);
   F.collision_margin = float(P.collision_margin);
-  F.finger_inset = float(P.finger_inset);
+  F.finger_pad_half = float(P.finger_pad_half);
   F.self_collision_margin = float(P.self_collision_margin);
   F.contact_half_x = float(P.contact_half_x);
   F.contact_half_z = float(P.contact_half_z);
@@ -80,7 +80,7 @@ as::Params<double> make_assembly_params(const Scene& scene, const AssemblyOption
   if (int(scene.obstacles.size()) > as::kMaxObstacles)
     throw Error("assembly: at most " + std::to_string(as::kMaxObstacles) + " obstacles, the scene has " +
                 std::to_string(scene.obstacles.size()));
-  if (!(opt.collision_margin >= 0 && opt.finger_inset >= 0 && opt.opening_clearance >= 0 && opt.contact_inset >= 0 &&
+  if (!(opt.collision_margin >= 0 && opt.finger_pad_half >= 0 && opt.opening_clearance >= 0 && opt.contact_inset >= 0 &&
         opt.middle_fraction > 0 && opt.middle_fraction <= 1 && opt.height_min <= opt.height_max && opt.base_radius > 0 &&
         opt.self_collision_margin >= 0))
     throw Error("assembly options: margins and insets must be non-negative, middle_fraction in (0, 1], "
@@ -94,7 +94,7 @@ as::Params<double> make_assembly_params(const Scene& scene, const AssemblyOption
     mount.p.z = scene.robots[a].base.position.z;
     P.arm[a] = mobile::make_arm_geom<double>(mount);
     const Box& obj = scene.objects[a];
-    P.object[a] = mobile::make_object_geom<double>(obj.size, opt.opening_clearance, opt.finger_inset);
+    P.object[a] = mobile::make_object_geom<double>(obj.size, opt.opening_clearance, opt.finger_pad_half);
     P.object_init[a] = box_geom(obj);
     const auto& g = P.object[a].graspable;
     if (!(g[0] || g[1] || g[2]))
@@ -112,7 +112,7 @@ as::Params<double> make_assembly_params(const Scene& scene, const AssemblyOption
   P.n_obstacles = int(scene.obstacles.size());
   for (int i = 0; i < P.n_obstacles; ++i) P.obstacles[i] = box_geom(scene.obstacles[i]);
   P.collision_margin = opt.collision_margin;
-  P.finger_inset = opt.finger_inset;
+  P.finger_pad_half = opt.finger_pad_half;
   P.self_collision_margin = opt.self_collision_margin;
   const Vec3d h1 = P.object[0].half;
   P.contact_half_x = std::min(h1.x - opt.contact_inset, opt.middle_fraction * h1.x);
@@ -204,7 +204,7 @@ AssemblyProblem::AssemblyProblem(const Scene& scene, const AssemblyOptions& opti
   double m2_scale[2];
   for (int a = 0; a < 2; ++a) {
     const double half[3] = {params_.object[a].half.x, params_.object[a].half.y, params_.object[a].half.z};
-    m2_scale[a] = metre_squared_scale(half, params_.finger_inset);
+    m2_scale[a] = metre_squared_scale(half, params_.finger_pad_half);
   }
   record_layout(x0, [&](const blocks::BlockEntry& e) {
     std::string name = kFamily[e.kind];

@@ -27,7 +27,7 @@ ho::Params<float> to_float(const ho::Params<double>& P) {
   F.goal_half[1] = float(P.goal_half[1]);
   F.table_top_z = float(P.table_top_z);
   F.collision_margin = float(P.collision_margin);
-  F.finger_inset = float(P.finger_inset);
+  F.finger_pad_half = float(P.finger_pad_half);
   F.self_collision_margin = float(P.self_collision_margin);
   F.base_radius = float(P.base_radius);
   return F;
@@ -82,7 +82,7 @@ ho::Params<double> make_handover_params(const Scene& scene, const HandoverOption
   if (int(scene.obstacles.size()) > ho::kMaxObstacles)
     throw Error("handover: at most " + std::to_string(ho::kMaxObstacles) + " obstacles, the scene has " +
                 std::to_string(scene.obstacles.size()));
-  if (!(opt.collision_margin >= 0 && opt.finger_inset >= 0 && opt.opening_clearance >= 0 && opt.base_radius >= 0 &&
+  if (!(opt.collision_margin >= 0 && opt.finger_pad_half >= 0 && opt.opening_clearance >= 0 && opt.base_radius >= 0 &&
         opt.self_collision_margin >= 0))
     throw Error("handover options must be non-negative");
   mobile::check_two_robot_scene(scene, "handover");
@@ -93,7 +93,7 @@ ho::Params<double> make_handover_params(const Scene& scene, const HandoverOption
     P.arm[a] = mobile::make_arm_geom<double>(X_mount);
   }
   const Box& obj = scene.objects[0];
-  P.object = mobile::make_object_geom<double>(obj.size, opt.opening_clearance, opt.finger_inset);
+  P.object = mobile::make_object_geom<double>(obj.size, opt.opening_clearance, opt.finger_pad_half);
   if (!mobile::any_graspable(P.object))
     throw Error("handover: the object '" + obj.name + "' fits the gripper on no axis (sides must be <= " +
                 std::to_string(panda::kMaxOpening - opt.opening_clearance) + " m)");
@@ -111,7 +111,7 @@ ho::Params<double> make_handover_params(const Scene& scene, const HandoverOption
   P.goal_half[0] = scene.goals[0].size[0] / 2;
   P.goal_half[1] = scene.goals[0].size[1] / 2;
   P.collision_margin = opt.collision_margin;
-  P.finger_inset = opt.finger_inset;
+  P.finger_pad_half = opt.finger_pad_half;
   P.self_collision_margin = opt.self_collision_margin;
   P.base_radius = opt.base_radius;
   return P;
@@ -179,7 +179,7 @@ HandoverProblem::HandoverProblem(const Scene& scene, const HandoverOptions& opti
     for (int i = 0; i < 7; ++i) x0[ho::var_offset(v) + i] = panda::kReady[i];
   auto box_name = [&](int box) -> std::string { return box == 0 ? "table" : scene.obstacles[box - 1].name; };
   const double half[3] = {params_.object.half.x, params_.object.half.y, params_.object.half.z};
-  const double m2_scale = metre_squared_scale(half, params_.finger_inset);
+  const double m2_scale = metre_squared_scale(half, params_.finger_pad_half);
   record_layout(x0, [&](const blocks::BlockEntry& e) {
     std::string name = kFamily[e.kind];
     switch (e.kind) {

@@ -32,11 +32,11 @@ ArmGeom<T> make_arm_geom(const Pose<T>& X_mount) {
 }
 
 template <class T>
-ObjectGeom<T> make_object_geom(const Vec3<T>& size, T opening_clearance, T finger_inset) {
+ObjectGeom<T> make_object_geom(const Vec3<T>& size, T opening_clearance, T finger_pad_half) {
   ObjectGeom<T> O;
   // computed in double so that the float geometry is the double one rounded
   const double sz[3] = {double(size.x), double(size.y), double(size.z)};
-  const double clearance = double(opening_clearance), inset = double(finger_inset);
+  const double clearance = double(opening_clearance), inset = double(finger_pad_half);
   for (int k = 0; k < 3; ++k) {
     O.half[k] = T(sz[k] / 2);
     O.graspable[k] = sz[k] <= panda::kMaxOpening - clearance && std::min(sz[(k + 1) % 3], sz[(k + 2) % 3]) > 2 * inset;

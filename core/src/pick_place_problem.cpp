@@ -45,7 +45,7 @@ pp::Params<float> to_float(const pp::Params<double>& P) {
   F.goal_half[1] = float(P.goal_half[1]);
   F.table_top_z = float(P.table_top_z);
   F.collision_margin = float(P.collision_margin);
-  F.finger_inset = float(P.finger_inset);
+  F.finger_pad_half = float(P.finger_pad_half);
   F.collision_per_box = P.collision_per_box;
   F.self_collision_margin = float(P.self_collision_margin);
   for (int k = 0; k < 3; ++k) F.graspable[k] = P.graspable[k];
@@ -87,7 +87,7 @@ pp::Params<double> make_pick_place_params(const Scene& scene, const PickPlaceOpt
   if (int(scene.obstacles.size()) > pp::kMaxObstacles)
     throw Error("pick-place: at most " + std::to_string(pp::kMaxObstacles) + " obstacles, the scene has " +
                 std::to_string(scene.obstacles.size()));
-  if (!(opt.collision_margin >= 0 && opt.finger_inset >= 0 && opt.opening_clearance >= 0))
+  if (!(opt.collision_margin >= 0 && opt.finger_pad_half >= 0 && opt.opening_clearance >= 0))
     throw Error("pick-place options must be non-negative");
   pp::Params<double> P;
   P.X_W_base = scene.robots[0].base.to_pose();
@@ -102,14 +102,14 @@ pp::Params<double> make_pick_place_params(const Scene& scene, const PickPlaceOpt
   P.goal_half[0] = scene.goals[0].size[0] / 2;
   P.goal_half[1] = scene.goals[0].size[1] / 2;
   P.collision_margin = opt.collision_margin;
-  P.finger_inset = opt.finger_inset;
+  P.finger_pad_half = opt.finger_pad_half;
   if (opt.collision_rows != "per-body" && opt.collision_rows != "per-box")
     throw Error("pick-place option collision_rows: '" + opt.collision_rows + "' (known: per-body, per-box)");
   P.collision_per_box = opt.collision_rows == "per-box";
   if (!(opt.self_collision_margin >= 0)) throw Error("pick-place option self_collision_margin must be non-negative");
   P.self_collision_margin = opt.self_collision_margin;
   // the object: graspable axes (the finger pads fit the faces), its spheres for the placement rows
-  P.object = mobile::make_object_geom<double>(obj.size, opt.opening_clearance, opt.finger_inset);
+  P.object = mobile::make_object_geom<double>(obj.size, opt.opening_clearance, opt.finger_pad_half);
   if (!mobile::any_graspable(P.object))
     throw Error("pick-place: the object '" + obj.name + "' fits the gripper on no axis (sides must be <= " +
                 std::to_string(panda::kMaxOpening - opt.opening_clearance) + " m)");
@@ -153,7 +153,7 @@ PickPlaceProblem::PickPlaceProblem(const Scene& scene, const PickPlaceOptions& o
     return scene.objects[0].name;
   };
   const double half[3] = {params_.object_half.x, params_.object_half.y, params_.object_half.z};
-  const double m2_scale = metre_squared_scale(half, params_.finger_inset);
+  const double m2_scale = metre_squared_scale(half, params_.finger_pad_half);
   record_layout(x0, [&](const blocks::BlockEntry& e) {
     std::string name = kFamily[e.kind];
     if (e.kind == pp::kCollisionPick || e.kind == pp::kCollisionPlace)

@@ -94,7 +94,7 @@ Posed stem_pose(const as::Params<double>& P, const Posed& X_W1, double spin, dou
 
 // A grasp X_OG inside mode g (assembly_task.h). side_b: where the TCP goes along the third axis
 // when that is the object's x (+1 / -1: that half, scaled by U(0.3, 1); 0: anywhere, U(-1, 1)).
-Posed sample_grasp(const mobile::ObjectGeom<double>& O, double finger_inset, const AssemblyGrasp& g, double side_b,
+Posed sample_grasp(const mobile::ObjectGeom<double>& O, double finger_pad_half, const AssemblyGrasp& g, double side_b,
                    PhiloxStream& rng) {
   const int k = g.grasp_axis, a = g.approach_axis, b = 3 - k - a;
   const Vec3d y_G = unit(k, rng.uniform() < 0.5 ? -1.0 : 1.0);
@@ -109,9 +109,12 @@ Posed sample_grasp(const mobile::ObjectGeom<double>& O, double finger_inset, con
   const Vec3d z_G = to_matrix(quat_axis_angle(unit(k), tilt)) * unit(a, g.approach_sign);
   const Vec3d x_G = cross(y_G, z_G);
   const Mat3d R{{{x_G.x, y_G.x, z_G.x}, {x_G.y, y_G.y, z_G.y}, {x_G.z, y_G.z, z_G.z}}};
+  // the whole finger pad on the faces (grasp_on_face): depth at least the pad's reach along a,
+  // inside the side edges by its reach along b
   Vec3d p{0, 0, 0};
-  const double ha = O.half[a], hb = std::max(0.0, O.half[b] - finger_inset);
-  const double depth = std::min(rng.uniform(0.008, 0.022), ha);
+  const double ha = O.half[a];
+  const double hb = std::max(0.0, O.half[b] - mobile::finger_pad_reach(R, b, finger_pad_half));
+  const double depth = std::min(std::max(rng.uniform(0.008, 0.022), mobile::finger_pad_reach(R, a, finger_pad_half)), ha);
   p[a] = -g.approach_sign * (ha - depth);
   const double u = rng.uniform();
   p[b] = (b == 0 && side_b != 0) ? side_b * (0.3 + 0.7 * u) * hb : (2 * u - 1) * hb;
@@ -276,8 +279,8 @@ std::vector<double> sample_assembly_seed(const AssemblyProblem& problem, const A
     r[a][2] = std::clamp(mobile::wrap_yaw_near(r[a][2], nom[2]), nom[2] - box_yaw, nom[2] + box_yaw);
   }
   // t_a, t_b: inside the mode, away from the T's contact
-  const Posed X_1Ga = sample_grasp(P.object[0], P.finger_inset, mode.a, ux >= 0 ? -1.0 : 1.0, rng);
-  const Posed X_2Gb = sample_grasp(P.object[1], P.finger_inset, mode.b, 1.0, rng);
+  const Posed X_1Ga = sample_grasp(P.object[0], P.finger_pad_half, mode.a, ux >= 0 ? -1.0 : 1.0, rng);
+  const Posed X_2Gb = sample_grasp(P.object[1], P.finger_pad_half, mode.b, 1.0, rng);
   // q: IK of the four TCP poses
   const Posed X_W1i = P.object_init[0].X_WB, X_W2i = P.object_init[1].X_WB;
   const Posed targets[4] = {X_W1i * X_1Ga, X_W2i * X_2Gb, X_W1 * X_1Ga, X_W2 * X_2Gb};
@@ -326,7 +329,7 @@ std::vector<double> assembly_reference(const AssemblyProblem& problem) {
     const Mat3d R{{{x_G.x, y_G.x, z_G.x}, {x_G.y, y_G.y, z_G.y}, {x_G.z, y_G.z, z_G.z}}};
     Vec3d p{0, 0, 0};
     p[a] = O.half[a] - std::min(0.015, O.half[a]);
-    if (k != 0 && a != 0) p.x = 0.6 * std::max(0.0, O.half.x - P.finger_inset);
+    if (k != 0 && a != 0) p.x = 0.6 * std::max(0.0, O.half.x - P.finger_pad_half);
     put_pose(x.data() + as::var_offset(o == 0 ? as::kTA : as::kTB), p, to_quat(R));
   }
   for (int v : {as::kQA1, as::kQB1, as::kQA2, as::kQB2})

@@ -59,11 +59,16 @@ Posed grasp_pose(const ho::Params<double>& P, const HandoverGrasp& g, double clo
   const Vec3d y_G = unit(k, closing_sign);
   const Vec3d z_G = to_matrix(quat_axis_angle(unit(k), tilt)) * unit(a, g.approach_sign);
   const Vec3d x_G = cross(y_G, z_G);
+  const Mat3d R = from_columns(x_G, y_G, z_G);
+  // the whole finger pad on the faces (grasp_on_face): depth at least the pad's reach along a,
+  // the offset inside the side edges by its reach along b
   Vec3d p{0, 0, 0};
   const double ha = P.object.half[a], hb = P.object.half[b];
-  p[a] = -g.approach_sign * (ha - std::min(depth, ha));
-  p[b] = offset * std::max(0.0, hb - P.finger_inset);
-  return Posed{from_columns(x_G, y_G, z_G), p};
+  const double reach_a = mobile::finger_pad_reach(R, a, P.finger_pad_half);
+  const double reach_b = mobile::finger_pad_reach(R, b, P.finger_pad_half);
+  p[a] = -g.approach_sign * (ha - std::min(std::max(depth, reach_a), ha));
+  p[b] = offset * std::max(0.0, hb - reach_b);
+  return Posed{R, p};
 }
 
 // The object axis (not k) closest to the TCP's z axis, and its sign.

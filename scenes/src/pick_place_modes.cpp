@@ -79,10 +79,14 @@ std::vector<double> sample_pick_place_seed(const PickPlaceProblem& problem, cons
   const Vec3d x_G = cross(y_G, z_G);
   const Mat3d R_OG{{{x_G.x, y_G.x, z_G.x}, {x_G.y, y_G.y, z_G.y}, {x_G.z, y_G.z, z_G.z}}};
   Vec3d p_OG{0, 0, 0};
+  // the TCP so that the whole finger pad is on the faces (grasp_on_face): at least the pad's reach
+  // behind the entry face and inside the side edges
   const double ha = P.object_half[a], hb = P.object_half[b];
-  const double depth = std::min(rng.uniform(0.008, 0.022), ha);
+  const double reach_a = mobile::finger_pad_reach(R_OG, a, P.finger_pad_half);
+  const double reach_b = mobile::finger_pad_reach(R_OG, b, P.finger_pad_half);
+  const double depth = std::min(std::max(rng.uniform(0.008, 0.022), reach_a), ha);
   p_OG[a] = -mode.approach_sign * (ha - depth);
-  p_OG[b] = rng.uniform(-1, 1) * std::max(0.0, hb - P.finger_inset);
+  p_OG[b] = rng.uniform(-1, 1) * std::max(0.0, hb - reach_b);
   const Quatd q_t = to_quat(R_OG);
   const Posed X_OG{R_OG, p_OG};
   // q1, q2: IK of the TCP at pick and place

@@ -53,7 +53,10 @@ namespace {
 // in the goal) and the re-tuned `hard` Handover preset: a `hard` scene seed gives another scene
 // than under version 3 (the preset and the solvability check changed), and a version-3 dataset's
 // solutions were found under the rows of then. The files' layout is version 3's.
-constexpr int kFormatVersion = 4;
+// 5: grasp_on_face holds the whole (turned) finger pad, not the TCP point, and the mode seeders
+// place the TCP for it: the solvability check and the seeds differ, and a version-4 dataset's
+// solutions may hang up to 3.3 mm of a pad over a face's edge. The layout is version 3's.
+constexpr int kFormatVersion = 5;
 constexpr std::uint64_t kAttemptStreamBase = 0xDA7A5E7000000000ull;  // attempt j: stream base + j
 constexpr std::uint64_t kModeStartStream = 0xDA7A5E6F00000000ull;    // the round-robin's first mode
 const char* kDataFiles[] = {"scenes.json", "tau.npy", "solutions.npz", "stats.json"};

@@ -90,7 +90,7 @@ struct Params {
   BoxGeom<T> obstacles[kMaxObstacles];
   T table_top_z;
   T collision_margin;                 // required clearance of every collision pair [m]
-  T finger_inset;                     // the finger pads at least this far inside a face's edges [m]
+  T finger_pad_half;                  // half side of the modelled finger pad (grasp_on_face) [m]
   T self_collision_margin;            // between an arm's own spheres [m]
   T contact_half_x, contact_half_z;   // where object 2's axis may pierce object 1's +y face [m]
   T height_min, height_max;           // object 1's centre above the table top at the assembly [m]
@@ -275,7 +275,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     f = sink.begin(kGraspCenter, a, 1, m, J);
     mobile::grasp_center_row(O, xt[a], f, J, 7, 0);
     f = sink.begin(kGraspOnFace, a, 2, m, J);
-    mobile::grasp_on_face_rows(O, P.finger_inset, xt[a], f, J, 7, 0);
+    mobile::grasp_on_face_rows(O, P.finger_pad_half, xt[a], f, J, 7, 0);
     f = sink.begin(kGraspPalmClear, a, 1, m, J);
     mobile::grasp_palm_clear_row(O, P.arm[a], P.collision_margin, xt[a], f, J, 7, 0);
   }

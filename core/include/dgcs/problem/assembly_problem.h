@@ -19,7 +19,7 @@ namespace dgcs {
 
 struct AssemblyOptions {
   double collision_margin = 0.01;   // clearance of every collision pair [m]
-  double finger_inset = 0.008;      // grasp contact this far inside a face's edges [m]
+  double finger_pad_half = 0.008;   // the finger pad: a square of this half side wholly on the face [m]
   double opening_clearance = 0.005; // an axis is graspable if the object is this much narrower
                                     // than the fingers' largest opening (0.08 m) [m]
   // Stable contact of the T: object 2's axis pierces object 1's +y face at least contact_inset

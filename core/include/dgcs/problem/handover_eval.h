@@ -78,7 +78,7 @@ struct Params {
   T goal_half[2];
   T table_top_z;
   T collision_margin;
-  T finger_inset;                   // the finger pads this far inside a face's edges
+  T finger_pad_half;                // half side of the modelled finger pad (grasp_on_face) [m]
   T self_collision_margin;          // between an arm's own spheres
   T base_radius;                    // the bases' footprint discs
 };
@@ -142,7 +142,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     f = sink.begin(kGraspCenter, a, 1, bit(vt), J);
     grasp_center_row(P.object, t, f, J, 7, 0);
     f = sink.begin(kGraspOnFace, a, 2, bit(vt), J);
-    grasp_on_face_rows(P.object, P.finger_inset, t, f, J, 7, 0);
+    grasp_on_face_rows(P.object, P.finger_pad_half, t, f, J, 7, 0);
     f = sink.begin(kGraspPalmClear, a, 1, bit(vt), J);
     grasp_palm_clear_row(P.object, P.arm[a], P.collision_margin, t, f, J, 7, 0);
   }

@@ -18,7 +18,7 @@ namespace dgcs {
 
 struct HandoverOptions {
   double collision_margin = 0.01;   // clearance of every collision pair [m]
-  double finger_inset = 0.008;      // contact point at least this far inside a face's edges [m]
+  double finger_pad_half = 0.008;   // the finger pad: a square of this half side wholly on the face [m]
   double opening_clearance = 0.005; // an axis is graspable if the object is this much narrower
                                     // than the fingers' largest opening (0.08 m) [m]
   double base_radius = mobile::kBaseRadius;  // the bases' footprint discs [m]

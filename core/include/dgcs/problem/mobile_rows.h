@@ -168,18 +168,43 @@ DGCS_HD void grasp_center_row(const ObjectGeom<T>& O, const T* t, T* f, T* J, in
   if (J) J[c_t + ka] += 1;
 }
 
-// I, 2 rows: the TCP inside the faces, `inset` from their edges (m^2: t_i^2 - (h_i - inset)^2).
-// (The whole finger pad on the face, issue 12, waits for the mode seeders to place the pad
-// inside: docs/constraints.md, "Not modelled".)
+// How far the finger pad (grasp_on_face_rows) reaches from the TCP along the object's axis i for
+// the grasp rotation R = R_OG: pad (|R_i0| + |R_i2|). The mode seeders place the TCP with it.
 template <class T>
-DGCS_HD void grasp_on_face_rows(const ObjectGeom<T>& O, T inset, const T* t, T* f, T* J, int ld, int c_t) {
+DGCS_HD T finger_pad_reach(const Mat3<T>& R, int i, T pad) {
+  return pad * ((R.m[i][0] < 0 ? -R.m[i][0] : R.m[i][0]) + (R.m[i][2] < 0 ? -R.m[i][2] : R.m[i][2]));
+}
+
+// I, 2 rows: the finger pad wholly on the faces. The pad is modelled as a square of half side
+// `pad` centred on the TCP in the fingers' plane (G's x-z plane) and turned with the grasp; along
+// a face axis i its outermost point is |t_i| + e_i, e_i = pad (|R_i0| + |R_i2|) (R = R_OG, so
+// e_i = pad for a grasp square to the face and up to sqrt(2) pad at 45 degrees). Row (m^2, smooth
+// in t): t_i^2 - d_i |d_i|, d_i = h_i - e_i: <= 0 exactly when |t_i| + e_i <= h_i, and positive
+// (violated) where the pad cannot fit at that turn (d_i < 0). e_i is piecewise smooth in the
+// quaternion (a switch where R_i0 or R_i2 changes sign); the Jacobian is one piece's there.
+template <class T>
+DGCS_HD void grasp_on_face_rows(const ObjectGeom<T>& O, T pad, const T* t, T* f, T* J, int ld, int c_t) {
   const int ka = grasp_axis(O, t), ki = ka == 0 ? 1 : 0, kj = ka == 2 ? 1 : 2;
-  const T li = O.half[ki] - inset, lj = O.half[kj] - inset;
-  f[0] = t[ki] * t[ki] - li * li;
-  f[1] = t[kj] * t[kj] - lj * lj;
-  if (!J) return;
-  J[c_t + ki] += 2 * t[ki];
-  J[ld + c_t + kj] += 2 * t[kj];
+  const Quat<T> q{t[3], t[4], t[5], t[6]};
+  const Mat3<T> R = to_matrix(q);
+  Vec3<T> dx[4], dz[4];
+  if (J) {
+    rotate_derivative(q, Vec3<T>{1, 0, 0}, dx);
+    rotate_derivative(q, Vec3<T>{0, 0, 1}, dz);
+  }
+  const int axes[2] = {ki, kj};
+  for (int r = 0; r < 2; ++r) {
+    const int i = axes[r];
+    const T sx = R.m[i][0] < 0 ? T(-1) : T(1), sz = R.m[i][2] < 0 ? T(-1) : T(1);
+    const T d = O.half[i] - finger_pad_reach(R, i, pad);
+    const T ad = d < 0 ? -d : d;
+    f[r] = t[i] * t[i] - d * ad;
+    if (!J) continue;
+    T* row = J + r * ld;
+    row[c_t + i] += 2 * t[i];
+    // d(-d |d|)/de = 2 |d|, de/dq_c = pad (sx dR_i0/dq_c + sz dR_i2/dq_c)
+    for (int c = 0; c < 4; ++c) row[c_t + 3 + c] += 2 * ad * pad * (sx * dx[c][i] + sz * dz[c][i]);
+  }
 }
 
 // I, 1 row: the hand's (palm's) spheres clear of the object by `margin`.
@@ -572,12 +597,12 @@ DGCS_HD void base_base_row(const T* ra, const T* rb, T radius, T margin, T* f, T
 // Host helpers: an arm's geometry for a mount, an object's geometry from its full sides
 // (core/src/mobile_rows.cpp; instantiated for float and double). make_object_geom: an axis is
 // graspable when the side along it is at most kMaxOpening - opening_clearance and the other
-// two sides exceed 2 finger_inset (as Pick-and-Place); the spheres as Pick-and-Place's (radius
+// two sides exceed 2 finger_pad_half (as Pick-and-Place); the spheres as Pick-and-Place's (radius
 // half the smallest side, a grid inset by it, spacing at most the radius, <= kMaxObjectSpheres).
 template <class T>
 ArmGeom<T> make_arm_geom(const Pose<T>& X_mount);
 template <class T>
-ObjectGeom<T> make_object_geom(const Vec3<T>& size, T opening_clearance, T finger_inset);
+ObjectGeom<T> make_object_geom(const Vec3<T>& size, T opening_clearance, T finger_pad_half);
 
 // The float copies of double geometries: every number rounded once, every decision (which axes
 // are graspable, how many spheres) the double one's, so that float and double agree at the

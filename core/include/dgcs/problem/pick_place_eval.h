@@ -65,7 +65,7 @@ struct Params : mobile::ArmGeom<T> {
   T goal_half[2];                   // the goal region's half side lengths
   T table_top_z;
   T collision_margin;               // required clearance of every collision pair [m]
-  T finger_inset;                   // the finger pads at least this far inside a face's edges [m]
+  T finger_pad_half;                // half side of the modelled finger pad (grasp_on_face) [m]
   T self_collision_margin;          // required clearance between the arm's own spheres [m]
   int collision_per_box = 0;        // 1: one collision row per box (nearest sphere of all bodies)
   int graspable[3];                 // 1 where the object fits between the fingers on that axis
@@ -236,7 +236,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     if (J) J[ka] = 1;
     // the whole finger pad inside the faces (mobile_rows.h)
     f = sink.begin(kGraspOnFace, 0, 2, mT, J);
-    mobile::grasp_on_face_rows(P.object, P.finger_inset, xt, f, J, 7, 0);
+    mobile::grasp_on_face_rows(P.object, P.finger_pad_half, xt, f, J, 7, 0);
     // the palm's spheres, in the object frame, against the object
     f = sink.begin(kGraspPalmClear, 0, 1, mT, J);
     BoxGeom<T> obj{Pose<T>::identity(), P.object_half};
