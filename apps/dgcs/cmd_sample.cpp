@@ -115,7 +115,7 @@ int run_sample(const std::vector<std::string>& argv) {
   } else {
     for (const auto& s : seeds) {
       ProjectionResult r;
-      r.x = s;
+      r.x = wrap_seed_yaws(problem, s);  // base yaws by 2 pi k into their bounds, as the projection's seeds
       r.max_violation = check_violation(problem, s.data()).max_violation();
       r.feasible = r.max_violation <= opt.feasibility_tolerance;
       results.push_back(std::move(r));
@@ -176,7 +176,8 @@ const bool registered = dgcs::cli::register_command(
      "  folder), --n 100, --seed 0, --device auto (the generator on the GPU where one is present; the projection\n"
      "  on the CPU unless --projector gpu or auto with a GPU), --workers = online CPUs (0: in this process), projection options as `dgcs solve`\n"
      "  (--stop-after K: return once K seeds projected feasibly; the report's first_feasible_ms counts from the generator's start).\n"
-     "  Without --project, x = the seeds and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.",
+     "  Without --project, x = the seeds (mobile bases' yaws wrapped by 2 pi k into their bounds, as the projection\n"
+     "  starts from them) and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.",
      run_sample});
 
 }  // namespace
