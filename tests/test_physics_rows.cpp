@@ -150,7 +150,7 @@ TEST(PhysicsRows, PickPlaceArmLinksClearTheHeldObjectAndThePlacedObjectsCorners)
   const std::string obj = "collision_place_object[" + ex.scene.objects[0].name + "]";
   EXPECT_LT(block_max(P, x, obj), 0);
   // the object held where the arm's link4 is at the place: the links row catches it
-  panda::Kinematics<double> k;
+  panda::Kinematics<double> k{};
   forward_kinematics(&x[21], static_cast<const double*>(nullptr), P.params().X_W_base, k);
   const Vec3d c = k.X_W[4].p;
   x[0] = c.x; x[1] = c.y; x[2] = c.z;

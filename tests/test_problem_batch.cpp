@@ -285,8 +285,11 @@ TEST(ProblemBatch, BoundRowsAddTheBoxViolationOfTheBases) {
   for (int b = 0; b < batch; ++b) {
     const double extra = double(sq1[size_t(b)]) - double(sq0[size_t(b)]);
     EXPECT_NEAR(extra, expect_extra[size_t(b)], 1e-5 * (1 + sq1[size_t(b)])) << "row " << b;
-    if (b % 3 == 0) EXPECT_GT(expect_extra[size_t(b)], 0.1);
-    if (b % 3 != 0) EXPECT_EQ(sq1[size_t(b)], sq0[size_t(b)]) << "row " << b << ": a base inside its box adds nothing";
+    if (b % 3 == 0) {
+      EXPECT_GT(expect_extra[size_t(b)], 0.1);
+    } else {
+      EXPECT_EQ(sq1[size_t(b)], sq0[size_t(b)]) << "row " << b << ": a base inside its box adds nothing";
+    }
   }
   // the gradient of the bounded term against central differences of it, in the base's columns;
   // the backend's float gradient is the constraint rows' plus it

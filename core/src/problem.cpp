@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "dgcs/error.h"
+#include "dgcs/math/se3.h"
 
 namespace dgcs {
 
@@ -108,7 +109,6 @@ ViolationReport check_violation(const Problem& problem, const double* x) {
 
 std::vector<double> wrap_seed_yaws(const Problem& problem, const std::vector<double>& seed) {
   DGCS_CHECK(int(seed.size()) == problem.num_variables(), "wrap_seed_yaws: the seed's size is not the problem's");
-  constexpr double kTwoPi = 2 * 3.141592653589793;
   std::vector<double> s = seed;
   const auto& lo = problem.lower();
   const auto& hi = problem.upper();
@@ -118,7 +118,7 @@ std::vector<double> wrap_seed_yaws(const Problem& problem, const std::vector<dou
     if (!std::isfinite(s[size_t(i)]) || (s[size_t(i)] >= lo[size_t(i)] && s[size_t(i)] <= hi[size_t(i)])) continue;
     const double mid = 0.5 * (lo[size_t(i)] + hi[size_t(i)]);
     if (!std::isfinite(mid)) continue;
-    s[size_t(i)] -= kTwoPi * std::floor((s[size_t(i)] - mid) / kTwoPi + 0.5);
+    s[size_t(i)] = angle_nearest(s[size_t(i)], mid);
   }
   return s;
 }

@@ -5,6 +5,7 @@
 
 #include "dgcs/backend.h"
 #include "dgcs/error.h"
+#include "dgcs/math/se3.h"
 
 namespace dgcs {
 
@@ -55,16 +56,12 @@ BoundColumns bound_columns(const Problem& problem, const BatchOptions& options) 
 
 double bound_violation_sq(const BoundColumns& cols, const double* lower, const double* upper, const double* x,
                           double* grad) {
-  const double two_pi = 6.283185307179586476925;
   double sq = 0;
   for (size_t k = 0; k < cols.scale.size(); ++k) {
     const double s = cols.scale[k];
     if (s == 0) continue;
     double xk = x[k];
-    if (cols.angle[k]) {  // the value 2 pi j away nearest the bounds' middle
-      const double mid = 0.5 * (lower[k] + upper[k]);
-      xk = mid + std::remainder(xk - mid, two_pi);
-    }
+    if (cols.angle[k]) xk = angle_nearest(xk, 0.5 * (lower[k] + upper[k]));  // nearest the bounds' middle
     double v = 0, dv = 0;
     if (xk < lower[k]) v = lower[k] - xk, dv = -1;
     else if (xk > upper[k]) v = xk - upper[k], dv = 1;

@@ -158,10 +158,7 @@ __global__ void violation_kernel(const typename Eval::template Params<float>* __
       const BoundCol c = bounds[size_t(i) * n + k];
       if (c.scale == 0.f) continue;
       float xk = x[k];
-      if (c.angle) {
-        const float mid = 0.5f * (c.lower + c.upper);
-        xk = mid + remainderf(xk - mid, 6.2831853071795865f);
-      }
+      if (c.angle) xk = angle_nearest(xk, 0.5f * (c.lower + c.upper));
       float v = 0.f, dv = 0.f;
       if (xk < c.lower) v = c.lower - xk, dv = -1.f;
       else if (xk > c.upper) v = xk - c.upper, dv = 1.f;

@@ -93,6 +93,9 @@ template <class T> DGCS_HD Quat<T> quat_axis_angle(Vec3<T> unit_axis, T angle) {
   T s = std::sin(angle / 2);
   return {std::cos(angle / 2), s * unit_axis.x, s * unit_axis.y, s * unit_axis.z};
 }
+// The angle 2 pi k away from a that is nearest mid, in [mid - pi, mid + pi]: how a yaw is compared
+// with bounds around mid (wrap_seed_yaws, the bound rows of ProblemBatch on the CPU and the GPU).
+template <class T> DGCS_HD T angle_nearest(T a, T mid) { return mid + std::remainder(a - mid, T(6.283185307179586476925)); }
 template <class T> DGCS_HD Quat<T> quat_from_yaw(T yaw) { return {std::cos(yaw / 2), 0, 0, std::sin(yaw / 2)}; }
 
 // Rotation matrix of a quaternion, valid for unit q (the polynomial form: exact derivatives
