@@ -6,7 +6,10 @@
 //   bench_trials --data DIR [--seeder rand-data|rand|deep --model M.safetensors] [--trials 10]
 //                [--repeats 1] [--test-problems M] [--workers W] [--seed S] [--max-iter I]
 //                [--json OUT.json] [--difficulty hard|easy] [--device cpu|cuda] [--pool DIR]
-//                [--first-feasible N]
+//                [--first-feasible N] [--rand-share F]
+// --rand-share F (with --seeder deep): the share F of each instance's seeds replaced by Rand seeds,
+// spread evenly (mix_in_rand_seeds, seeders.h: F = 0.5 alternates the generator's and Rand's,
+// the first trial the generator's); the Rand seeds from the same stream as the generator's z.
 // --pool DIR: the Rand Data pool from the train split of another dataset of the same task and preset
 // (default: --data's own), so a dataset made only for its test split can be measured against a large pool.
 // --difficulty: the scene preset the dataset must have been made with (refused otherwise); the
@@ -94,6 +97,7 @@ int run(int argc, char** argv) {
   int trials = 10, repeats = 1, workers = dgcs::online_cpus(), max_iter = 150, first_feasible = 0;
   long long test_problems = -1;
   unsigned long long seed = 0;
+  double rand_share = 0;
   for (int i = 1; i < argc; i += 2) {
     const std::string a = argv[i];
     if (i + 1 >= argc) throw dgcs::Error(a + " needs a value");
@@ -109,6 +113,12 @@ int run(int argc, char** argv) {
     else if (a == "--max-iter") max_iter = int(parse_int(a, v, 1));
     else if (a == "--first-feasible") first_feasible = int(parse_int(a, v, 1));
     else if (a == "--json") json_out = v;
+    else if (a == "--rand-share") {
+      char* end = nullptr;
+      rand_share = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(rand_share >= 0 && rand_share <= 1))
+        throw dgcs::Error("--rand-share must be a number in [0, 1], got '" + v + "'");
+    }
     else if (a == "--model") model_path = v;
     else if (a == "--device") device = v;
     else if (a == "--difficulty") difficulty = dgcs::difficulty_name(dgcs::parse_difficulty(v));
@@ -117,6 +127,7 @@ int run(int argc, char** argv) {
   if (data.empty()) throw dgcs::Error("--data DIR (a dataset with train and test splits) is required");
   if (seeder != "rand-data" && seeder != "rand" && seeder != "deep") throw dgcs::Error("--seeder must be rand-data, rand or deep");
   if ((seeder == "deep") != !model_path.empty()) throw dgcs::Error("--model M.safetensors goes with --seeder deep (and it needs one)");
+  if (rand_share > 0 && seeder != "deep") throw dgcs::Error("--rand-share goes with --seeder deep (a mix of the generator's seeds and Rand's)");
   if (device != "cpu" && device != "cuda") throw dgcs::Error("--device must be cpu or cuda, got '" + device + "'");
   if (!json_out.empty()) {  // fail now, not after the run
     const auto parent = std::filesystem::absolute(json_out).parent_path();
@@ -187,9 +198,11 @@ int run(int argc, char** argv) {
   // test instance j's n seeds from the chosen seeder, stream s
   auto instance_seeds = [&](long long j, std::uint64_t s, int n) {
     const dgcs::Problem& problem = *problems[size_t(j)];
-    return seeder == "rand-data" ? dgcs::rand_data_seeds(train.x, problem.num_variables(), s, n)
-           : seeder == "deep"    ? deep_seeds(test.scenes[size_t(j)], problem.num_variables(), s, n)
-                                 : dgcs::rand_seeds(problem, task.reference_point(problem), s, n);
+    if (seeder == "rand-data") return dgcs::rand_data_seeds(train.x, problem.num_variables(), s, n);
+    if (seeder == "rand") return dgcs::rand_seeds(problem, task.reference_point(problem), s, n);
+    auto out = deep_seeds(test.scenes[size_t(j)], problem.num_variables(), s, n);
+    dgcs::mix_in_rand_seeds(problem, task.reference_point(problem), s, rand_share, out);
+    return out;
   };
   for (int r = 0; r < repeats; ++r) {
     // every instance's trials in one pool: the workers stay busy across instances
@@ -277,6 +290,7 @@ int run(int argc, char** argv) {
                        {"data", data},
                        {"pool", pool_dir.empty() ? data : pool_dir},
                        {"seeder", seeder},
+                       {"rand_share", rand_share},
                        {"difficulty", train.spec.difficulty},
                        {"train_solutions", train.x.size()},
                        {"test_instances", M},

@@ -63,7 +63,9 @@ TEST_P(BatchedPerTask, CertifiesAStatedFractionAndTheControlNothing) {
   const int ok = certified(*f.problem, res);
   EXPECT_GE(ok, e.min_double) << e.task;
   for (const auto& r : res) {
-    if (r.feasible) EXPECT_EQ(r.status, kStatusBatchedConverged) << r.status_name();
+    if (r.feasible) {
+      EXPECT_EQ(r.status, kStatusBatchedConverged) << r.status_name();
+    }
   }
   // Same seeds, same results whatever the thread count.
   o.threads = 1;

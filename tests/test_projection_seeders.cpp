@@ -49,6 +49,36 @@ TEST(ProjectionSeeders, RandIsDeterministicBoundedAndUnitQuaternions) {
   for (int k = 0; k < 28; ++k) EXPECT_NEAR(z[k], ref[k], 1e-15) << k;
 }
 
+TEST(ProjectionSeeders, RandMixReplacesAnEvenlySpreadShareFromRandsOwnStreams) {
+  const auto hm = test::hand_made_pick_place();
+  const PickPlaceProblem P(hm.scene);
+  const auto ref = pick_place_reference(P);
+  // the positions: 0.5 alternates (the first the generator's), 0.25 every fourth, 0 none, 1 all
+  for (int i = 0; i < 8; ++i) {
+    EXPECT_EQ(is_rand_in_mix(i, 0.5), i % 2 == 1) << i;
+    EXPECT_EQ(is_rand_in_mix(i, 0.25), i % 4 == 3) << i;
+    EXPECT_FALSE(is_rand_in_mix(i, 0.0)) << i;
+    EXPECT_TRUE(is_rand_in_mix(i, 1.0)) << i;
+  }
+  int picked = 0;
+  for (int i = 0; i < 1000; ++i) picked += is_rand_in_mix(i, 0.3);
+  EXPECT_EQ(picked, 300);
+  // a stand-in for a generator's seeds: all-0.5 rows; mixed, the picked rows are Rand seed i of the same stream
+  const std::vector<std::vector<double>> model(7, std::vector<double>(28, 0.5));
+  const auto rand = rand_seeds(P, ref, 11, 7);
+  auto mixed = model;
+  mix_in_rand_seeds(P, ref, 11, 0.5, mixed);
+  for (size_t i = 0; i < mixed.size(); ++i) EXPECT_EQ(mixed[i], i % 2 ? rand[i] : model[i]) << i;
+  mixed = model;
+  mix_in_rand_seeds(P, ref, 11, 1.0, mixed);
+  EXPECT_EQ(mixed, rand);
+  mixed = model;
+  mix_in_rand_seeds(P, ref, 11, 0.0, mixed);
+  EXPECT_EQ(mixed, model);
+  for (double bad : {-0.1, 1.5, std::nan("")}) EXPECT_THROW(mix_in_rand_seeds(P, ref, 11, bad, mixed), Error) << bad;
+  EXPECT_EQ(mixed, model);  // a refused share changes nothing
+}
+
 TEST(ProjectionSeeders, ReferenceIsUprightAtTheGoalWithATopGrasp) {
   const auto hm = test::hand_made_pick_place();
   const PickPlaceProblem P(hm.scene);

@@ -12,6 +12,7 @@
 
 #include "cli_runner.h"
 #include "dgcs/io/atomic_file.h"
+#include "dgcs/io/npy.h"
 
 namespace {
 
@@ -77,6 +78,37 @@ TEST_P(ShippedModel, IsFoundWithoutModelAndProjectsMoreOftenThanRandOnFreshScene
   std::printf("  %s: feasible after projection, shipped model %lld vs Rand %lld of %lld seeds (per scene model/rand:%s)\n",
               task.c_str(), c.model, c.rand, c.seeds, per_scene.c_str());
   EXPECT_GT(c.model, c.rand) << "the shipped " << task << " model does not beat Rand on fresh scenes";
+}
+
+// `dgcs sample --rand-share F`: that share of the model's seeds, spread evenly, are `dgcs solve
+// --seeder rand`'s seeds of the same index and --seed; the others are the model's as without it.
+TEST(ShippedModelCli, RandShareMixesInSolvesRandSeedsAtEvenlySpreadRows) {
+  const fs::path dir = fs::temp_directory_path() / ("dgcs_mix_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  auto p = [&dir](const std::string& f) { return (dir / f).string(); };
+  CliRun r = run_cli("scene new --task pick-place --seed 900001 --out '" + p("scene.json") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  auto seeds_of = [](const std::string& npz) { return dgcs::decode_npy(*dgcs::read_npz(npz).find("seeds")).values<double>(); };
+  r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --seed 4 --device cpu --out '" + p("model.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --seed 4 --device cpu --rand-share 0.5 --out '" + p("mix.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli("solve '" + p("scene.json") + "' --seeder rand --n 6 --seed 4 --workers 0 --max-iter 1 --out '" + p("rand.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto model = seeds_of(p("model.npz")), mix = seeds_of(p("mix.npz")), rand = seeds_of(p("rand.npz"));
+  ASSERT_EQ(model.size(), 6u * 28u);
+  ASSERT_EQ(mix.size(), model.size());
+  ASSERT_EQ(rand.size(), model.size());
+  for (size_t i = 0; i < 6; ++i) {
+    const auto& want = i % 2 ? rand : model;
+    for (size_t k = 0; k < 28; ++k) EXPECT_EQ(mix[i * 28 + k], want[i * 28 + k]) << "row " << i << " column " << k;
+  }
+  EXPECT_NE(model, rand);
+  r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --rand-share 1.5 --out '" + p("bad.npz") + "'");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--rand-share"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(p("bad.npz")));
+  fs::remove_all(dir);
 }
 
 INSTANTIATE_TEST_SUITE_P(Tasks, ShippedModel, ::testing::ValuesIn(kShippedTasks),

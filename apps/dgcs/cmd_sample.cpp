@@ -30,6 +30,7 @@
 #include "dgcs/nn/gan_trainer.h"
 #include "dgcs/problem/problem.h"
 #include "dgcs/projection/pool.h"
+#include "dgcs/projection/seeders.h"
 #include "dgcs/scenes/task.h"
 #include "dgcs/scenes/tau.h"
 
@@ -41,7 +42,7 @@ using nlohmann::json;
 
 int run_sample(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device", "projector", "stop-after"}, {"project"});
+  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device", "projector", "stop-after", "rand-share"}, {"project"});
   args.expect_positional(0, "no positional argument");
   const std::string scene_path = args.require("scene");
   const std::optional<std::string> model_option = args.get("model");
@@ -51,6 +52,8 @@ int run_sample(const std::vector<std::string>& argv) {
   if (n < 1 || n > 10000000) throw UsageError{"--n must be in 1 .. 1e7, got " + std::to_string(n)};
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
   if (seed < 0) throw UsageError{"--seed must be >= 0"};
+  const double rand_share = args.get("rand-share") ? cli::parse_double(*args.get("rand-share"), "--rand-share") : 0.0;
+  if (!(rand_share >= 0 && rand_share <= 1)) throw UsageError{"--rand-share must be in [0, 1] (the share of Rand seeds in the mix)"};
   const bool project = args.flag("project");
   if (!project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms") || args.get("projector") ||
                    args.get("stop-after")))
@@ -104,6 +107,8 @@ int run_sample(const std::vector<std::string>& argv) {
       seeds[i][size_t(k)] = xs[i * size_t(dim) + size_t(k)];
       if (!std::isfinite(seeds[i][size_t(k)])) throw Error(model_path + ": the generator gave a non-finite seed (row " + std::to_string(i) + ")");
     }
+  // --rand-share: that share of the seeds, spread evenly, replaced by Rand seeds (seeders.h)
+  mix_in_rand_seeds(problem, task_spec(scene.task).reference_point(problem), std::uint64_t(seed), rand_share, seeds);
 
   std::vector<ProjectionResult> results;
   PoolStats stats;
@@ -137,6 +142,7 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"model_iteration", model.iteration()},
                   {"model_kind", model.kind()},
                   {"seed", seed},
+                  {"rand_share", rand_share},
                   {"device", cli::device_name(device)},
                   {"projected", project},
                   {"projector", project ? projector : std::string("none")},
@@ -171,11 +177,15 @@ int run_sample(const std::vector<std::string>& argv) {
 const bool registered = dgcs::cli::register_command(
     {"sample", "draw seeds from a trained model for a scene, optionally projected (Ipopt)",
      "dgcs sample [--model M.safetensors] (joint or factored) --scene F.json --out S.npz [--n N] [--seed S] [--device cpu|cuda|auto]\n"
+     "       [--rand-share F]\n"
      "       [--project [--workers W] [--max-iter K] [--time-budget-ms B] [--projector ipopt|batched|gpu|auto] [--stop-after K]]\n"
      "  defaults: --model the scene task's shipped model (models/<task>.safetensors; DGCS_MODELS names another\n"
      "  folder), --n 100, --seed 0, --device auto (the generator on the GPU where one is present; the projection\n"
      "  on the CPU unless --projector gpu or auto with a GPU), --workers = online CPUs (0: in this process), projection options as `dgcs solve`\n"
      "  (--stop-after K: return once K seeds projected feasibly; the report's first_feasible_ms counts from the generator's start).\n"
+     "  --rand-share F (default 0): that share of the seeds, spread evenly (0.5: every second, the first the model's),\n"
+     "  are Rand seeds (`dgcs solve --seeder rand --seed S`'s of the same index) instead of the model's: they reach the\n"
+     "  instances the model has not learned (docs/nn.md, the shipped model).\n"
      "  Without --project, x = the seeds (mobile bases' yaws wrapped by 2 pi k into their bounds, as the projection\n"
      "  starts from them) and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.",
      run_sample});

@@ -73,4 +73,17 @@ std::vector<std::vector<double>> rand_data_seeds(const std::vector<std::vector<d
   return out;
 }
 
+bool is_rand_in_mix(int i, double share) {
+  return std::floor(double(i + 1) * share) > std::floor(double(i) * share);
+}
+
+void mix_in_rand_seeds(const Problem& problem, const std::vector<double>& reference, std::uint64_t seed, double share,
+                       std::vector<std::vector<double>>& seeds, const RandSeederOptions& options) {
+  if (!(share >= 0 && share <= 1)) throw Error("the Rand share of a seed mix must be in [0, 1], it is " + std::to_string(share));
+  if (share == 0 || seeds.empty()) return;
+  const auto rand = rand_seeds(problem, reference, seed, int(seeds.size()), options);
+  for (size_t i = 0; i < seeds.size(); ++i)
+    if (is_rand_in_mix(int(i), share)) seeds[i] = rand[i];
+}
+
 }  // namespace dgcs

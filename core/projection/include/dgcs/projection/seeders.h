@@ -42,4 +42,17 @@ std::vector<std::vector<double>> rand_seeds(const Problem& problem, const std::v
 std::vector<std::vector<double>> rand_data_seeds(const std::vector<std::vector<double>>& solutions, int dim,
                                                  std::uint64_t seed, int n);
 
+// A mix of a generator's seeds with Rand seeds (`dgcs sample --rand-share`, bench_trials): seed i
+// of a batch is a Rand seed when floor((i + 1) share) > floor(i share), so the share is spread
+// evenly and seed 0 stays the generator's (share 0.5: generator, Rand, generator, ...; 0.25: every
+// fourth). A generator's seeds miss the instances it has not learned (they cluster where its
+// training data were); the Rand seeds keep every instance reachable.
+bool is_rand_in_mix(int i, double share);
+
+// Replaces seeds[i] by Rand seed i (rand_seeds(problem, reference, seed, n)[i]: PhiloxStream(seed,
+// i)) at the positions is_rand_in_mix(i, share) picks; the others are left as they are. Throws
+// dgcs::Error for a share outside [0, 1] (or NaN) and as rand_seeds does.
+void mix_in_rand_seeds(const Problem& problem, const std::vector<double>& reference, std::uint64_t seed, double share,
+                       std::vector<std::vector<double>>& seeds, const RandSeederOptions& options = {});
+
 }  // namespace dgcs
