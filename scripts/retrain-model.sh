@@ -5,7 +5,8 @@
 #   2. `dgcs train` (the docs/nn.md default architecture, beta 10, bound rows, STEPS steps), and the
 #      untrained control (the same architecture after 1 step);
 #   3. bench_trials on the 30 fresh instances (10 trials, REPEATS repeats) for the trained model, the
-#      control, Rand Data (pool: the training set) and Rand;
+#      model with half its seeds Rand's (--rand-share 0.5), the control, Rand Data (pool: the
+#      training set) and Rand;
 #   4. models/<task>.safetensors (`dgcs model strip`: no optimizer state) and its card models/<task>.md
 #      with the settings, the training log's last lines and the measured table. Both are written to
 #      temp files and renamed, so a failed run leaves the shipped model as it was.
@@ -53,9 +54,10 @@ t2=$(date +%s)
 [ $((t2 - t1)) -gt 5 ] || [ ! -f train_seconds ] && echo $((t2 - t1)) > train_seconds
 
 echo "== trials on the 30 fresh instances"
-for s in deep deep-untrained rand-data rand; do
+for s in deep deep-mix deep-untrained rand-data rand; do
   case $s in
     deep) extra=(--seeder deep --model model.safetensors) ;;
+    deep-mix) extra=(--seeder deep --model model.safetensors --rand-share 0.5) ;;
     deep-untrained) extra=(--seeder deep --model untrained.safetensors) ;;
     *) extra=(--seeder "$s") ;;
   esac
@@ -69,7 +71,7 @@ python3 - "$task" > table.md <<'PY'
 import json, sys
 print("| seeder | mean trials | +- over instances | +- over repeats | solved within 10 | per-seed success | first feasible, median / p95 [ms] (unsolved by 16 seeds) | distinct feasible / s |")
 print("|---|---|---|---|---|---|---|---|")
-for s, name in [("deep", "shipped model"), ("deep-untrained", "untrained control"), ("rand-data", "Rand Data"), ("rand", "Rand")]:
+for s, name in [("deep", "shipped model"), ("deep-mix", "shipped model + Rand, share 0.5 (dgcs sample --rand-share 0.5)"), ("deep-untrained", "untrained control"), ("rand-data", "Rand Data"), ("rand", "Rand")]:
     r = json.load(open(f"trials_{s}.json"))
     print(f"| {name} | {r['mean_trials']:.2f} | {r['mean_trials_std_over_instances']:.2f} | "
           f"{r['mean_trials_std_over_repeats']:.2f} | {100 * r['solved_within_trials_mean']:.1f} % | "
