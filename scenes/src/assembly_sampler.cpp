@@ -161,7 +161,7 @@ Scene draw_hard_assembly_scene(std::uint64_t seed, int draw) {
           BoxDraw c;
           c.sx = g.uniform(H::kObstacleSideMin, H::kObstacleSideMax);
           c.sy = g.uniform(H::kObstacleSideMin, H::kObstacleSideMax);
-          c.sz = g.uniform(i == 2 ? H::kMiddleHeightMin : H::kObstacleHeightMin, H::kObstacleHeightMax);
+          c.sz = g.uniform(i == 2 ? H::kMiddleHeightMin : (i < 2 ? H::kNearHeightMin : H::kObstacleHeightMin), H::kObstacleHeightMax);
           const double rc = half_diagonal(c.sx, c.sy);
           if (i == 0 || i == 1) {
             near_circle(g, objects[size_t(i)], rc, H::kNearGapMin, H::kNearGapMax, c);

@@ -55,7 +55,8 @@ namespace {
 // solutions were found under the rows of then. The files' layout is version 3's.
 // 5: grasp_on_face holds the whole (turned) finger pad, not the TCP point, and the mode seeders
 // place the TCP for it: the solvability check and the seeds differ, and a version-4 dataset's
-// solutions may hang up to 3.3 mm of a pad over a face's edge. The layout is version 3's.
+// solutions may hang up to 3.3 mm of a pad over a face's edge; Assembly's `hard` preset re-tuned
+// (obstacle_0/1 closer and taller), so its `hard` seeds give other scenes. The layout is version 3's.
 constexpr int kFormatVersion = 5;
 constexpr std::uint64_t kAttemptStreamBase = 0xDA7A5E7000000000ull;  // attempt j: stream base + j
 constexpr std::uint64_t kModeStartStream = 0xDA7A5E6F00000000ull;    // the round-robin's first mode

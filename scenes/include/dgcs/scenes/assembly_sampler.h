@@ -66,7 +66,9 @@ struct AssemblyHardDistribution {
   static constexpr int kObstaclesMin = 3, kObstaclesMax = 5;
   static constexpr double kObstacleSideMin = 0.05, kObstacleSideMax = 0.16;
   static constexpr double kObstacleHeightMin = 0.08, kObstacleHeightMax = 0.40;
-  static constexpr double kNearGapMin = 0.01, kNearGapMax = 0.04;
+  // obstacle_0 / obstacle_1: bounding-circle gap to their object U[kNearGapMin, kNearGapMax), at
+  // least kNearHeightMin tall (they block the side and end grasps of their object)
+  static constexpr double kNearGapMin = 0.005, kNearGapMax = 0.03, kNearHeightMin = 0.15;
   static constexpr double kMiddleX = 0.12, kMiddleY = 0.20, kMiddleHeightMin = 0.30;
   static constexpr double kClearObject = 0.015, kClearObstacle = 0.005, kClearObjects = 0.05;
 
