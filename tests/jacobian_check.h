@@ -11,8 +11,11 @@
 //     the central difference's, is reported (a planted error of 5e-5 is caught: test_mobile_rows).
 //     A kink whose two slopes differ by little (at an active min-over-spheres row of a projected
 //     solution two spheres often touch at once: slopes 6.6e-5 apart were seen) also counts when
-//     the one-sided differences disagree by more than the central tolerance (1e-5, ten times the
-//     smooth h |f''|) and a matches one of them within that same tolerance.
+//     the one-sided differences disagree by more than the central tolerance (1e-5) and a matches
+//     one of them within that same tolerance, *and* the gap persists at a ten times smaller step
+//     (kNearKink, confirmed by check_fd_entries): a kink's two slopes keep their gap as h shrinks,
+//     a smooth row's gap h |f''| shrinks with h, so a strongly curved smooth row cannot pass a
+//     wrong entry as a kink.
 //   - anything else is a mismatch; the worst mismatch error is returned.
 // Kinks are counted so that the tests can keep their number small at random points.
 #pragma once
@@ -33,7 +36,7 @@ struct FdTolerance {
   double one_sided_abs = 1e-4, one_sided_rel = 1e-4;
 };
 
-enum class FdVerdict { kMatch, kKink, kMismatch };
+enum class FdVerdict { kMatch, kKink, kNearKink, kMismatch };  // kNearKink: to be confirmed at h / 10
 
 // One entry: a the analytic value, f0 = f(x), fp = f(x + h), fm = f(x - h). *err: the error that
 // counts (the central difference's) for a mismatch, else 0.
@@ -47,8 +50,8 @@ inline FdVerdict fd_verdict(double a, double f0, double fp, double fm, const FdT
   const double central_tol = tol.central_abs + tol.central_rel * std::abs(a);
   const double gap = std::abs(fwd - bwd), nearest = std::min(std::abs(fwd - a), std::abs(bwd - a));
   if (gap > one_tol && nearest <= one_tol) return FdVerdict::kKink;
-  if (gap > central_tol && nearest <= central_tol) return FdVerdict::kKink;  // a kink of near slopes
-  *err = e;
+  *err = e;  // the error should the near-slope kink below not be confirmed
+  if (gap > central_tol && nearest <= central_tol) return FdVerdict::kNearKink;
   return FdVerdict::kMismatch;
 }
 
@@ -78,11 +81,26 @@ inline FdResult check_fd_entries(const std::function<void(const double*, double*
     xm[j] -= tol.h;
     values(xp.data(), fp.data());
     values(xm.data(), fm.data());
+    std::vector<double> fp10, fm10;  // at x +- h / 10, evaluated when a near-slope kink needs it
     for (int e : by_col[j]) {
       const int r = rows[e];
       ++res.entries;
       double err;
-      const FdVerdict v = fd_verdict(J[e], f[r], fp[r], fm[r], tol, &err);
+      FdVerdict v = fd_verdict(J[e], f[r], fp[r], fm[r], tol, &err);
+      if (v == FdVerdict::kNearKink) {
+        if (fp10.empty()) {
+          fp10.resize(size_t(m));
+          fm10.resize(size_t(m));
+          auto xp10 = x, xm10 = x;
+          xp10[j] += tol.h / 10;
+          xm10[j] -= tol.h / 10;
+          values(xp10.data(), fp10.data());
+          values(xm10.data(), fm10.data());
+        }
+        const double gap = std::abs((fp[r] - f[r]) - (f[r] - fm[r])) / tol.h;
+        const double gap10 = std::abs((fp10[size_t(r)] - f[r]) - (f[r] - fm10[size_t(r)])) / (tol.h / 10);
+        v = gap10 > 0.5 * gap ? FdVerdict::kKink : FdVerdict::kMismatch;  // a smooth row's gap falls to ~gap / 10
+      }
       if (v == FdVerdict::kKink) ++res.kinks;
       if (v == FdVerdict::kMismatch && err > res.worst) {
         res.worst = err;

@@ -487,6 +487,26 @@ TEST(MobileRows, JacobianCheckCatchesAPlantedErrorAndKnowsAKink) {
   EXPECT_EQ(test::fd_verdict(std::cos(x0) + 5e-5, std::sin(x0), std::sin(x0 + h), std::sin(x0 - h), {}, &err),
             test::FdVerdict::kMismatch);
   EXPECT_NEAR(err, 5e-5, 1e-7);
+  // a kink of near slopes (1 -+ 3e-5 on either side of x0) passes only once confirmed at h / 10;
+  // a strongly curved smooth row (40 x^2 at 1e-3: one-sided differences 8e-5 apart at h) with an
+  // entry 4e-5 off (it is the forward difference) looks the same at h and is caught at h / 10
+  auto one_entry = [](std::function<double(double)> g, double a, double at) {
+    return test::check_fd_entries([g](const double* xx, double* ff) { ff[0] = g(xx[0]); }, {at}, 1, {0}, {0}, {a});
+  };
+  auto near_kink = [x0](double v) { return v + 3e-5 * std::abs(v - x0); };
+  EXPECT_EQ(test::fd_verdict(1 + 3e-5, near_kink(x0), near_kink(x0 + h), near_kink(x0 - h), {}, &err),
+            test::FdVerdict::kNearKink);
+  test::FdResult k = one_entry(near_kink, 1 + 3e-5, x0);
+  EXPECT_EQ(k.kinks, 1);
+  EXPECT_EQ(k.worst, 0.0);
+  auto curved = [](double v) { return 40 * v * v; };
+  const double x1 = 1e-3;
+  EXPECT_EQ(test::fd_verdict(80 * x1 + 4e-5, curved(x1), curved(x1 + h), curved(x1 - h), {}, &err),
+            test::FdVerdict::kNearKink);
+  k = one_entry(curved, 80 * x1 + 4e-5, x1);
+  EXPECT_EQ(k.kinks, 0);
+  EXPECT_GT(k.worst, 3e-5) << "a wrong entry of a curved smooth row passed as a kink";
+  EXPECT_EQ(one_entry(curved, 80 * x1, x1).worst, 0.0);
 }
 
 TEST(MobileRows, BaseRowsByHand) {

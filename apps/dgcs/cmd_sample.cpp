@@ -121,7 +121,7 @@ int run_sample(const std::vector<std::string>& argv) {
     for (const auto& s : seeds) {
       ProjectionResult r;
       r.x = wrap_seed_yaws(problem, s);  // base yaws by 2 pi k into their bounds, as the projection's seeds
-      r.max_violation = check_violation(problem, s.data()).max_violation();
+      r.max_violation = check_violation(problem, r.x.data()).max_violation();
       r.feasible = r.max_violation <= opt.feasibility_tolerance;
       results.push_back(std::move(r));
     }
