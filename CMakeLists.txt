@@ -29,6 +29,14 @@ include(DgcsDependencies)
 include(DgcsCuda)
 
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
+# GCC 12's IPA mod/ref analysis miscompiled a caller of panda::forward_kinematics<double> at -O1
+# and above: after the call, frames 1-7 read as they were before it (found 2026-12-21 by
+# PhysicsRows.PickPlaceArmLinksClearTheHeldObjectAndThePlacedObjectsCorners; a standalone
+# reproduction gave the right frames with -O0 or -fno-ipa-modref and zeros with -O1..-O3). Off
+# for GCC < 13, for C++ and for nvcc's host compiler.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-ipa-modref> "$<$<COMPILE_LANGUAGE:CUDA>:SHELL:-Xcompiler -fno-ipa-modref>")
+endif()
 
 add_subdirectory(core)
 add_subdirectory(cpu)

@@ -31,16 +31,6 @@ double block_max(const Problem& P, const std::vector<double>& x, const std::stri
   return 0;
 }
 
-// The origin of frame `frame` of the fixed arm at joints q, link0 at X_W_base. Out of line: inlined
-// into the pick-place links test below, GCC 12 -O3 left frames 1-7 unwritten there (they read as
-// the initializer's zeros while frame 0 was written; a stack garbage copy let the test pass
-// before), which a separate function does not show. Not understood; noted in the session notes.
-[[gnu::noinline]] Vec3d frame_origin(const double* q, const Posed& X_W_base, int frame) {
-  panda::Kinematics<double> k{};
-  forward_kinematics(q, static_cast<const double*>(nullptr), X_W_base, k);
-  return k.X_W[frame].p;
-}
-
 double self_row(const double* q) {
   const auto A = mobile::make_arm_geom<double>(Posed::identity());
   panda::Kinematics<double> k;
@@ -160,7 +150,11 @@ TEST(PhysicsRows, PickPlaceArmLinksClearTheHeldObjectAndThePlacedObjectsCorners)
   const std::string obj = "collision_place_object[" + ex.scene.objects[0].name + "]";
   EXPECT_LT(block_max(P, x, obj), 0);
   // the object held where the arm's link4 is at the place: the links row catches it
-  const Vec3d c = frame_origin(&x[21], P.params().X_W_base, 4);
+  // (also a regression test of a GCC 12 -O3 miscompile: inlined here, the frames after the call
+  // read as before it; CMakeLists.txt turns -fipa-modref off for GCC < 13)
+  panda::Kinematics<double> k{};
+  forward_kinematics(&x[21], static_cast<const double*>(nullptr), P.params().X_W_base, k);
+  const Vec3d c = k.X_W[4].p;
   x[0] = c.x; x[1] = c.y; x[2] = c.z;
   EXPECT_GT(block_max(P, x, obj), 0.02);
   // a corner of the placed object 3 mm into an obstacle (the spheres alone stay out of it)

@@ -104,7 +104,9 @@ TEST(ProjectionCli, ProjectorBatchedAndAuto) {
     int paths = 0;
     for (const auto& [k, v] : rep["path_counts"].items()) paths += v.get<int>();
     EXPECT_EQ(paths, 6) << rep["path_counts"].dump();
-    if (p == "batched") EXPECT_EQ(rep["path_counts"]["batched"], 6);
+    if (p == "batched") {
+      EXPECT_EQ(rep["path_counts"]["batched"], 6);
+    }
     EXPECT_GT(rep["n_feasible"].get<int>(), 0);
     EXPECT_LE(rep["max_violation"].get<double>(), 1e-6);
   }
