@@ -40,13 +40,21 @@ step "a picture of a few of the generator's solutions" \
   "$dgcs" render "$out/scene.json" --solutions "$out/model-solutions.npz" --max-solutions 3 --out "$out/model-solutions.png"
 
 # The two-robot tasks, the same pipeline: two mobile Pandas (their bases are variables too).
+# Scene seeds: handover 1, assembly 2 (assembly's seed 1 under the re-tuned hard preset is an
+# instance none of these 16 Rand seeds solves: a hard preset has such instances, Fig. 6).
 for task in handover assembly; do
-  step "a random $task scene (seed 1): two mobile Pandas, 3-5 obstacles" \
-    "$dgcs" scene new --task "$task" --seed 1 --out "$out/$task.json"
+  seed=1
+  [ "$task" = assembly ] && seed=2
+  step "a random $task scene (seed $seed): two mobile Pandas, 3-5 obstacles" \
+    "$dgcs" scene new --task "$task" --seed "$seed" --out "$out/$task.json"
   step "project 16 Rand seeds of the $task problem (62 variables)" \
     "$dgcs" solve "$out/$task.json" --seeder rand --n 16 --seed 1 --out "$out/$task-solutions.npz" --report "$out/$task-report.json"
-  step "a picture of its solutions: both arms at every keyframe" \
-    "$dgcs" render "$out/$task.json" --solutions "$out/$task-solutions.npz" --max-solutions 2 --out "$out/$task-solutions.png"
+  if grep -q '"n_feasible": 0,' "$out/$task-report.json"; then
+    echo "(no feasible solution among the 16: no picture of $task solutions)"
+  else
+    step "a picture of its solutions: both arms at every keyframe" \
+      "$dgcs" render "$out/$task.json" --solutions "$out/$task-solutions.npz" --max-solutions 2 --out "$out/$task-solutions.png"
+  fi
 done
 
 # A sanity check of the constraint model on a hand-made scene whose exact solution is known.
