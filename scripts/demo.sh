@@ -49,7 +49,7 @@ for task in handover assembly; do
     "$dgcs" scene new --task "$task" --seed "$seed" --out "$out/$task.json"
   step "project 16 Rand seeds of the $task problem (62 variables)" \
     "$dgcs" solve "$out/$task.json" --seeder rand --n 16 --seed 1 --out "$out/$task-solutions.npz" --report "$out/$task-report.json"
-  if grep -q '"n_feasible": 0,' "$out/$task-report.json"; then
+  if grep -Eq '"n_feasible":[[:space:]]*0[^0-9.]' "$out/$task-report.json"; then
     echo "(no feasible solution among the 16: no picture of $task solutions)"
   else
     step "a picture of its solutions: both arms at every keyframe" \
