@@ -106,6 +106,10 @@ Posed sample_grasp(const mobile::ObjectGeom<double>& O, double finger_pad_half, 
     tilt = rng.uniform(20 * kDeg, 40 * kDeg);
     if ((to_matrix(quat_axis_angle(unit(k), tilt)) * unit(a, g.approach_sign)).z > 0) tilt = -tilt;
   }
+  // clamped where the faces are too small for the turned pad (finger_pad_max_tilt); an end or side
+  // approach then comes less from above
+  const double max_tilt = mobile::finger_pad_max_tilt(std::min(O.half[a], O.half[b]), finger_pad_half);
+  tilt = std::clamp(tilt, -max_tilt, max_tilt);
   const Vec3d z_G = to_matrix(quat_axis_angle(unit(k), tilt)) * unit(a, g.approach_sign);
   const Vec3d x_G = cross(y_G, z_G);
   const Mat3d R{{{x_G.x, y_G.x, z_G.x}, {x_G.y, y_G.y, z_G.y}, {x_G.z, y_G.z, z_G.z}}};

@@ -57,6 +57,9 @@ Posed grasp_pose(const ho::Params<double>& P, const HandoverGrasp& g, double clo
                  double offset) {
   const int k = g.grasp_axis, a = g.approach_axis, b = 3 - k - a;
   const Vec3d y_G = unit(k, closing_sign);
+  // the tilt clamped where the faces are too small for the turned pad (finger_pad_max_tilt)
+  const double max_tilt = mobile::finger_pad_max_tilt(std::min(P.object.half[a], P.object.half[b]), P.finger_pad_half);
+  tilt = std::clamp(tilt, -max_tilt, max_tilt);
   const Vec3d z_G = to_matrix(quat_axis_angle(unit(k), tilt)) * unit(a, g.approach_sign);
   const Vec3d x_G = cross(y_G, z_G);
   const Mat3d R = from_columns(x_G, y_G, z_G);

@@ -1,5 +1,6 @@
 #include "dgcs/scenes/pick_place_modes.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "dgcs/error.h"
@@ -74,7 +75,10 @@ std::vector<double> sample_pick_place_seed(const PickPlaceProblem& problem, cons
   // t: the grasp
   const int k = mode.grasp_axis, a = mode.approach_axis, b = 3 - k - a;
   const Vec3d y_G = unit(k, rng.uniform() < 0.5 ? -1.0 : 1.0);
-  const Quatd tilt = quat_axis_angle(unit(k), rng.uniform(-kPi / 6, kPi / 6));
+  // the tilt about the closing axis U(-30, 30) degrees, clamped where the faces are too small for
+  // the turned pad (finger_pad_max_tilt)
+  const double max_tilt = mobile::finger_pad_max_tilt(std::min(P.object_half[a], P.object_half[b]), P.finger_pad_half);
+  const Quatd tilt = quat_axis_angle(unit(k), std::clamp(rng.uniform(-kPi / 6, kPi / 6), -max_tilt, max_tilt));
   const Vec3d z_G = to_matrix(tilt) * unit(a, mode.approach_sign);
   const Vec3d x_G = cross(y_G, z_G);
   const Mat3d R_OG{{{x_G.x, y_G.x, z_G.x}, {x_G.y, y_G.y, z_G.y}, {x_G.z, y_G.z, z_G.z}}};

@@ -175,6 +175,17 @@ DGCS_HD T finger_pad_reach(const Mat3<T>& R, int i, T pad) {
   return pad * ((R.m[i][0] < 0 ? -R.m[i][0] : R.m[i][0]) + (R.m[i][2] < 0 ? -R.m[i][2] : R.m[i][2]));
 }
 
+// The largest turn |tilt| of the pad about the closing axis at which it still fits a face of half
+// side h along the turned axes: pad (|cos| + |sin|) <= h, i.e. sqrt(2) pad sin(|tilt| + 45 deg) <=
+// h. pi/4 (any turn) where h >= sqrt(2) pad; 0 where h <= pad (no turn helps: the pad is wider than
+// the face). The mode seeders clamp their sampled tilt to it so that small faces keep the row.
+inline double finger_pad_max_tilt(double h, double pad) {
+  const double kQuarter = 0.78539816339744831;
+  if (!(pad > 0) || h >= pad * 1.4142135623730951) return kQuarter;
+  if (h <= pad) return 0.0;
+  return std::asin(h / (pad * 1.4142135623730951)) - kQuarter;
+}
+
 // I, 2 rows: the finger pad wholly on the faces. The pad is modelled as a square of half side
 // `pad` centred on the TCP in the fingers' plane (G's x-z plane) and turned with the grasp; along
 // a face axis i its outermost point is |t_i| + e_i, e_i = pad (|R_i0| + |R_i2|) (R = R_OG, so
