@@ -273,7 +273,18 @@ TEST(NnCheckpoint, RoundTripThroughAFileIsExact) {
     EXPECT_EQ(f.metadata.at("format"), "dgcs-checkpoint");
     EXPECT_EQ(f.metadata.at("format_version"), "1");
     EXPECT_EQ(f.metadata.count("training_state"), state ? 1u : 0u);
+    EXPECT_EQ(f.metadata.at("trained_steps"), state ? "123" : "0");
   }
+  // a model without optimizer state (dgcs model strip) keeps its step count; a file without
+  // trained_steps (written before it) reads as step 0
+  Checkpoint stripped = small_checkpoint(true);
+  stripped.has_training_state = false;
+  stripped.generator_adam = {};
+  stripped.critic_adam = {};
+  SafetensorsFile sf = checkpoint_to_safetensors(stripped);
+  EXPECT_EQ(checkpoint_from_safetensors(sf).iteration, 123);
+  sf.metadata.erase("trained_steps");
+  EXPECT_EQ(checkpoint_from_safetensors(sf).iteration, 0);
   fs::remove_all(dir);
 }
 
@@ -318,6 +329,9 @@ TEST(NnCheckpoint, RefusalTable) {
       {"bad training state", set_meta("training_state", R"({"iteration": -1, "generator_adam_step": 0, "critic_adam_step": 0})"),
        "metadata.training_state.iteration"},
       {"unknown metadata", set_meta("comment", "x"), "metadata.comment: unknown field"},
+      {"trained steps not a number", set_meta("trained_steps", "-4"), "metadata.trained_steps is \"-4\", expected a non-negative integer"},
+      {"trained steps against the training state", set_meta("trained_steps", "122"),
+       "metadata.trained_steps is 122 but metadata.training_state.iteration is 123"},
       {"missing tensor",
        [](SafetensorsFile& f) {
          f.tensors.erase(std::remove_if(f.tensors.begin(), f.tensors.end(), [](const StTensor& t) { return t.name == "critic.mlp.0.bias"; }),

@@ -79,7 +79,7 @@ const bool registered = dgcs::cli::register_command(
     {"model", "a trained model file: strip the optimizer state, or print what it holds",
      "dgcs model strip --in CK.safetensors --out M.safetensors\n"
      "dgcs model info M.safetensors [--json]\n"
-     "  strip: the model without Adam's state and step count (sampling needs only the networks); it cannot be resumed.",
+     "  strip: the model without Adam's state (sampling needs only the networks); it keeps its step count and cannot be resumed.",
      run_model});
 
 }  // namespace

@@ -126,6 +126,8 @@ SafetensorsFile checkpoint_to_safetensors(const Checkpoint& c) {
                                         {"generator_adam_step", c.generator_adam.step},
                                         {"critic_adam_step", c.critic_adam.step}}.dump();
   }
+  // the generator updates done, with or without the optimizer state: a stripped model keeps it
+  f.metadata["trained_steps"] = std::to_string(c.iteration);
   f.metadata["format"] = kCheckpointFormat;
   f.metadata["format_version"] = std::to_string(kCheckpointFormatVersion);
   f.metadata["architecture"] = model_to_json(c.model);
@@ -143,7 +145,7 @@ Checkpoint checkpoint_from_safetensors(const SafetensorsFile& f) {
     fail("metadata.format_version is " + quoted(version) + "; this build reads version " + std::to_string(kCheckpointFormatVersion));
   for (const auto& kv : f.metadata)
     if (kv.first != "format" && kv.first != "format_version" && kv.first != "architecture" && kv.first != "variable_layout" &&
-        kv.first != "task" && kv.first != "training_config" && kv.first != "training_state")
+        kv.first != "task" && kv.first != "training_config" && kv.first != "training_state" && kv.first != "trained_steps")
       fail("metadata." + kv.first + ": unknown field");
   Checkpoint c;
   try {
@@ -180,6 +182,18 @@ Checkpoint checkpoint_from_safetensors(const SafetensorsFile& f) {
     c.iteration = std::int64_t(j["iteration"].get<std::uint64_t>());
     c.generator_adam.step = std::int64_t(j["generator_adam_step"].get<std::uint64_t>());
     c.critic_adam.step = std::int64_t(j["critic_adam_step"].get<std::uint64_t>());
+  }
+
+  // trained_steps: optional (files written before it have none: a stripped one then reads as 0);
+  // equal to training_state.iteration where both are there
+  if (auto ts = f.metadata.find("trained_steps"); ts != f.metadata.end()) {
+    const std::string& v = ts->second;
+    if (v.empty() || v.size() > 16 || v.find_first_not_of("0123456789") != std::string::npos)
+      fail("metadata.trained_steps is " + quoted(v) + ", expected a non-negative integer");
+    const std::int64_t steps = std::stoll(v);
+    if (c.has_training_state && steps != c.iteration)
+      fail("metadata.trained_steps is " + v + " but metadata.training_state.iteration is " + std::to_string(c.iteration));
+    c.iteration = steps;
   }
 
   // Every tensor is checked before any buffer is allocated: the sizes allocated are then those of

@@ -4,7 +4,8 @@
 //   metadata "format" = "dgcs-checkpoint", "format_version" = "1", "architecture" (model JSON),
 //            "variable_layout" (JSON list of {name, kind, meaning, offset, size}), "task",
 //            "training_config" (JSON), "training_state" (JSON {iteration, generator_adam_step,
-//            critic_adam_step}; absent for a model without optimizer state).
+//            critic_adam_step}; absent for a model without optimizer state), "trained_steps" (the
+//            generator updates done, kept by a model without optimizer state; optional on reading).
 // Loading checks all of it: the format and version, the architecture, that the variable layout
 // tiles x, that every tensor the architecture needs is there with dtype F32 and its shape and
 // finite values, and that no other tensor is; a failure names the tensor or metadata field.
@@ -31,7 +32,7 @@ struct Checkpoint {
   GanTrainConfig config;
   std::vector<float> generator, critic;  // flat parameter buffers (model.h's layout)
   bool has_training_state = false;
-  std::int64_t iteration = 0;            // generator updates done
+  std::int64_t iteration = 0;            // generator updates done (also without training state)
   AdamState generator_adam, critic_adam;
 };
 
