@@ -99,7 +99,7 @@ trap 'rm -f "$tmp_model" "$tmp_card"' EXIT
   "$dgcs" model info "$tmp_model" | sed -n "1s|$tmp_model|models/$task.safetensors|p"
   echo '```'
   echo "Architecture: the docs/nn.md default (encoder 16,32,64,64, features 64, hidden 256,256,256, z 16)."
-  echo "Trained $steps steps (a stripped model keeps no step count: \"step 0\")."
+  echo "Trained $steps steps."
   echo
   echo "## Data and training"
   echo "- \`dgcs dataset generate --task $task --problems $problems --solutions 2 --test-problems 4 --test-solutions 2\`"
