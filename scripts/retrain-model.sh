@@ -12,7 +12,8 @@
 #      temp files and renamed, so a failed run leaves the shipped model as it was.
 # Usage: scripts/retrain-model.sh TASK [WORK_DIR]   (WORK_DIR default: out/retrain-TASK; reused: the
 #   datasets and the checkpoint resume where they stopped, trial results newer than the checkpoints are kept)
-# Environment: PROBLEMS (300), STEPS (400), THREADS and WORKERS (online CPUs), REPEATS (3),
+#   A trained model whose per-seed success is below its untrained control's is not written (exit 3).
+# Environment: PROBLEMS (300), STEPS (400), THREADS and WORKERS (online CPUs), REPEATS (3), FORCE (1: ship anyway),
 #   DEVICE (cpu: the same bits on every machine; cuda trains on the GPU), BUILD (build).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -80,6 +81,19 @@ for s, name in [("deep", "shipped model"), ("deep-mix", "shipped model + Rand, s
 PY
 cat table.md
 t3=$(date +%s)
+
+# A model whose seeds project less often than its untrained control's is not shipped (FORCE=1 ships it
+# anyway): models/ is left as it was and the script exits 3.
+if [ "${FORCE:-0}" != 1 ]; then
+  python3 - <<'PY' || { echo "retrain-model.sh: models/$task.safetensors left as it was (FORCE=1 ships it anyway)" >&2; exit 3; }
+import json, sys
+t = json.load(open("trials_deep.json"))["per_seed_success_rate"]
+u = json.load(open("trials_deep-untrained.json"))["per_seed_success_rate"]
+if t < u:
+    print(f"retrain-model.sh: the trained model's per-seed success {100 * t:.1f} % is below its untrained control's {100 * u:.1f} %", file=sys.stderr)
+    sys.exit(1)
+PY
+fi
 
 mkdir -p "$here/models"
 tmp_model="$here/models/.$task.safetensors.tmp"
