@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -34,7 +35,7 @@ TEST(SmallFaceSeeds, MaxTiltIsWhereThePadJustFits) {
   }
 }
 
-// Every grasp_on_face block of seed x within 1e-9; returns how many seeds were checked.
+// Every grasp_on_face block of seed x within 1e-9 (and at least one such block).
 template <class P>
 void expect_pad_on_faces(const P& problem, const std::vector<double>& x, const std::string& what) {
   int seen = 0;
@@ -46,29 +47,39 @@ void expect_pad_on_faces(const P& problem, const std::vector<double>& x, const s
   EXPECT_GT(seen, 0) << what;
 }
 
-TEST(SmallFaceSeeds, PickPlaceSeedsKeepThePadOnFacesOfHalfSideNineMillimetres) {
-  Scene s = sample_pick_place_scene(3);
-  s.objects[0].size = {0.019, 0.019, 0.019};  // every half side 9.5 mm: the pad fits up to 12.1 degrees
-  s.objects[0].pose.position.z = 0.0095;
-  const PickPlaceProblem P(s);
+// per_mode seeds of every mode of the problem, each checked by expect_pad_on_faces; returns how many.
+template <class P, class Mode, class Sample, class Label>
+int check_mode_seeds(const P& problem, const std::vector<Mode>& modes, Sample sample, Label label, int per_mode,
+                     std::uint64_t stream) {
   int n = 0;
-  for (const auto& mode : pick_place_modes(P)) {
-    PhiloxStream rng(5, uint64_t(n));
-    for (int i = 0; i < 6; ++i, ++n) expect_pad_on_faces(P, sample_pick_place_seed(P, mode, rng), mode.label());
+  for (const Mode& mode : modes) {
+    PhiloxStream rng(stream, std::uint64_t(n));
+    for (int i = 0; i < per_mode; ++i, ++n) expect_pad_on_faces(problem, sample(problem, mode, rng), label(mode));
   }
+  return n;
+}
+
+// the scene's objects made cubes of side `side`, resting on the table
+Scene with_cube_objects(Scene s, double side) {
+  for (auto& o : s.objects) {
+    o.size = {side, side, side};
+    o.pose.position.z = side / 2;
+  }
+  return s;
+}
+
+TEST(SmallFaceSeeds, PickPlaceSeedsKeepThePadOnFacesOfHalfSideNineMillimetres) {
+  // every half side 9.5 mm: the pad fits up to 12.1 degrees
+  const PickPlaceProblem P(with_cube_objects(sample_pick_place_scene(3), 0.019));
+  const int n = check_mode_seeds(P, pick_place_modes(P), sample_pick_place_seed,
+                                 [](const PickPlaceMode& m) { return m.label(); }, 6, 5);
   EXPECT_GE(n, 36);
 }
 
 TEST(SmallFaceSeeds, HandoverSeedsKeepThePadOnFacesOfHalfSideNineMillimetres) {
-  Scene s = sample_handover_scene(2);
-  s.objects[0].size = {0.019, 0.019, 0.019};
-  s.objects[0].pose.position.z = 0.0095;
-  const HandoverProblem P(s);
-  int n = 0;
-  for (const auto& mode : handover_modes(P)) {
-    PhiloxStream rng(6, uint64_t(n));
-    for (int i = 0; i < 2; ++i, ++n) expect_pad_on_faces(P, sample_handover_seed(P, mode, rng), mode.label());
-  }
+  const HandoverProblem P(with_cube_objects(sample_handover_scene(2), 0.019));
+  const int n = check_mode_seeds(P, handover_modes(P), sample_handover_seed,
+                                 [](const HandoverMode& m) { return m.label(); }, 2, 6);
   EXPECT_GE(n, 8);
 }
 
@@ -80,11 +91,8 @@ TEST(SmallFaceSeeds, AssemblySeedsKeepThePadOnFacesOfHalfSideTenAndAHalfMillimet
     o.pose.position.z = 0.0105;
   }
   const AssemblyProblem P(s);
-  int n = 0;
-  for (const auto& mode : assembly_modes(P)) {
-    PhiloxStream rng(7, uint64_t(n));
-    for (int i = 0; i < 2; ++i, ++n) expect_pad_on_faces(P, sample_assembly_seed(P, mode, rng), "assembly mode");
-  }
+  const int n = check_mode_seeds(P, assembly_modes(P), sample_assembly_seed,
+                                 [](const AssemblyMode&) { return std::string("assembly mode"); }, 2, 7);
   EXPECT_GE(n, 8);
 }
 
