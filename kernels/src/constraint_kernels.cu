@@ -182,6 +182,8 @@ class CudaProblemBatch final : public ProblemBatch {
     std::vector<BlockRow> rows;
     std::vector<int> begin{0};
     std::vector<BoundCol> bounds;  // empty: no instance has bound rows
+    std::vector<BoundColumns> bcs;
+    bool any_bounds = false;
     for (size_t i = 0; i < problems.size(); ++i) {
       const auto* p = dynamic_cast<const TaskProblem<Eval>*>(problems[i]);
       if (!p) throw Error("cuda backend: prepare: problem " + std::to_string(i) + " (" + problems[i]->task() +
@@ -200,13 +202,14 @@ class CudaProblemBatch final : public ProblemBatch {
         rows.push_back({b.rows, mask, b.type == ConstraintType::kInequality ? 1 : 0, float((unit_ ? 1.0 : b.scale) * w)});
       }
       begin.push_back(int(rows.size()));
-      const BoundColumns bc = bound_columns(*problems[i], options);
-      if (bc.any && bounds.empty()) bounds.resize(i * size_t(Eval::Vars::kNumX));  // earlier instances: no rows
-      if (!bounds.empty())
+      bcs.push_back(bound_columns(*problems[i], options));
+      any_bounds = any_bounds || bcs.back().any;
+    }
+    if (any_bounds)  // every instance's columns (scale 0: no row), instance i at i * n
+      for (size_t i = 0; i < problems.size(); ++i)
         for (int k = 0; k < Eval::Vars::kNumX; ++k)
           bounds.push_back({float(problems[i]->lower()[size_t(k)]), float(problems[i]->upper()[size_t(k)]),
-                            float(bc.scale[size_t(k)]), int(bc.angle[size_t(k)])});
-    }
+                            float(bcs[i].scale[size_t(k)]), int(bcs[i].angle[size_t(k)])});
     if (!bounds.empty()) {
       bounds_ = DeviceBuffer<BoundCol>(bounds.size());
       bounds_.copy_from_host(bounds.data(), bounds.size());
@@ -244,6 +247,63 @@ class CudaProblemBatch final : public ProblemBatch {
   DeviceBuffer<BoundCol> bounds_;
 };
 
+
+// Records the blocks one evaluation emits (kind, index, rows, var_mask), as LayoutSink does on
+// the host; f and J go to scratch so that every row function runs as in the other sinks.
+template <class T, class Vars>
+struct RecordSink {
+  blocks::BlockEntry* out;
+  int capacity;
+  int count = 0;
+  T f[64];
+  T J[1024];
+  __device__ T* begin(int kind, int index, int rows, int var_mask, T*& Jout) {
+    if (count < capacity) out[count] = {kind, index, rows, var_mask};
+    ++count;
+    const int n = rows * Vars::cols(var_mask);
+    if (rows > 64 || n > 1024) __trap();
+    for (int i = 0; i < n; ++i) J[i] = T(0);
+    Jout = J;
+    return f;
+  }
+};
+
+template <class Eval, class T>
+__global__ void layout_kernel(const typename Eval::template Params<T>* __restrict__ params, const T* __restrict__ x,
+                              blocks::BlockEntry* out, int capacity, int* count) {
+  count[1] = int(sizeof(*params));  // the device's layout of the parameters must be the host's
+  T xl[Eval::Vars::kNumX];
+  for (int i = 0; i < Eval::Vars::kNumX; ++i) xl[i] = x[i];
+  RecordSink<T, typename Eval::Vars> sink;
+  sink.out = out;
+  sink.capacity = capacity;
+  Eval::evaluate(*params, xl, sink);
+  *count = sink.count;
+}
+
+template <class Eval, class T>
+std::vector<blocks::BlockEntry> layout_on_device(const typename Eval::template Params<T>& params, const T* x) {
+  const int capacity = 4096;
+  DeviceBuffer<typename Eval::template Params<T>> d_params(1);
+  d_params.copy_from_host(&params, 1);
+  DeviceBuffer<T> d_x(size_t(Eval::Vars::kNumX));
+  d_x.copy_from_host(x, d_x.size());
+  DeviceBuffer<blocks::BlockEntry> d_out{static_cast<size_t>(capacity)};
+  DeviceBuffer<int> d_count(2);
+  layout_kernel<Eval, T><<<1, 1>>>(d_params.data(), d_x.data(), d_out.data(), capacity, d_count.data());
+  DGCS_CUDA_CHECK(cudaGetLastError());
+  DGCS_CUDA_CHECK(cudaDeviceSynchronize());
+  int count_size[2] = {0, 0};
+  d_count.copy_to_host(count_size, 2);
+  if (count_size[1] != int(sizeof(params)))
+    throw Error("device_block_layout: the parameters take " + std::to_string(count_size[1]) + " bytes on the device, " +
+                std::to_string(sizeof(params)) + " on the host");
+  const int count = count_size[0];
+  std::vector<blocks::BlockEntry> out(size_t(std::min(count, capacity)));
+  d_out.copy_to_host(out.data(), out.size());
+  return out;
+}
+
 template <class Eval>
 void launch_evaluate(const typename Eval::template Params<float>* params, const float* X, int batch, int m, int nnz,
                      float* F, float* J, void* stream) {
@@ -260,6 +320,20 @@ void evaluate_pick_place_device(const pick_place::Params<float>* params, const f
   if (batch == 0) return;
   DGCS_CHECK(params && X && F, "evaluate_pick_place_device: null pointer");
   launch_evaluate<pick_place::Eval>(params, X, batch, m, nnz, F, J, stream);
+}
+
+
+std::vector<blocks::BlockEntry> device_block_layout(const Problem& problem, const float* x) {
+  std::vector<blocks::BlockEntry> out;
+  const bool known = with_task(problem, [&](const auto& p) { out = layout_on_device<typename std::decay_t<decltype(p)>::Task, float>(p.params_float(), x); });
+  if (!known) throw Error("device_block_layout: the cuda backend does not support the " + problem.task() + " problem");
+  return out;
+}
+std::vector<blocks::BlockEntry> device_block_layout(const Problem& problem, const double* x) {
+  std::vector<blocks::BlockEntry> out;
+  const bool known = with_task(problem, [&](const auto& p) { out = layout_on_device<typename std::decay_t<decltype(p)>::Task, double>(p.params(), x); });
+  if (!known) throw Error("device_block_layout: the cuda backend does not support the " + problem.task() + " problem");
+  return out;
 }
 
 bool CudaBackend::supports(const Problem& problem) const {

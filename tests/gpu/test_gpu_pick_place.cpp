@@ -15,6 +15,8 @@
 #include <cmath>
 #include <iostream>
 #include <map>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include "dgcs/cpu/cpu_backend.h"
@@ -80,9 +82,63 @@ TEST(GpuPickPlace, MatchesCpuReferenceOnRandomInputs) {
 #endif
 }
 
-// Handover and Assembly through the same generic kernel: F within 1e-5 (1 + |F|) and Jacobian
-// entries within 1e-3 (1 + |J|) in 99.99% of entries (the rule above), rows from the Rand seeder's
-// reference point perturbed (0.02 to 1 in each variable) and from mode seeds.
+// Handover and Assembly through the same generic kernel, and Pick-and-Place on the same kind of
+// rows: rows from the Rand seeder's reference point perturbed (0.02 to 1 in each variable) and
+// from mode seeds.
+//   - The blocks the device emits (kind, index, rows, variables), in float and in double, equal
+//     the host's layout, and the parameters have the same size on both sides.
+//   - F within 1e-5 (1 + |F|) (the rule above).
+//   - Jacobian entries within 1e-3 (1 + |J|), except where a piecewise row switches. Mode seeds
+//     sit on ties by construction (fingers level: two hand spheres equally low; a sphere on a
+//     box's face), so the switches are far more frequent than on random inputs: measured on the
+//     host, the float Jacobian at x and at x moved by one ulp in every variable differ in
+//     0.1-0.2 % of the entries (hand_above_table_plane, collision_*, grasp_palm_clear,
+//     object_*_clear). The rule per block family: GPU-vs-CPU mismatches at most
+//     3 x (host float at x vs x + 1 ulp) + 0.01 % of that family's entries; a wrong derivative
+//     fails it in every row of its family.
+namespace {
+#if defined(DGCS_WITH_CUDA)
+std::string family_of(const Problem& P, int e) {
+  for (const auto& blk : P.blocks())
+    if (e >= blk.jac_offset && e < blk.jac_offset + blk.rows * blk.cols) return blk.family;
+  return "?";
+}
+// "block name, row r, column c (variable[k])" of Jacobian entry e
+std::string describe_entry(const Problem& P, int e) {
+  for (const auto& blk : P.blocks()) {
+    if (e < blk.jac_offset || e >= blk.jac_offset + blk.rows * blk.cols) continue;
+    const int local = e - blk.jac_offset, r = local / blk.cols;
+    int c = local % blk.cols;
+    std::string var = "?";
+    for (int v : blk.vars) {
+      const int size = P.variables()[size_t(v)].size;
+      if (c < size) {
+        var = P.variables()[size_t(v)].name + "[" + std::to_string(c) + "]";
+        break;
+      }
+      c -= size;
+    }
+    return blk.name + " row " + std::to_string(r) + " column " + std::to_string(local % blk.cols) + " (" + var + ")";
+  }
+  return "entry " + std::to_string(e) + " outside every block";
+}
+void expect_same_layout(const Problem& P, const std::vector<blocks::BlockEntry>& dev, const std::string& what) {
+  const auto& host = P.blocks();
+  EXPECT_EQ(dev.size(), host.size()) << what << ": the device emits " << dev.size() << " blocks, the host layout has " << host.size();
+  for (size_t i = 0; i < std::min(dev.size(), host.size()); ++i) {
+    int mask = 0;
+    for (int v : host[i].vars) mask |= 1 << v;
+    if (dev[i].rows != host[i].rows || dev[i].var_mask != mask) {
+      ADD_FAILURE() << what << ": block " << i << " (" << host[i].name << ": " << host[i].rows << " rows, variables mask " << mask
+                    << ") is emitted on the device with " << dev[i].rows << " rows, mask " << dev[i].var_mask << " (kind "
+                    << dev[i].kind << ", index " << dev[i].index << ")";
+      return;
+    }
+  }
+}
+#endif
+}  // namespace
+
 TEST(GpuConstraints, TwoRobotTasksMatchCpuReferenceOnRandomInputs) {
 #if !defined(DGCS_WITH_CUDA)
   GTEST_SKIP() << "dgcs was built without CUDA (DGCS_WITH_CUDA is not defined)";
@@ -95,7 +151,7 @@ TEST(GpuConstraints, TwoRobotTasksMatchCpuReferenceOnRandomInputs) {
       const auto P = spec.make_problem(spec.sample_scene(seed));
       const int batch = 2048, n = P->num_variables(), m = P->num_constraints(), nnz = P->jacobian_nnz();
       PhiloxStream rng(seed, 5);
-      std::vector<float> X(static_cast<size_t>(batch) * n);
+      std::vector<float> X(static_cast<size_t>(batch) * n), Xu(X.size());
       const auto modes = spec.modes(*P);
       for (int b = 0; b < batch; ++b) {
         std::vector<double> x;
@@ -106,23 +162,55 @@ TEST(GpuConstraints, TwoRobotTasksMatchCpuReferenceOnRandomInputs) {
           const double spread = b % 4 == 1 ? 0.02 : (b % 4 == 2 ? 0.2 : 1.0);
           for (int i = 0; i < n; ++i) x[size_t(i)] += spread * rng.uniform(-1, 1);
         }
-        for (int i = 0; i < n; ++i) X[size_t(b) * n + i] = float(x[size_t(i)]);
+        for (int i = 0; i < n; ++i) {
+          X[size_t(b) * n + i] = float(x[size_t(i)]);
+          Xu[size_t(b) * n + i] = std::nextafter(float(x[size_t(i)]), 1e30f);
+        }
+        if (b < 8) {  // the device's block sequence, float and double, at a mode seed and perturbed points
+          expect_same_layout(*P, cuda::device_block_layout(*P, &X[size_t(b) * n]), "float, row " + std::to_string(b));
+          expect_same_layout(*P, cuda::device_block_layout(*P, x.data()), "double, row " + std::to_string(b));
+        }
       }
       std::vector<float> Fc(static_cast<size_t>(batch) * m), Jc(static_cast<size_t>(batch) * nnz), Fg(Fc.size()), Jg(Jc.size());
+      std::vector<float> Fu(Fc.size()), Ju(Jc.size());
       cpu::CpuBackend().evaluate_batch(*P, X.data(), batch, Fc.data(), Jc.data());
+      cpu::CpuBackend().evaluate_batch(*P, Xu.data(), batch, Fu.data(), Ju.data());
       cuda::CudaBackend gpu;
       ASSERT_TRUE(gpu.supports(*P));
       gpu.evaluate_batch(*P, X.data(), batch, Fg.data(), Jg.data());
-      size_t bad_f = 0, bad_j = 0;
+      size_t bad_f = 0;
       for (size_t i = 0; i < Fc.size(); ++i)
         if (!(std::abs(Fg[i] - Fc[i]) <= 1e-5f * (1 + std::abs(Fc[i])))) {
           if (bad_f < 5) ADD_FAILURE() << "F[" << i << "] (" << P->blocks().size() << " blocks): gpu " << Fg[i] << " cpu " << Fc[i];
           ++bad_f;
         }
-      for (size_t i = 0; i < Jc.size(); ++i)
-        if (!(std::abs(Jg[i] - Jc[i]) <= 1e-3f * (1 + std::abs(Jc[i])))) ++bad_j;
       EXPECT_EQ(bad_f, 0u);
-      EXPECT_LE(bad_j, Jc.size() / 10000) << bad_j << " of " << Jc.size() << " Jacobian entries differ";
+      struct Count {
+        size_t entries = 0, gpu = 0, ulp = 0;
+        std::string first;
+      };
+      std::map<std::string, Count> fam;
+      for (const auto& blk : P->blocks()) fam[blk.family].entries += size_t(blk.rows * blk.cols) * batch;
+      for (size_t i = 0; i < Jc.size(); ++i) {
+        const bool g = !(std::abs(Jg[i] - Jc[i]) <= 1e-3f * (1 + std::abs(Jc[i])));
+        const bool u = !(std::abs(Ju[i] - Jc[i]) <= 1e-3f * (1 + std::abs(Jc[i])));
+        if (!g && !u) continue;
+        Count& c = fam[family_of(*P, int(i % nnz))];
+        c.ulp += u;
+        if (g && c.gpu++ == 0) {
+          std::ostringstream o;
+          o << describe_entry(*P, int(i % nnz)) << ", sample " << i / nnz << ": gpu " << Jg[i] << " cpu " << Jc[i];
+          c.first = o.str();
+        }
+      }
+      for (const auto& [name, c] : fam) {
+        if (c.gpu == 0 && c.ulp == 0) continue;
+        const size_t limit = 3 * c.ulp + c.entries / 10000;
+        std::cerr << "  " << task << " " << seed << " " << name << ": " << c.gpu << " of " << c.entries
+                  << " Jacobian entries differ gpu vs cpu (host at x vs x + 1 ulp: " << c.ulp << ", limit " << limit << ")"
+                  << (c.first.empty() ? "" : "; first: " + c.first) << "\n";
+        EXPECT_LE(c.gpu, limit) << name << ": " << c.first;
+      }
     }
   }
 #endif

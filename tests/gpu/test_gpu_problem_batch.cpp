@@ -10,9 +10,11 @@
 // the sums over ~100 rows. Hence per row: |sq_gpu - sq_cpu| <= 2e-4 sq_cpu + 1e-7 and
 // ||g_gpu - g_cpu||_2 <= 2e-3 ||g_cpu||_2 + 1e-5: 100x that rounding. Piecewise rows (the
 // nearest sphere, pair or corner, the grasp axis) may switch between float and double where two
-// candidates are within rounding of each other; such a row's gradient (rarely its value) jumps,
-// so up to 1% of the rows may exceed the gradient bound and 0.5% the value bound; each is
-// reported.
+// candidates are within rounding of each other; such a row's gradient (rarely its value) jumps.
+// Mode seeds sit on such ties by construction, so the allowance is measured, not guessed: the
+// CPU at x moved by one ulp in every number, judged by the same bounds, gives the rows that
+// switch under rounding alone (u); the GPU may exceed the bounds in 3 u + 1 % of the rows
+// (gradient) and 3 u + 0.5 % (value). Each is reported.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -65,6 +67,7 @@ TEST(GpuProblemBatch, MatchesCpuProblemBatchOnRandomRowsOfEveryTask) {
     cuda::DeviceBuffer<int> d_inst(instance.size());
     d_x.copy_from_host(x.data(), x.size());
     d_inst.copy_from_host(instance.data(), instance.size());
+    std::vector<float> sq_c0, sq_g0;  // variant 0's sq: the bound rows' share of variant 2 is the difference
     for (int variant = 0; variant < 3; ++variant) {  // scaled, unit scales, scaled with the bound rows
       const bool unit = variant == 1;
       SCOPED_TRACE(variant == 0 ? "scaled" : variant == 1 ? "unit scales" : "scaled, bound rows");
@@ -80,28 +83,54 @@ TEST(GpuProblemBatch, MatchesCpuProblemBatchOnRandomRowsOfEveryTask) {
       gpu->violation_sq(d_x.data(), d_inst.data(), batch, d_sq.data(), d_g.data(), nullptr);
       d_sq.copy_to_host(sq_g.data(), sq_g.size());
       d_g.copy_to_host(g_g.data(), g_g.size());
-      int bad_sq = 0, bad_g = 0;
-      double worst_sq = 0, worst_g = 0;
-      for (int b = 0; b < batch; ++b) {
-        const double c = sq_c[size_t(b)], g = sq_g[size_t(b)];
-        ASSERT_TRUE(std::isfinite(g)) << "row " << b;
-        const double e = std::abs(g - c) / (2e-4 * c + 1e-7);
-        worst_sq = std::max(worst_sq, e);
-        if (e > 1 && bad_sq++ < 5) std::cerr << "  sq row " << b << ": gpu " << g << " cpu " << c << "\n";
+      if (variant == 0) sq_c0 = sq_c, sq_g0 = sq_g;
+      // the host's own sensitivity: the CPU at x moved by one ulp in every number, judged by the
+      // same bounds (rows where a piecewise row switches under rounding alone)
+      std::vector<float> xu(x), sq_u(sq_c.size()), g_u(g_c.size());
+      for (float& v : xu) v = std::nextafter(v, 1e30f);
+      cpu->violation_sq(xu.data(), instance.data(), batch, sq_u.data(), g_u.data(), nullptr);
+      int ulp_sq = 0, ulp_g = 0;
+      auto grad_off = [&](const std::vector<float>& ga, int b) {
         double dn = 0, cn = 0;
         for (int k = 0; k < n; ++k) {
-          const double d = double(g_g[size_t(b) * n + k]) - g_c[size_t(b) * n + k];
+          const double d = double(ga[size_t(b) * n + k]) - g_c[size_t(b) * n + k];
           dn += d * d;
           cn += double(g_c[size_t(b) * n + k]) * g_c[size_t(b) * n + k];
         }
-        const double eg = std::sqrt(dn) / (2e-3 * std::sqrt(cn) + 1e-5);
+        return std::sqrt(dn) / (2e-3 * std::sqrt(cn) + 1e-5);
+      };
+      for (int b = 0; b < batch; ++b) {
+        ulp_sq += std::abs(double(sq_u[size_t(b)]) - sq_c[size_t(b)]) / (2e-4 * sq_c[size_t(b)] + 1e-7) > 1;
+        ulp_g += grad_off(g_u, b) > 1;
+      }
+      int bad_sq = 0, bad_g = 0, nonfinite = 0;
+      double worst_sq = 0, worst_g = 0;
+      for (int b = 0; b < batch; ++b) {
+        const double c = sq_c[size_t(b)], g = sq_g[size_t(b)];
+        if (!std::isfinite(g)) {
+          if (nonfinite++ < 3)
+            ADD_FAILURE() << "row " << b << " (instance " << instance[size_t(b)] << "): gpu sq " << g << ", cpu " << c
+                          << " (NaN: the device emitted other blocks than the layout, or phi was not finite)";
+          continue;
+        }
+        const double e = std::abs(g - c) / (2e-4 * c + 1e-7);
+        worst_sq = std::max(worst_sq, e);
+        if (e > 1 && bad_sq++ < 5) {
+          std::cerr << "  sq row " << b << ": gpu " << g << " cpu " << c;
+          if (variant == 2)
+            std::cerr << " (bound rows: gpu " << g - sq_g0[size_t(b)] << " cpu " << c - sq_c0[size_t(b)] << ")";
+          std::cerr << "\n";
+        }
+        const double eg = grad_off(g_g, b);
         worst_g = std::max(worst_g, eg);
-        if (eg > 1 && bad_g++ < 5) std::cerr << "  grad row " << b << ": |diff| " << std::sqrt(dn) << " |cpu| " << std::sqrt(cn) << "\n";
+        if (eg > 1 && bad_g++ < 5) std::cerr << "  grad row " << b << ": " << eg << " x the bound\n";
       }
       std::cerr << "  " << task << (unit ? " unit" : variant == 2 ? " scaled+bounds" : " scaled") << ": sq outside the bound in " << bad_sq << " of " << batch
-                << " rows, grad in " << bad_g << " (worst ratio to the bound: sq " << worst_sq << ", grad " << worst_g << ")\n";
-      EXPECT_LE(bad_sq, batch / 200);
-      EXPECT_LE(bad_g, batch / 100);
+                << " rows, grad in " << bad_g << " (worst ratio to the bound: sq " << worst_sq << ", grad " << worst_g
+                << "); the host at x + 1 ulp: sq " << ulp_sq << ", grad " << ulp_g << "\n";
+      EXPECT_EQ(nonfinite, 0);
+      EXPECT_LE(bad_sq, 3 * ulp_sq + batch / 200);
+      EXPECT_LE(bad_g, 3 * ulp_g + batch / 100);
       // values only: the same sq as with the gradient
       gpu->violation_sq(d_x.data(), d_inst.data(), batch, d_sq.data(), nullptr, nullptr);
       d_sq.copy_to_host(sq_v.data(), sq_v.size());

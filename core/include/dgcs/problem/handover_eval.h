@@ -175,18 +175,22 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
 
   // --- collisions of each configuration with table and obstacles (per box: nearest sphere)
   const T open_a = grasp_opening(P, X[kTa]), open_b = grasp_opening(P, X[kTb]);
-  {
-    const panda::Kinematics<T>* ks[4] = {&k_a1, &k_a2, &k_b2, &k_b3};
-    const int kinds[4] = {kCollisionPick, kCollisionHandoverA, kCollisionHandoverB, kCollisionPlace};
-    const int rv[4] = {kRa, kRa, kRb, kRb}, qv[4] = {kQa1, kQa2, kQb2, kQb3};
-    for (int c = 0; c < 4; ++c) {
-      const int m = bit(rv[c]) | bit(qv[c]);
-      const int arm = c < 2 ? 0 : 1;
-      for (int box = 0; box <= P.n_obstacles; ++box) {
-        f = sink.begin(kinds[c], box, 1, m, J);
-        arm_box_row(P.arm[arm], *ks[c], kAllBodies, arm == 0 ? open_a : open_b,
-                    box == 0 ? P.table : P.obstacles[box - 1], P.collision_margin, f, J, 10, 0, 3);
-      }
+  // Configuration c (0 pick, 1 handover A, 2 handover B, 3 place): its kinematics, arm, base and
+  // joints. Functions of c, not local tables indexed by c: with such tables the device read wrong
+  // entries in the loops below (nvcc 13.0, -O3, sm_90, on an H100: arm_above_base_plane[handover_a]
+  // came out over p_h and q_a2 instead of r_a and q_a2, and self_collision[handover_a] in double
+  // over r_a alone; not reduced to a minimal case). GpuConstraints' layout check catches it.
+  auto kin = [&](int c) -> const panda::Kinematics<T>& { return c == 0 ? k_a1 : c == 1 ? k_a2 : c == 2 ? k_b2 : k_b3; };
+  auto arm_of = [](int c) { return c < 2 ? 0 : 1; };
+  auto base_of = [](int c) { return c < 2 ? int(kRa) : int(kRb); };
+  auto joints_of = [](int c) { return c == 0 ? int(kQa1) : c == 1 ? int(kQa2) : c == 2 ? int(kQb2) : int(kQb3); };
+  for (int c = 0; c < 4; ++c) {
+    const int m = bit(base_of(c)) | bit(joints_of(c));
+    const int arm = arm_of(c);
+    for (int box = 0; box <= P.n_obstacles; ++box) {
+      f = sink.begin(kCollisionPick + c, box, 1, m, J);  // kCollisionPick, ...HandoverA, ...HandoverB, ...Place
+      arm_box_row(P.arm[arm], kin(c), kAllBodies, arm == 0 ? open_a : open_b,
+                  box == 0 ? P.table : P.obstacles[box - 1], P.collision_margin, f, J, 10, 0, 3);
     }
   }
   // A's links at the pick against the object it grasps (hand and fingers touch it)
@@ -232,28 +236,24 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   f = sink.begin(kBaseBase, 0, 1, bit(kRa) | bit(kRb), J);
   base_base_row(X[kRa], X[kRb], P.base_radius, P.collision_margin, f, J, 6, 0, 3);
   // every configuration's links 2-7 above the table top's plane (out of its own base and the floor)
-  {
-    const panda::Kinematics<T>* ks[4] = {&k_a1, &k_a2, &k_b2, &k_b3};
-    const int rv[4] = {kRa, kRa, kRb, kRb}, qv[4] = {kQa1, kQa2, kQb2, kQb3};
-    for (int c = 0; c < 4; ++c) {
-      const int arm = c < 2 ? 0 : 1;
-      f = sink.begin(kArmAboveBasePlane, c, 1, bit(rv[c]) | bit(qv[c]), J);
-      arm_above_plane_row(P.arm[arm], *ks[c], kAbovePlaneBodies, arm == 0 ? open_a : open_b, P.table_top_z,
-                          P.collision_margin, f, J, 10, 0, 3);
-    }
-    // each configuration against itself; its hand and fingers above the table top's plane (out
-    // of both bases and the floor beside the table)
-    for (int c = 0; c < 4; ++c) {
-      const int arm = c < 2 ? 0 : 1;
-      f = sink.begin(kSelfCollision, c, 1, bit(rv[c]) | bit(qv[c]), J);
-      arm_self_row(P.arm[arm], *ks[c], arm == 0 ? open_a : open_b, P.self_collision_margin, f, J, 10, 0, 3);
-    }
-    for (int c = 0; c < 4; ++c) {
-      const int arm = c < 2 ? 0 : 1;
-      f = sink.begin(kHandAbovePlane, c, 1, bit(rv[c]) | bit(qv[c]), J);
-      arm_above_plane_row(P.arm[arm], *ks[c], kHandBodies, arm == 0 ? open_a : open_b, P.table_top_z, T(0), f, J, 10,
-                          0, 3);
-    }
+  for (int c = 0; c < 4; ++c) {
+    const int arm = arm_of(c);
+    f = sink.begin(kArmAboveBasePlane, c, 1, bit(base_of(c)) | bit(joints_of(c)), J);
+    arm_above_plane_row(P.arm[arm], kin(c), kAbovePlaneBodies, arm == 0 ? open_a : open_b, P.table_top_z,
+                        P.collision_margin, f, J, 10, 0, 3);
+  }
+  // each configuration against itself; its hand and fingers above the table top's plane (out
+  // of both bases and the floor beside the table)
+  for (int c = 0; c < 4; ++c) {
+    const int arm = arm_of(c);
+    f = sink.begin(kSelfCollision, c, 1, bit(base_of(c)) | bit(joints_of(c)), J);
+    arm_self_row(P.arm[arm], kin(c), arm == 0 ? open_a : open_b, P.self_collision_margin, f, J, 10, 0, 3);
+  }
+  for (int c = 0; c < 4; ++c) {
+    const int arm = arm_of(c);
+    f = sink.begin(kHandAbovePlane, c, 1, bit(base_of(c)) | bit(joints_of(c)), J);
+    arm_above_plane_row(P.arm[arm], kin(c), kHandBodies, arm == 0 ? open_a : open_b, P.table_top_z, T(0), f, J, 10,
+                        0, 3);
   }
 }
 

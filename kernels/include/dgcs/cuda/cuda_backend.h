@@ -4,6 +4,9 @@
 #pragma once
 
 #include "dgcs/backend.h"
+#include <vector>
+
+#include "dgcs/problem/block_sinks.h"
 #include "dgcs/problem/pick_place_eval.h"
 
 namespace dgcs::cuda {
@@ -28,6 +31,13 @@ class CudaBackend final : public Backend {
 // params: 1 (device copy), X: batch x 28, F: batch x m, J: batch x nnz (nullptr: no Jacobian).
 void evaluate_pick_place_device(const pick_place::Params<float>* params, const float* X, int batch, int m, int nnz,
                                 float* F, float* J, void* stream);
+
+// The blocks the device emits in one evaluation at x (num_variables values, host memory), in
+// order: kind, index, rows, var_mask each, with the problem's float (or double) parameters. The
+// parity tests compare them with the host's layout (Problem::blocks): a template must emit the
+// same blocks on both sides, or every row after the first difference is misread.
+std::vector<blocks::BlockEntry> device_block_layout(const Problem& problem, const float* x);
+std::vector<blocks::BlockEntry> device_block_layout(const Problem& problem, const double* x);
 
 // The largest block the analytic-term kernel holds in registers/local memory: rows, and
 // rows x cols Jacobian values. prepare() refuses a problem with a larger block, naming it.
