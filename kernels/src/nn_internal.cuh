@@ -88,7 +88,7 @@ struct CudaContext final : dnn::NetContext {
   CudaContext(const dnn::ConditionalNet& n, int batch);
   const float* output() const override { return mlp->output(); }
   const dnn::ConditionalNet* net;
-  std::unique_ptr<NetBuffers> enc, mlp;  // enc null without encoder layers
+  std::unique_ptr<NetBuffers> enc, mlp;  // enc: made by forward for its tau_rows; null without encoder layers
   DeviceBuffer<float> din, dfeat;        // batch x (side + features), batch x features
   const float* tau = nullptr;            // without an encoder: the features are tau itself
   int tau_rows = 0;

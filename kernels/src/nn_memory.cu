@@ -108,7 +108,8 @@ NetBuffers::NetBuffers(const dnn::Net& n, int rows_, bool input_grad) : net(&n),
 
 CudaContext::CudaContext(const dnn::ConditionalNet& n, int batch) : dnn::NetContext(batch), net(&n) {
   feat_dim = int(dnn::feature_dim(n));
-  if (!n.encoder.layers.empty()) enc = std::make_unique<NetBuffers>(n.encoder, batch, false);
+  // The encoder's buffers are made by the first forward, for its tau_rows (1 with a shared scene:
+  // a million seeds of one scene need the encoder's activations once, not a million times).
   mlp = std::make_unique<NetBuffers>(n.mlp, batch, false);  // its input gradient goes to din
   din = DeviceBuffer<float>(std::size_t(batch) * std::size_t(n.side_dim + feat_dim));
   dfeat = DeviceBuffer<float>(std::size_t(batch) * std::size_t(feat_dim));
