@@ -36,7 +36,7 @@ if [ "${BENCH:-1}" = 1 ]; then
   (cd "$repo" && PYTHONUNBUFFERED=1 timeout 100 python3 bench/torch_gan_step.py 30 2>&1) | tee "$out/bench_torch.log"
   if [ -x ./bench/bench_constraints ]; then
     echo "=== bench: constraints"
-    timeout 40 ./bench/bench_constraints --benchmark_min_time=0.2s --benchmark_filter='Gpu|Cuda|Batch' \
+    timeout 40 ./bench/bench_constraints --benchmark_min_time=0.2 --benchmark_filter='Gpu|Cuda|Batch' \
       > "$out/bench_constraints.log" 2>&1
     tail -25 "$out/bench_constraints.log"
   fi
