@@ -19,7 +19,8 @@ namespace {
 // 64-bit index and every block does enough work. ncu on the H200, B = 1024 training step: one
 // thread per element of cols with six 64-bit divisions each: im2col 1.54 ms a call (59 % of the
 // GPU time); 32-bit index math with one element per thread: 1.15 ms (block scheduling then
-// dominated: ~500 k blocks of one store a thread); this layout: see docs/nn.md.
+// dominated: ~500 k blocks of one store a thread); this layout: the step 1.6-2.0x faster
+// (docs/nn.md, "First GPU runs").
 constexpr int kPosThreads = 128;
 constexpr int kSampleBlocks = 16;
 dim3 pos_grid(std::int64_t positions, int rows, std::int64_t planes) {
