@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "dgcs/cuda/cuda_backend.h"
@@ -323,18 +324,23 @@ void evaluate_pick_place_device(const pick_place::Params<float>* params, const f
 }
 
 
-std::vector<blocks::BlockEntry> device_block_layout(const Problem& problem, const float* x) {
+namespace {
+template <class T>
+std::vector<blocks::BlockEntry> device_block_layout_of(const Problem& problem, const T* x) {
   std::vector<blocks::BlockEntry> out;
-  const bool known = with_task(problem, [&](const auto& p) { out = layout_on_device<typename std::decay_t<decltype(p)>::Task, float>(p.params_float(), x); });
+  const bool known = with_task(problem, [&](const auto& p) {
+    if constexpr (std::is_same_v<T, float>)
+      out = layout_on_device<typename std::decay_t<decltype(p)>::Task, T>(p.params_float(), x);
+    else
+      out = layout_on_device<typename std::decay_t<decltype(p)>::Task, T>(p.params(), x);
+  });
   if (!known) throw Error("device_block_layout: the cuda backend does not support the " + problem.task() + " problem");
   return out;
 }
-std::vector<blocks::BlockEntry> device_block_layout(const Problem& problem, const double* x) {
-  std::vector<blocks::BlockEntry> out;
-  const bool known = with_task(problem, [&](const auto& p) { out = layout_on_device<typename std::decay_t<decltype(p)>::Task, double>(p.params(), x); });
-  if (!known) throw Error("device_block_layout: the cuda backend does not support the " + problem.task() + " problem");
-  return out;
-}
+}  // namespace
+
+std::vector<blocks::BlockEntry> device_block_layout(const Problem& problem, const float* x) { return device_block_layout_of(problem, x); }
+std::vector<blocks::BlockEntry> device_block_layout(const Problem& problem, const double* x) { return device_block_layout_of(problem, x); }
 
 bool CudaBackend::supports(const Problem& problem) const {
   return with_task(problem, [](const auto&) {});

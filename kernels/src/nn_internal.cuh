@@ -76,6 +76,11 @@ struct NetBuffers {
   const float* output() const { return act.back().data(); }
 };
 
+// b made (or remade) for net at >= rows rows unless it already is; remaking while `s` is captured
+// throws, naming `what` (whose buffers).
+NetBuffers& ensure_net_buffers(std::unique_ptr<NetBuffers>& b, const dnn::Net& net, int rows, bool input_grad, cudaStream_t s,
+                               const char* what);
+
 // Runs a layer list on nb.act[0] (filled by the caller), rows <= nb.max_rows.
 void net_forward(CudaNnBackend::Impl& be, const dnn::Net& net, const float* params, NetBuffers& nb, int rows, struct CudaWorkspace& ws,
                  cudaStream_t s);
@@ -107,7 +112,9 @@ struct CudaWorkspace final : dnn::Workspace {
   // The critic loss's own buffers: the encoder at batch rows, the MLP at 2 batch rows (real and
   // fake in one pass) and at batch rows (the penalty at x^), made on first use for a net and batch.
   std::unique_ptr<NetBuffers> crit_enc, crit_mlp, gp_mlp;
-  NetBuffers& buffers(std::unique_ptr<NetBuffers>& b, const dnn::Net& net, int rows, bool input_grad, cudaStream_t s);
+  NetBuffers& buffers(std::unique_ptr<NetBuffers>& b, const dnn::Net& net, int rows, bool input_grad, cudaStream_t s) {
+    return ensure_net_buffers(b, net, rows, input_grad, s, "the critic loss's");
+  }
 };
 
 CudaContext& cuda_context(dnn::NetContext& ctx, const dnn::ConditionalNet& net, const char* op);

@@ -115,10 +115,11 @@ CudaContext::CudaContext(const dnn::ConditionalNet& n, int batch) : dnn::NetCont
   dfeat = DeviceBuffer<float>(std::size_t(batch) * std::size_t(feat_dim));
 }
 
-NetBuffers& CudaWorkspace::buffers(std::unique_ptr<NetBuffers>& b, const dnn::Net& net, int rows, bool input_grad, cudaStream_t s) {
+NetBuffers& ensure_net_buffers(std::unique_ptr<NetBuffers>& b, const dnn::Net& net, int rows, bool input_grad, cudaStream_t s,
+                               const char* what) {
   if (!b || b->net != &net || b->max_rows < rows || b->shapes != dnn::net_shapes(net)) {
-    DGCS_CHECK(!stream_capturing(s), "CudaWorkspace: the critic loss's buffers would have to be made while the stream is being captured; "
-                                     "run the same ops once uncaptured first");
+    DGCS_CHECK(!stream_capturing(s), std::string(what) + " buffers would have to be made (or grown to " + std::to_string(rows) +
+                                         " rows) while the stream is being captured; run the same ops once uncaptured first");
     b.reset();
     b = std::make_unique<NetBuffers>(net, rows, input_grad);
   }

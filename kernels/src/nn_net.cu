@@ -98,13 +98,7 @@ void CudaNnBackend::forward(const dnn::ConditionalNet& net, const float* params,
   c.tau_rows = tau_rows;
   c.tau = tau;
   const float* feat = tau;
-  if (!net.encoder.layers.empty() && (!c.enc || c.enc->max_rows < tau_rows)) {
-    DGCS_CHECK(!stream_capturing(s), "CudaNnBackend::forward: the encoder's buffers would have to be made (or grown to " +
-                                         std::to_string(tau_rows) + " rows) while the stream is being captured; run the "
-                                         "same forward once uncaptured first");
-    c.enc.reset();
-    c.enc = std::make_unique<NetBuffers>(net.encoder, tau_rows, false);
-  }
+  if (!net.encoder.layers.empty()) ensure_net_buffers(c.enc, net.encoder, tau_rows, false, s, "CudaNnBackend::forward: the encoder's");
   if (c.enc) {
     DGCS_CUDA_CHECK(cudaMemcpyAsync(c.enc->act[0].data(), tau, sizeof(float) * std::size_t(tau_rows) * std::size_t(c.enc->numel[0]),
                                     cudaMemcpyDeviceToDevice, s));
