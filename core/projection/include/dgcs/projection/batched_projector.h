@@ -67,7 +67,7 @@ struct Layout {
 
 // Work space of one problem: work_reals values of T, work_ints ints and m flags.
 DGCS_HD constexpr long work_reals(int n, int m, int nnz, int stall_iterations) {
-  return 2L * m + 2L * nnz + 4L * n + 2L * n * n + (stall_iterations + 1);
+  return 2L * m + 2L * nnz + 3L * n + 1L * n * n + (stall_iterations + 1);
 }
 DGCS_HD constexpr long work_ints(int n, int blocks) { return 3L * blocks + n; }
 
@@ -181,8 +181,10 @@ DGCS_HD int block_columns(int mask, int* cm) {
   return cols;
 }
 
-// H = J_A^T J_A (lower triangle), g = J_A^T r over the rows with act[row]; r = phi, plus
-// ineq_target on inequality rows (pushed to -ineq_target).
+// H = J_A^T J_A (lower triangle; the upper is zeroed, never read), g = J_A^T r over the rows with
+// act[row]; r = phi, plus ineq_target on inequality rows (pushed to -ineq_target). The caller
+// turns H into the system matrix in place (no second n x n array: half the work memory, which
+// on the GPU decides whether a problem's matrix stays in cache).
 template <class Vars, class T>
 DGCS_HD void assemble(const Layout<T>& L, const int* brow, const int* brows, const int* bmask, const T* jv, const T* f,
                       const unsigned char* act, T ineq_target, T* H, T* g, int n) {
@@ -255,9 +257,7 @@ DGCS_HD int project_one(const typename Eval::template Params<T>& params, const L
   T* xt = jvt + nnz;
   T* g = xt + n;
   T* dx = g + n;
-  T* rhs = dx + n;
-  T* H = rhs + n;
-  T* C = H + n * n;
+  T* C = dx + n;        // n x n: J_A^T J_A, then in place the system's matrix and its factor
   T* hist = C + n * n;  // K + 1 values: the running minimum of the violation, a ring
   int* brow = work.ints;
   int* brows = brow + L.blocks;
@@ -296,11 +296,14 @@ DGCS_HD int project_one(const typename Eval::template Params<T>& params, const L
       for (int i = 0; i < n; ++i) held[i] = 0;
       bool ok = true;
       for (int pass = 0; pass < 4 && ok; ++pass) {
-        detail::assemble<Vars>(L, brow, brows, bmask, jv, f, act, S.ineq_target, H, g, n);
+        detail::assemble<Vars>(L, brow, brows, bmask, jv, f, act, S.ineq_target, C, g, n);
         for (int i = 0; i < n; ++i) g[i] += w * (x[i] - seed[i]);
         for (int i = 0; i < n; ++i)
-          for (int j = 0; j <= i; ++j)
-            C[i * n + j] = held[i] || held[j] ? (i == j ? T(1) : T(0)) : H[i * n + j] + (i == j ? w + mu : T(0));
+          for (int j = 0; j <= i; ++j) {
+            T& c = C[i * n + j];
+            if (held[i] || held[j]) c = i == j ? T(1) : T(0);
+            else if (i == j) c += w + mu;
+          }
         ok = detail::cholesky(C, n);
         if (!ok) break;
         for (int i = 0; i < n; ++i) dx[i] = held[i] ? T(0) : -g[i];
