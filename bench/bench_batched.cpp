@@ -10,9 +10,9 @@
 // is present; on: required). The GPU's results are certified on the host by the same check,
 // on `workers` host threads. --no-ipopt skips the Ipopt pool and both hybrids (quick runs).
 // --latency-seeds L (with a GPU): per task, scene 1 of the first preset, L Rand seeds of one
-// instance projected --latency-reps times on the GPU (after one warm-up call): seeds to
-// certified solutions, median and min ms, split into device (upload, kernel, copy back) and
-// host certification; the CPU batched projector on the same seeds once, for comparison.
+// instance projected --latency-reps times on the GPU by each kernel (warp and thread per
+// problem, after a warm-up call each): seeds to certified solutions, median and min ms, split
+// into device (upload, kernel, copy back) and host certification; the kernel auto picks; the CPU batched projector on the same seeds once, for comparison.
 // Scenes: TaskSpec::sample_scene(1 .. scenes, preset), cached as JSON in --scene-dir (the same
 // folder as bench_pool_waste's); seeds rand_seeds(problem, reference_point, 0, seeds). Ipopt:
 // its defaults with no wall-clock budget (as in the trials benchmark), `workers` processes;
@@ -278,29 +278,39 @@ int main(int argc, char** argv) try {
       }
       const auto problem = task.make_problem(scene);
       const auto seeds = dgcs::rand_seeds(*problem, task.reference_point(*problem), 1, latency_seeds);
-      dgcs::cuda::project_batched(*problem, seeds, hg.batched);  // warm-up: module load, the arena
-      std::vector<double> total, device, certify;
-      int cert = 0;
-      for (int r = 0; r < std::max(1, latency_reps); ++r) {
-        dgcs::cuda::GpuProjectTimes gt;
-        const auto t0 = Clock::now();
-        const auto res = dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, &gt);
-        total.push_back(ms_since(t0));
-        device.push_back(gt.device_ms);
-        certify.push_back(gt.certify_ms);
-        cert = count_certified(res);
+      // Each kernel (batched_projector_gpu.h: GpuProjectKernel) on the same seeds, after a warm-up
+      // call (module load, the arena); auto's choice named.
+      nlohmann::json per_kernel;
+      for (const auto& [kname, kernel] : {std::pair<const char*, dgcs::cuda::GpuProjectKernel>{"warp", dgcs::cuda::GpuProjectKernel::kWarp},
+                                          {"thread", dgcs::cuda::GpuProjectKernel::kThread}}) {
+        dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, nullptr, kernel);
+        std::vector<double> total, device, certify;
+        int cert = 0;
+        for (int r = 0; r < std::max(1, latency_reps); ++r) {
+          dgcs::cuda::GpuProjectTimes gt;
+          const auto t0 = Clock::now();
+          const auto res = dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, &gt, kernel);
+          total.push_back(ms_since(t0));
+          device.push_back(gt.device_ms);
+          certify.push_back(gt.certify_ms);
+          cert = count_certified(res);
+        }
+        per_kernel[kname] = {{"gpu_certified", cert},
+                             {"gpu_ms_median", median(total)},
+                             {"gpu_ms_min", *std::min_element(total.begin(), total.end())},
+                             {"gpu_device_ms_median", median(device)},
+                             {"gpu_certify_ms_median", median(certify)}};
       }
+      dgcs::cuda::GpuProjectTimes auto_times;
+      dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, &auto_times);
       const auto t0 = Clock::now();
       const auto cpu = dgcs::project_batched(*problem, seeds, h.batched);
       const double cpu_ms = ms_since(t0);
       report["latency"][tname] = {{"preset", pname},
                                   {"seeds", latency_seeds},
-                                  {"reps", int(total.size())},
-                                  {"gpu_certified", cert},
-                                  {"gpu_ms_median", median(total)},
-                                  {"gpu_ms_min", *std::min_element(total.begin(), total.end())},
-                                  {"gpu_device_ms_median", median(device)},
-                                  {"gpu_certify_ms_median", median(certify)},
+                                  {"reps", std::max(1, latency_reps)},
+                                  {"kernels", per_kernel},
+                                  {"auto_kernel", auto_times.kernel},
                                   {"cpu_batched_certified", count_certified(cpu)},
                                   {"cpu_batched_ms", cpu_ms},
                                   {"cpu_batched_threads", workers}};

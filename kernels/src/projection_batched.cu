@@ -1,17 +1,21 @@
-// The batched projector on the GPU (batched_projector_gpu.h): batched::project_one, the
-// host+device template of core/projection/include/dgcs/projection/batched_projector.h, one
-// problem per thread, instantiated for pick-place, handover and assembly in float and double.
+// The batched projector on the GPU (batched_projector_gpu.h): the method of batched::project_one
+// (core/projection/include/dgcs/projection/batched_projector.h) with one warp per problem
+// (projection_warp.cuh), instantiated for pick-place, handover and assembly in float and double.
 //
 // The kernel runs what the CPU driver (core/projection/src/batched.cpp, solve_range) runs per
-// seed, batched::project_seed: the same Settings (batched_settings), the same float -> double
-// polish hand-over, the same status; the host certifies every result with the CPU's
-// certify_batched_result.
+// seed, batched::project_seed, as warp::project_seed: the same Settings (batched_settings), the
+// same float -> double polish hand-over, the same statuses; the host certifies every result with
+// the CPU's certify_batched_result.
 //
-// Memory (all global, one slice per problem, not interleaved: coalescing is left for a later
-// version): reals work_reals(n, m_max, nnz_max, K) doubles (the float pass reuses them as
-// floats), ints work_ints(n, blocks_max), flags m_max, and 2 n doubles (polish seed, x) + 2 n
-// floats (seed, x) per problem. The device buffers are cached between calls (grow only), so a
-// call of 1000 seeds does no cudaMalloc after the first.
+// Two kernels (GpuProjectKernel): a warp per problem, or a thread per problem running
+// batched::project_seed itself (for batches larger than the device holds as warps).
+// Memory of the warp kernel: per problem (one block of one warp), warp::shared_bytes(n) of shared memory (the
+// packed system matrix and two n-vectors: 16.6 KB for handover's n = 62); in global memory, one
+// slice per problem: warp::work_reals(n, m_max, nnz_max, K) doubles (the float pass reuses them
+// as floats), warp::work_ints(n, nnz_max, blocks_max) ints, m_max flags, and 2 n doubles (polish
+// seed, x) + 2 n floats (seed, x). The lanes of a warp read a problem's vectors at consecutive
+// addresses. The device buffers are cached between calls (grow only), so a call of 1000 seeds
+// does no cudaMalloc after the first.
 #include <cuda_runtime.h>
 
 #include <algorithm>
@@ -33,6 +37,7 @@
 #include "dgcs/projection/batched.h"
 #include "dgcs/projection/batched_projector.h"
 #include "dgcs/projection/pool.h"
+#include "projection_warp.cuh"
 
 namespace dgcs::cuda {
 
@@ -40,7 +45,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr int kThreads = 64;  // per-thread state is large (kinematics, the n x n system): small blocks
+constexpr int kThreadBlockMax = 64;  // the thread kernel's largest block (its per-thread state is large)
 
 // What the kernel needs of one instance besides its parameters.
 struct InstanceInfo {
@@ -75,9 +80,52 @@ struct KernelArgs {
 };
 
 template <class Eval>
-__global__ void __launch_bounds__(kThreads)
+__global__ void __launch_bounds__(warp::kLanes)
     project_kernel(const typename Eval::template Params<float>* __restrict__ pf,
                    const typename Eval::template Params<double>* __restrict__ pd, KernelArgs a) {
+  constexpr int n = Eval::Vars::kNumX;
+  extern __shared__ double shared_work[];  // warp::shared_bytes(n)
+  const int b = blockIdx.x;  // one warp (the block) per problem
+  const int lane = threadIdx.x;
+  if (b >= a.batch) return;
+  const double* seed = a.seeds + size_t(b) * n;
+  double* dseed = a.dbuf + size_t(b) * 2 * n;
+  double* dx = dseed + n;
+  const int i = a.instance[b];
+  if (i < 0 || i >= a.instances) {  // the host checks; never a silent answer
+    for (int k = lane; k < n; k += warp::kLanes) dx[k] = seed[k];
+    if (lane == 0) {
+      a.status[b] = batched::kLayoutMismatch;
+      a.iterations[b] = 0;
+    }
+    return;
+  }
+  const InstanceInfo inf = a.info[i];
+  warp::Work<double> wd{a.reals + size_t(b) * a.reals_stride, a.ints + size_t(b) * a.ints_stride,
+                        a.flags + size_t(b) * a.flags_stride, shared_work};
+  warp::Work<float> wf{reinterpret_cast<float*>(wd.reals), wd.ints, wd.flags,
+                       reinterpret_cast<float*>(shared_work)};  // the float pass ends first
+  const batched::Layout<double> Ld{n, inf.m, inf.nnz, inf.blocks, a.row_ineq + inf.row_begin,
+                                   a.lower_d + size_t(i) * n, a.upper_d + size_t(i) * n};
+  const batched::Layout<float> Lf{n, inf.m, inf.nnz, inf.blocks, a.row_ineq + inf.row_begin,
+                                  a.lower_f + size_t(i) * n, a.upper_f + size_t(i) * n};
+  float* fseed = a.fbuf + size_t(b) * 2 * n;
+  int it = 0;
+  const int st = warp::project_seed<Eval>(pf[i], pd[i], Lf, Ld, seed, a.use_float != 0, a.sf, a.sd, a.sp, wf, wd, fseed,
+                                          fseed + n, dseed, dx, &it, lane);
+  if (lane == 0) {
+    a.status[b] = st;
+    a.iterations[b] = it;
+  }
+}
+
+// One thread per problem: batched::project_seed itself (the CPU's code path), the problems spread
+// over every SM (threads_per_thread_block). Slower per problem than a warp (one lane runs the
+// linear algebra's dependent chains), but it keeps a whole large batch in flight at once.
+template <class Eval>
+__global__ void __launch_bounds__(kThreadBlockMax)
+    project_kernel_thread(const typename Eval::template Params<float>* __restrict__ pf,
+                          const typename Eval::template Params<double>* __restrict__ pd, KernelArgs a) {
   constexpr int n = Eval::Vars::kNumX;
   const int b = blockIdx.x * blockDim.x + threadIdx.x;
   if (b >= a.batch) return;
@@ -105,6 +153,32 @@ __global__ void __launch_bounds__(kThreads)
                                              fseed, fseed + n, dseed, dx, &it);
   a.status[b] = st;
   a.iterations[b] = it;
+}
+
+// The SMs of the current device (1 if it cannot be asked).
+int sm_count() {
+  static const int sms = [] {
+    int dev = 0, count = 0;
+    if (cudaGetDevice(&dev) != cudaSuccess || cudaDeviceGetAttribute(&count, cudaDevAttrMultiProcessorCount, dev) != cudaSuccess)
+      return 1;
+    return std::max(1, count);
+  }();
+  return sms;
+}
+
+// A problem's latency is one thread's: spread the problems over every SM (1000 on 132 SMs: 8
+// threads a block, not 16 blocks of 64 on 16 SMs), so each has its SM's L1 mostly to itself.
+int threads_per_thread_block(int batch) {
+  return std::max(1, std::min(kThreadBlockMax, (batch + sm_count() - 1) / sm_count()));
+}
+
+// How many warp-kernel problems the device holds at once (its occupancy for this kernel).
+template <class Eval>
+int warp_capacity() {
+  int per_sm = 0;
+  DGCS_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, project_kernel<Eval>, warp::kLanes,
+                                                               warp::shared_bytes(Eval::Vars::kNumX)));
+  return std::max(1, per_sm) * sm_count();
 }
 
 // Device memory kept between calls: one grow-only arena, carved per call. One call at a time
@@ -151,7 +225,7 @@ std::size_t aligned(std::size_t bytes) { return (bytes + 255) / 256 * 256; }
 template <class Eval>
 std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P, const std::vector<int>& instance,
                                   const std::vector<std::vector<double>>& seeds, const BatchedOptions& o,
-                                  cudaStream_t stream, GpuProjectTimes* times) {
+                                  cudaStream_t stream, GpuProjectTimes* times, GpuProjectKernel kernel) {
   using ParamsF = typename Eval::template Params<float>;
   using ParamsD = typename Eval::template Params<double>;
   constexpr int n = Eval::Vars::kNumX;
@@ -190,8 +264,13 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   std::vector<int> status(static_cast<size_t>(batch_all)), iters(static_cast<size_t>(batch_all));
   std::vector<double> xout(size_t(batch_all) * n);
   const int K = o.stall_iterations;
-  const long R = batched::work_reals(n, m_max, nnz_max, K), I = batched::work_ints(n, b_max), F = std::max(m_max, 1);
   const int chunk = std::min(batch_all, kGpuProjectChunk);
+  // auto: a warp per problem while the whole batch fits on the device at once (the lowest
+  // latency), else a thread per problem (a larger batch in flight: the higher throughput).
+  const bool use_warp = kernel == GpuProjectKernel::kWarp || (kernel == GpuProjectKernel::kAuto && chunk <= warp_capacity<Eval>());
+  const long R = use_warp ? warp::work_reals(n, m_max, nnz_max, K) : batched::work_reals(n, m_max, nnz_max, K);
+  const long I = use_warp ? warp::work_ints(n, nnz_max, b_max) : batched::work_ints(n, b_max), F = std::max(m_max, 1);
+  if (times) times->kernel = use_warp ? "warp" : "thread";
 
   KernelArgs a{};
   a.instances = instances;
@@ -259,7 +338,12 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
       up(d_seeds, hseeds.data(), sizeof(double) * size_t(c) * n);
       up(d_inst, instance.data() + c0, sizeof(int) * size_t(c));
       a.batch = c;
-      project_kernel<Eval><<<(c + kThreads - 1) / kThreads, kThreads, 0, stream>>>(d_pf, d_pd, a);
+      if (use_warp) {
+        project_kernel<Eval><<<c, warp::kLanes, warp::shared_bytes(n), stream>>>(d_pf, d_pd, a);
+      } else {
+        const int tpb = threads_per_thread_block(c);
+        project_kernel_thread<Eval><<<(c + tpb - 1) / tpb, tpb, 0, stream>>>(d_pf, d_pd, a);
+      }
       DGCS_CUDA_CHECK(cudaGetLastError());
       DGCS_CUDA_CHECK(cudaMemcpyAsync(status.data() + c0, d_status, sizeof(int) * size_t(c), cudaMemcpyDeviceToHost, stream));
       DGCS_CUDA_CHECK(cudaMemcpyAsync(iters.data() + c0, d_iters, sizeof(int) * size_t(c), cudaMemcpyDeviceToHost, stream));
@@ -302,7 +386,7 @@ bool gpu_projector_available() { return cuda_device_count() > 0; }
 
 std::vector<ProjectionResult> project_batched(const std::vector<const Problem*>& problems, const std::vector<int>& instance,
                                               const std::vector<std::vector<double>>& seeds, const BatchedOptions& options,
-                                              cudaStream_t stream, GpuProjectTimes* times) {
+                                              cudaStream_t stream, GpuProjectTimes* times, GpuProjectKernel kernel) {
   validate(options);
   DGCS_CHECK(!problems.empty(), "gpu batched projector: no problems");
   DGCS_CHECK(instance.size() == seeds.size(), "gpu batched projector: " + std::to_string(instance.size()) +
@@ -328,7 +412,7 @@ std::vector<ProjectionResult> project_batched(const std::vector<const Problem*>&
       P.push_back(p);
     }
     if (seeds.empty()) return;
-    out = run<typename TP::Task>(P, instance, seeds, options, stream, times);
+    out = run<typename TP::Task>(P, instance, seeds, options, stream, times, kernel);
   });
   if (!known)
     throw Error("batched projector: task \"" + problems[0]->task() + "\" is not supported (pick-place, handover, assembly)");
@@ -336,9 +420,10 @@ std::vector<ProjectionResult> project_batched(const std::vector<const Problem*>&
 }
 
 std::vector<ProjectionResult> project_batched(const Problem& problem, const std::vector<std::vector<double>>& seeds,
-                                              const BatchedOptions& options, cudaStream_t stream, GpuProjectTimes* times) {
+                                              const BatchedOptions& options, cudaStream_t stream, GpuProjectTimes* times,
+                                              GpuProjectKernel kernel) {
   return project_batched(std::vector<const Problem*>{&problem}, std::vector<int>(seeds.size(), 0), seeds, options, stream,
-                         times);
+                         times, kernel);
 }
 
 std::vector<ProjectionResult> project_hybrid(const Problem& problem, const std::vector<std::vector<double>>& seeds,

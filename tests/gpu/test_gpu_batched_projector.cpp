@@ -3,8 +3,11 @@
 // CPU tests' 0): 64 seeds on each of 2 easy scenes of every task. Skips, saying why, without
 // CUDA or a GPU (the argument checks, which touch no device, run in every CUDA build).
 //
-// Tolerances. Both sides run the same template (batched::project_one) with the same settings
-// in the same arithmetic order; they differ only where the compilers do: nvcc contracts
+// Tolerances. Both sides run the same method with the same settings and decisions; the thread
+// kernel runs the CPU's very template (batched::project_one) in the same arithmetic order, the
+// warp kernel (projection_warp.cuh) sums the merit, factors and solves in another order (a
+// warp reduction, a right-looking Cholesky: ~1e-16 relative per step in double, as below).
+// Beyond that they differ only where the compilers do: nvcc contracts
 // a * b + c into one FMA (the host build does not), and CUDA's sin / cos / atan2 differ from
 // glibc's by an ulp or two. In double that is ~1e-16 relative per evaluation. Where both
 // iterations take the same discrete decisions (each trial accepted or refused alike, the same
@@ -92,8 +95,12 @@ std::vector<Instance> instances(const std::string& task, int scenes = 2, int nse
 }
 
 // The parity of one precision over every task; the fractions of the header.
-[[maybe_unused]] void parity(const std::string& precision, double status_frac, double count_frac, int count_min) {
+[[maybe_unused]] void parity(const std::string& precision, double status_frac, double count_frac, int count_min,
+                             const char* kernel_name = "auto") {
 #if defined(DGCS_WITH_CUDA)
+  const cuda::GpuProjectKernel kernel = std::string(kernel_name) == "thread" ? cuda::GpuProjectKernel::kThread
+                                        : std::string(kernel_name) == "warp" ? cuda::GpuProjectKernel::kWarp
+                                                                             : cuda::GpuProjectKernel::kAuto;
   for (const char* task : {"pick-place", "handover", "assembly"}) {
     SCOPED_TRACE(std::string(task) + " " + precision);
     BatchedOptions o;
@@ -105,8 +112,11 @@ std::vector<Instance> instances(const std::string& task, int scenes = 2, int nse
     const bool is_float = precision == "float";
     for (const Instance& in : instances(task)) {
       const auto cpu = project_batched(*in.problem, in.seeds, o);
-      const auto gpu = cuda::project_batched(*in.problem, in.seeds, o);
+      cuda::GpuProjectTimes times;
+      const auto gpu = cuda::project_batched(*in.problem, in.seeds, o, nullptr, &times, kernel);
       ASSERT_EQ(gpu.size(), in.seeds.size());
+      if (kernel != cuda::GpuProjectKernel::kAuto) EXPECT_STREQ(times.kernel, kernel_name);
+      else EXPECT_STREQ(times.kernel, "warp") << "64 seeds fit on any device as warps";
       ok_cpu += certified_and_consistent(*in.problem, cpu);
       ok_gpu += certified_and_consistent(*in.problem, gpu);
       for (size_t i = 0; i < gpu.size(); ++i) {
@@ -141,7 +151,7 @@ std::vector<Instance> instances(const std::string& task, int scenes = 2, int nse
     EXPECT_GT(ok_gpu, 0);
   }
 #else
-  (void)precision, (void)status_frac, (void)count_frac, (void)count_min;
+  (void)precision, (void)status_frac, (void)count_frac, (void)count_min, (void)kernel_name;
 #endif
 }
 
@@ -155,6 +165,14 @@ TEST(GpuBatchedProjector, DoubleMatchesTheCpuTwinOnFreshSeedsOfEveryTask) {
 TEST(GpuBatchedProjector, FloatWithDoublePolishMatchesTheCpuTwin) {
   DGCS_REQUIRE_GPU();
   parity("float", 0.25, 0.10, 3);
+}
+
+// The thread-per-problem kernel (what auto runs for batches larger than the device holds as
+// warps), forced on the same seeds, under the same rules.
+TEST(GpuBatchedProjector, ThreadKernelMatchesTheCpuTwin) {
+  DGCS_REQUIRE_GPU();
+  parity("double", 0.10, 0.05, 2, "thread");
+  parity("float", 0.25, 0.10, 3, "thread");
 }
 
 // One problem per seed of different instances: the same results, bit for bit, as one call per
@@ -203,15 +221,30 @@ TEST(GpuBatchedProjector, ControlAndChunks) {
   for (int r = 0; r < cuda::kGpuProjectChunk / 40 + 2; ++r)
     for (const auto& s : in[0].seeds) many.push_back(s);
   ASSERT_GT(many.size(), size_t(cuda::kGpuProjectChunk));
-  const auto small = cuda::project_batched(*in[0].problem, in[0].seeds, BatchedOptions{});
-  const auto big = cuda::project_batched(*in[0].problem, many, BatchedOptions{});
-  ASSERT_EQ(big.size(), many.size());
-  for (size_t i = 0; i < big.size(); i += 97) {
-    EXPECT_EQ(big[i].x, small[i % 40].x) << "seed " << i;
-    EXPECT_EQ(big[i].status, small[i % 40].status);
+  // Within one kernel a seed's result does not depend on the batch; the two kernels round
+  // differently (the header), so each is compared with itself.
+  for (const auto kernel : {cuda::GpuProjectKernel::kThread, cuda::GpuProjectKernel::kWarp}) {
+    const bool thread = kernel == cuda::GpuProjectKernel::kThread;
+    SCOPED_TRACE(thread ? "thread kernel" : "warp kernel");
+    const auto small = cuda::project_batched(*in[0].problem, in[0].seeds, BatchedOptions{}, nullptr, nullptr, kernel);
+    cuda::GpuProjectTimes times;
+    const auto big = cuda::project_batched(*in[0].problem, many, BatchedOptions{}, nullptr, &times, kernel);
+    EXPECT_STREQ(times.kernel, thread ? "thread" : "warp");
+    ASSERT_EQ(big.size(), many.size());
+    for (size_t i = 0; i < big.size(); i += 97) {
+      EXPECT_EQ(big[i].x, small[i % 40].x) << "seed " << i;
+      EXPECT_EQ(big[i].status, small[i % 40].status);
+    }
+    const size_t last = big.size() - 1;
+    EXPECT_EQ(big[last].x, small[last % 40].x);
   }
-  const size_t last = big.size() - 1;
-  EXPECT_EQ(big[last].x, small[last % 40].x);
+  // auto: the warp kernel for 40 seeds, the thread kernel for a chunk of 16384 (more than an
+  // H100 or H200 holds as warps: 132 SMs x at most 32 blocks).
+  cuda::GpuProjectTimes t_small, t_big;
+  cuda::project_batched(*in[0].problem, in[0].seeds, BatchedOptions{}, nullptr, &t_small);
+  cuda::project_batched(*in[0].problem, many, BatchedOptions{}, nullptr, &t_big);
+  EXPECT_STREQ(t_small.kernel, "warp");
+  EXPECT_STREQ(t_big.kernel, "thread");
 #endif
 }
 

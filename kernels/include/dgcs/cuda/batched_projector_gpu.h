@@ -1,7 +1,7 @@
-// The batched projector on the GPU (issue 15): batched::project_one (core/projection/include/
-// dgcs/projection/batched_projector.h, the same host+device template the CPU driver batched.h
-// runs over threads) in a CUDA kernel, one problem per thread, for pick-place, handover and
-// assembly. Every result is certified on the host by the CPU's check (certify_batched_result:
+// The batched projector on the GPU (issue 15): the method of batched::project_one
+// (core/projection/include/dgcs/projection/batched_projector.h, the host+device template the CPU
+// driver batched.h runs over threads) in a CUDA kernel, one problem per warp or per thread
+// (GpuProjectKernel), for pick-place, handover and assembly. Every result is certified on the host by the CPU's check (certify_batched_result:
 // check_violation in double, feasible iff max violation <= options.feasibility_tolerance).
 //
 // Precision follows BatchedOptions::precision exactly as on the CPU: "double" runs the whole
@@ -13,8 +13,8 @@
 // Device memory: per problem, work_reals(n, m, nnz, stall_iterations) doubles (the float pass
 // uses the same memory as floats), work_ints ints, m flags and 4 n values for seed and x, in
 // global memory; batches larger than kGpuProjectChunk are run in chunks of that size. No host
-// round trip per iteration: one kernel launch per chunk, each thread exits when its problem
-// stops. This header needs no CUDA headers (cudaStream_t is declared as the runtime does).
+// round trip per iteration: one kernel launch per chunk, each warp (or thread) exits when its
+// problem stops. This header needs no CUDA headers (cudaStream_t is declared as the runtime does).
 #pragma once
 
 #include <vector>
@@ -30,10 +30,21 @@ namespace dgcs::cuda {
 
 constexpr int kGpuProjectChunk = 16384;  // problems per kernel launch (bounds the work memory)
 
+// Which kernel projects. kWarp: one warp per problem (the linear algebra over 32 lanes, the
+// system's matrix in shared memory; the task's evaluation on one lane): the lowest latency.
+// kThread: one thread per problem (batched::project_seed, the CPU's code): slower per problem,
+// but a batch larger than the device holds as warps is all in flight at once. kAuto: kWarp
+// while the batch (or chunk) fits on the device as warps at once, else kThread.
+// Measured (H100, 1000 / 16384 Rand seeds of one easy instance, docs/projection.md): warp 178 /
+// 1056 ms for Pick-and-Place, thread 267 / 470 ms.
+enum class GpuProjectKernel { kAuto, kWarp, kThread };
+
 // Where a call's time went (wall clock on the host): device the uploads, the kernel launches
-// and the copies back, synchronized; certify the host's check of every result.
+// and the copies back, synchronized; certify the host's check of every result; the kernel
+// that ran ("warp" or "thread").
 struct GpuProjectTimes {
   double device_ms = 0, certify_ms = 0;
+  const char* kernel = "";
 };
 
 // Whether project_batched below can run here: a CUDA device is present (never throws).
@@ -48,7 +59,7 @@ bool gpu_projector_available();
 // task), bad options, a seed of the wrong size (naming its index), or a CUDA failure.
 std::vector<ProjectionResult> project_batched(const Problem& problem, const std::vector<std::vector<double>>& seeds,
                                               const BatchedOptions& options = {}, cudaStream_t stream = nullptr,
-                                              GpuProjectTimes* times = nullptr);
+                                              GpuProjectTimes* times = nullptr, GpuProjectKernel kernel = GpuProjectKernel::kAuto);
 
 // One problem per seed, of different instances of one task: seed i projected onto
 // *problems[instance[i]]. The problems must all be of one task (pick-place, handover or
@@ -57,7 +68,7 @@ std::vector<ProjectionResult> project_batched(const Problem& problem, const std:
 std::vector<ProjectionResult> project_batched(const std::vector<const Problem*>& problems, const std::vector<int>& instance,
                                               const std::vector<std::vector<double>>& seeds,
                                               const BatchedOptions& options = {}, cudaStream_t stream = nullptr,
-                                              GpuProjectTimes* times = nullptr);
+                                              GpuProjectTimes* times = nullptr, GpuProjectKernel kernel = GpuProjectKernel::kAuto);
 
 // The GPU's hybrid: project_batched above on every seed, then the Ipopt pool on every
 // uncertified one (project_hybrid_from: from the GPU's x when its violation is <=

@@ -1,0 +1,386 @@
+// The batched projector's iteration with one warp per problem (projection_batched.cu runs it):
+// the method of batched::project_one (core/projection/include/dgcs/projection/batched_projector.h,
+// whose comment says what each step is and why) with the work spread over the warp's 32 lanes.
+//
+// Why not one thread per problem (the version before): a GPU thread runs a dependent chain of
+// loads and FMAs at ~1/100 of a CPU core's speed, and a projection is such a chain (the n x n
+// system: assembled, factored and solved up to 4 times a trial, ~100 trials). Measured on the
+// H100: 8 seeds of one Pick-and-Place instance took 228 ms on the GPU against 2.8 ms on the CPU.
+// Here the lanes share the linear algebra: the system's matrix (packed lower triangle) and the
+// gradient live in shared memory; assembly runs over the (column, column) pairs of a block,
+// the Cholesky factorization is right-looking (the trailing update spread over the lanes), the
+// triangular solves column-oriented; merit, activity, bounds and the trial point over rows or
+// variables. The task's evaluation (the constraint template, a sequential sink) runs on lane 0
+// while the others wait: it is the part left serial.
+//
+// Same decisions as project_one (the same Settings, tests, statuses and iteration counting);
+// the arithmetic order differs in the merit's sum (a warp reduction), the factorization and the
+// solves, so the two part where a decision sits within rounding of its threshold, as the CPU and
+// GPU compilers' FMA contraction already made them (tests/gpu/test_gpu_batched_projector.cpp).
+//
+// Every lane holds the same scalars (w, mu, merit, violation, counters): they are computed from
+// warp-reduced or broadcast values, so the control flow is warp-uniform.
+#pragma once
+
+#include <cuda_runtime.h>
+
+#include <cmath>
+
+#include "dgcs/projection/batched_projector.h"
+
+namespace dgcs::cuda::warp {
+
+constexpr unsigned kAll = 0xffffffffu;
+constexpr int kLanes = 32;
+
+__device__ __forceinline__ int tri(int i) { return i * (i + 1) / 2; }  // packed lower triangle: (i, j) at tri(i) + j
+
+template <class T>
+__device__ __forceinline__ T warp_sum(T v) {
+  for (int o = 16; o > 0; o >>= 1) v += __shfl_xor_sync(kAll, v, o);
+  return v;
+}
+template <class T>
+__device__ __forceinline__ T warp_max(T v) {
+  for (int o = 16; o > 0; o >>= 1) {
+    const T u = __shfl_xor_sync(kAll, v, o);
+    v = u > v ? u : v;
+  }
+  return v;
+}
+
+// Shared memory of one warp: the packed matrix and two n-vectors, sized for double.
+__host__ __device__ constexpr int shared_bytes(int n) { return int(sizeof(double)) * (n * (n + 1) / 2 + 2 * n); }
+
+// Global work of one problem (values of T, sized as doubles by the host so one buffer serves the
+// float pass and the double polish), ints and m flags.
+__host__ __device__ constexpr long work_reals(int n, int m, int nnz, int stall_iterations) {
+  return 2L * m + 2L * nnz + n + (stall_iterations + 1);
+}
+__host__ __device__ constexpr long work_ints(int n, int nnz, int blocks) { return 6L * blocks + n + nnz; }
+
+template <class T>
+struct Work {
+  T* reals;
+  int* ints;
+  unsigned char* flags;
+  T* shared;  // shared_bytes(n)
+};
+
+// merit and max violation as batched::detail::merit, reduced over the warp; false on NaN / Inf.
+template <class T>
+__device__ bool merit(const T* f, const unsigned char* ineq, int m, T* mer, T* viol, int lane) {
+  T s = 0, v = 0;
+  bool finite = true;
+  for (int i = lane; i < m; i += kLanes) {
+    const T fi = f[i];
+    if (!isfinite(fi)) finite = false;
+    const T e = ineq[i] ? (fi > 0 ? fi : T(0)) : (fi < 0 ? -fi : fi);
+    s += e * e;
+    v = e > v ? e : v;
+  }
+  finite = __all_sync(kAll, finite);
+  *mer = warp_sum(s);
+  *viol = warp_max(v);
+  return finite;
+}
+
+// In-place Cholesky of the packed lower triangle A (n x n); false (warp-uniform) when not positive.
+template <class T>
+__device__ bool cholesky(T* A, int n, int lane) {
+  for (int j = 0; j < n; ++j) {
+    __syncwarp();
+    const T d = A[tri(j) + j];
+    if (!(d > 0) || !isfinite(d)) return false;
+    const T l = sqrt(d), il = T(1) / l;
+    __syncwarp();
+    if (lane == 0) A[tri(j) + j] = l;
+    for (int i = j + 1 + lane; i < n; i += kLanes) A[tri(i) + j] *= il;
+    __syncwarp();
+    // Trailing update A(i, k) -= L(i, j) L(k, j), j < k <= i: the pairs (ii, kk), kk <= ii < r,
+    // numbered p = tri(ii) + kk and dealt to the lanes.
+    const int r = n - j - 1, P = r * (r + 1) / 2;
+    int ii = 0, kk = lane;
+    while (ii < r && kk > ii) {
+      kk -= ii + 1;
+      ++ii;
+    }
+    for (int p = lane; p < P; p += kLanes) {
+      const int i = j + 1 + ii, k = j + 1 + kk;
+      A[tri(i) + k] -= A[tri(i) + j] * A[tri(k) + j];
+      kk += kLanes;
+      while (ii < r && kk > ii) {
+        kk -= ii + 1;
+        ++ii;
+      }
+    }
+  }
+  __syncwarp();
+  return true;
+}
+
+// Solves L L^T x = b in place (b -> x), L packed; b in shared or global memory.
+template <class T>
+__device__ void cholesky_solve(const T* L, int n, T* b, int lane) {
+  for (int i = 0; i < n; ++i) {
+    __syncwarp();
+    const T bi = b[i] / L[tri(i) + i];
+    __syncwarp();
+    if (lane == 0) b[i] = bi;
+    for (int k = i + 1 + lane; k < n; k += kLanes) b[k] -= L[tri(k) + i] * bi;
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    __syncwarp();
+    const T bi = b[i] / L[tri(i) + i];
+    __syncwarp();
+    if (lane == 0) b[i] = bi;
+    for (int k = lane; k < i; k += kLanes) b[k] -= L[tri(i) + k] * bi;
+  }
+  __syncwarp();
+}
+
+// The per-block tables the evaluation does not change (made once, after the first evaluation):
+// bcols[b] its columns, bjo[b] its first Jacobian value, coff[b] its first entry in cmap, which
+// holds the x index of each of its columns.
+template <class Vars>
+__device__ void block_tables(int blocks, const int* bmask, const int* brows, int* bcols, int* bjo, int* coff, int* cmap, int lane) {
+  __syncwarp();
+  if (lane == 0) {
+    int jo = 0, co = 0;
+    for (int b = 0; b < blocks; ++b) {
+      int cols = 0;
+      for (int v = 0; v < Vars::kCount; ++v)
+        if (bmask[b] & (1 << v))
+          for (int k = 0; k < Vars::size(v); ++k) cmap[co + cols++] = Vars::offset(v) + k;
+      bcols[b] = cols;
+      bjo[b] = jo;
+      coff[b] = co;
+      jo += brows[b] * cols;
+      co += cols;
+    }
+  }
+  __syncwarp();
+}
+
+// H = J_A^T J_A into the packed C (zeroed first), g = J_A^T r; as batched::detail::assemble,
+// each entry's sum in the same order (blocks, then rows), one lane per (column, column) pair.
+template <class T>
+__device__ void assemble(int blocks, const int* brow, const int* brows, const int* bcols, const int* bjo, const int* coff,
+                         const int* cmap, const T* jv, const T* f, const unsigned char* ineq, const unsigned char* act, T ineq_target, T* C,
+                         T* g, int n, int lane) {
+  for (int i = lane; i < tri(n); i += kLanes) C[i] = T(0);
+  for (int i = lane; i < n; i += kLanes) g[i] = T(0);
+  for (int b = 0; b < blocks; ++b) {
+    __syncwarp();
+    const int cols = bcols[b], rows = brows[b], row0 = brow[b], P = cols * (cols + 1) / 2;
+    const T* Jb = jv + bjo[b];
+    const int* cm = cmap + coff[b];
+    int c1 = 0, c2 = lane;
+    while (c1 < cols && c2 > c1) {
+      c2 -= c1 + 1;
+      ++c1;
+    }
+    for (int p = lane; p < P; p += kLanes) {
+      const int j1 = cm[c1], j2 = cm[c2];
+      T* e = &C[tri(j1) + j2];
+      for (int i = 0; i < rows; ++i) {
+        if (!act[row0 + i]) continue;
+        const T a = Jb[i * cols + c1];
+        if (a == T(0)) continue;
+        *e += a * Jb[i * cols + c2];
+      }
+      c2 += kLanes;
+      while (c1 < cols && c2 > c1) {
+        c2 -= c1 + 1;
+        ++c1;
+      }
+    }
+    for (int c = lane; c < cols; c += kLanes) {
+      T* e = &g[cm[c]];
+      for (int i = 0; i < rows; ++i) {
+        const int row = row0 + i;
+        if (!act[row]) continue;
+        const T a = Jb[i * cols + c];
+        if (a == T(0)) continue;
+        *e += a * (ineq[row] ? f[row] + ineq_target : f[row]);
+      }
+    }
+  }
+  __syncwarp();
+}
+
+// As batched::detail::activate_predicted, a lane per block; warp-uniform result.
+template <class T>
+__device__ bool activate_predicted(int blocks, const int* brow, const int* brows, const int* bcols, const int* bjo, const int* coff,
+                                   const int* cmap, const T* jv, const T* f, const T* dx, unsigned char* act, int lane) {
+  bool any = false;
+  for (int b = lane; b < blocks; b += kLanes) {
+    const int cols = bcols[b];
+    const T* Jb = jv + bjo[b];
+    const int* cm = cmap + coff[b];
+    for (int i = 0; i < brows[b]; ++i) {
+      const int row = brow[b] + i;
+      if (act[row]) continue;
+      T p = f[row];
+      for (int c = 0; c < cols; ++c) p += Jb[i * cols + c] * dx[cm[c]];
+      if (p > 0) {
+        act[row] = 1;
+        any = true;
+      }
+    }
+  }
+  any = __any_sync(kAll, any);
+  __syncwarp();
+  return any;
+}
+
+// project_one with a warp: the same arguments (x and seed in global memory, n values each),
+// the same return value; every lane returns the same.
+template <class Eval, class T>
+__device__ int project_one(const typename Eval::template Params<T>& params, const batched::Layout<T>& L, const T* seed, T* x,
+                           const batched::Settings<T>& S, Work<T> work, int* iterations, T* violation, int lane) {
+  using Vars = typename Eval::Vars;
+  const int n = L.n, m = L.m, nnz = L.nnz, B = L.blocks, K = S.stall_iterations > 0 ? S.stall_iterations : 0;
+  T* f = work.reals;
+  T* ft = f + m;
+  T* jv = ft + m;
+  T* jvt = jv + nnz;
+  T* xt = jvt + nnz;
+  T* hist = xt + n;  // K + 1, written by lane 0
+  int* brow = work.ints;
+  int* brows = brow + B;
+  int* bmask = brows + B;
+  int* bcols = bmask + B;
+  int* bjo = bcols + B;
+  int* coff = bjo + B;
+  int* held = coff + B;  // n
+  int* cmap = held + n;  // the blocks' columns: at most nnz
+  unsigned char* act = work.flags;
+  T* C = work.shared;  // tri(n)
+  T* g = C + tri(n);   // n
+  T* dx = g + n;       // n
+  auto eval = [&](const T* at, T* fo, T* jo) -> bool {
+    int ok = 0;
+    __syncwarp();
+    if (lane == 0) {
+      batched::RecordSink<T, Vars> sink{fo, jo, brow, brows, bmask, m, nnz, B};
+      Eval::evaluate(params, at, sink);
+      ok = !sink.overflow && sink.row == m && sink.nnz == nnz && sink.nb == B;
+    }
+    ok = __shfl_sync(kAll, ok, 0);
+    __syncwarp();
+    return ok != 0;
+  };
+
+  for (int i = lane; i < n; i += kLanes) x[i] = batched::detail::clamp(seed[i], L.lower[i], L.upper[i]);
+  *iterations = 0;
+  *violation = T(INFINITY);
+  if (!eval(x, f, jv)) return batched::kLayoutMismatch;
+  block_tables<Vars>(B, bmask, brows, bcols, bjo, coff, cmap, lane);
+  T mer = 0, viol = 0;
+  if (!merit(f, L.row_ineq, m, &mer, &viol, lane)) return batched::kNonFinite;
+  *violation = viol;
+  T w = S.seed_pull, mu = S.mu0, best = viol;
+  for (int it = 0;; ++it) {
+    if (viol <= S.tol) return batched::kConverged;
+    if (it >= S.max_iter) return batched::kMaxIter;
+    best = viol < best ? viol : best;
+    if (K > 0) {
+      __syncwarp();
+      if (lane == 0) hist[it % (K + 1)] = best;
+      __syncwarp();
+      if (it >= K && best > S.stall_factor * hist[(it - K) % (K + 1)] && viol > S.stall_floor) return batched::kStalled;
+    }
+    bool accepted = false;
+    while (!accepted) {
+      ++*iterations;
+      for (int i = lane; i < m; i += kLanes) act[i] = !L.row_ineq[i] || f[i] > -S.ineq_target;
+      for (int i = lane; i < n; i += kLanes) held[i] = 0;
+      __syncwarp();
+      bool ok = true;
+      for (int pass = 0; pass < 4 && ok; ++pass) {
+        assemble(B, brow, brows, bcols, bjo, coff, cmap, jv, f, L.row_ineq, act, S.ineq_target, C, g, n, lane);
+        for (int i = lane; i < n; i += kLanes) g[i] += w * (x[i] - seed[i]);
+        // the system's matrix in place: held rows and columns the identity, w + mu on the diagonal
+        for (int i = 0; i < n; ++i)
+          for (int j = lane; j <= i; j += kLanes) {
+            T& c = C[tri(i) + j];
+            if (held[i] || held[j]) c = i == j ? T(1) : T(0);
+            else if (i == j) c += w + mu;
+          }
+        ok = cholesky(C, n, lane);
+        if (!ok) break;
+        for (int i = lane; i < n; i += kLanes) dx[i] = held[i] ? T(0) : -g[i];
+        cholesky_solve(C, n, dx, lane);
+        bool more = false;
+        for (int i = lane; i < n; i += kLanes)
+          if (!held[i] && ((x[i] <= L.lower[i] && dx[i] < 0) || (x[i] >= L.upper[i] && dx[i] > 0))) {
+            held[i] = 1;
+            more = true;
+          }
+        more = __any_sync(kAll, more);
+        __syncwarp();
+        if (pass < 3) more |= activate_predicted(B, brow, brows, bcols, bjo, coff, cmap, jv, f, dx, act, lane);
+        if (!more) break;
+      }
+      T mer_t = 0, viol_t = 0;
+      if (ok) {
+        for (int i = lane; i < n; i += kLanes) xt[i] = batched::detail::clamp(x[i] + dx[i], L.lower[i], L.upper[i]);
+        if (!eval(xt, ft, jvt)) return batched::kLayoutMismatch;
+        ok = merit(ft, L.row_ineq, m, &mer_t, &viol_t, lane) && mer_t < mer;
+      }
+      if (ok) {
+        accepted = true;
+        for (int i = lane; i < n; i += kLanes) x[i] = xt[i];
+        __syncwarp();
+        T* s = f;
+        f = ft;
+        ft = s;
+        s = jv;
+        jv = jvt;
+        jvt = s;
+        mer = mer_t;
+        viol = viol_t;
+        *violation = viol;
+        mu = mu / 3 > S.mu_min ? mu / 3 : S.mu_min;
+      } else {
+        mu *= 4;
+        if (mu > S.mu_max) return batched::kStalled;
+        if (*iterations >= 4 * S.max_iter) return batched::kMaxIter;
+      }
+    }
+    w *= S.seed_pull_decay;
+  }
+}
+
+// batched::project_seed with a warp: float pass, then the double polish (same hand-over rules).
+// ws: the problem's shared memory; the float pass and the polish share wd's global memory.
+template <class Eval>
+__device__ int project_seed(const typename Eval::template Params<float>& pf, const typename Eval::template Params<double>& pd,
+                            const batched::Layout<float>& Lf, const batched::Layout<double>& Ld, const double* seed,
+                            bool use_float, const batched::Settings<float>& sf, const batched::Settings<double>& sd,
+                            const batched::Settings<double>& sp, Work<float> wf, Work<double> wd, float* fseed, float* fx,
+                            double* dseed, double* x, int* iterations, int lane) {
+  const int n = Ld.n;
+  double viol = 0;
+  *iterations = 0;
+  if (!use_float) return project_one<Eval, double>(pd, Ld, seed, x, sd, wd, iterations, &viol, lane);
+  for (int k = lane; k < n; k += kLanes) fseed[k] = float(seed[k]);
+  __syncwarp();
+  float vf = 0;
+  const int sfl = project_one<Eval, float>(pf, Lf, fseed, fx, sf, wf, iterations, &vf, lane);
+  __syncwarp();
+  for (int k = lane; k < n; k += kLanes) dseed[k] = double(fx[k]);
+  __syncwarp();
+  if (sfl == batched::kStalled || sfl == batched::kNonFinite) {
+    for (int k = lane; k < n; k += kLanes) x[k] = dseed[k];
+    __syncwarp();
+    return sfl;
+  }
+  int it2 = 0;
+  const int st = project_one<Eval, double>(pd, Ld, dseed, x, sp, wd, &it2, &viol, lane);
+  *iterations += it2;
+  return st;
+}
+
+}  // namespace dgcs::cuda::warp
