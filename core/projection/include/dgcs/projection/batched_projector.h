@@ -137,20 +137,37 @@ DGCS_HD bool merit(const T* f, const unsigned char* ineq, int m, T* mer, T* viol
   return true;
 }
 
+// sum over k < len of a[k] b[k] in four interleaved partial sums, ((s0 + s1) + (s2 + s3)), the
+// tail into s0: the Cholesky's dot products are its hot loop (perf: the single running sum's
+// dependent subtractions were ~20 % of a handover projection's linear algebra), and four
+// independent chains keep the adder busy.
+template <class T>
+DGCS_HD T dot4(const T* a, const T* b, int len) {
+  T s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  int k = 0;
+  for (; k + 4 <= len; k += 4) {
+    s0 += a[k] * b[k];
+    s1 += a[k + 1] * b[k + 1];
+    s2 += a[k + 2] * b[k + 2];
+    s3 += a[k + 3] * b[k + 3];
+  }
+  for (; k < len; ++k) s0 += a[k] * b[k];
+  return (s0 + s1) + (s2 + s3);
+}
+
 // In-place Cholesky of the lower triangle of A (n x n, row-major); false when not positive.
 template <class T>
 DGCS_HD bool cholesky(T* A, int n) {
   for (int j = 0; j < n; ++j) {
-    T d = A[j * n + j];
-    for (int k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
+    const T* Aj = A + j * n;
+    const T d = Aj[j] - dot4(Aj, Aj, j);
     if (!(d > 0) || !std::isfinite(d)) return false;
     const T l = std::sqrt(d);
     A[j * n + j] = l;
     const T il = T(1) / l;
     for (int i = j + 1; i < n; ++i) {
-      T s = A[i * n + j];
-      for (int k = 0; k < j; ++k) s -= A[i * n + k] * A[j * n + k];
-      A[i * n + j] = s * il;
+      T* Ai = A + i * n;
+      Ai[j] = (Ai[j] - dot4(Ai, Aj, j)) * il;
     }
   }
   return true;
@@ -204,10 +221,9 @@ DGCS_HD void assemble(const Layout<T>& L, const int* brow, const int* brows, con
         if (a == T(0)) continue;
         const int j1 = cm[c1];
         g[j1] += a * r;
-        for (int c2 = 0; c2 < cols; ++c2) {
-          const int j2 = cm[c2];
-          if (j2 <= j1) H[j1 * n + j2] += a * Jr[c2];
-        }
+        // cm ascends (block_columns), so j2 <= j1 is c2 <= c1
+        T* Hrow = H + j1 * n;
+        for (int c2 = 0; c2 <= c1; ++c2) Hrow[cm[c2]] += a * Jr[c2];
       }
     }
     jo += brows[b] * cols;
