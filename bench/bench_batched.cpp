@@ -5,7 +5,11 @@
 //   bench_batched [--tasks pick-place,handover,assembly] [--difficulty easy,hard] [--scenes 5]
 //                 [--seeds 32] [--workers 2] [--precision double|float] [--scene-dir DIR]
 //                 [--gpu auto|on|off] [--gpu-precision double|float] [--no-ipopt]
-//                 [--latency-seeds 1000] [--latency-reps 20] [--json OUT.json]
+//                 [--latency-seeds 1000] [--latency-reps 20] [--batched-max-iter K] [--batched-stall K]
+//                 [--json OUT.json]
+// --batched-max-iter / --batched-stall: the batched projectors' max_iter and stall_iterations
+// (BatchedOptions; defaults 100 and 15). Each tally reports the iterations (p50, p95, max) of its
+// certified and of its failed results.
 // --gpu: the GPU projector and the GPU hybrid too (auto: where this build has CUDA and a device
 // is present; on: required). The GPU's results are certified on the host by the same check,
 // on `workers` host threads. --no-ipopt skips the Ipopt pool and both hybrids (quick runs).
@@ -64,13 +68,26 @@ int count_certified(const std::vector<dgcs::ProjectionResult>& res) {
 
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
+double quantile(std::vector<int> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, size_t(q * double(v.size())))];
+}
+
 struct Tally {
   int solves = 0, certified = 0;
   double wall_ms = 0, objective = 0;
   std::map<std::string, int> modes;
   std::map<std::string, int> paths;
+  std::vector<int> iters_certified, iters_failed;  // iterations of each result, by outcome
+  nlohmann::json iterations(const std::vector<int>& v) const {
+    return {{"n", v.size()}, {"p50", quantile(v, 0.5)}, {"p95", quantile(v, 0.95)},
+            {"max", v.empty() ? 0 : *std::max_element(v.begin(), v.end())}};
+  }
   nlohmann::json to_json() const {
     return {{"solves", solves},
+            {"iterations_certified", iterations(iters_certified)},
+            {"iterations_failed", iterations(iters_failed)},
             {"certified", certified},
             {"success_per_seed", solves ? double(certified) / solves : 0.0},
             {"wall_ms", wall_ms},
@@ -105,7 +122,7 @@ int main(int argc, char** argv) try {
   std::string json_out, scene_dir = "out/bench/pool_waste_scenes", precision = "double", gpu_mode = "auto",
               gpu_precision = "double";
   bool ipopt = true;
-  int latency_seeds = 0, latency_reps = 20;
+  int latency_seeds = 0, latency_reps = 20, batched_max_iter = -1, batched_stall = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto val = [&]() -> std::string {
@@ -123,6 +140,8 @@ int main(int argc, char** argv) try {
     else if (a == "--gpu") gpu_mode = val();
     else if (a == "--gpu-precision") gpu_precision = val();
     else if (a == "--no-ipopt") ipopt = false;
+    else if (a == "--batched-max-iter") batched_max_iter = std::stoi(val());
+    else if (a == "--batched-stall") batched_stall = std::stoi(val());
     else if (a == "--latency-seeds") latency_seeds = std::stoi(val());
     else if (a == "--latency-reps") latency_reps = std::stoi(val());
     else throw dgcs::Error("unknown argument '" + a + "' (see the comment at the top of bench_batched.cpp)");
@@ -141,11 +160,13 @@ int main(int argc, char** argv) try {
   dgcs::HybridOptions h;
   h.batched.threads = workers;
   h.batched.precision = precision;
+  if (batched_max_iter >= 0) h.batched.max_iter = batched_max_iter;
+  if (batched_stall >= 0) h.batched.stall_iterations = batched_stall;
   h.ipopt.time_budget_ms = 0;
   h.pool.workers = workers;
   nlohmann::json report = {{"scenes", scenes}, {"seeds", nseeds}, {"workers", workers}, {"precision", precision},
                            {"ipopt_max_iter", h.ipopt.max_iter}, {"ipopt_stall_iterations", h.ipopt.stall_iterations},
-                           {"batched_max_iter", h.batched.max_iter}, {"gpu", gpu_name}, {"gpu_precision", gpu_precision},
+                           {"batched_max_iter", h.batched.max_iter}, {"batched_stall_iterations", h.batched.stall_iterations}, {"gpu", gpu_name}, {"gpu_precision", gpu_precision},
                            {"ipopt_run", ipopt}};
   dgcs::HybridOptions hg = h;  // the GPU's: its precision; host threads = workers certify
   hg.batched.precision = gpu_precision;
@@ -170,6 +191,7 @@ int main(int argc, char** argv) try {
           t.wall_ms += ms;
           for (const auto& r : res) {
             ++t.solves;
+            (r.feasible ? t.iters_certified : t.iters_failed).push_back(r.iterations);
             if (!r.feasible) continue;
             ++t.certified;
             t.objective += r.objective;
