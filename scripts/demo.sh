@@ -34,7 +34,7 @@ step "a picture of a few solutions: the arm's spheres at pick (faint) and place 
   "$dgcs" render "$out/scene.json" --solutions "$out/solutions.npz" --max-solutions 3 --out "$out/solutions.png"
 step "the constraint check of the first feasible solution: each constraint's violation (feasible: exit 0)" \
   "$dgcs" check "$out/scene.json" "$out/solutions.npz" --row 0
-step "32 seeds of the shipped Pick-and-Place generator (models/pick-place.safetensors), projected the same way" \
+step "32 seeds of the shipped Pick-and-Place generator (models/pick-place.safetensors), every second one Rand's (--rand-share 0.5, the default with the shipped model), projected the same way" \
   "$dgcs" sample --scene "$out/scene.json" --n 32 --seed 1 --project --out "$out/model-solutions.npz"
 step "a picture of a few of the generator's solutions" \
   "$dgcs" render "$out/scene.json" --solutions "$out/model-solutions.npz" --max-solutions 3 --out "$out/model-solutions.png"

@@ -49,8 +49,8 @@ TEST_P(ShippedModel, IsFoundWithoutModelAndProjectsMoreOftenThanRandOnFreshScene
     ASSERT_EQ(r.status, 0) << r.out;
 
     const std::string model_out = (dir / "model.npz").string();
-    r = run_cli("sample --scene '" + scene + "' --n 16 --seed 3 --device cpu --project --workers 2 --max-iter 150 --time-budget-ms 0 --out '" +
-                model_out + "'");
+    r = run_cli("sample --scene '" + scene + "' --n 16 --seed 3 --device cpu --rand-share 0 --project --workers 2 --max-iter 150 "
+                "--time-budget-ms 0 --out '" + model_out + "'");  // the model alone (the default mixes in Rand seeds)
     ASSERT_EQ(r.status, 0) << r.out;
     // "dgcs sample: 16 seeds from PATH (step K) ..." and "  feasible:   F / 16 ..."
     const std::string from = "seeds from ";
@@ -81,7 +81,8 @@ TEST_P(ShippedModel, IsFoundWithoutModelAndProjectsMoreOftenThanRandOnFreshScene
 }
 
 // `dgcs sample --rand-share F`: that share of the model's seeds, spread evenly, are `dgcs solve
-// --seeder rand`'s seeds of the same index and --seed; the others are the model's as without it.
+// --seeder rand`'s seeds of the same index and --seed; the others are the model's as with F = 0.
+// Without --rand-share the shipped model mixes at 0.5; a model given by --model does not mix.
 TEST(ShippedModelCli, RandShareMixesInSolvesRandSeedsAtEvenlySpreadRows) {
   const fs::path dir = fs::temp_directory_path() / ("dgcs_mix_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -89,9 +90,15 @@ TEST(ShippedModelCli, RandShareMixesInSolvesRandSeedsAtEvenlySpreadRows) {
   CliRun r = run_cli("scene new --task pick-place --seed 900001 --out '" + p("scene.json") + "'");
   ASSERT_EQ(r.status, 0) << r.out;
   auto seeds_of = [](const std::string& npz) { return dgcs::decode_npy(*dgcs::read_npz(npz).find("seeds")).values<double>(); };
-  r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --seed 4 --device cpu --out '" + p("model.npz") + "'");
+  r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --seed 4 --device cpu --rand-share 0 --out '" + p("model.npz") + "'");
   ASSERT_EQ(r.status, 0) << r.out;
   r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --seed 4 --device cpu --rand-share 0.5 --out '" + p("mix.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --seed 4 --device cpu --out '" + p("default.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const fs::path shipped = fs::path(DGCS_SOURCE_DIR) / "models" / "pick-place.safetensors";
+  r = run_cli("sample --model '" + shipped.string() + "' --scene '" + p("scene.json") + "' --n 6 --seed 4 --device cpu --out '" +
+              p("given.npz") + "'");
   ASSERT_EQ(r.status, 0) << r.out;
   r = run_cli("solve '" + p("scene.json") + "' --seeder rand --n 6 --seed 4 --workers 0 --max-iter 1 --out '" + p("rand.npz") + "'");
   ASSERT_EQ(r.status, 0) << r.out;
@@ -104,6 +111,8 @@ TEST(ShippedModelCli, RandShareMixesInSolvesRandSeedsAtEvenlySpreadRows) {
     for (size_t k = 0; k < 28; ++k) EXPECT_EQ(mix[i * 28 + k], want[i * 28 + k]) << "row " << i << " column " << k;
   }
   EXPECT_NE(model, rand);
+  EXPECT_EQ(seeds_of(p("default.npz")), mix) << "the shipped model's default is the 0.5 mix";
+  EXPECT_EQ(seeds_of(p("given.npz")), model) << "a model given by --model is not mixed by default";
   r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --rand-share 1.5 --out '" + p("bad.npz") + "'");
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--rand-share"), std::string::npos) << r.out;

@@ -40,6 +40,8 @@ using dgcs::cli::Args;
 using dgcs::cli::UsageError;
 using nlohmann::json;
 
+constexpr double kShippedModelRandShare = 0.5;  // --rand-share's default without --model
+
 int run_sample(const std::vector<std::string>& argv) {
   using namespace dgcs;
   Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device", "projector", "stop-after", "rand-share"}, {"project"});
@@ -52,7 +54,10 @@ int run_sample(const std::vector<std::string>& argv) {
   if (n < 1 || n > 10000000) throw UsageError{"--n must be in 1 .. 1e7, got " + std::to_string(n)};
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
   if (seed < 0) throw UsageError{"--seed must be >= 0"};
-  const double rand_share = args.get("rand-share") ? cli::parse_double(*args.get("rand-share"), "--rand-share") : 0.0;
+  // Default: 0.5 with the shipped model (measured best: docs/nn.md, 200 fresh instances), 0 with
+  // a model of the user's (the paper's seeder: the generator's seeds only).
+  const double rand_share = args.get("rand-share") ? cli::parse_double(*args.get("rand-share"), "--rand-share")
+                                                   : (model_option ? 0.0 : kShippedModelRandShare);
   if (!(rand_share >= 0 && rand_share <= 1)) throw UsageError{"--rand-share must be in [0, 1] (the share of Rand seeds in the mix)"};
   const bool project = args.flag("project");
   if (!project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms") || args.get("projector") ||
@@ -183,9 +188,10 @@ const bool registered = dgcs::cli::register_command(
      "  folder), --n 100, --seed 0, --device auto (the generator on the GPU where one is present; the projection\n"
      "  on the CPU unless --projector gpu or auto with a GPU), --workers = online CPUs (0: in this process), projection options as `dgcs solve`\n"
      "  (--stop-after K: return once K seeds projected feasibly; the report's first_feasible_ms counts from the generator's start).\n"
-     "  --rand-share F (default 0): that share of the seeds, spread evenly (0.5: every second, the first the model's),\n"
-     "  are Rand seeds (`dgcs solve --seeder rand --seed S`'s of the same index) instead of the model's: they reach the\n"
-     "  instances the model has not learned (docs/nn.md, the shipped model).\n"
+     "  --rand-share F: that share of the seeds, spread evenly (0.5: every second, the first the model's), are Rand\n"
+     "  seeds (`dgcs solve --seeder rand --seed S`'s of the same index) instead of the model's: they reach the instances\n"
+     "  the model has not learned. Default 0.5 with the shipped model (on 200 fresh Pick-and-Place instances it needs\n"
+     "  3.78 trials to solve one against 4.82 alone and Rand's 4.27: docs/nn.md), 0 with --model (the model's seeds only).\n"
      "  Without --project, x = the seeds (mobile bases' yaws wrapped by 2 pi k into their bounds, as the projection\n"
      "  starts from them) and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.",
      run_sample});
