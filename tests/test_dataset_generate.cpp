@@ -255,3 +255,32 @@ TEST_F(DatasetCli, CrashedInstanceProcessIsRedoneToTheSameBytes) {
   EXPECT_NE(out.find("instance 1 of train: its process died of signal 11; redoing it"), std::string::npos) << out;
   expect_same_dataset(*ref_, dir);
 }
+
+// --projector batched: every kept solution certified (inspect re-checks each), the projector in
+// the manifest's spec (an Ipopt dataset's spec has no such key, as before the option), a resume
+// with another projector refused naming it, and the same bytes from another worker count (the
+// batched projector's result does not depend on its threads).
+TEST_F(DatasetCli, BatchedProjectorIsCertifiedRecordedAndPartOfTheIdentity) {
+  std::vector<std::string> spec = kSpec;
+  spec.insert(spec.end(), {"--projector", "batched", "--max-attempts", "40"});
+  const std::string dir = work_dir("batched"), dir2 = work_dir("batched_2workers");
+  std::string out;
+  ASSERT_EQ(shell(generate_cmd(dir, 1, spec), &out), 0) << out;
+  ASSERT_EQ(shell(quote(DGCS_CLI) + " dataset inspect --json " + quote(dir), &out), 0) << out;
+  const json j = json::parse(out);
+  EXPECT_LE(j.at("max_violation").get<double>(), 1e-6);
+  EXPECT_EQ(j.at("checksums"), "ok");
+  EXPECT_GE(j.at("train").at("solutions").get<int>(), 5) << out;
+  const json m = json::parse(slurp(fs::path(dir) / "manifest.json"));
+  EXPECT_EQ(m.at("spec").at("projector"), "batched");
+  EXPECT_FALSE(json::parse(slurp(fs::path(*ref_) / "manifest.json")).at("spec").contains("projector"));
+  ASSERT_EQ(shell(generate_cmd(dir2, 2, spec), &out), 0) << out;
+  expect_same_dataset(dir, dir2);
+  std::vector<std::string> other = spec;
+  other[other.size() - 3] = "hybrid";
+  EXPECT_EQ(shell(generate_cmd(dir, 1, other), &out), 1) << out;
+  EXPECT_NE(out.find("projector: \"batched\" in the dataset, \"hybrid\" now"), std::string::npos) << out;
+  other[other.size() - 3] = "gradient-descent";
+  EXPECT_EQ(shell(generate_cmd(work_dir("bad_projector"), 1, other), &out), 2) << out;
+  EXPECT_NE(out.find("--projector"), std::string::npos) << out;
+}

@@ -28,7 +28,8 @@ long long int_option(const Args& a, const std::string& name, long long def, long
 
 int run_generate(const std::vector<std::string>& argv) {
   Args a(argv, {"task", "problems", "solutions", "out", "workers", "seed", "test-problems", "test-solutions",
-                "shard-size", "max-attempts", "max-iter", "watchdog-ms", "progress", "difficulty", "progress-every"},
+                "shard-size", "max-attempts", "max-iter", "watchdog-ms", "progress", "difficulty", "progress-every",
+                "projector"},
          {"quiet"});
   a.expect_positional(0, "no positional arguments");
   dgcs::DatasetSpec spec;
@@ -43,6 +44,12 @@ int run_generate(const std::vector<std::string>& argv) {
   spec.max_attempts = int_option(a, "max-attempts", 0, 0, (1ll << 30) - 1);
   spec.max_iter = int(int_option(a, "max-iter", 300, 1, 100000));
   spec.difficulty = a.get("difficulty").value_or(dgcs::difficulty_name(dgcs::kDefaultDifficulty));
+  spec.projector = a.get("projector").value_or("ipopt");
+  try {
+    dgcs::require_dataset_projector(spec.projector);
+  } catch (const dgcs::Error& e) {
+    throw UsageError{std::string("--projector: ") + e.what()};
+  }
   try {
     (void)dgcs::parse_difficulty(spec.difficulty);
   } catch (const dgcs::Error& e) {
@@ -115,12 +122,15 @@ const bool registered = dgcs::cli::register_command(
     {"dataset", "make (resumably, in checksummed shards, optionally over MPI) or inspect a dataset of diverse solutions",
      "dgcs dataset generate --out DIR [--task pick-place|handover|assembly] [--problems N] [--solutions K] [--test-problems M]\n"
      "       [--test-solutions R] [--seed S] [--workers W] [--shard-size B] [--max-attempts A] [--max-iter I]\n"
-     "       [--watchdog-ms T] [--progress auto|bar|log] [--progress-every SECONDS] [--difficulty hard|easy] [--quiet]\n"
+     "       [--watchdog-ms T] [--progress auto|bar|log] [--progress-every SECONDS] [--difficulty hard|easy]\n"
+     "       [--projector ipopt|batched|hybrid] [--quiet]\n"
      "   or: dgcs dataset inspect DIR [--json]\n"
      "  defaults: --problems 4000, --solutions 1, --test-problems 30, --test-solutions 1000, --seed 0,\n"
      "  --workers = online CPUs, --shard-size 64, --max-attempts 0 (4 K + 16), --max-iter 300, --watchdog-ms 60000,\n"
      "  --difficulty hard (the scene preset: docs/scene-format.md), --progress-every 5 (log lines: projections done,\n"
-     "  to go, rate, ETA).\n"
+     "  to go, rate, ETA), --projector ipopt (the Ipopt pool; batched: the batched projector on the workers' threads,\n"
+     "  ~100x faster on the CPU, its own iteration limits; hybrid: batched, then Ipopt on what it leaves; part of the\n"
+     "  dataset's identity).\n"
      "  Run again with the same arguments to resume; `mpirun -np K dgcs dataset generate ...` splits the shards.\n"
      "  docs/dataset-format.md.",
      run_dataset});

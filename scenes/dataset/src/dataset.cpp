@@ -27,6 +27,7 @@
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
 #include "dgcs/math/philox.h"
+#include "dgcs/projection/batched.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
 #include "dgcs/scenes/task.h"
@@ -77,6 +78,11 @@ std::uint64_t dataset_scene_seed(const DatasetSpec& spec, const std::string& spl
   return base + (split == "test" ? (1ull << 31) : 0ull) + std::uint64_t(i);
 }
 
+void require_dataset_projector(const std::string& name) {
+  if (name != "ipopt" && name != "batched" && name != "hybrid")
+    throw Error("unknown dataset projector '" + name + "' (ipopt, batched or hybrid)");
+}
+
 long long dataset_attempt_cap(const DatasetSpec& spec, const std::string& split) {
   const long long k = split == "test" ? spec.test_solutions : spec.solutions;
   return spec.max_attempts > 0 ? spec.max_attempts : 4 * k + 16;
@@ -91,7 +97,7 @@ std::string shard_base(const std::string& dir, const std::string& split, int sha
 }
 
 json spec_json(const DatasetSpec& s) {
-  return {{"task", s.task},
+  json j = {{"task", s.task},
           {"problems", s.problems},
           {"solutions", s.solutions},
           {"test_problems", s.test_problems},
@@ -101,6 +107,8 @@ json spec_json(const DatasetSpec& s) {
           {"max_attempts", s.max_attempts},
           {"max_iter", s.max_iter},
           {"difficulty", s.difficulty}};
+  if (s.projector != "ipopt") j["projector"] = s.projector;  // absent: ipopt (datasets from before the option)
+  return j;
 }
 
 DatasetSpec spec_from_json(const json& j) {
@@ -115,6 +123,7 @@ DatasetSpec spec_from_json(const json& j) {
   s.max_attempts = j.at("max_attempts").get<long long>();
   s.max_iter = j.at("max_iter").get<int>();
   s.difficulty = j.value("difficulty", std::string("easy"));  // version 2: made by the easy distribution
+  s.projector = j.value("projector", std::string("ipopt"));
   return s;
 }
 
@@ -126,6 +135,21 @@ std::vector<ShardId> all_shards(const DatasetSpec& spec) {
       out.push_back({split, int(k), first, std::min<long long>(spec.shard_size, n - first)});
   }
   return out;
+}
+
+// The spec's projector on one batch of seeds: the Ipopt pool, the batched projector on
+// max(1, pool.workers) threads, or both (batched.h: project_hybrid). Every result is certified
+// by check_violation <= 1e-6 whichever path made it.
+std::vector<ProjectionResult> project_attempts(const DatasetSpec& spec, const Problem& problem,
+                                               const std::vector<std::vector<double>>& seeds, const ProjectionOptions& opt,
+                                               const PoolOptions& pool, PoolStats* stats) {
+  if (spec.projector == "ipopt") return project_all(problem, seeds, opt, pool, stats);
+  HybridOptions h;
+  h.batched.threads = std::max(1, pool.workers);
+  if (spec.projector == "batched") return project_batched(problem, seeds, h.batched);
+  h.ipopt = opt;
+  h.pool = pool;
+  return project_hybrid(problem, seeds, h);
 }
 
 ProjectionOptions projection_options(const DatasetSpec& spec) {
@@ -219,7 +243,7 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
     PoolStats st;
     const unsigned alarm_s = in_child && run.watchdog_ms > 0 ? unsigned(std::ceil(run.watchdog_ms / 1000.0 * double(batch))) : 0;
     if (alarm_s) ::alarm(alarm_s);
-    const auto results = project_all(problem, seeds, opt, pool, &st);
+    const auto results = project_attempts(spec, problem, seeds, opt, pool, &st);
     if (alarm_s) ::alarm(0);
     out.projection_ms += ms_since(tp);
     out.crashed += st.crashed;
@@ -771,6 +795,7 @@ std::string verify_shard(const std::string& dir, const std::string& split, int s
 
 GenerateSummary generate_dataset(const DatasetSpec& spec, const DatasetRun& run) {
   task_spec(spec.task);  // throws for an unknown or unimplemented task, naming the known ones
+  require_dataset_projector(spec.projector);
   if (spec.problems < 0 || spec.problems >= (1ll << 31) || spec.test_problems < 0 || spec.test_problems >= (1ll << 31))
     throw Error("--problems and --test-problems must be in 0 .. 2^31 - 1");
   if (spec.solutions < 1 || spec.test_solutions < 1) throw Error("--solutions and --test-solutions must be >= 1");

@@ -28,7 +28,15 @@ struct DatasetSpec {
   // The scene preset (TaskSpec::sample_scene): "hard" (default) or "easy". A version-2 dataset
   // (before presets) reads as "easy".
   std::string difficulty = "hard";
+  // How each attempt's seed is projected: "ipopt" (the default: the Ipopt pool, max_iter above),
+  // "batched" (the batched projector on CPU threads, batched.h, its own defaults), or "hybrid"
+  // (batched, then the Ipopt pool on what it leaves). The manifest records it when not "ipopt"
+  // (datasets from before the option read as "ipopt"). docs/dataset-format.md.
+  std::string projector = "ipopt";
 };
+
+// Throws dgcs::Error unless `name` is a dataset projector (ipopt, batched, hybrid).
+void require_dataset_projector(const std::string& name);
 
 // How it is made (not part of the identity: results do not depend on these).
 struct DatasetRun {
