@@ -6,9 +6,11 @@
 //                 [--seeds 32] [--workers 2] [--precision double|float] [--scene-dir DIR]
 //                 [--gpu auto|on|off] [--gpu-precision double|float] [--no-ipopt]
 //                 [--latency-seeds 1000] [--latency-reps 20] [--batched-max-iter K] [--batched-stall K]
+//                 [--batched-seed-pull W] [--batched-pull-decay D]
 //                 [--json OUT.json]
-// --batched-max-iter / --batched-stall: the batched projectors' max_iter and stall_iterations
-// (BatchedOptions; defaults 100 and 15). Each tally reports the iterations (p50, p95, max) of its
+// --batched-max-iter / --batched-stall / --batched-seed-pull / --batched-pull-decay: the batched
+// projectors' max_iter, stall_iterations, seed_pull, seed_pull_decay (BatchedOptions; defaults
+// 100, 15, 1, 0.1). Each tally reports the iterations (p50, p95, max) of its
 // certified and of its failed results.
 // --gpu: the GPU projector and the GPU hybrid too (auto: where this build has CUDA and a device
 // is present; on: required). The GPU's results are certified on the host by the same check,
@@ -123,6 +125,7 @@ int main(int argc, char** argv) try {
               gpu_precision = "double";
   bool ipopt = true;
   int latency_seeds = 0, latency_reps = 20, batched_max_iter = -1, batched_stall = -1;
+  double batched_pull = -1, batched_decay = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto val = [&]() -> std::string {
@@ -142,6 +145,8 @@ int main(int argc, char** argv) try {
     else if (a == "--no-ipopt") ipopt = false;
     else if (a == "--batched-max-iter") batched_max_iter = std::stoi(val());
     else if (a == "--batched-stall") batched_stall = std::stoi(val());
+    else if (a == "--batched-seed-pull") batched_pull = std::stod(val());
+    else if (a == "--batched-pull-decay") batched_decay = std::stod(val());
     else if (a == "--latency-seeds") latency_seeds = std::stoi(val());
     else if (a == "--latency-reps") latency_reps = std::stoi(val());
     else throw dgcs::Error("unknown argument '" + a + "' (see the comment at the top of bench_batched.cpp)");
@@ -162,11 +167,14 @@ int main(int argc, char** argv) try {
   h.batched.precision = precision;
   if (batched_max_iter >= 0) h.batched.max_iter = batched_max_iter;
   if (batched_stall >= 0) h.batched.stall_iterations = batched_stall;
+  if (batched_pull >= 0) h.batched.seed_pull = batched_pull;
+  if (batched_decay >= 0) h.batched.seed_pull_decay = batched_decay;
   h.ipopt.time_budget_ms = 0;
   h.pool.workers = workers;
   nlohmann::json report = {{"scenes", scenes}, {"seeds", nseeds}, {"workers", workers}, {"precision", precision},
                            {"ipopt_max_iter", h.ipopt.max_iter}, {"ipopt_stall_iterations", h.ipopt.stall_iterations},
-                           {"batched_max_iter", h.batched.max_iter}, {"batched_stall_iterations", h.batched.stall_iterations}, {"gpu", gpu_name}, {"gpu_precision", gpu_precision},
+                           {"batched_max_iter", h.batched.max_iter}, {"batched_stall_iterations", h.batched.stall_iterations},
+                           {"batched_seed_pull", h.batched.seed_pull}, {"batched_seed_pull_decay", h.batched.seed_pull_decay}, {"gpu", gpu_name}, {"gpu_precision", gpu_precision},
                            {"ipopt_run", ipopt}};
   dgcs::HybridOptions hg = h;  // the GPU's: its precision; host threads = workers certify
   hg.batched.precision = gpu_precision;
