@@ -85,7 +85,10 @@ void require_dataset_projector(const std::string& name) {
 
 long long dataset_attempt_cap(const DatasetSpec& spec, const std::string& split) {
   const long long k = split == "test" ? spec.test_solutions : spec.solutions;
-  return spec.max_attempts > 0 ? spec.max_attempts : 4 * k + 16;
+  if (spec.max_attempts > 0) return spec.max_attempts;
+  // automatic: 4 K + 16; twice that for the batched projector, whose success per attempt on the
+  // sequence's seeds is about half Ipopt's (docs/dataset-format.md)
+  return spec.projector == "batched" ? 8 * k + 32 : 4 * k + 16;
 }
 
 namespace dataset_detail {
