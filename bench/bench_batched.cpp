@@ -17,8 +17,9 @@
 // on `workers` host threads. --no-ipopt skips the Ipopt pool and both hybrids (quick runs).
 // --latency-seeds L (with a GPU): per task, scene 1 of the first preset, L Rand seeds of one
 // instance projected --latency-reps times on the GPU by each kernel (warp and thread per
-// problem, after a warm-up call each): seeds to certified solutions, median and min ms, split
-// into device (upload, kernel, copy back) and host certification; the kernel auto picks; the CPU batched projector on the same seeds once, for comparison.
+// problem, after a warm-up call each; auto's call, which names the kernel it picks, warms that
+// one up): seeds to certified solutions, median and min ms, split into device (upload, kernel,
+// copy back) and host certification; the CPU batched projector on the same seeds once.
 // Scenes: TaskSpec::sample_scene(1 .. scenes, preset), cached as JSON in --scene-dir (the same
 // folder as bench_pool_waste's); seeds rand_seeds(problem, reference_point, 0, seeds). Ipopt:
 // its defaults with no wall-clock budget (as in the trials benchmark), `workers` processes;
@@ -309,11 +310,13 @@ int main(int argc, char** argv) try {
       const auto problem = task.make_problem(scene);
       const auto seeds = dgcs::rand_seeds(*problem, task.reference_point(*problem), 1, latency_seeds);
       // Each kernel (batched_projector_gpu.h: GpuProjectKernel) on the same seeds, after a warm-up
-      // call (module load, the arena); auto's choice named.
+      // call (module load, the arena): auto's for the kernel it picks, a forced one for the other.
+      dgcs::cuda::GpuProjectTimes auto_times;
+      dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, &auto_times);
       nlohmann::json per_kernel;
       for (const auto& [kname, kernel] : {std::pair<const char*, dgcs::cuda::GpuProjectKernel>{"warp", dgcs::cuda::GpuProjectKernel::kWarp},
                                           {"thread", dgcs::cuda::GpuProjectKernel::kThread}}) {
-        dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, nullptr, kernel);
+        if (std::string(kname) != auto_times.kernel) dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, nullptr, kernel);
         std::vector<double> total, device, certify;
         int cert = 0;
         for (int r = 0; r < std::max(1, latency_reps); ++r) {
@@ -331,8 +334,6 @@ int main(int argc, char** argv) try {
                              {"gpu_device_ms_median", median(device)},
                              {"gpu_certify_ms_median", median(certify)}};
       }
-      dgcs::cuda::GpuProjectTimes auto_times;
-      dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, &auto_times);
       const auto t0 = Clock::now();
       const auto cpu = dgcs::project_batched(*problem, seeds, h.batched);
       const double cpu_ms = ms_since(t0);

@@ -1,8 +1,9 @@
 // The batched projector on the GPU (issue 15): the method of batched::project_one
 // (core/projection/include/dgcs/projection/batched_projector.h, the host+device template the CPU
 // driver batched.h runs over threads) in a CUDA kernel, one problem per warp or per thread
-// (GpuProjectKernel), for pick-place, handover and assembly. Every result is certified on the host by the CPU's check (certify_batched_result:
-// check_violation in double, feasible iff max violation <= options.feasibility_tolerance).
+// (GpuProjectKernel), for pick-place, handover and assembly. Every result is certified on the
+// host by the CPU's check (certify_batched_result: check_violation in double, feasible iff max
+// violation <= options.feasibility_tolerance).
 //
 // Precision follows BatchedOptions::precision exactly as on the CPU: "double" runs the whole
 // iteration in double on the device; "float" runs it in float32 until float_tol (or a stop),
@@ -35,8 +36,8 @@ constexpr int kGpuProjectChunk = 16384;  // problems per kernel launch (bounds t
 // kThread: one thread per problem (batched::project_seed, the CPU's code): slower per problem,
 // but a batch larger than the device holds as warps is all in flight at once. kAuto: kWarp
 // while the batch (or chunk) fits on the device as warps at once, else kThread.
-// Measured (H100, 1000 / 16384 Rand seeds of one easy instance, docs/projection.md): warp 178 /
-// 1056 ms for Pick-and-Place, thread 267 / 470 ms.
+// Measured (H200, one call, 1000 / 16384 Rand seeds of one easy Pick-and-Place instance, seeds
+// to certified solutions; docs/projection-speed.md): warp 179 / 1058 ms, thread 269 / 502 ms.
 enum class GpuProjectKernel { kAuto, kWarp, kThread };
 
 // Where a call's time went (wall clock on the host): device the uploads, the kernel launches
