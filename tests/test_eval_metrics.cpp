@@ -67,6 +67,38 @@ TEST(EvalMetrics, PrecisionCoverageAndModesByHand) {
   EXPECT_TRUE(std::isnan(ev::mode_coverage({1}, {})));
 }
 
+// Sets large enough that the nearest-neighbour means run on threads: the same bits as the serial
+// loop over rows (each row's minimum found by one thread, the rows summed in order).
+TEST(EvalMetrics, ThreadedNearestMeansEqualTheSerialLoop) {
+  const std::vector<VariableInfo> v = {{"p", "pose_wxyz", "", 0, 7}, {"q", "joints", "", 7, 3}};
+  const int dim = 10;
+  std::uint64_t state = 12345;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return double(state >> 11) * 0x1.0p-53 * 2.0 - 1.0;
+  };
+  auto rows = [&](int n) {
+    std::vector<double> x(std::size_t(n) * dim);
+    for (double& e : x) e = uniform();
+    return x;
+  };
+  const std::vector<double> from = rows(700), to = rows(600);
+  auto serial = [&](const std::vector<double>& a, const std::vector<double>& b, bool skip_self) {
+    double sum = 0;
+    const std::size_t na = a.size() / dim, nb = b.size() / dim;
+    for (std::size_t i = 0; i < na; ++i) {
+      double best = INFINITY;
+      for (std::size_t j = 0; j < nb; ++j)
+        if (!skip_self || i != j) best = std::min(best, ev::solution_distance(v, &a[i * dim], &b[j * dim]));
+      sum += best;
+    }
+    return sum / double(na);
+  };
+  EXPECT_EQ(ev::mean_nearest_distance(v, dim, from, to), serial(from, to, false));
+  EXPECT_EQ(ev::mean_nearest_distance(v, dim, to, from), serial(to, from, false));
+  EXPECT_EQ(ev::mean_nearest_other(v, dim, from), serial(from, from, true));
+}
+
 // evaluate_seeder on the hand-made Pick-and-Place example (its exact solution the one reference):
 // a seeder returning the reference scores 0 everywhere and projects feasible; one shifting p by
 // 3 cm along x scores precision = coverage = 0.03 exactly.
@@ -104,6 +136,21 @@ TEST(EvalMetrics, EvaluateSeederOnTheExample) {
   EXPECT_EQ(same.mean.mode_coverage, 1.0);
   EXPECT_EQ(same.mean.reference_modes, 1);
   EXPECT_TRUE(std::isnan(same.mean.reference_scale));  // one reference: no nearest other
+  // the batched projector and the hybrid project the exact solution feasible too; a shifted seed
+  // comes back feasible near the reference (the projection pulls it onto the manifold)
+  for (const std::string projector : {"batched", "hybrid"}) {
+    o.projector = projector;
+    const dgcs::EvaluationTable b = dgcs::evaluate_seeder(task, test, shifted(0.0), o);
+    EXPECT_EQ(b.mean.success_rate, 1.0) << projector;
+    EXPECT_NEAR(b.mean.solution_precision, 0.0, 1e-6) << projector;
+    EXPECT_EQ(b.mean.mode_coverage, 1.0) << projector;
+    const dgcs::EvaluationTable s = dgcs::evaluate_seeder(task, test, shifted(0.01), o);
+    EXPECT_EQ(s.mean.feasible, 3) << projector;
+    EXPECT_LT(s.mean.solution_precision, s.mean.seed_precision) << projector;
+  }
+  o.projector = "simplex";
+  EXPECT_THROW(dgcs::evaluate_seeder(task, test, shifted(0.0), o), dgcs::Error);
+  o.projector = "ipopt";
   o.project = false;
   const dgcs::EvaluationTable off = dgcs::evaluate_seeder(task, test, shifted(0.03), o);
   EXPECT_NEAR(off.mean.seed_precision, 0.03, 1e-12);

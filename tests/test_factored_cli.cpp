@@ -11,6 +11,7 @@
 
 #include "cli_runner.h"
 #include "dgcs/io/atomic_file.h"
+#include "dgcs/io/npy.h"
 #include "dgcs/nn/factored_checkpoint.h"
 
 namespace {
@@ -56,6 +57,25 @@ TEST_F(FactoredCli, EveryTaskTrainsSamplesAndEvaluates) {
     dgcs::write_file_atomic(p(task + "-scene.json"), scenes.at(0).dump());
     r = run_cli("sample --model '" + model + "' --scene '" + p(task + "-scene.json") + "' --n 3 --out '" + p(task + "-s.npz") + "'");
     ASSERT_EQ(r.status, 0) << r.out;
+    // model strip / info take a factored checkpoint: the networks and the step count kept, the
+    // optimizer state dropped, the same seeds sampled
+    const std::string stripped = p(task + "-stripped.safetensors");
+    r = run_cli("model strip --in '" + model + "' --out '" + stripped + "'");
+    ASSERT_EQ(r.status, 0) << r.out;
+    const dgcs::nn::FactoredCheckpoint sk = dgcs::nn::load_factored_checkpoint(stripped);
+    EXPECT_FALSE(sk.has_training_state);
+    EXPECT_EQ(sk.iteration, 3);
+    EXPECT_EQ(sk.generator, ck.generator);
+    EXPECT_LT(fs::file_size(stripped) * 2, fs::file_size(model));
+    r = run_cli("model info '" + stripped + "' --json");
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_EQ(json_of(r.out).at("model"), "factored") << r.out;
+    EXPECT_EQ(json_of(r.out).at("iteration"), 3) << r.out;
+    EXPECT_EQ(json_of(r.out).at("factors").size(), ck.model.factors.size()) << r.out;
+    r = run_cli("sample --model '" + stripped + "' --scene '" + p(task + "-scene.json") + "' --n 3 --out '" + p(task + "-s2.npz") + "'");
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_EQ(dgcs::decode_npy(*dgcs::read_npz(p(task + "-s.npz")).find("seeds")).values<double>(),
+              dgcs::decode_npy(*dgcs::read_npz(p(task + "-s2.npz")).find("seeds")).values<double>());
     // evaluate: the table as JSON, 2 test instances, 3 seeds each, projected
     r = run_cli("evaluate --model '" + model + "' --data '" + data + "' --json --test-instances 2 --n 3 --workers 1 --max-iter 20");
     ASSERT_EQ(r.status, 0) << r.out;
@@ -93,6 +113,18 @@ TEST_F(FactoredCli, EvaluatesAJointModelAndRefusesBadInputs) {
   r = run_cli("evaluate --seeder rand --data '" + data + "' --test-instances 1 --n 2 --json --no-project");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_GT(json_of(r.out).at("mean").at("seed_precision").get<double>(), 0.0) << r.out;
+  // the batched projector: the JSON says which projected; Ipopt's limits and unknown names refused
+  r = run_cli("evaluate --seeder rand --data '" + data + "' --test-instances 1 --n 4 --json --projector batched --workers 1");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(json_of(r.out).at("projector"), "batched") << r.out;
+  EXPECT_TRUE(json_of(r.out).at("mean").at("success_rate").is_number()) << r.out;
+  r = run_cli("evaluate --seeder rand --data '" + data + "' --n 2 --projector batched --max-iter 5");
+  EXPECT_EQ(r.status, 2) << r.out;
+  r = run_cli("evaluate --seeder rand --data '" + data + "' --n 2 --projector simplex");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("simplex"), std::string::npos) << r.out;
+  r = run_cli("evaluate --seeder rand --data '" + data + "' --n 2 --no-project --projector batched");
+  EXPECT_EQ(r.status, 2) << r.out;
   r = run_cli("evaluate --seeder rand --model '" + joint + "' --data '" + data + "'");
   EXPECT_EQ(r.status, 2) << r.out;
   // a model of another task

@@ -1,5 +1,5 @@
 // `dgcs evaluate --model M.safetensors --data DIR [--json] [--test-instances K] [--n N]
-//  [--seed S] [--workers W] [--max-iter K] [--time-budget-ms B] [--no-project]`: the paper's
+//  [--seed S] [--workers W] [--max-iter K] [--time-budget-ms B] [--projector P] [--no-project]`: the paper's
 // Table 1 metrics (section 6.3; docs/factored.md, "The metrics") of a joint or factored model on
 // the first K instances of the dataset's test split, the split's stored solutions being each
 // instance's reference set.
@@ -26,7 +26,7 @@ using dgcs::cli::UsageError;
 
 int run_evaluate(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"model", "seeder", "data", "test-instances", "n", "seed", "workers", "max-iter", "time-budget-ms", "device"},
+  Args args(argv, {"model", "seeder", "data", "test-instances", "n", "seed", "workers", "max-iter", "time-budget-ms", "device", "projector"},
             {"json", "no-project"});
   args.expect_positional(0, "no positional argument");
   const std::string seeder_name = args.get("seeder").value_or("model");
@@ -45,8 +45,13 @@ int run_evaluate(const std::vector<std::string>& argv) {
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
   if (seed < 0) throw UsageError{"--seed must be >= 0"};
   o.project = !args.flag("no-project");
-  if (!o.project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms")))
-    throw UsageError{"--workers, --max-iter and --time-budget-ms go with the projection (drop --no-project)"};
+  if (!o.project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms") || args.get("projector")))
+    throw UsageError{"--workers, --max-iter, --time-budget-ms and --projector go with the projection (drop --no-project)"};
+  o.projector = args.get("projector").value_or("ipopt");
+  if (o.projector != "ipopt" && o.projector != "batched" && o.projector != "hybrid")
+    throw UsageError{"--projector must be ipopt, batched or hybrid, got '" + o.projector + "'"};
+  if (o.projector == "batched" && (args.get("max-iter") || args.get("time-budget-ms")))
+    throw UsageError{"--max-iter and --time-budget-ms are Ipopt's: --projector batched has its own limits (use ipopt or hybrid)"};
   const long long workers = args.get("workers") ? cli::parse_int(*args.get("workers"), "--workers") : online_cpus();
   if (workers < 0 || workers > 4096) throw UsageError{"--workers must be in 0 .. 4096 (0: in this process)"};
   o.workers = int(workers);
@@ -95,8 +100,9 @@ int run_evaluate(const std::vector<std::string>& argv) {
   } else {
     const std::string who = rand ? std::string("Rand seeder") :
         model_ptr->kind() + " model " + model_path + " (step " + std::to_string(model_ptr->iteration()) + ")";
+    const std::string how = o.project ? ", projected (" + o.projector + ")" : " (not projected)";
     std::printf("dgcs evaluate: %s on %zu test instances of %s, %d seeds each%s\n", who.c_str(), t.instances.size(), data_dir.c_str(),
-                o.samples, o.project ? ", projected" : " (not projected)");
+                o.samples, how.c_str());
     std::printf("  precision, coverage: mean nearest-neighbour distances (lower is better) in metre-equivalents: positions %g per m,\n"
                 "  rotation angles %g per rad, joints %g per rad (1 deg = 1 cm); error: mean ||phi||^2 of the seeds\n",
                 o.weights.position, o.weights.rotation, o.weights.joint);
@@ -108,13 +114,15 @@ int run_evaluate(const std::vector<std::string>& argv) {
 const bool registered = dgcs::cli::register_command(
     {"evaluate", "the paper's Table 1 metrics of a model on a dataset's test split",
      "dgcs evaluate (--model M.safetensors | --seeder rand) --data DIR [--json] [--test-instances K] [--n N] [--seed S]\n"
-     "       [--device cpu|cuda|auto] [--no-project | [--workers W] [--max-iter K] [--time-budget-ms B]]\n"
+     "       [--device cpu|cuda|auto] [--no-project | [--workers W] [--max-iter K] [--time-budget-ms B] [--projector P]]\n"
      "  Per test instance (the first K of the test split, default 30; its stored solutions are the reference set):\n"
      "  N seeds (default 100) from the model (joint or factored): error = mean ||phi||^2, precision = mean distance\n"
      "  seed -> nearest reference, coverage = mean distance reference -> nearest seed (docs/factored.md's metric:\n"
      "  m, rotation angle and joint rad with 1 deg = 1 cm), success rate = seeds projecting feasible, the same\n"
      "  precision/coverage on the feasible solutions, mode coverage = reference modes reached / reference modes.\n"
-     "  --seeder rand: the Rand baseline (the task's reference point + noise, as `dgcs solve --seeder rand`).",
+     "  --seeder rand: the Rand baseline (the task's reference point + noise, as `dgcs solve --seeder rand`).\n"
+     "  --projector ipopt (default: the Ipopt pool, --workers processes) | batched (the batched projector on --workers\n"
+     "  threads, ~100x faster, its own limits) | hybrid (batched, then Ipopt on what it leaves); all certified.",
      run_evaluate});
 
 }  // namespace

@@ -1,7 +1,7 @@
 // `dgcs model strip --in CK.safetensors --out M.safetensors`: the model of a training checkpoint
 // without its optimizer state (Adam's moments, about 2/3 of the file): what a shipped model holds
 // (models/). `dgcs model info M.safetensors [--json]`: its task, architecture, training settings
-// and step.
+// and step. Both take joint and factored checkpoints (dgcs/nn/factored_checkpoint.h).
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -12,6 +12,7 @@
 #include "cli.h"
 #include "dgcs/error.h"
 #include "dgcs/nn/checkpoint.h"
+#include "dgcs/nn/factored_checkpoint.h"
 #include "dgcs/nn/model.h"
 #include "dgcs/nn/train_config.h"
 
@@ -20,13 +21,36 @@ namespace {
 using dgcs::cli::Args;
 using dgcs::cli::UsageError;
 
-dgcs::nn::Checkpoint load(const std::string& path, const std::string& what) {
+// "joint" or "factored", from the file's format; throws naming the file.
+std::string kind_of(const std::string& path, const std::string& what) {
   if (!std::filesystem::is_regular_file(path)) throw dgcs::Error(what + " '" + path + "': no such file");
   try {
-    return dgcs::nn::load_checkpoint(path);
+    return dgcs::nn::checkpoint_model_kind(path);
   } catch (const dgcs::Error& e) {
     throw dgcs::Error(what + " '" + path + "': not a usable dgcs checkpoint: " + e.what());
   }
+}
+
+template <class Load>
+auto load_as(const std::string& path, const std::string& what, Load load) {
+  try {
+    return load(path);
+  } catch (const dgcs::Error& e) {
+    throw dgcs::Error(what + " '" + path + "': not a usable dgcs checkpoint: " + e.what());
+  }
+}
+
+dgcs::nn::Checkpoint load(const std::string& path, const std::string& what) {
+  return load_as(path, what, [](const std::string& p) { return dgcs::nn::load_checkpoint(p); });
+}
+dgcs::nn::FactoredCheckpoint load_factored(const std::string& path, const std::string& what) {
+  return load_as(path, what, [](const std::string& p) { return dgcs::nn::load_factored_checkpoint(p); });
+}
+
+std::size_t total_size(const std::vector<std::vector<float>>& v) {
+  std::size_t n = 0;
+  for (const auto& x : v) n += x.size();
+  return n;
 }
 
 int run_model(const std::vector<std::string>& argv) {
@@ -41,21 +65,63 @@ int run_model(const std::vector<std::string>& argv) {
     std::error_code ec;
     if (std::filesystem::exists(out) && std::filesystem::equivalent(in, out, ec))
       throw UsageError{"--out '" + out + "' is --in: write the stripped model to another file"};
-    nn::Checkpoint ck = load(in, "--in");
-    ck.has_training_state = false;
-    ck.generator_adam = {};
-    ck.critic_adam = {};
-    nn::save_checkpoint(out, ck);  // atomic
-    std::printf("dgcs model strip: %s (%s, step %lld) without its optimizer state -> %s (%lld bytes)\n", in.c_str(), ck.task.c_str(),
-                (long long)ck.iteration, out.c_str(), (long long)std::filesystem::file_size(out));
+    std::string task;
+    long long step = 0;
+    if (kind_of(in, "--in") == "factored") {
+      nn::FactoredCheckpoint ck = load_factored(in, "--in");
+      ck.has_training_state = false;
+      ck.generator_adam = {};
+      ck.critic_adam = {};
+      nn::save_factored_checkpoint(out, ck);  // atomic
+      task = ck.task, step = (long long)ck.iteration;
+    } else {
+      nn::Checkpoint ck = load(in, "--in");
+      ck.has_training_state = false;
+      ck.generator_adam = {};
+      ck.critic_adam = {};
+      nn::save_checkpoint(out, ck);  // atomic
+      task = ck.task, step = (long long)ck.iteration;
+    }
+    std::printf("dgcs model strip: %s (%s, step %lld) without its optimizer state -> %s (%lld bytes)\n", in.c_str(), task.c_str(),
+                step, out.c_str(), (long long)std::filesystem::file_size(out));
     return 0;
   }
   if (sub == "info") {
     Args args(rest, {}, {"json"});
     args.expect_positional(1, "one model file");
     const std::string path = args.positional()[0];
+    if (kind_of(path, "model") == "factored") {
+      const nn::FactoredCheckpoint ck = load_factored(path, "model");
+      nlohmann::json factors = nlohmann::json::array();
+      for (std::size_t k = 0; k < ck.model.factors.size(); ++k) {
+        const nn::FactorNet& f = ck.model.factors[k];
+        factors.push_back({{"variable", f.variable}, {"parents", f.parents}, {"channels", f.channels}, {"beta", f.beta},
+                           {"generator_parameters", ck.generator[k].size()}, {"critic_parameters", ck.critic[k].size()}});
+      }
+      const std::size_t ng = total_size(ck.generator), nd = total_size(ck.critic);
+      nlohmann::json j = {{"file", path},
+                          {"model", "factored"},
+                          {"task", ck.task},
+                          {"iteration", ck.iteration},
+                          {"training_state", ck.has_training_state},
+                          {"generator_parameters", ng},
+                          {"critic_parameters", nd},
+                          {"factors", factors},
+                          {"architecture", nlohmann::json::parse(nn::factored_model_to_json(ck.model))},
+                          {"training_config", nlohmann::json::parse(nn::train_config_to_json(ck.config))}};
+      if (args.flag("json")) {
+        std::printf("%s\n", j.dump(2).c_str());
+      } else {
+        std::printf("%s: task %s, factored model (%zu factors), step %lld, %zu + %zu parameters%s\n", path.c_str(), ck.task.c_str(),
+                    ck.model.factors.size(), (long long)ck.iteration, ng, nd, ck.has_training_state ? ", with optimizer state" : "");
+        for (const auto& f : factors) std::printf("  factor %s\n", f.dump().c_str());
+        std::printf("  training %s\n", nn::train_config_to_json(ck.config).c_str());
+      }
+      return 0;
+    }
     const nn::Checkpoint ck = load(path, "model");
     nlohmann::json j = {{"file", path},
+                        {"model", "joint"},
                         {"task", ck.task},
                         {"iteration", ck.iteration},
                         {"training_state", ck.has_training_state},

@@ -129,9 +129,11 @@ int run_train_factored(const FactoredTrainInputs& in) {
   }
   std::int64_t ng = 0, nd = 0;
   for (const nn::FactorNet& f : model.factors) ng += nn::conditional_param_count(f.generator), nd += nn::conditional_param_count(f.critic);
-  std::fprintf(stderr, "dgcs train: %s, %lld solutions from %s, factored model (%zu factors, %lld + %lld parameters), batch %d, cpu, %d thread(s)\n",
+  const std::string gpu_name = device_description(in.device);
+  const std::string device_text = std::string(device_name(in.device)) + (gpu_name.empty() ? "" : " (" + gpu_name + ")");
+  std::fprintf(stderr, "dgcs train: %s, %lld solutions from %s, factored model (%zu factors, %lld + %lld parameters), batch %d, %s, %d thread(s)\n",
                in.task.c_str(), (long long)in.data->size(), in.data_dir.c_str(), model.factors.size(), (long long)ng, (long long)nd,
-               in.config.batch, in.threads);
+               in.config.batch, device_text.c_str(), in.threads);
   for (const nn::FactorNet& f : model.factors) {
     std::string pa, ch;
     for (const std::string& p : f.parents) pa += (pa.empty() ? "" : ",") + p;

@@ -5,6 +5,10 @@
 #include <limits>
 #include <set>
 #include <string>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
 
 #include "dgcs/error.h"
 
@@ -71,6 +75,47 @@ double solution_distance(const std::vector<VariableInfo>& variables, const doubl
   return std::sqrt(s);
 }
 
+namespace {
+
+// best[i] = min over j (j != i when skip_self) of d(from_i, to_j), the rows cut into contiguous
+// chunks over threads; each row's minimum is one thread's serial loop and the caller sums the rows
+// in order, so the result is the same for every thread count.
+std::vector<double> nearest_distances(const std::vector<VariableInfo>& variables, int dim, const std::vector<double>& from,
+                                      const std::vector<double>& to, const DistanceWeights& w, bool skip_self) {
+  const std::size_t nf = from.size() / std::size_t(dim), nt = to.size() / std::size_t(dim);
+  std::vector<double> best(nf, std::numeric_limits<double>::infinity());
+  auto rows = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i)
+      for (std::size_t j = 0; j < nt; ++j)
+        if (!skip_self || j != i)
+          best[i] = std::min(best[i], solution_distance(variables, &from[i * std::size_t(dim)], &to[j * std::size_t(dim)], w));
+  };
+  // threads only where the work pays for them (~1e5 distances a thread at least)
+  const std::size_t hw = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t threads = std::min<std::size_t>({hw, 64, std::max<std::size_t>(1, nf * nt / 100000), nf});
+  if (threads <= 1) {
+    rows(0, nf);
+    return best;
+  }
+  std::vector<std::thread> pool;
+  std::exception_ptr failed;
+  std::mutex m;
+  for (std::size_t t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      try {
+        rows(nf * t / threads, nf * (t + 1) / threads);
+      } catch (...) {
+        std::lock_guard<std::mutex> g(m);
+        if (!failed) failed = std::current_exception();
+      }
+    });
+  for (std::thread& th : pool) th.join();
+  if (failed) std::rethrow_exception(failed);
+  return best;
+}
+
+}  // namespace
+
 double mean_nearest_distance(const std::vector<VariableInfo>& variables, int dim, const std::vector<double>& from,
                              const std::vector<double>& to, const DistanceWeights& w) {
   DGCS_CHECK(dim >= 1 && from.size() % std::size_t(dim) == 0 && to.size() % std::size_t(dim) == 0,
@@ -78,12 +123,7 @@ double mean_nearest_distance(const std::vector<VariableInfo>& variables, int dim
   const std::size_t nf = from.size() / std::size_t(dim), nt = to.size() / std::size_t(dim);
   if (nf == 0 || nt == 0) return std::numeric_limits<double>::quiet_NaN();
   double sum = 0;
-  for (std::size_t i = 0; i < nf; ++i) {
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t j = 0; j < nt; ++j)
-      best = std::min(best, solution_distance(variables, &from[i * std::size_t(dim)], &to[j * std::size_t(dim)], w));
-    sum += best;
-  }
+  for (double b : nearest_distances(variables, dim, from, to, w, false)) sum += b;
   return sum / double(nf);
 }
 
@@ -92,12 +132,7 @@ double mean_nearest_other(const std::vector<VariableInfo>& variables, int dim, c
   const std::size_t n = rows.size() / std::size_t(dim);
   if (n < 2) return std::numeric_limits<double>::quiet_NaN();
   double sum = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t j = 0; j < n; ++j)
-      if (j != i) best = std::min(best, solution_distance(variables, &rows[i * std::size_t(dim)], &rows[j * std::size_t(dim)], w));
-    sum += best;
-  }
+  for (double b : nearest_distances(variables, dim, rows, rows, w, true)) sum += b;
   return sum / double(n);
 }
 

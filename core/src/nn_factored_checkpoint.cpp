@@ -89,6 +89,7 @@ SafetensorsFile factored_checkpoint_to_safetensors(const FactoredCheckpoint& c) 
   if (c.has_training_state)
     f.metadata["training_state"] =
         json{{"iteration", c.iteration}, {"generator_adam_steps", gsteps}, {"critic_adam_steps", dsteps}}.dump();
+  f.metadata["trained_steps"] = std::to_string(c.iteration);  // kept by a stripped model too
   f.metadata["format"] = kFactoredCheckpointFormat;
   f.metadata["format_version"] = std::to_string(kFactoredCheckpointFormatVersion);
   f.metadata["model"] = "factored";
@@ -110,7 +111,8 @@ FactoredCheckpoint factored_checkpoint_from_safetensors(const SafetensorsFile& f
   if (version != std::to_string(kFactoredCheckpointFormatVersion))
     fail("metadata.format_version is " + q_(version) + "; this build reads version " + std::to_string(kFactoredCheckpointFormatVersion));
   static const std::set<std::string> known = {"format", "format_version", "model", "architecture", "graph", "channels", "betas",
-                                              "variable_layout", "task", "training_config", "training_state"};
+                                              "variable_layout", "task", "training_config", "training_state",
+                                              "trained_steps"};
   for (const auto& kv : f.metadata)
     if (!known.count(kv.first)) fail("metadata." + kv.first + ": unknown field");
   if (meta(f, "model") != "factored") fail("metadata.model is " + q_(meta(f, "model")) + ", expected \"factored\"");
@@ -160,6 +162,17 @@ FactoredCheckpoint factored_checkpoint_from_safetensors(const SafetensorsFile& f
         (std::string(k) == "generator_adam_steps" ? c.generator_adam : c.critic_adam)[i].step = std::int64_t(j[k][i].get<std::uint64_t>());
       }
     }
+  }
+  // trained_steps: optional (files written before it have none: a stripped one then reads as 0);
+  // equal to training_state.iteration where both are there
+  if (auto ts = f.metadata.find("trained_steps"); ts != f.metadata.end()) {
+    const std::string& v = ts->second;
+    if (v.empty() || v.size() > 16 || v.find_first_not_of("0123456789") != std::string::npos)
+      fail("metadata.trained_steps is " + q_(v) + ", expected a non-negative integer");
+    const std::int64_t steps = std::stoll(v);
+    if (c.has_training_state && steps != c.iteration)
+      fail("metadata.trained_steps is " + v + " but metadata.training_state.iteration is " + std::to_string(c.iteration));
+    c.iteration = steps;
   }
   struct Want {
     std::string name;

@@ -11,6 +11,7 @@
 
 #include "dgcs/error.h"
 #include "dgcs/nn/gan_trainer.h"
+#include "dgcs/projection/batched.h"
 #include "dgcs/projection/pool.h"
 
 namespace dgcs {
@@ -31,6 +32,8 @@ struct Mean {
 
 EvaluationTable evaluate_seeder(const TaskSpec& task, const SplitData& test, const Seeder& seeder, const EvaluationOptions& o) {
   DGCS_CHECK(o.samples >= 1 && o.test_instances >= 1, "evaluate_seeder: samples and test_instances must be >= 1");
+  if (o.projector != "ipopt" && o.projector != "batched" && o.projector != "hybrid")
+    throw Error("evaluate_seeder: the projector must be ipopt, batched or hybrid, got '" + o.projector + "'");
   EvaluationTable table;
   table.task = task.name();
   const std::int64_t tau_n = std::int64_t(test.tau.size()) / std::max<std::int64_t>(1, test.instances());
@@ -93,7 +96,26 @@ EvaluationTable evaluate_seeder(const TaskSpec& task, const SplitData& test, con
   if (o.project) {
     PoolOptions pool;
     pool.workers = o.workers;
-    const std::vector<ProjectionResult> res = project_all(pp, problem_of, seeds, o.projection, pool);
+    std::vector<ProjectionResult> res;
+    if (o.projector == "ipopt") {
+      res = project_all(pp, problem_of, seeds, o.projection, pool);
+    } else {
+      // the batched projector takes one problem a call: each instance's seeds in turn, their
+      // results put back in the seeds' order
+      BatchedOptions batched;
+      batched.threads = o.workers < 0 ? -1 : std::max(1, o.workers);
+      res.resize(seeds.size());
+      for (std::size_t k = 0; k < chosen.size(); ++k) {
+        std::vector<std::vector<double>> mine;
+        std::vector<std::size_t> where;
+        for (std::size_t s = 0; s < seeds.size(); ++s)
+          if (problem_of[s] == int(k)) mine.push_back(seeds[s]), where.push_back(s);
+        std::vector<ProjectionResult> r = o.projector == "batched"
+                                              ? project_batched(*pp[k], mine, batched)
+                                              : project_hybrid(*pp[k], mine, HybridOptions{batched, o.projection, pool});
+        for (std::size_t j = 0; j < where.size(); ++j) res[where[j]] = std::move(r[j]);
+      }
+    }
     for (std::size_t k = 0; k < chosen.size(); ++k) {
       InstanceMetrics& m = table.instances[k];
       const Problem& P = *problems[k];
@@ -177,6 +199,7 @@ std::string evaluation_table_json(const EvaluationTable& table, const Evaluation
               {"test_instances", table.instances.size()},
               {"samples_per_instance", o.samples},
               {"projected", o.project},
+              {"projector", o.project ? json(o.projector) : json(nullptr)},
               {"solution_metric_instances", table.solution_metric_instances},
               {"metric", {{"position_weight_per_m", o.weights.position},
                           {"rotation_weight_per_rad", o.weights.rotation},

@@ -6,7 +6,9 @@
 //            "architecture" (factored_model_to_json), "graph" (JSON [{variable, parents}], the
 //            sampling order), "channels" (JSON {v: [C_v]}), "betas" (JSON {v: beta_v}), "task",
 //            "variable_layout", "training_config", "training_state" (JSON {iteration,
-//            generator_adam_steps: [..], critic_adam_steps: [..]}; absent without optimizer state).
+//            generator_adam_steps: [..], critic_adam_steps: [..]}; absent without optimizer state),
+//            "trained_steps" (the step count, also in a model stripped of its optimizer state;
+//            optional: older files have none).
 // Loading checks all of it; "graph", "channels" and "betas" must agree with the architecture; every
 // tensor is there with dtype F32, its shape and finite values, and no other; a failure names it.
 #pragma once

@@ -6,7 +6,8 @@
 //   error             = mean over S_i of ||phi(x~)||^2 (the paper's phi: inequality rows
 //                       max(0, phi), unscaled rows; dgcs::nn::problem_violation_sq);
 //   seed precision / coverage     = mean NN distance S_i -> R_i / R_i -> S_i (sample_metrics.h);
-//   success rate                  = seeds whose projection (Ipopt, the projection pool) ends feasible;
+//   success rate                  = seeds whose projection ends feasible (options.projector: the
+//                                   Ipopt pool, the batched projector or the hybrid, batched.h);
 //   solution precision / coverage = the same with the feasible projected solutions in place of S_i;
 //   mode coverage                 = |modes(R_i) n modes(feasible solutions)| / |modes(R_i)|, modes
 //                                   by TaskSpec::classify_mode (the task's grasp/mode labelling);
@@ -34,8 +35,12 @@ struct EvaluationOptions {
   int test_instances = 30;   // the first K instances of the test split (fewer if it has fewer)
   int samples = 100;         // seeds per instance
   bool project = true;       // false: no success rate, solution metrics or mode coverage (NaN)
+  // "ipopt": the Ipopt pool (projection, workers); "batched": the batched projector (batched.h) on
+  // max(1, workers) threads, its own iteration limits (projection is not used); "hybrid":
+  // batched, then the Ipopt pool on what it leaves. Every result certified by check_violation.
+  std::string projector = "ipopt";
   ProjectionOptions projection;
-  int workers = -1;          // projection pool (PoolOptions::workers)
+  int workers = -1;          // projection pool (PoolOptions::workers); the batched projector's threads
   eval::DistanceWeights weights;
 };
 

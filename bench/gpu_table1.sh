@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# The paper's Table 1 experiment (issue 13) on one GPU machine, in one or two calls: the four
+# variants (Big NN = the joint model, Structure NN = the factored one, each with beta 0 and with
+# the analytic term, beta 10) x the training seeds, trained side by side on one GPU under CUDA MPS,
+# then `dgcs evaluate` of every model on the dataset's test split (seeds and batched projections).
+#   bench/gpu_table1.sh SLIM_TREE DATA_DIR
+# SLIM_TREE: made by scripts/device-bundle.sh (build/apps/dgcs). DATA_DIR: a pick-place dataset
+# with a test split whose stored solutions are the reference sets (dgcs dataset generate
+# --test-solutions R).
+# Environment:
+#   STATE     where checkpoints and logs live ($PWD/gpu-out/table1: an ignored folder of the
+#             checkout, kept on a warm machine between calls, so a second call resumes)
+#   STAGES    "train eval" (default), "train" or "eval"
+#   STEPS     each model's steps (5000); TRAIN_S the wall-clock cap of this call's training (500 s):
+#             `timeout` cuts it, the last checkpoint (--save-every 250) counts, the next call resumes
+#   SEEDS     training seeds ("0 1 2"); VARIANTS ("joint:0 joint:10 factored:0 factored:10", model:beta)
+#   EVAL_N    seeds per test instance in evaluate (4000, the paper's); EVAL_INSTANCES (30)
+#   EVAL_WORKERS batched-projector threads per evaluate (2; all models are evaluated at once)
+# Results in $OUT: table1_status.txt (the steps each model reached, the GPU), table1_logs.tgz (train
+# logs and CSVs), table1_eval.tgz (one evaluate JSON per model) and table1_models_joint.tgz (the
+# joint models, stripped; the factored ones, 12.6 MB each, do not fit the 64 MiB that come back).
+set -u
+D=$(cd "${1:?usage: gpu_table1.sh SLIM_TREE DATA_DIR}" && pwd) || exit 2
+data=$(cd "${2:?DATA_DIR}" && pwd) || exit 2
+out=${OUT:-$PWD/gpu-out/out}
+state=${STATE:-$PWD/gpu-out/table1}
+mkdir -p "$out" "$state/models" "$state/logs" "$state/eval"
+export LD_LIBRARY_PATH=$D/devlibs:/usr/local/cuda/lib64:${LD_LIBRARY_PATH:-}
+dgcs=$D/build/apps/dgcs
+stages=${STAGES:-train eval}
+steps=${STEPS:-5000}
+train_s=${TRAIN_S:-500}
+seeds=${SEEDS:-0 1 2}
+variants=${VARIANTS:-joint:0 joint:10 factored:0 factored:10}
+eval_n=${EVAL_N:-4000}
+eval_instances=${EVAL_INSTANCES:-30}
+eval_workers=${EVAL_WORKERS:-2}
+status=$out/table1_status.txt
+gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>&1 | head -1)
+echo "host: $(nproc) CPUs, $gpu; stages: $stages; steps $steps, train cap $train_s s" | tee "$status"
+
+# CUDA MPS lets the processes' kernels run at once (one process launches too little to fill the
+# GPU: 4 joint trainings took 16.7 s under MPS against 32.5 s without, H200).
+mps=0
+if command -v nvidia-cuda-mps-control > /dev/null && nvidia-cuda-mps-control -d 2> /dev/null; then mps=1; fi
+echo "MPS: $mps" | tee -a "$status"
+name_of() { echo "${1%%:*}-b${1##*:}-s$2"; }
+
+if [[ " $stages " == *" train "* ]]; then
+  start=$(date +%s)
+  for s in $seeds; do
+    for v in $variants; do
+      n=$(name_of "$v" "$s")
+      timeout "$train_s" "$dgcs" train --data "$data" --out "$state/models/$n.safetensors" --model "${v%%:*}" \
+        --beta "${v##*:}" --steps "$steps" --seed "$s" --device cuda --threads 1 --save-every 250 \
+        --eval-every 1000 --eval-scenes 8 --eval-seeds 16 --log "$state/logs/$n.csv" >> "$state/logs/$n.log" 2>&1 &
+    done
+  done
+  wait
+  echo "training: $(( $(date +%s) - start )) s" | tee -a "$status"
+fi
+for s in $seeds; do
+  for v in $variants; do
+    n=$(name_of "$v" "$s")
+    echo "$n: $("$dgcs" model info "$state/models/$n.safetensors" 2>&1 | head -1 | sed 's/.*: task/task/')" | tee -a "$status"
+  done
+done
+
+if [[ " $stages " == *" eval "* ]]; then
+  start=$(date +%s)
+  for s in $seeds; do
+    for v in $variants; do
+      n=$(name_of "$v" "$s")
+      "$dgcs" model strip --in "$state/models/$n.safetensors" --out "$state/eval/$n.gen.safetensors" > /dev/null 2>&1 || continue
+      "$dgcs" evaluate --model "$state/eval/$n.gen.safetensors" --data "$data" --json --test-instances "$eval_instances" \
+        --n "$eval_n" --projector batched --workers "$eval_workers" --device cuda > "$state/eval/$n.json" 2> "$state/eval/$n.err" &
+    done
+  done
+  wait
+  echo "evaluation: $(( $(date +%s) - start )) s (n $eval_n, $eval_instances instances, batched projector)" | tee -a "$status"
+  for f in "$state"/eval/*.json; do
+    python3 -c "import json,sys; m=json.load(open(sys.argv[1]))['mean']; print(sys.argv[1].split('/')[-1], ' '.join(f'{k} {m[k]:.3f}' if isinstance(m[k], float) else f'{k} {m[k]}' for k in ('error','seed_precision','seed_coverage','success_rate','solution_precision','solution_coverage','mode_coverage')))" "$f" 2>&1 | tee -a "$status"
+  done
+  (cd "$state/eval" && tar -czf "$out/table1_eval.tgz" ./*.json ./*.err)
+  (cd "$state/eval" && tar -czf "$out/table1_models_joint.tgz" joint-*.gen.safetensors 2> /dev/null)
+fi
+[ "$mps" = 1 ] && echo quit | nvidia-cuda-mps-control
+(cd "$state" && tar -czf "$out/table1_logs.tgz" logs)
+ls -la "$out"
