@@ -16,6 +16,7 @@
 #   SEEDS     training seeds ("0 1 2"); VARIANTS ("joint:0 joint:10 factored:0 factored:10", model:beta)
 #   EVAL_N    seeds per test instance in evaluate (4000, the paper's); EVAL_INSTANCES (30)
 #   EVAL_WORKERS batched-projector threads per evaluate (2; all models are evaluated at once)
+#   DEVICE    cuda (cpu for a smoke test of this script); TRAIN_ARGS more `dgcs train` options
 # Results in $OUT: table1_status.txt (the steps each model reached, the GPU), table1_logs.tgz (train
 # logs and CSVs), table1_eval.tgz (one evaluate JSON per model) and table1_models_joint.tgz (the
 # joint models, stripped; the factored ones, 12.6 MB each, do not fit the 64 MiB that come back).
@@ -35,6 +36,8 @@ variants=${VARIANTS:-joint:0 joint:10 factored:0 factored:10}
 eval_n=${EVAL_N:-4000}
 eval_instances=${EVAL_INSTANCES:-30}
 eval_workers=${EVAL_WORKERS:-2}
+device=${DEVICE:-cuda}
+read -r -a train_args <<< "${TRAIN_ARGS:-}"
 status=$out/table1_status.txt
 gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>&1 | head -1)
 echo "host: $(nproc) CPUs, $gpu; stages: $stages; steps $steps, train cap $train_s s" | tee "$status"
@@ -52,8 +55,8 @@ if [[ " $stages " == *" train "* ]]; then
     for v in $variants; do
       n=$(name_of "$v" "$s")
       timeout "$train_s" "$dgcs" train --data "$data" --out "$state/models/$n.safetensors" --model "${v%%:*}" \
-        --beta "${v##*:}" --steps "$steps" --seed "$s" --device cuda --threads 1 --save-every 250 \
-        --eval-every 1000 --eval-scenes 8 --eval-seeds 16 --log "$state/logs/$n.csv" >> "$state/logs/$n.log" 2>&1 &
+        --beta "${v##*:}" --steps "$steps" --seed "$s" --device "$device" --threads 1 --save-every 250 \
+        --eval-every 1000 --eval-scenes 8 --eval-seeds 16 --log "$state/logs/$n.csv" "${train_args[@]}" >> "$state/logs/$n.log" 2>&1 &
     done
   done
   wait
@@ -73,7 +76,7 @@ if [[ " $stages " == *" eval "* ]]; then
       n=$(name_of "$v" "$s")
       "$dgcs" model strip --in "$state/models/$n.safetensors" --out "$state/eval/$n.gen.safetensors" > /dev/null 2>&1 || continue
       "$dgcs" evaluate --model "$state/eval/$n.gen.safetensors" --data "$data" --json --test-instances "$eval_instances" \
-        --n "$eval_n" --projector batched --workers "$eval_workers" --device cuda > "$state/eval/$n.json" 2> "$state/eval/$n.err" &
+        --n "$eval_n" --projector batched --workers "$eval_workers" --device "$device" > "$state/eval/$n.json" 2> "$state/eval/$n.err" &
     done
   done
   wait

@@ -125,6 +125,13 @@ TEST_F(FactoredCli, EvaluatesAJointModelAndRefusesBadInputs) {
   EXPECT_NE(r.out.find("simplex"), std::string::npos) << r.out;
   r = run_cli("evaluate --seeder rand --data '" + data + "' --n 2 --no-project --projector batched");
   EXPECT_EQ(r.status, 2) << r.out;
+  // Rand Data: the train split's solutions as seeds; on this dataset's two test instances they
+  // are not the references, so the precision is positive; with --model refused
+  r = run_cli("evaluate --seeder rand-data --data '" + data + "' --test-instances 1 --n 3 --json --no-project");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_GT(json_of(r.out).at("mean").at("seed_precision").get<double>(), 0.0) << r.out;
+  r = run_cli("evaluate --seeder rand-data --model '" + joint + "' --data '" + data + "'");
+  EXPECT_EQ(r.status, 2) << r.out;
   r = run_cli("evaluate --seeder rand --model '" + joint + "' --data '" + data + "'");
   EXPECT_EQ(r.status, 2) << r.out;
   // a model of another task

@@ -30,9 +30,11 @@ int run_evaluate(const std::vector<std::string>& argv) {
             {"json", "no-project"});
   args.expect_positional(0, "no positional argument");
   const std::string seeder_name = args.get("seeder").value_or("model");
-  if (seeder_name != "model" && seeder_name != "rand") throw UsageError{"--seeder must be model or rand, got '" + seeder_name + "'"};
-  const bool rand = seeder_name == "rand";
-  if (rand && args.get("model")) throw UsageError{"--seeder rand takes no --model"};
+  if (seeder_name != "model" && seeder_name != "rand" && seeder_name != "rand-data")
+    throw UsageError{"--seeder must be model, rand or rand-data, got '" + seeder_name + "'"};
+  const bool rand_data = seeder_name == "rand-data";
+  const bool rand = seeder_name == "rand" || rand_data;  // no model
+  if (rand && args.get("model")) throw UsageError{"--seeder " + seeder_name + " takes no --model"};
   const std::string model_path = rand ? std::string() : args.require("model");
   const std::string data_dir = args.require("data");
   EvaluationOptions o;
@@ -83,9 +85,23 @@ int run_evaluate(const std::vector<std::string>& argv) {
       throw Error(model_path + ": the model's tau has " + std::to_string(model_ptr->tau_numel()) +
                   " values per instance, the dataset's does not");
   }
-  // the model's samples, or Rand (the task's reference point + noise, `dgcs solve --seeder rand`)
+  // Rand Data's pool: every solution of the train split (the paper's "choosing samples x from
+  // the training dataset at random")
+  std::vector<std::vector<double>> pool;
+  if (rand_data) {
+    const SplitData train = read_split(info, "train");
+    if (train.rows() == 0) throw Error(data_dir + ": --seeder rand-data needs solutions in the train split");
+    for (std::int64_t r = 0; r < train.rows(); ++r)
+      pool.emplace_back(train.x.begin() + r * train.x_dim, train.x.begin() + (r + 1) * train.x_dim);
+  }
+  // the model's samples, Rand (the task's reference point + noise, `dgcs solve --seeder rand`) or
+  // Rand Data (uniformly drawn train solutions, `dgcs solve --seeder rand-data`)
   const Seeder seeder = [&](const Problem& P, const float* tau, int count, std::uint64_t stream, std::vector<double>& x) {
     x.clear();
+    if (rand_data) {
+      for (const auto& s : rand_data_seeds(pool, P.num_variables(), std::uint64_t(seed) * 1000003u + stream, count)) x.insert(x.end(), s.begin(), s.end());
+      return;
+    }
     if (rand) {
       for (const auto& s : rand_seeds(P, task.reference_point(P), std::uint64_t(seed) * 1000003u + stream, count)) x.insert(x.end(), s.begin(), s.end());
       return;
@@ -98,7 +114,7 @@ int run_evaluate(const std::vector<std::string>& argv) {
   if (as_json) {
     std::printf("%s\n", evaluation_table_json(t, o).c_str());
   } else {
-    const std::string who = rand ? std::string("Rand seeder") :
+    const std::string who = rand_data ? std::string("Rand Data seeder (train split)") : rand ? std::string("Rand seeder") :
         model_ptr->kind() + " model " + model_path + " (step " + std::to_string(model_ptr->iteration()) + ")";
     const std::string how = o.project ? ", projected (" + o.projector + ")" : " (not projected)";
     std::printf("dgcs evaluate: %s on %zu test instances of %s, %d seeds each%s\n", who.c_str(), t.instances.size(), data_dir.c_str(),
@@ -113,14 +129,15 @@ int run_evaluate(const std::vector<std::string>& argv) {
 
 const bool registered = dgcs::cli::register_command(
     {"evaluate", "the paper's Table 1 metrics of a model on a dataset's test split",
-     "dgcs evaluate (--model M.safetensors | --seeder rand) --data DIR [--json] [--test-instances K] [--n N] [--seed S]\n"
+     "dgcs evaluate (--model M.safetensors | --seeder rand|rand-data) --data DIR [--json] [--test-instances K] [--n N] [--seed S]\n"
      "       [--device cpu|cuda|auto] [--no-project | [--workers W] [--max-iter K] [--time-budget-ms B] [--projector P]]\n"
      "  Per test instance (the first K of the test split, default 30; its stored solutions are the reference set):\n"
      "  N seeds (default 100) from the model (joint or factored): error = mean ||phi||^2, precision = mean distance\n"
      "  seed -> nearest reference, coverage = mean distance reference -> nearest seed (docs/factored.md's metric:\n"
      "  m, rotation angle and joint rad with 1 deg = 1 cm), success rate = seeds projecting feasible, the same\n"
      "  precision/coverage on the feasible solutions, mode coverage = reference modes reached / reference modes.\n"
-     "  --seeder rand: the Rand baseline (the task's reference point + noise, as `dgcs solve --seeder rand`).\n"
+     "  --seeder rand: the Rand baseline (the task's reference point + noise, as `dgcs solve --seeder rand`);\n"
+     "  rand-data: Rand Data (uniformly drawn solutions of the dataset's train split).\n"
      "  --projector ipopt (default: the Ipopt pool, --workers processes) | batched (the batched projector on --workers\n"
      "  threads, ~100x faster, its own limits) | hybrid (batched, then Ipopt on what it leaves); all certified.",
      run_evaluate});
