@@ -248,6 +248,40 @@ TEST_F(DatasetCli, MpiTwoRanksEqualOneProcess) {
   EXPECT_EQ(json::parse(slurp(fs::path(dir) / "manifest.json")).at("last_run_ranks"), 2);
 }
 
+// --part R/K without MPI: each part in a folder of its own (as on two machines) leaves an
+// incomplete manifest and names what is missing; the second part's shards copied into the first
+// folder and one run without --part complete the dataset (nothing made again) with the bytes of a
+// single run. Bad parts and --part in a finished folder behave.
+TEST_F(DatasetCli, PartsOnTwoMachinesEqualOneProcess) {
+  const std::string a = work_dir("part0"), b = work_dir("part1");
+  std::string out;
+  ASSERT_EQ(shell(generate_cmd(a, 1) + " --part 0/2", &out), 0) << out;
+  EXPECT_NE(out.find("part 0/2"), std::string::npos) << out;
+  EXPECT_NE(out.find("2 shards of other parts not in this folder yet"), std::string::npos) << out;
+  EXPECT_FALSE(json::parse(slurp(fs::path(a) / "manifest.json")).at("complete").get<bool>());
+  ASSERT_EQ(shell(generate_cmd(b, 1) + " --part 1/2", &out), 0) << out;
+  // shards 0 and 2 (train 0, train 2) are part 0's; 1 and 3 (train 1, test 0) part 1's
+  EXPECT_TRUE(fs::exists(fs::path(a) / "train" / "shard-00002.tau.npy"));
+  EXPECT_FALSE(fs::exists(fs::path(a) / "train" / "shard-00001.tau.npy"));
+  EXPECT_TRUE(fs::exists(fs::path(b) / "test" / "shard-00000.tau.npy"));
+  for (const std::string split : {"train", "test"}) {
+    fs::create_directories(fs::path(a) / split);
+    for (const auto& e : fs::directory_iterator(fs::path(b) / split))
+      fs::copy_file(e.path(), fs::path(a) / split / e.path().filename(), fs::copy_options::skip_existing);
+  }
+  ASSERT_EQ(shell(generate_cmd(a, 1), &out), 0) << out;
+  EXPECT_NE(out.find("4 already done, 0 made"), std::string::npos) << out;
+  expect_same_dataset(*ref_, a);
+  EXPECT_TRUE(json::parse(slurp(fs::path(a) / "manifest.json")).at("complete").get<bool>());
+  // a part in a complete folder has nothing to do and says the dataset is complete
+  ASSERT_EQ(shell(generate_cmd(a, 1) + " --part 1/2", &out), 0) << out;
+  EXPECT_NE(out.find("every shard is here"), std::string::npos) << out;
+  for (const char* bad : {"2/2", "0/0", "1", "a/2", "-1/2"}) {
+    EXPECT_EQ(shell(generate_cmd(work_dir("part_bad"), 1) + " --part " + bad, &out), 2) << bad << ": " << out;
+    EXPECT_NE(out.find("--part"), std::string::npos) << out;
+  }
+}
+
 TEST_F(DatasetCli, CrashedInstanceProcessIsRedoneToTheSameBytes) {
   const std::string dir = work_dir("crash");
   std::string out;

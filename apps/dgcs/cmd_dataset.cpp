@@ -29,7 +29,7 @@ long long int_option(const Args& a, const std::string& name, long long def, long
 int run_generate(const std::vector<std::string>& argv) {
   Args a(argv, {"task", "problems", "solutions", "out", "workers", "seed", "test-problems", "test-solutions",
                 "shard-size", "max-attempts", "max-iter", "watchdog-ms", "progress", "difficulty", "progress-every",
-                "projector"},
+                "projector", "part"},
          {"quiet"});
   a.expect_positional(0, "no positional arguments");
   dgcs::DatasetSpec spec;
@@ -68,7 +68,24 @@ int run_generate(const std::vector<std::string>& argv) {
   else if (progress == "log") run.progress = 0;
   else throw UsageError{"--progress must be auto, bar or log"};
   run.quiet = a.flag("quiet");
+  if (auto p = a.get("part")) {
+    const std::size_t slash = p->find('/');
+    if (slash == std::string::npos) throw UsageError{"--part must be R/K (part R of K, R in 0 .. K - 1), got '" + *p + "'"};
+    const long long r = dgcs::cli::parse_int(p->substr(0, slash), "--part's R");
+    const long long k = dgcs::cli::parse_int(p->substr(slash + 1), "--part's K");
+    if (k < 1 || k > 1000000 || r < 0 || r >= k)
+      throw UsageError{"--part must be R/K with K in 1 .. 1e6 and R in 0 .. K - 1, got '" + *p + "'"};
+    run.part = int(r), run.parts = int(k);
+  }
   const auto s = dgcs::generate_dataset(spec, run);
+  if (run.parts > 1 && !run.quiet) {
+    std::fprintf(stderr, "dgcs dataset generate: part %d/%d of %s: %d of its shards made (%d already done); %s\n", run.part, run.parts,
+                 run.out.c_str(), s.shards_made, s.shards_done_before,
+                 s.shards_missing ? (std::to_string(s.shards_missing) + " shards of other parts not in this folder yet: copy their " +
+                                     "train/ and test/ files in and run once without --part to check every shard and complete it").c_str()
+                                  : "every shard is here: the dataset is complete");
+    return 0;
+  }
   if (!run.quiet)
     std::fprintf(stderr,
                  "dgcs dataset generate: %s: %d shards (%d already done, %d made, %d regenerated), %lld instances, "
@@ -123,7 +140,7 @@ const bool registered = dgcs::cli::register_command(
      "dgcs dataset generate --out DIR [--task pick-place|handover|assembly] [--problems N] [--solutions K] [--test-problems M]\n"
      "       [--test-solutions R] [--seed S] [--workers W] [--shard-size B] [--max-attempts A] [--max-iter I]\n"
      "       [--watchdog-ms T] [--progress auto|bar|log] [--progress-every SECONDS] [--difficulty hard|easy]\n"
-     "       [--projector ipopt|batched|hybrid] [--quiet]\n"
+     "       [--projector ipopt|batched|hybrid] [--part R/K] [--quiet]\n"
      "   or: dgcs dataset inspect DIR [--json]\n"
      "  defaults: --problems 4000, --solutions 1, --test-problems 30, --test-solutions 1000, --seed 0,\n"
      "  --workers = online CPUs, --shard-size 64, --max-attempts 0 (4 K + 16; 8 K + 32 with --projector batched),\n"
@@ -132,7 +149,9 @@ const bool registered = dgcs::cli::register_command(
      "  to go, rate, ETA), --projector ipopt (the Ipopt pool; batched: the batched projector on the workers' threads,\n"
      "  ~100x faster on the CPU, its own iteration limits; hybrid: batched, then Ipopt on what it leaves; part of the\n"
      "  dataset's identity).\n"
-     "  Run again with the same arguments to resume; `mpirun -np K dgcs dataset generate ...` splits the shards.\n"
+     "  Run again with the same arguments to resume; `mpirun -np K dgcs dataset generate ...` splits the shards;\n"
+     "  --part R/K (no MPI: machines or jobs of their own) makes part R's shards; copy every part's train/ and test/\n"
+     "  files into one folder and run once without --part to check them and complete the dataset.\n"
      "  docs/dataset-format.md.",
      run_dataset});
 

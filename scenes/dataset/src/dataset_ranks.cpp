@@ -1,6 +1,7 @@
 // The generation loop over shards; with MPI (DGCS_WITH_MPI, run under mpirun) rank r of K takes
 // shards r, r + K, ... (of the list train shards then test shards) and rank 0 writes the manifest
-// after a barrier. Without MPI, or outside mpirun, one process takes every shard.
+// after a barrier. Without MPI, or outside mpirun, one process takes every shard, or with
+// DatasetRun::part/parts (`--part R/K`) the shards of part R alone.
 #include <chrono>
 #include <cstdlib>
 #include <cstdio>
@@ -110,15 +111,24 @@ GenerateSummary generate_dataset_ranks(const DatasetSpec& spec, const DatasetRun
   const auto t0 = std::chrono::steady_clock::now();
   Ranks ranks;
   GenerateSummary sum;
+  const bool split_by_part = run.parts > 1;
+  if (run.parts < 1 || run.part < 0 || run.part >= run.parts)
+    throw Error("--part " + std::to_string(run.part) + "/" + std::to_string(run.parts) + ": R must be in 0 .. K - 1 and K >= 1");
+  if (split_by_part) {
+    if (ranks.mpi) throw Error("--part splits the shards without MPI: under mpirun the ranks split them already (drop --part)");
+    ranks.rank = run.part;
+    ranks.size = run.parts;
+  }
   sum.ranks = ranks.size;
 
   // 1. Rank 0 checks (or creates) the manifest; every rank learns the outcome.
   int ok = 1;
   std::string msg;
-  if (ranks.rank == 0) {
+  if (ranks.rank == 0 || split_by_part) {  // a part may run alone, in a folder of its own
     try {
       check_or_init_manifest(spec, run.out);
-      remove_temp_files(run.out);
+      // another part may be writing into this folder now: its temp files are not stale
+      if (!split_by_part) remove_temp_files(run.out);
     } catch (const std::exception& e) {
       ok = 0;
       msg = e.what();
@@ -178,19 +188,23 @@ GenerateSummary generate_dataset_ranks(const DatasetSpec& spec, const DatasetRun
   ranks.barrier();
   ok = 1;
   msg.clear();
-  if (ranks.rank == 0) {
+  if (ranks.rank == 0 || split_by_part) {
     try {
       nlohmann::json recs = nlohmann::json::array();
       for (const auto& id : shards) {
         std::string why;
         nlohmann::json r = read_record(run.out, id, &why);
+        if (r.is_null() && split_by_part) {
+          ++sum.shards_missing;  // another part's, not here yet
+          continue;
+        }
         if (r.is_null()) throw Error("shard " + id.split + "/" + std::to_string(id.shard) + " is not intact after generation: " + why);
         sum.instances += r.at("instances").get<long long>();
         sum.solutions += r.at("solutions").get<long long>();
         sum.attempts += r.at("attempts").get<long long>();
         recs.push_back(r);
       }
-      write_manifest(spec, run.out, recs, true, ranks.size);
+      if (sum.shards_missing == 0) write_manifest(spec, run.out, recs, true, ranks.size);
     } catch (const std::exception& e) {
       ok = 0;
       msg = e.what();

@@ -46,6 +46,13 @@ struct DatasetRun {
   int progress = -1;                // 1 bar, 0 plain log lines, -1 bar iff stderr is a terminal
   bool quiet = false;               // no progress output at all
   double progress_every_s = 5;      // plain log lines: at most one progress line this often
+  // Part `part` of `parts` (`--part R/K`, no MPI needed: other machines, a job array): this run
+  // takes the shards part, part + parts, ... of the list (as MPI rank `part` of `parts` would),
+  // and writes the complete manifest only when every shard of the folder is then intact (the
+  // other parts' shards copied in, or made in the same folder); otherwise it leaves the manifest
+  // incomplete and reports the shards still missing. A later run without --part in the folder
+  // holding every part's shards checks them all and completes the dataset. Not under mpirun.
+  int part = 0, parts = 1;
   // Test hook: called after each committed shard (split, shard index).
   std::function<void(const std::string&, int)> on_shard;
 };
@@ -59,6 +66,7 @@ struct GenerateSummary {
   long long instances = 0, solutions = 0, attempts = 0;
   double wall_s = 0;
   int ranks = 1;
+  int shards_missing = 0;           // with --part: shards of other parts not (yet) in the folder
 };
 
 // Generates (or resumes) the dataset in run.out. Throws dgcs::Error when run.out holds a dataset
