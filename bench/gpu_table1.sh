@@ -18,8 +18,8 @@
 #   EVAL_WORKERS batched-projector threads per evaluate (2; all models are evaluated at once)
 #   DEVICE    cuda (cpu for a smoke test of this script); TRAIN_ARGS more `dgcs train` options
 # Results in $OUT: table1_status.txt (the steps each model reached, the GPU), table1_logs.tgz (train
-# logs and CSVs), table1_eval.tgz (one evaluate JSON per model) and table1_models_joint.tgz (the
-# joint models, stripped; the factored ones, 12.6 MB each, do not fit the 64 MiB that come back).
+# logs and CSVs), table1_eval.tgz (one evaluate JSON per model) and table1_models_joint_b<beta>.tgz
+# (the joint models, stripped; the factored ones, 12.6 MB each, do not fit the 64 MiB that come back).
 set -u
 D=$(cd "${1:?usage: gpu_table1.sh SLIM_TREE DATA_DIR}" && pwd) || exit 2
 data=$(cd "${2:?DATA_DIR}" && pwd) || exit 2
@@ -44,9 +44,14 @@ echo "host: $(nproc) CPUs, $gpu; stages: $stages; steps $steps, train cap $train
 
 # CUDA MPS lets the processes' kernels run at once (one process launches too little to fill the
 # GPU: 4 joint trainings took 16.7 s under MPS against 32.5 s without, H200).
+# MPS_RUNNING=1: the caller started the daemon (other work shares the GPU) and stops it.
 mps=0
-if command -v nvidia-cuda-mps-control > /dev/null && nvidia-cuda-mps-control -d 2> /dev/null; then mps=1; fi
-echo "MPS: $mps" | tee -a "$status"
+if [ "${MPS_RUNNING:-0}" = 1 ]; then
+  echo "MPS: started by the caller" | tee -a "$status"
+else
+  if command -v nvidia-cuda-mps-control > /dev/null && nvidia-cuda-mps-control -d 2> /dev/null; then mps=1; fi
+  echo "MPS: $mps" | tee -a "$status"
+fi
 name_of() { echo "${1%%:*}-b${1##*:}-s$2"; }
 
 if [[ " $stages " == *" train "* ]]; then
@@ -85,7 +90,10 @@ if [[ " $stages " == *" eval "* ]]; then
     python3 -c "import json,sys; m=json.load(open(sys.argv[1]))['mean']; print(sys.argv[1].split('/')[-1], ' '.join(f'{k} {m[k]:.3f}' if isinstance(m[k], float) else f'{k} {m[k]}' for k in ('error','seed_precision','seed_coverage','success_rate','solution_precision','solution_coverage','mode_coverage')))" "$f" 2>&1 | tee -a "$status"
   done
   (cd "$state/eval" && tar -czf "$out/table1_eval.tgz" ./*.json ./*.err)
-  (cd "$state/eval" && tar -czf "$out/table1_models_joint.tgz" joint-*.gen.safetensors 2> /dev/null)
+  # the joint models, stripped, one file per beta (each file that comes back must stay under 16 MiB)
+  for b in $(for v in $variants; do [ "${v%%:*}" = joint ] && echo "${v##*:}"; done); do
+    (cd "$state/eval" && tar -czf "$out/table1_models_joint_b$b.tgz" joint-b$b-*.gen.safetensors 2> /dev/null)
+  done
 fi
 [ "$mps" = 1 ] && echo quit | nvidia-cuda-mps-control
 (cd "$state" && tar -czf "$out/table1_logs.tgz" logs)
