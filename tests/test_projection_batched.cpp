@@ -109,6 +109,41 @@ TEST(ProjectionBatched, HybridPathsAndEveryResultChecked) {
   EXPECT_STREQ(projection_path_name(ProjectionPath::kBatchedIpopt), "batched+ipopt");
 }
 
+// The hybrid's second half reports its pool's stats: two seeds whose solve kills its worker count
+// as crashed (the dataset's stats.json adds them up), the others are Ipopt's results.
+TEST(ProjectionBatched, HybridReportsThePoolsCrashes) {
+  const test::SphereProblem P(3, test::Misbehave::kSegvOnMagic);
+  std::vector<std::vector<double>> seeds(12, std::vector<double>{0.3, -0.2, 0.1});
+  for (size_t i = 0; i < seeds.size(); ++i) seeds[i][1] += 0.05 * double(i);
+  seeds[3][0] = test::SphereProblem::kMagic;
+  seeds[8][0] = test::SphereProblem::kMagic;
+  std::vector<ProjectionResult> first(seeds.size());
+  for (size_t i = 0; i < seeds.size(); ++i) {  // none certified, all far: every seed goes to Ipopt
+    first[i].x = seeds[i];
+    first[i].max_violation = 1.0;
+  }
+  HybridOptions o;
+  o.pool.workers = 2;
+  o.ipopt.time_budget_ms = 0;
+  PoolStats stats;
+  stats.crashed = 99;  // overwritten
+  std::vector<ProjectionPath> paths;
+  const auto res = project_hybrid_from(P, seeds, first, o, &paths, &stats);
+  ASSERT_EQ(res.size(), seeds.size());
+  EXPECT_EQ(stats.crashed, 2);
+  EXPECT_EQ(stats.workers, 2);
+  for (size_t i = 0; i < res.size(); ++i) {
+    EXPECT_EQ(paths[i], ProjectionPath::kIpopt);
+    EXPECT_EQ(res[i].status == kStatusWorkerCrashed, i == 3 || i == 8) << i;
+    if (i != 3 && i != 8) EXPECT_TRUE(res[i].feasible) << i;
+  }
+  // all certified by the first half: no pool, zero stats
+  for (auto& r : first) r.feasible = true;
+  project_hybrid_from(P, seeds, first, o, nullptr, &stats);
+  EXPECT_EQ(stats.crashed, 0);
+  EXPECT_EQ(stats.workers, 0);
+}
+
 // A toy task for the template itself: variables a (2 numbers), b (1); E: |a|^2 - 1 = 0;
 // I: x0_min - a0 <= 0; E (couple): b - a0 = 0. Its exact projections are known.
 struct ToyEval {

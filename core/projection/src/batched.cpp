@@ -151,14 +151,15 @@ const char* projection_path_name(ProjectionPath p) {
 }
 
 std::vector<ProjectionResult> project_hybrid(const Problem& problem, const std::vector<std::vector<double>>& seeds,
-                                             const HybridOptions& options, std::vector<ProjectionPath>* paths) {
+                                             const HybridOptions& options, std::vector<ProjectionPath>* paths, PoolStats* stats) {
   DGCS_CHECK(options.warm_start_violation >= 0, "hybrid option warm_start_violation must be >= 0");
-  return project_hybrid_from(problem, seeds, project_batched(problem, seeds, options.batched), options, paths);
+  return project_hybrid_from(problem, seeds, project_batched(problem, seeds, options.batched), options, paths, stats);
 }
 
 std::vector<ProjectionResult> project_hybrid_from(const Problem& problem, const std::vector<std::vector<double>>& seeds,
                                                   std::vector<ProjectionResult> first, const HybridOptions& options,
-                                                  std::vector<ProjectionPath>* paths) {
+                                                  std::vector<ProjectionPath>* paths, PoolStats* stats) {
+  if (stats) *stats = PoolStats{};
   DGCS_CHECK(options.warm_start_violation >= 0, "hybrid option warm_start_violation must be >= 0");
   DGCS_CHECK(first.size() == seeds.size(), "project_hybrid_from: " + std::to_string(first.size()) +
                                                " batched results for " + std::to_string(seeds.size()) + " seeds");
@@ -174,7 +175,7 @@ std::vector<ProjectionResult> project_hybrid_from(const Problem& problem, const 
     which.push_back(i);
   }
   if (!again.empty()) {
-    const auto res = project_all(problem, again, options.ipopt, options.pool);
+    const auto res = project_all(problem, again, options.ipopt, options.pool, stats);
     for (size_t k = 0; k < which.size(); ++k) {
       ProjectionResult r = res[k];
       r.wall_ms += out[which[k]].wall_ms;

@@ -142,16 +142,19 @@ std::vector<ShardId> all_shards(const DatasetSpec& spec) {
 
 // The spec's projector on one batch of seeds: the Ipopt pool, the batched projector on
 // max(1, pool.workers) threads, or both (batched.h: project_hybrid). Every result is certified
-// by check_violation <= 1e-6 whichever path made it. *stats (crashed, watchdog-killed solves)
-// counts the Ipopt pool's of "ipopt" only: project_hybrid does not report its pool's.
+// by check_violation <= 1e-6 whichever path made it. *stats (crashed, watchdog-killed solves):
+// the Ipopt pool's, of "ipopt" and of the hybrid's second half (zero for "batched": no pool).
 std::vector<ProjectionResult> project_attempts(const DatasetSpec& spec, const Problem& problem,
                                                const std::vector<std::vector<double>>& seeds, const ProjectionOptions& opt,
                                                const PoolOptions& pool, PoolStats* stats) {
   if (spec.projector == "ipopt") return project_all(problem, seeds, opt, pool, stats);
   BatchedOptions batched;
   batched.threads = std::max(1, pool.workers);
-  if (spec.projector == "batched") return project_batched(problem, seeds, batched);
-  return project_hybrid(problem, seeds, HybridOptions{batched, opt, pool});
+  if (spec.projector == "batched") {
+    if (stats) *stats = PoolStats{};
+    return project_batched(problem, seeds, batched);
+  }
+  return project_hybrid(problem, seeds, HybridOptions{batched, opt, pool}, nullptr, stats);
 }
 
 ProjectionOptions projection_options(const DatasetSpec& spec) {

@@ -96,15 +96,18 @@ struct HybridOptions {
   double warm_start_violation = 1e-2;
 };
 
-// Batched on every seed, then the Ipopt pool on every uncertified one (paths above).
+// Batched on every seed, then the Ipopt pool on every uncertified one (paths above). stats: the
+// pool's (crashed or watchdog-killed solves, workers; all zero when every seed was certified by
+// the batched projector and the pool did not run).
 std::vector<ProjectionResult> project_hybrid(const Problem& problem, const std::vector<std::vector<double>>& seeds,
-                                             const HybridOptions& options, std::vector<ProjectionPath>* paths = nullptr);
+                                             const HybridOptions& options, std::vector<ProjectionPath>* paths = nullptr,
+                                             PoolStats* stats = nullptr);
 
 // The hybrid's second half: `first` the certified batched results of `seeds` (from the CPU's
 // project_batched or the GPU's), the Ipopt pool on every uncertified one. options.batched is
 // not used. Throws dgcs::Error when first and seeds differ in size.
 std::vector<ProjectionResult> project_hybrid_from(const Problem& problem, const std::vector<std::vector<double>>& seeds,
                                                   std::vector<ProjectionResult> first, const HybridOptions& options,
-                                                  std::vector<ProjectionPath>* paths = nullptr);
+                                                  std::vector<ProjectionPath>* paths = nullptr, PoolStats* stats = nullptr);
 
 }  // namespace dgcs
