@@ -80,8 +80,11 @@ if [[ " $stages " == *" eval "* ]]; then
     for v in $variants; do
       n=$(name_of "$v" "$s")
       "$dgcs" model strip --in "$state/models/$n.safetensors" --out "$state/eval/$n.gen.safetensors" > /dev/null 2>&1 || continue
-      "$dgcs" evaluate --model "$state/eval/$n.gen.safetensors" --data "$data" --json --test-instances "$eval_instances" \
-        --n "$eval_n" --projector batched --workers "$eval_workers" --device "$device" > "$state/eval/$n.json" 2> "$state/eval/$n.err" &
+      # the seeds on the GPU; should that fail, on the CPU (the same model, the CPU's kernels)
+      ev() { "$dgcs" evaluate --model "$state/eval/$n.gen.safetensors" --data "$data" --json --test-instances "$eval_instances" \
+               --n "$eval_n" --projector batched --workers "$eval_workers" --device "$1"; }
+      { ev "$device" > "$state/eval/$n.json" 2> "$state/eval/$n.err" ||
+          { echo "retrying on the CPU" >> "$state/eval/$n.err"; ev cpu > "$state/eval/$n.json" 2>> "$state/eval/$n.err"; }; } &
     done
   done
   wait
