@@ -15,7 +15,8 @@
 #             `timeout` cuts it, the last checkpoint (--save-every 250) counts, the next call resumes
 #   SEEDS     training seeds ("0 1 2"); VARIANTS ("joint:0 joint:10 factored:0 factored:10", model:beta)
 #   EVAL_N    seeds per test instance in evaluate (4000, the paper's); EVAL_INSTANCES (30)
-#   EVAL_WORKERS batched-projector threads per evaluate (2; all models are evaluated at once)
+#   EVAL_WORKERS batched-projector threads per evaluate (2; all models are evaluated at once);
+#             EVAL_S a wall-clock cap per evaluate (300 s: a model cut there has no JSON, the rest do)
 #   DEVICE    cuda (cpu for a smoke test of this script); TRAIN_ARGS more `dgcs train` options
 # Results in $OUT: table1_status.txt (the steps each model reached, the GPU), table1_logs.tgz (train
 # logs and CSVs), table1_eval.tgz (one evaluate JSON per model) and table1_models_joint_b<beta>.tgz
@@ -36,6 +37,7 @@ variants=${VARIANTS:-joint:0 joint:10 factored:0 factored:10}
 eval_n=${EVAL_N:-4000}
 eval_instances=${EVAL_INSTANCES:-30}
 eval_workers=${EVAL_WORKERS:-2}
+eval_s=${EVAL_S:-300}
 device=${DEVICE:-cuda}
 read -r -a train_args <<< "${TRAIN_ARGS:-}"
 status=$out/table1_status.txt
@@ -81,10 +83,12 @@ if [[ " $stages " == *" eval "* ]]; then
       n=$(name_of "$v" "$s")
       "$dgcs" model strip --in "$state/models/$n.safetensors" --out "$state/eval/$n.gen.safetensors" > /dev/null 2>&1 || continue
       # the seeds on the GPU; should that fail, on the CPU (the same model, the CPU's kernels)
-      ev() { "$dgcs" evaluate --model "$state/eval/$n.gen.safetensors" --data "$data" --json --test-instances "$eval_instances" \
+      ev() { timeout "$eval_s" "$dgcs" evaluate --model "$state/eval/$n.gen.safetensors" --data "$data" --json --test-instances "$eval_instances" \
                --n "$eval_n" --projector batched --workers "$eval_workers" --device "$1"; }
-      { ev "$device" > "$state/eval/$n.json" 2> "$state/eval/$n.err" ||
-          { echo "retrying on the CPU" >> "$state/eval/$n.err"; ev cpu > "$state/eval/$n.json" 2>> "$state/eval/$n.err"; }; } &
+      { ev "$device" > "$state/eval/$n.json" 2> "$state/eval/$n.err"; rc=$?
+        if [ $rc -ne 0 ] && [ $rc -ne 124 ]; then  # failed, not cut at EVAL_S
+          echo "rc $rc; retrying on the CPU" >> "$state/eval/$n.err"; ev cpu > "$state/eval/$n.json" 2>> "$state/eval/$n.err"
+        fi; } &
     done
   done
   wait
