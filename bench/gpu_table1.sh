@@ -18,6 +18,10 @@
 #   EVAL_WORKERS batched-projector threads per evaluate (2; all models are evaluated at once);
 #             EVAL_S a wall-clock cap per evaluate (300 s: a model cut there has no JSON, the rest do)
 #   DEVICE    cuda (cpu for a smoke test of this script); TRAIN_ARGS more `dgcs train` options
+#   BASELINES evaluated beside the models in the eval stage ("rand rand-data": `--seeder`, no model)
+#   TRIALS_DATA a dataset whose test split are fresh instances: with the stage "trials", bench_trials
+#             (Fig. 6: 10 trials, TRIALS_REPEATS repeats, Ipopt pool of all cores) for the model
+#             TRIALS_MODEL (joint-b10-s0) alone and mixed with Rand at 0.5, and Rand Data (pool: DATA_DIR)
 # Results in $OUT: table1_status.txt (the steps each model reached, the GPU), table1_logs.tgz (train
 # logs and CSVs), table1_eval.tgz (one evaluate JSON per model) and table1_models_joint_b<beta>.tgz
 # (the joint models, stripped; the factored ones, 12.6 MB each, do not fit the 64 MiB that come back).
@@ -91,6 +95,10 @@ if [[ " $stages " == *" eval "* ]]; then
         fi; } &
     done
   done
+  for b in ${BASELINES-rand rand-data}; do
+    timeout "$eval_s" "$dgcs" evaluate --seeder "$b" --data "$data" --json --test-instances "$eval_instances" --n "$eval_n" \
+      --projector batched --workers "$eval_workers" > "$state/eval/$b.json" 2> "$state/eval/$b.err" &
+  done
   wait
   echo "evaluation: $(( $(date +%s) - start )) s (n $eval_n, $eval_instances instances, batched projector)" | tee -a "$status"
   for f in "$state"/eval/*.json; do
@@ -101,6 +109,25 @@ if [[ " $stages " == *" eval "* ]]; then
   for b in $(for v in $variants; do [ "${v%%:*}" = joint ] && echo "${v##*:}"; done); do
     (cd "$state/eval" && tar -czf "$out/table1_models_joint_b$b.tgz" joint-b$b-*.gen.safetensors 2> /dev/null)
   done
+fi
+if [[ " $stages " == *" trials "* ]]; then
+  tdata=$(cd "${TRIALS_DATA:?the trials stage needs TRIALS_DATA}" && pwd) || exit 2
+  tm=$state/eval/${TRIALS_MODEL:-joint-b10-s0}.gen.safetensors
+  trials=$D/build/bench/bench_trials
+  mkdir -p "$state/trials"
+  for s in deep deep-mix rand-data; do
+    case $s in
+      deep) extra=(--seeder deep --model "$tm" --device "$device") ;;
+      deep-mix) extra=(--seeder deep --model "$tm" --device "$device" --rand-share 0.5) ;;
+      *) extra=(--seeder "$s") ;;
+    esac
+    start=$(date +%s)
+    timeout "${TRIALS_S:-150}" "$trials" --data "$tdata" --pool "$data" "${extra[@]}" --trials 10 --repeats "${TRIALS_REPEATS:-5}" \
+      --workers "$(nproc)" --json "$state/trials/trials_$s.json" > "$state/trials/trials_$s.log" 2>&1
+    rc=$?
+    echo "trials $s: rc $rc in $(( $(date +%s) - start )) s: $(python3 -c "import json,sys; r=json.load(open(sys.argv[1])); print(f\"mean trials {r['mean_trials']:.2f} +- {r['mean_trials_std_over_instances']:.2f}, solved within 10 {r['solved_within_trials_mean']:.3f}, per-seed {r['per_seed_success_rate']:.3f}\")" "$state/trials/trials_$s.json" 2>&1 | tail -1)" | tee -a "$status"
+  done
+  (cd "$state" && tar -czf "$out/table1_trials.tgz" trials)
 fi
 [ "$mps" = 1 ] && echo quit | nvidia-cuda-mps-control
 (cd "$state" && tar -czf "$out/table1_logs.tgz" logs)
