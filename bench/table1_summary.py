@@ -50,9 +50,10 @@ def main(argv):
             continue
         try:
             j = json.load(open(f))
-        except (OSError, ValueError) as e:
-            print(f"table1_summary: {f}: not an evaluate JSON ({e})", file=sys.stderr)
-            return 1
+            j["mean"]
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            print(f"table1_summary: {f}: not an evaluate JSON ({e}); left out", file=sys.stderr)
+            continue
         runs.setdefault(key, []).append(j)
     if not runs:
         print(f"table1_summary: no <model>-b<beta>-s<seed>.json in {d}", file=sys.stderr)
@@ -89,8 +90,9 @@ def main(argv):
     if table:
         r0 = table[0]
         out.append("")
+        scale = "-" if r0["reference_scale"] is None else f"{r0['reference_scale']:.3f}"
         out.append(f"{r0['test_instances']} test instances x {r0['samples_per_instance']} seeds, projector {r0['projector']}, "
-                   f"{r0['references']} references in all (reference scale {r0['reference_scale']:.3f}); mean +- sd over the "
+                   f"{r0['references']} references in all (reference scale {scale}); mean +- sd over the "
                    f"training seeds.")
     text = "\n".join(out) + "\n"
     print(text, end="")
