@@ -264,11 +264,26 @@ TEST_F(DatasetCli, PartsOnTwoMachinesEqualOneProcess) {
   EXPECT_TRUE(fs::exists(fs::path(a) / "train" / "shard-00002.tau.npy"));
   EXPECT_FALSE(fs::exists(fs::path(a) / "train" / "shard-00001.tau.npy"));
   EXPECT_TRUE(fs::exists(fs::path(b) / "test" / "shard-00000.tau.npy"));
-  for (const std::string split : {"train", "test"}) {
-    fs::create_directories(fs::path(a) / split);
-    for (const auto& e : fs::directory_iterator(fs::path(b) / split))
-      fs::copy_file(e.path(), fs::path(a) / split / e.path().filename(), fs::copy_options::skip_existing);
-  }
+  // part 1 made with another --seed: its shards pass their checksums but are not this dataset's
+  const std::string c = work_dir("part1_seed8"), a2 = work_dir("part0_copy");
+  std::vector<std::string> seed8 = kSpec;
+  seed8.back() = "8";
+  ASSERT_EQ(shell(generate_cmd(c, 1, seed8) + " --part 1/2", &out), 0) << out;
+  fs::copy(a, a2, fs::copy_options::recursive);
+  auto merge = [](const std::string& from, const std::string& into) {
+    for (const std::string split : {"train", "test"}) {
+      fs::create_directories(fs::path(into) / split);
+      for (const auto& e : fs::directory_iterator(fs::path(from) / split))
+        fs::copy_file(e.path(), fs::path(into) / split / e.path().filename(), fs::copy_options::skip_existing);
+    }
+  };
+  merge(c, a2);
+  ASSERT_EQ(shell(generate_cmd(a2, 1), &out), 0) << out;
+  EXPECT_NE(out.find("made with other arguments"), std::string::npos) << out;
+  EXPECT_NE(out.find("2 already done, 2 made, 2 regenerated"), std::string::npos) << out;
+  expect_same_dataset(*ref_, a2);
+  // part 1 of the same arguments: nothing to make
+  merge(b, a);
   ASSERT_EQ(shell(generate_cmd(a, 1), &out), 0) << out;
   EXPECT_NE(out.find("4 already done, 0 made"), std::string::npos) << out;
   expect_same_dataset(*ref_, a);

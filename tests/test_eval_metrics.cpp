@@ -94,9 +94,11 @@ TEST(EvalMetrics, ThreadedNearestMeansEqualTheSerialLoop) {
     }
     return sum / double(na);
   };
-  EXPECT_EQ(ev::mean_nearest_distance(v, dim, from, to), serial(from, to, false));
-  EXPECT_EQ(ev::mean_nearest_distance(v, dim, to, from), serial(to, from, false));
-  EXPECT_EQ(ev::mean_nearest_other(v, dim, from), serial(from, from, true));
+  for (int threads : {0, 1, 2, 3, 7}) {  // 0: one per online CPU
+    EXPECT_EQ(ev::mean_nearest_distance(v, dim, from, to, {}, threads), serial(from, to, false)) << threads;
+    EXPECT_EQ(ev::mean_nearest_distance(v, dim, to, from, {}, threads), serial(to, from, false)) << threads;
+    EXPECT_EQ(ev::mean_nearest_other(v, dim, from, {}, threads), serial(from, from, true)) << threads;
+  }
 }
 
 // evaluate_seeder on the hand-made Pick-and-Place example (its exact solution the one reference):

@@ -320,6 +320,16 @@ TEST(NnFactored, CheckpointRoundTripAndRefusals) {
     }
   };
   refused("another format", [](nn::SafetensorsFile& g) { g.metadata["format"] = "dgcs-checkpoint"; }, "metadata.format");
+  refused("a later version", [](nn::SafetensorsFile& g) { g.metadata["format_version"] = "3"; }, "reads versions 1 and 2");
+  refused("steps disagree", [](nn::SafetensorsFile& g) { g.metadata["trained_steps"] = "7"; }, "metadata.trained_steps is 7");
+  {  // a version-1 file (no trained_steps) still loads, its step count from the training state
+    nn::SafetensorsFile g = f;
+    EXPECT_EQ(g.metadata.at("format_version"), "2");
+    EXPECT_EQ(g.metadata.at("trained_steps"), "1");
+    g.metadata["format_version"] = "1";
+    g.metadata.erase("trained_steps");
+    EXPECT_EQ(nn::factored_checkpoint_from_safetensors(g).iteration, 1);
+  }
   refused("graph disagrees", [](nn::SafetensorsFile& g) { g.metadata["graph"] = R"([{"parents":[],"variable":"x"},{"parents":[],"variable":"y"}])"; },
           "metadata.graph");
   refused("channels disagree", [](nn::SafetensorsFile& g) { g.metadata["channels"] = R"({"x":[0],"y":[1]})"; }, "metadata.channels");

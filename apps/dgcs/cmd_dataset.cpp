@@ -82,7 +82,7 @@ int run_generate(const std::vector<std::string>& argv) {
     std::fprintf(stderr, "dgcs dataset generate: part %d/%d of %s: %d of its shards made (%d already done); %s\n", run.part, run.parts,
                  run.out.c_str(), s.shards_made, s.shards_done_before,
                  s.shards_missing ? (std::to_string(s.shards_missing) + " shards of other parts not in this folder yet: copy their " +
-                                     "train/ and test/ files in and run once without --part to check every shard and complete it").c_str()
+                                     "train/ and test/ files into this folder and run once here without --part to check every shard and complete it").c_str()
                                   : "every shard is here: the dataset is complete");
     return 0;
   }

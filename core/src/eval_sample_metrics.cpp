@@ -81,7 +81,7 @@ namespace {
 // chunks over threads; each row's minimum is one thread's serial loop and the caller sums the rows
 // in order, so the result is the same for every thread count.
 std::vector<double> nearest_distances(const std::vector<VariableInfo>& variables, int dim, const std::vector<double>& from,
-                                      const std::vector<double>& to, const DistanceWeights& w, bool skip_self) {
+                                      const std::vector<double>& to, const DistanceWeights& w, bool skip_self, int max_threads) {
   const std::size_t nf = from.size() / std::size_t(dim), nt = to.size() / std::size_t(dim);
   std::vector<double> best(nf, std::numeric_limits<double>::infinity());
   auto rows = [&](std::size_t begin, std::size_t end) {
@@ -91,8 +91,8 @@ std::vector<double> nearest_distances(const std::vector<VariableInfo>& variables
           best[i] = std::min(best[i], solution_distance(variables, &from[i * std::size_t(dim)], &to[j * std::size_t(dim)], w));
   };
   // threads only where the work pays for them (~1e5 distances a thread at least)
-  const std::size_t hw = std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t threads = std::min<std::size_t>({hw, 64, std::max<std::size_t>(1, nf * nt / 100000), nf});
+  const std::size_t cap = max_threads > 0 ? std::size_t(max_threads) : std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t threads = std::min<std::size_t>({cap, 64, std::max<std::size_t>(1, nf * nt / 100000), nf});
   if (threads <= 1) {
     rows(0, nf);
     return best;
@@ -100,15 +100,24 @@ std::vector<double> nearest_distances(const std::vector<VariableInfo>& variables
   std::vector<std::thread> pool;
   std::exception_ptr failed;
   std::mutex m;
-  for (std::size_t t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      try {
-        rows(nf * t / threads, nf * (t + 1) / threads);
-      } catch (...) {
-        std::lock_guard<std::mutex> g(m);
-        if (!failed) failed = std::current_exception();
-      }
-    });
+  auto chunk = [&](std::size_t t) {
+    try {
+      rows(nf * t / threads, nf * (t + 1) / threads);
+    } catch (...) {
+      std::lock_guard<std::mutex> g(m);
+      if (!failed) failed = std::current_exception();
+    }
+  };
+  // chunk 0 on this thread; a thread that cannot be started has its chunk run here too
+  std::vector<std::size_t> here = {0};
+  for (std::size_t t = 1; t < threads; ++t) {
+    try {
+      pool.emplace_back(chunk, t);
+    } catch (const std::system_error&) {
+      here.push_back(t);
+    }
+  }
+  for (std::size_t t : here) chunk(t);
   for (std::thread& th : pool) th.join();
   if (failed) std::rethrow_exception(failed);
   return best;
@@ -117,22 +126,23 @@ std::vector<double> nearest_distances(const std::vector<VariableInfo>& variables
 }  // namespace
 
 double mean_nearest_distance(const std::vector<VariableInfo>& variables, int dim, const std::vector<double>& from,
-                             const std::vector<double>& to, const DistanceWeights& w) {
+                             const std::vector<double>& to, const DistanceWeights& w, int threads) {
   DGCS_CHECK(dim >= 1 && from.size() % std::size_t(dim) == 0 && to.size() % std::size_t(dim) == 0,
              "mean_nearest_distance: the sets are not rows of dim values");
   const std::size_t nf = from.size() / std::size_t(dim), nt = to.size() / std::size_t(dim);
   if (nf == 0 || nt == 0) return std::numeric_limits<double>::quiet_NaN();
   double sum = 0;
-  for (double b : nearest_distances(variables, dim, from, to, w, false)) sum += b;
+  for (double b : nearest_distances(variables, dim, from, to, w, false, threads)) sum += b;
   return sum / double(nf);
 }
 
-double mean_nearest_other(const std::vector<VariableInfo>& variables, int dim, const std::vector<double>& rows, const DistanceWeights& w) {
+double mean_nearest_other(const std::vector<VariableInfo>& variables, int dim, const std::vector<double>& rows, const DistanceWeights& w,
+                          int threads) {
   DGCS_CHECK(dim >= 1 && rows.size() % std::size_t(dim) == 0, "mean_nearest_other: the set is not rows of dim values");
   const std::size_t n = rows.size() / std::size_t(dim);
   if (n < 2) return std::numeric_limits<double>::quiet_NaN();
   double sum = 0;
-  for (double b : nearest_distances(variables, dim, rows, rows, w, true)) sum += b;
+  for (double b : nearest_distances(variables, dim, rows, rows, w, true, threads)) sum += b;
   return sum / double(n);
 }
 

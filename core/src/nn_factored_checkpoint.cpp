@@ -108,8 +108,10 @@ FactoredCheckpoint factored_checkpoint_from_safetensors(const SafetensorsFile& f
   if (format != kFactoredCheckpointFormat)
     fail("metadata.format is " + q_(format) + ", expected \"" + kFactoredCheckpointFormat + "\"");
   const std::string& version = meta(f, "format_version");
-  if (version != std::to_string(kFactoredCheckpointFormatVersion))
-    fail("metadata.format_version is " + q_(version) + "; this build reads version " + std::to_string(kFactoredCheckpointFormatVersion));
+  // version 1: no trained_steps (a stripped model's step count is lost); 2: with it
+  if (version != "1" && version != std::to_string(kFactoredCheckpointFormatVersion))
+    fail("metadata.format_version is " + q_(version) + "; this build reads versions 1 and " +
+         std::to_string(kFactoredCheckpointFormatVersion));
   static const std::set<std::string> known = {"format", "format_version", "model", "architecture", "graph", "channels", "betas",
                                               "variable_layout", "task", "training_config", "training_state",
                                               "trained_steps"};

@@ -587,7 +587,8 @@ json make_shard(const DatasetSpec& spec, const DatasetRun& run, const ShardId& i
   write_file_atomic(base + ".stats.json", stats_s);
   rec_files["stats.json"] = {{"bytes", stats_s.size()}, {"sha256", sha256_hex(stats_s)}};
   json record = {{"split", id.split}, {"shard", id.shard}, {"first_instance", id.first}, {"instances", id.count},
-                 {"solutions", ns}, {"attempts", 0}, {"files", rec_files}, {"wall_ms", ms_since(t0)}};
+                 {"solutions", ns}, {"attempts", 0}, {"files", rec_files}, {"wall_ms", ms_since(t0)},
+                 {"spec_sha256", spec_sha256(spec)}};
   long long att = 0;
   for (auto a : attempts) att += a;
   record["attempts"] = att;
@@ -597,7 +598,9 @@ json make_shard(const DatasetSpec& spec, const DatasetRun& run, const ShardId& i
   return record;
 }
 
-json read_record(const std::string& dir, const ShardId& id, std::string* why) {
+std::string spec_sha256(const DatasetSpec& spec) { return sha256_hex(spec_json(spec).dump()); }
+
+json read_record(const std::string& dir, const ShardId& id, const DatasetSpec& spec, std::string* why) {
   const std::string path = shard_base(dir, id.split, id.shard) + ".record.json";
   if (!fs::exists(path)) {
     if (why) *why = "missing";
@@ -608,6 +611,12 @@ json read_record(const std::string& dir, const ShardId& id, std::string* why) {
     if (r.at("split") != id.split || r.at("shard") != id.shard || r.at("first_instance") != id.first ||
         r.at("instances") != id.count) {
       if (why) *why = path + ": describes another shard";
+      return nullptr;
+    }
+    // a shard made with other arguments (copied in from another part's folder): not this
+    // dataset's (records written before the field have none and are taken as they are)
+    if (r.contains("spec_sha256") && r.at("spec_sha256") != spec_sha256(spec)) {
+      if (why) *why = path + ": made with other arguments (another --seed, --projector, --solutions, ...)";
       return nullptr;
     }
     for (const char* f : kDataFiles) {
@@ -789,7 +798,7 @@ std::string verify_shard(const std::string& dir, const std::string& split, int s
   for (const auto& id : all_shards(spec))
     if (id.split == split && id.shard == shard) {
       std::string why;
-      if (read_record(dir, id, &why).is_null()) return split + "/shard " + std::to_string(shard) + ": " + why;
+      if (read_record(dir, id, spec, &why).is_null()) return split + "/shard " + std::to_string(shard) + ": " + why;
       return "";
     }
   return split + "/shard " + std::to_string(shard) + ": no such shard";

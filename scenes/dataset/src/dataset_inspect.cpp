@@ -62,7 +62,7 @@ std::string inspect_dataset_json(const std::string& dir) {
       ++nshards;
       const std::string key = split + "/" + std::to_string(id.shard);
       std::string why;
-      const json rec = read_record(dir, id, &why);
+      const json rec = read_record(dir, id, spec, &why);
       if (rec.is_null()) throw Error("shard " + key + " is damaged and must not be used: " + why +
                                      " (run `dgcs dataset generate` again with the same arguments to regenerate it)");
       if (!listed.count(key) || listed[key].at("files") != rec.at("files"))

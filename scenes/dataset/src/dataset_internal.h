@@ -64,7 +64,9 @@ class Progress {
 // Makes the shard's files, then commits it with its record (DIR/split/shard-N.record.json).
 nlohmann::json make_shard(const DatasetSpec& spec, const DatasetRun& run, const ShardId& id, Progress* progress);
 // The shard's record if every file matches it (size and SHA-256); null otherwise, *why says why.
-nlohmann::json read_record(const std::string& dir, const ShardId& id, std::string* why);
+// The shard's record when the shard is intact and was made with `spec`, else null and *why.
+nlohmann::json read_record(const std::string& dir, const ShardId& id, const DatasetSpec& spec, std::string* why);
+std::string spec_sha256(const DatasetSpec& spec);  // the arguments' identity, in each record
 
 void check_or_init_manifest(const DatasetSpec& spec, const std::string& dir);
 void write_manifest(const DatasetSpec& spec, const std::string& dir, const nlohmann::json& shards, bool complete, int ranks);

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstdio>
+#include <string>
+#include <thread>
 
 #include "dataset_internal.h"
 #include "dgcs/error.h"
@@ -126,7 +128,17 @@ GenerateSummary generate_dataset_ranks(const DatasetSpec& spec, const DatasetRun
   std::string msg;
   if (ranks.rank == 0 || split_by_part) {  // a part may run alone, in a folder of its own
     try {
-      check_or_init_manifest(spec, run.out);
+      // parts started at once in one folder: another may be between making the folder and
+      // renaming its manifest into place; give it a few seconds before calling the folder foreign
+      for (int tries = 0;; ++tries) {
+        try {
+          check_or_init_manifest(spec, run.out);
+          break;
+        } catch (const Error& e) {
+          if (!split_by_part || tries >= 20 || std::string(e.what()).find("holds no dataset manifest") == std::string::npos) throw;
+          std::this_thread::sleep_for(std::chrono::milliseconds(250));
+        }
+      }
       // another part may be writing into this folder now: its temp files are not stale
       if (!split_by_part) remove_temp_files(run.out);
     } catch (const std::exception& e) {
@@ -155,7 +167,7 @@ GenerateSummary generate_dataset_ranks(const DatasetSpec& spec, const DatasetRun
     for (size_t s = size_t(ranks.rank); s < shards.size(); s += size_t(ranks.size)) {
       const ShardId& id = shards[s];
       std::string why;
-      if (!read_record(run.out, id, &why).is_null()) {
+      if (!read_record(run.out, id, spec, &why).is_null()) {
         ++done_before;
         progress.skip(id.count, wanted(id));
         continue;
@@ -193,7 +205,7 @@ GenerateSummary generate_dataset_ranks(const DatasetSpec& spec, const DatasetRun
       nlohmann::json recs = nlohmann::json::array();
       for (const auto& id : shards) {
         std::string why;
-        nlohmann::json r = read_record(run.out, id, &why);
+        nlohmann::json r = read_record(run.out, id, spec, &why);
         if (r.is_null() && split_by_part) {
           ++sum.shards_missing;  // another part's, not here yet
           continue;

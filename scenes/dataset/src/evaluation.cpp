@@ -36,6 +36,7 @@ EvaluationTable evaluate_seeder(const TaskSpec& task, const SplitData& test, con
     throw Error("evaluate_seeder: the projector must be ipopt, batched or hybrid, got '" + o.projector + "'");
   EvaluationTable table;
   table.task = task.name();
+  const int threads = o.workers > 0 ? o.workers : 0;  // the metrics' threads: as many as the projection's
   const std::int64_t tau_n = std::int64_t(test.tau.size()) / std::max<std::int64_t>(1, test.instances());
   // the references of every instance, in the split's row order
   std::vector<std::vector<double>> refs(std::size_t(test.instances()));
@@ -82,9 +83,9 @@ EvaluationTable evaluate_seeder(const TaskSpec& task, const SplitData& test, con
       problem_of.push_back(int(k));
     }
     m.error = err.get();
-    m.seed_precision = eval::mean_nearest_distance(P.variables(), dim, x, refs[std::size_t(i)], o.weights);
-    m.seed_coverage = eval::mean_nearest_distance(P.variables(), dim, refs[std::size_t(i)], x, o.weights);
-    m.reference_scale = eval::mean_nearest_other(P.variables(), dim, refs[std::size_t(i)], o.weights);
+    m.seed_precision = eval::mean_nearest_distance(P.variables(), dim, x, refs[std::size_t(i)], o.weights, threads);
+    m.seed_coverage = eval::mean_nearest_distance(P.variables(), dim, refs[std::size_t(i)], x, o.weights, threads);
+    m.reference_scale = eval::mean_nearest_other(P.variables(), dim, refs[std::size_t(i)], o.weights, threads);
     std::vector<int> ref_modes;
     for (int r = 0; r < m.references; ++r) ref_modes.push_back(task.classify_mode(P, &refs[std::size_t(i)][std::size_t(r) * std::size_t(dim)]));
     m.reference_modes = int(std::set<int>(ref_modes.begin(), ref_modes.end()).size());
@@ -131,8 +132,8 @@ EvaluationTable evaluate_seeder(const TaskSpec& task, const SplitData& test, con
       for (int r = 0; r < m.references; ++r) ref_modes.push_back(task.classify_mode(P, &ref[std::size_t(r) * std::size_t(dim)]));
       m.feasible = int(modes.size());
       m.success_rate = double(m.feasible) / double(m.seeds);
-      m.solution_precision = eval::mean_nearest_distance(P.variables(), dim, sol, ref, o.weights);
-      m.solution_coverage = eval::mean_nearest_distance(P.variables(), dim, ref, sol, o.weights);
+      m.solution_precision = eval::mean_nearest_distance(P.variables(), dim, sol, ref, o.weights, threads);
+      m.solution_coverage = eval::mean_nearest_distance(P.variables(), dim, ref, sol, o.weights, threads);
       m.mode_coverage = eval::mode_coverage(modes, ref_modes);
       const std::set<int> rs(ref_modes.begin(), ref_modes.end());
       m.modes_reached = 0;

@@ -40,13 +40,15 @@ double solution_distance(const std::vector<VariableInfo>& variables, const doubl
                          const DistanceWeights& w = {});
 
 // Mean over the n_from rows of `from` of the distance to the nearest of the n_to rows of `to`
-// (rows of dim values). NaN when either set is empty.
+// (rows of dim values). NaN when either set is empty. threads: at most this many (0: one per
+// online CPU), used only for large sets; each row's minimum is one thread's serial loop and the
+// rows are summed in order, so the result is the same for every thread count.
 double mean_nearest_distance(const std::vector<VariableInfo>& variables, int dim, const std::vector<double>& from,
-                             const std::vector<double>& to, const DistanceWeights& w = {});
+                             const std::vector<double>& to, const DistanceWeights& w = {}, int threads = 0);
 // Mean over the rows of the distance to the nearest other row (the set's own nearest-neighbour
-// scale); NaN with fewer than two rows.
+// scale); NaN with fewer than two rows. threads as above.
 double mean_nearest_other(const std::vector<VariableInfo>& variables, int dim, const std::vector<double>& rows,
-                          const DistanceWeights& w = {});
+                          const DistanceWeights& w = {}, int threads = 0);
 
 // |set(reference) n set(samples)| / |set(reference)|; NaN when reference is empty.
 double mode_coverage(const std::vector<int>& sample_modes, const std::vector<int>& reference_modes);

@@ -2,7 +2,7 @@
 //   tensors  "factor.<v>.generator.<param>", "factor.<v>.critic.<param>" per variable v, and with
 //            a training state "optimizer.factor.<v>.generator.m.<param>", ".v.<param>", the same
 //            for the critic;
-//   metadata "format" = "dgcs-factored-checkpoint", "format_version" = "1", "model" = "factored",
+//   metadata "format" = "dgcs-factored-checkpoint", "format_version" = "2" ("1" still read), "model" = "factored",
 //            "architecture" (factored_model_to_json), "graph" (JSON [{variable, parents}], the
 //            sampling order), "channels" (JSON {v: [C_v]}), "betas" (JSON {v: beta_v}), "task",
 //            "variable_layout", "training_config", "training_state" (JSON {iteration,
@@ -21,7 +21,7 @@
 namespace dgcs::nn {
 
 constexpr const char* kFactoredCheckpointFormat = "dgcs-factored-checkpoint";
-constexpr int kFactoredCheckpointFormatVersion = 1;
+constexpr int kFactoredCheckpointFormatVersion = 2;  // 2 added trained_steps; version 1 files still load
 
 SafetensorsFile factored_checkpoint_to_safetensors(const FactoredCheckpoint& ckpt);
 FactoredCheckpoint factored_checkpoint_from_safetensors(const SafetensorsFile& file);
