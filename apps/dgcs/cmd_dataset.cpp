@@ -150,8 +150,8 @@ const bool registered = dgcs::cli::register_command(
      "  ~100x faster on the CPU, its own iteration limits; hybrid: batched, then Ipopt on what it leaves; part of the\n"
      "  dataset's identity).\n"
      "  Run again with the same arguments to resume; `mpirun -np K dgcs dataset generate ...` splits the shards;\n"
-     "  --part R/K (no MPI: machines or jobs of their own) makes part R's shards; copy every part's train/ and test/\n"
-     "  files into one folder and run once without --part to check them and complete the dataset.\n"
+     "  --part R/K (no MPI: machines or jobs of their own) makes part R's shards; copy the other parts' train/ and\n"
+     "  test/ files into one part's folder and run once there without --part to check them and complete the dataset.\n"
      "  docs/dataset-format.md.",
      run_dataset});
 

@@ -15,6 +15,7 @@
 #include "dgcs/dataset/evaluation.h"
 #include "dgcs/dataset/training_split.h"
 #include "dgcs/error.h"
+#include "dgcs/projection/batched.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
 #include "dgcs/scenes/task.h"
@@ -50,8 +51,11 @@ int run_evaluate(const std::vector<std::string>& argv) {
   if (!o.project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms") || args.get("projector")))
     throw UsageError{"--workers, --max-iter, --time-budget-ms and --projector go with the projection (drop --no-project)"};
   o.projector = args.get("projector").value_or("ipopt");
-  if (o.projector != "ipopt" && o.projector != "batched" && o.projector != "hybrid")
-    throw UsageError{"--projector must be ipopt, batched or hybrid, got '" + o.projector + "'"};
+  try {
+    require_cpu_projector(o.projector);
+  } catch (const Error& e) {
+    throw UsageError{std::string("--projector: ") + e.what()};
+  }
   if (o.projector == "batched" && (args.get("max-iter") || args.get("time-budget-ms")))
     throw UsageError{"--max-iter and --time-budget-ms are Ipopt's: --projector batched has its own limits (use ipopt or hybrid)"};
   const long long workers = args.get("workers") ? cli::parse_int(*args.get("workers"), "--workers") : online_cpus();
@@ -98,12 +102,10 @@ int run_evaluate(const std::vector<std::string>& argv) {
   // Rand Data (uniformly drawn train solutions, `dgcs solve --seeder rand-data`)
   const Seeder seeder = [&](const Problem& P, const float* tau, int count, std::uint64_t stream, std::vector<double>& x) {
     x.clear();
-    if (rand_data) {
-      for (const auto& s : rand_data_seeds(pool, P.num_variables(), std::uint64_t(seed) * 1000003u + stream, count)) x.insert(x.end(), s.begin(), s.end());
-      return;
-    }
     if (rand) {
-      for (const auto& s : rand_seeds(P, task.reference_point(P), std::uint64_t(seed) * 1000003u + stream, count)) x.insert(x.end(), s.begin(), s.end());
+      const std::uint64_t s0 = std::uint64_t(seed) * 1000003u + stream;
+      for (const auto& s : rand_data ? rand_data_seeds(pool, P.num_variables(), s0, count) : rand_seeds(P, task.reference_point(P), s0, count))
+        x.insert(x.end(), s.begin(), s.end());
       return;
     }
     std::vector<float> xf(std::size_t(count) * std::size_t(P.num_variables()));

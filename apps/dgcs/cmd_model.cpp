@@ -21,16 +21,7 @@ namespace {
 using dgcs::cli::Args;
 using dgcs::cli::UsageError;
 
-// "joint" or "factored", from the file's format; throws naming the file.
-std::string kind_of(const std::string& path, const std::string& what) {
-  if (!std::filesystem::is_regular_file(path)) throw dgcs::Error(what + " '" + path + "': no such file");
-  try {
-    return dgcs::nn::checkpoint_model_kind(path);
-  } catch (const dgcs::Error& e) {
-    throw dgcs::Error(what + " '" + path + "': not a usable dgcs checkpoint: " + e.what());
-  }
-}
-
+// load(path), its error prefixed with what and the path.
 template <class Load>
 auto load_as(const std::string& path, const std::string& what, Load load) {
   try {
@@ -38,6 +29,12 @@ auto load_as(const std::string& path, const std::string& what, Load load) {
   } catch (const dgcs::Error& e) {
     throw dgcs::Error(what + " '" + path + "': not a usable dgcs checkpoint: " + e.what());
   }
+}
+
+// "joint" or "factored", from the file's format; throws naming the file.
+std::string kind_of(const std::string& path, const std::string& what) {
+  if (!std::filesystem::is_regular_file(path)) throw dgcs::Error(what + " '" + path + "': no such file");
+  return load_as(path, what, [](const std::string& p) { return dgcs::nn::checkpoint_model_kind(p); });
 }
 
 dgcs::nn::Checkpoint load(const std::string& path, const std::string& what) {
@@ -67,21 +64,18 @@ int run_model(const std::vector<std::string>& argv) {
       throw UsageError{"--out '" + out + "' is --in: write the stripped model to another file"};
     std::string task;
     long long step = 0;
-    if (kind_of(in, "--in") == "factored") {
-      nn::FactoredCheckpoint ck = load_factored(in, "--in");
+    // the checkpoint without its optimizer state, saved atomically (either kind)
+    auto strip = [&](auto ck, auto save) {
       ck.has_training_state = false;
       ck.generator_adam = {};
       ck.critic_adam = {};
-      nn::save_factored_checkpoint(out, ck);  // atomic
+      save(out, ck);
       task = ck.task, step = (long long)ck.iteration;
-    } else {
-      nn::Checkpoint ck = load(in, "--in");
-      ck.has_training_state = false;
-      ck.generator_adam = {};
-      ck.critic_adam = {};
-      nn::save_checkpoint(out, ck);  // atomic
-      task = ck.task, step = (long long)ck.iteration;
-    }
+    };
+    if (kind_of(in, "--in") == "factored")
+      strip(load_factored(in, "--in"), [](const std::string& p, const nn::FactoredCheckpoint& c) { nn::save_factored_checkpoint(p, c); });
+    else
+      strip(load(in, "--in"), [](const std::string& p, const nn::Checkpoint& c) { nn::save_checkpoint(p, c); });
     std::printf("dgcs model strip: %s (%s, step %lld) without its optimizer state -> %s (%lld bytes)\n", in.c_str(), task.c_str(),
                 step, out.c_str(), (long long)std::filesystem::file_size(out));
     return 0;

@@ -7,6 +7,7 @@
 
 #include "dgcs/error.h"
 #include "nn_json_error.h"
+#include "nn_trained_steps.h"
 #include "dgcs/io/atomic_file.h"
 
 namespace dgcs::nn {
@@ -184,17 +185,7 @@ Checkpoint checkpoint_from_safetensors(const SafetensorsFile& f) {
     c.critic_adam.step = std::int64_t(j["critic_adam_step"].get<std::uint64_t>());
   }
 
-  // trained_steps: optional (files written before it have none: a stripped one then reads as 0);
-  // equal to training_state.iteration where both are there
-  if (auto ts = f.metadata.find("trained_steps"); ts != f.metadata.end()) {
-    const std::string& v = ts->second;
-    if (v.empty() || v.size() > 16 || v.find_first_not_of("0123456789") != std::string::npos)
-      fail("metadata.trained_steps is " + quoted(v) + ", expected a non-negative integer");
-    const std::int64_t steps = std::stoll(v);
-    if (c.has_training_state && steps != c.iteration)
-      fail("metadata.trained_steps is " + v + " but metadata.training_state.iteration is " + std::to_string(c.iteration));
-    c.iteration = steps;
-  }
+  if (const std::string e = read_trained_steps(f.metadata, c.has_training_state, &c.iteration); !e.empty()) fail(e);
 
   // Every tensor is checked before any buffer is allocated: the sizes allocated are then those of
   // tensors present in the file, never what an architecture alone claims.

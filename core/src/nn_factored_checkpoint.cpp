@@ -9,6 +9,7 @@
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/nn/checkpoint.h"
 #include "nn_json_error.h"
+#include "nn_trained_steps.h"
 
 namespace dgcs::nn {
 
@@ -165,17 +166,7 @@ FactoredCheckpoint factored_checkpoint_from_safetensors(const SafetensorsFile& f
       }
     }
   }
-  // trained_steps: optional (files written before it have none: a stripped one then reads as 0);
-  // equal to training_state.iteration where both are there
-  if (auto ts = f.metadata.find("trained_steps"); ts != f.metadata.end()) {
-    const std::string& v = ts->second;
-    if (v.empty() || v.size() > 16 || v.find_first_not_of("0123456789") != std::string::npos)
-      fail("metadata.trained_steps is " + q_(v) + ", expected a non-negative integer");
-    const std::int64_t steps = std::stoll(v);
-    if (c.has_training_state && steps != c.iteration)
-      fail("metadata.trained_steps is " + v + " but metadata.training_state.iteration is " + std::to_string(c.iteration));
-    c.iteration = steps;
-  }
+  if (const std::string e = read_trained_steps(f.metadata, c.has_training_state, &c.iteration); !e.empty()) fail(e);
   struct Want {
     std::string name;
     Shape shape;

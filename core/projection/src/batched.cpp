@@ -190,4 +190,23 @@ std::vector<ProjectionResult> project_hybrid_from(const Problem& problem, const 
   return out;
 }
 
+void require_cpu_projector(const std::string& name) {
+  if (name != "ipopt" && name != "batched" && name != "hybrid")
+    throw Error("unknown projector '" + name + "' (ipopt, batched or hybrid)");
+}
+
+std::vector<ProjectionResult> project_with(const std::string& projector, const Problem& problem,
+                                           const std::vector<std::vector<double>>& seeds, const ProjectionOptions& options,
+                                           const PoolOptions& pool, PoolStats* stats) {
+  require_cpu_projector(projector);
+  if (projector == "ipopt") return project_all(problem, seeds, options, pool, stats);
+  BatchedOptions batched;
+  batched.threads = pool.workers < 0 ? -1 : std::max(1, pool.workers);
+  if (projector == "batched") {
+    if (stats) *stats = PoolStats{};
+    return project_batched(problem, seeds, batched);
+  }
+  return project_hybrid(problem, seeds, HybridOptions{batched, options, pool}, nullptr, stats);
+}
+
 }  // namespace dgcs

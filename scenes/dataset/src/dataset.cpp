@@ -78,10 +78,7 @@ std::uint64_t dataset_scene_seed(const DatasetSpec& spec, const std::string& spl
   return base + (split == "test" ? (1ull << 31) : 0ull) + std::uint64_t(i);
 }
 
-void require_dataset_projector(const std::string& name) {
-  if (name != "ipopt" && name != "batched" && name != "hybrid")
-    throw Error("unknown dataset projector '" + name + "' (ipopt, batched or hybrid)");
-}
+void require_dataset_projector(const std::string& name) { require_cpu_projector(name); }
 
 long long dataset_attempt_cap(const DatasetSpec& spec, const std::string& split) {
   const long long k = split == "test" ? spec.test_solutions : spec.solutions;
@@ -140,21 +137,13 @@ std::vector<ShardId> all_shards(const DatasetSpec& spec) {
   return out;
 }
 
-// The spec's projector on one batch of seeds: the Ipopt pool, the batched projector on
-// max(1, pool.workers) threads, or both (batched.h: project_hybrid). Every result is certified
-// by check_violation <= 1e-6 whichever path made it. *stats (crashed, watchdog-killed solves):
-// the Ipopt pool's, of "ipopt" and of the hybrid's second half (zero for "batched": no pool).
+// The spec's projector on one batch of seeds (batched.h project_with: the Ipopt pool, the batched
+// projector on max(1, pool.workers) threads, or both). *stats: the Ipopt pool's crashed and
+// watchdog-killed solves, of "ipopt" and of the hybrid's second half (zero for "batched").
 std::vector<ProjectionResult> project_attempts(const DatasetSpec& spec, const Problem& problem,
                                                const std::vector<std::vector<double>>& seeds, const ProjectionOptions& opt,
                                                const PoolOptions& pool, PoolStats* stats) {
-  if (spec.projector == "ipopt") return project_all(problem, seeds, opt, pool, stats);
-  BatchedOptions batched;
-  batched.threads = std::max(1, pool.workers);
-  if (spec.projector == "batched") {
-    if (stats) *stats = PoolStats{};
-    return project_batched(problem, seeds, batched);
-  }
-  return project_hybrid(problem, seeds, HybridOptions{batched, opt, pool}, nullptr, stats);
+  return project_with(spec.projector, problem, seeds, opt, pool, stats);
 }
 
 ProjectionOptions projection_options(const DatasetSpec& spec) {

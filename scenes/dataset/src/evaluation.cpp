@@ -32,8 +32,7 @@ struct Mean {
 
 EvaluationTable evaluate_seeder(const TaskSpec& task, const SplitData& test, const Seeder& seeder, const EvaluationOptions& o) {
   DGCS_CHECK(o.samples >= 1 && o.test_instances >= 1, "evaluate_seeder: samples and test_instances must be >= 1");
-  if (o.projector != "ipopt" && o.projector != "batched" && o.projector != "hybrid")
-    throw Error("evaluate_seeder: the projector must be ipopt, batched or hybrid, got '" + o.projector + "'");
+  require_cpu_projector(o.projector);
   EvaluationTable table;
   table.task = task.name();
   const int threads = o.workers > 0 ? o.workers : 0;  // the metrics' threads: as many as the projection's
@@ -103,17 +102,13 @@ EvaluationTable evaluate_seeder(const TaskSpec& task, const SplitData& test, con
     } else {
       // the batched projector takes one problem a call: each instance's seeds in turn, their
       // results put back in the seeds' order
-      BatchedOptions batched;
-      batched.threads = o.workers < 0 ? -1 : std::max(1, o.workers);
       res.resize(seeds.size());
       for (std::size_t k = 0; k < chosen.size(); ++k) {
         std::vector<std::vector<double>> mine;
         std::vector<std::size_t> where;
         for (std::size_t s = 0; s < seeds.size(); ++s)
           if (problem_of[s] == int(k)) mine.push_back(seeds[s]), where.push_back(s);
-        std::vector<ProjectionResult> r = o.projector == "batched"
-                                              ? project_batched(*pp[k], mine, batched)
-                                              : project_hybrid(*pp[k], mine, HybridOptions{batched, o.projection, pool});
+        std::vector<ProjectionResult> r = project_with(o.projector, *pp[k], mine, o.projection, pool);
         for (std::size_t j = 0; j < where.size(); ++j) res[where[j]] = std::move(r[j]);
       }
     }

@@ -110,4 +110,14 @@ std::vector<ProjectionResult> project_hybrid_from(const Problem& problem, const 
                                                   std::vector<ProjectionResult> first, const HybridOptions& options,
                                                   std::vector<ProjectionPath>* paths = nullptr, PoolStats* stats = nullptr);
 
+// The CPU projectors by name, as `dgcs dataset generate` and `dgcs evaluate` take them: "ipopt"
+// (the Ipopt pool, project_all), "batched" (project_batched on max(1, pool.workers) threads, all
+// CPUs when pool.workers < 0; `options` not used) or "hybrid" (project_hybrid with both). Every
+// result is certified by check_violation. stats: the Ipopt pool's (zero for "batched").
+// require_cpu_projector throws dgcs::Error naming an unknown name; project_with does too.
+void require_cpu_projector(const std::string& name);
+std::vector<ProjectionResult> project_with(const std::string& projector, const Problem& problem,
+                                           const std::vector<std::vector<double>>& seeds, const ProjectionOptions& options,
+                                           const PoolOptions& pool, PoolStats* stats = nullptr);
+
 }  // namespace dgcs
