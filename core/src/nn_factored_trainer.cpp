@@ -173,7 +173,7 @@ void FactoredTrainer::enqueue_factor(std::size_t k) {
     for (int j = 0; j < config_.critic_steps; ++j) {
       generate(k, 4 * j, 4 * j + 1);
       backend_.axpby_columns(B, cs, 1.f, f.batch.data(), f.R, 0.f, f.creal.data(), cs, st);
-      backend_.draw_uniform(config_.seed, at, 4 * j + 2, B, f.eps.data(), st);
+      backend_.draw_uniform(config_.seed, at, 4 * j + 2, 0, B, f.eps.data(), st);
       backend_.critic_loss_grad(fn.critic, f.d, f.creal.data(), f.cfake.data(), f.eps.data(), f.tau.data(), B, float(config_.lambda_gp),
                                 f.critic_values.data(), *f.ws, st);
       backend_.adam_step(config_.adam_critic, f.d, st);
@@ -191,7 +191,7 @@ void FactoredTrainer::generate(std::size_t k, int jr, int jz) {
   const int B = config_.batch, cs = f.cv + f.cp, gs = fn.z_dim + f.cp;
   const DrawStream at{factor_stream_base(k), it_.data()};
   const Stream st = f.stream;
-  backend_.draw_rows(f.data, config_.seed, at, jr, B, f.rows.data(), f.inst.data(), f.batch.data(), f.tau.data(), st);
+  backend_.draw_rows(f.data, config_.seed, at, jr, 0, B, f.rows.data(), f.inst.data(), f.batch.data(), f.tau.data(), st);
   backend_.draw_normal(config_.seed, at, jz, 0, f.z.size(), f.z.data(), st);
   backend_.axpby_columns(B, fn.z_dim, 1.f, f.z.data(), fn.z_dim, 0.f, f.gside.data(), gs, st);
   if (f.cp > 0) backend_.axpby_columns(B, f.cp, 1.f, f.batch.data() + f.cv, f.R, 0.f, f.gside.data() + fn.z_dim, gs, st);

@@ -172,8 +172,9 @@ AdamState adam_to_host(const NetState& state, Stream s) {
   return a;
 }
 
-GanTrainer::GanTrainer(GanModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi)
-    : model_(std::move(model)), config_(config), backend_(backend), phi_(phi) {
+GanTrainer::GanTrainer(GanModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi,
+                       Replica replica)
+    : model_(std::move(model)), config_(config), backend_(backend), phi_(phi), replica_(replica) {
   check(data);
   std::vector<float> g(std::size_t(conditional_param_count(model_.generator))), d(std::size_t(conditional_param_count(model_.critic)));
   init_params(model_.generator, config_.seed, kInitStreamGenerator, g.data());
@@ -184,8 +185,8 @@ GanTrainer::GanTrainer(GanModel model, GanTrainConfig config, NnBackend& backend
   allocate();
 }
 
-GanTrainer::GanTrainer(const Checkpoint& c, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi)
-    : model_(c.model), config_(c.config), backend_(backend), phi_(phi) {
+GanTrainer::GanTrainer(const Checkpoint& c, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi, Replica replica)
+    : model_(c.model), config_(c.config), backend_(backend), phi_(phi), replica_(replica) {
   DGCS_CHECK(c.has_training_state, "GanTrainer: the checkpoint holds no training state to resume from");
   check(data);
   DGCS_CHECK(c.generator.size() == std::size_t(conditional_param_count(model_.generator)) && c.generator_adam.m.size() == c.generator.size() &&
@@ -204,6 +205,7 @@ void GanTrainer::check(const GanDataset& data) const {
   validate_model(model_);
   validate_train_config(config_);
   data.validate(model_);
+  (void)local_batch(config_.batch, replica_);
   DGCS_CHECK(phi_ != nullptr || config_.beta == 0.0, "GanTrainer: beta > 0 needs an analytic term");
   DGCS_CHECK(phi_ == nullptr || phi_->num_variables() == model_.x_dim,
              "GanTrainer: the analytic term's problems have " + std::to_string(phi_ ? phi_->num_variables() : 0) +
@@ -214,7 +216,8 @@ void GanTrainer::check(const GanDataset& data) const {
 }
 
 void GanTrainer::allocate() {
-  const int B = config_.batch;
+  local_batch_ = local_batch(config_.batch, replica_);
+  const int B = local_batch_;
   const std::int64_t cd = critic_input_dim(model_.critic_input, model_.x_dim);
   it_ = to_backend(backend_, &iteration_, 1, stream_);
   gctx_ = backend_.make_context(model_.generator, B);
@@ -248,32 +251,44 @@ Checkpoint GanTrainer::checkpoint(const std::string& task, const std::vector<Var
 }
 
 // Draws of step `iteration` (train_stream(iteration, k)): critic update j takes k = 4j (rows),
-// 4j + 1 (z), 4j + 2 (eps); the generator update k = 252 (rows), 253 (z).
+// 4j + 1 (z), 4j + 2 (eps); the generator update k = 252 (rows), 253 (z). A data-parallel
+// replica draws its slice of each (rows first0 .. first0 + B - 1) and averages the gradients
+// and the loss values with the other replicas (data_parallel.h).
 void GanTrainer::enqueue_step() {
-  const int B = config_.batch;
+  const int B = local_batch_;
+  const std::int64_t first = std::int64_t(replica_.rank()) * B;
   const DrawStream at{0, it_.data()};
+  GradientReducer* reduce = replica_.reducer;
   const float* x_fake_for_critic = model_.critic_input.identity() ? x_fake_.data() : c_fake_.data();
+  static_assert(sizeof(CriticLossValues) == 5 * sizeof(float) && sizeof(GeneratorLossValues) == 3 * sizeof(float),
+                "the loss values are averaged over replicas as arrays of floats");
   if (config_.adversarial_weight > 0) {
     for (int j = 0; j < config_.critic_steps; ++j) {
-      backend_.draw_rows(data_, config_.seed, at, 4 * j, B, rows_.data(), inst_.data(), c_real_.data(), tau_.data(), stream_);
-      backend_.draw_normal(config_.seed, at, 4 * j + 1, 0, z_.size(), z_.data(), stream_);
+      backend_.draw_rows(data_, config_.seed, at, 4 * j, first, B, rows_.data(), inst_.data(), c_real_.data(), tau_.data(), stream_);
+      backend_.draw_normal(config_.seed, at, 4 * j + 1, first * model_.z_dim, z_.size(), z_.data(), stream_);
       backend_.forward(model_.generator, g_.params.data(), z_.data(), tau_.data(), B, *gctx_, *ws_, stream_);
       // the generator's rows, copied out of the context (or encoded) for the loss
       if (model_.critic_input.identity())
         backend_.copy(x_fake_.data(), gctx_->output(), sizeof(float) * std::size_t(x_fake_.size()), stream_);
       else
         backend_.encode_rows(model_.critic_input, model_.x_dim, gctx_->output(), B, c_fake_.data(), stream_);
-      backend_.draw_uniform(config_.seed, at, 4 * j + 2, B, eps_.data(), stream_);
+      backend_.draw_uniform(config_.seed, at, 4 * j + 2, first, B, eps_.data(), stream_);
       backend_.critic_loss_grad(model_.critic, d_, c_real_.data(), x_fake_for_critic, eps_.data(), tau_.data(), B,
                                 float(config_.lambda_gp), critic_values_.data(), *ws_, stream_);
+      if (reduce) reduce->mean(d_.grads.data(), d_.grads.size(), stream_);
       backend_.adam_step(config_.adam_critic, d_, stream_);
     }
+    if (reduce) reduce->mean(reinterpret_cast<float*>(critic_values_.data()), 5, stream_);
   }
   // The generator update: the instances (tau) drawn like the data's, z fresh.
-  backend_.draw_rows(data_, config_.seed, at, 252, B, rows_.data(), inst_.data(), nullptr, tau_.data(), stream_);
-  backend_.draw_normal(config_.seed, at, 253, 0, z_.size(), z_.data(), stream_);
+  backend_.draw_rows(data_, config_.seed, at, 252, first, B, rows_.data(), inst_.data(), nullptr, tau_.data(), stream_);
+  backend_.draw_normal(config_.seed, at, 253, first * model_.z_dim, z_.size(), z_.data(), stream_);
   backend_.generator_loss_grad(model_, g_, d_.params.data(), z_.data(), tau_.data(), inst_.data(), B, phi_, config_.beta,
                                config_.adversarial_weight, *gctx_, *dctx_, gen_values_.data(), *ws_, stream_);
+  if (reduce) {
+    reduce->mean(g_.grads.data(), g_.grads.size(), stream_);
+    reduce->mean(reinterpret_cast<float*>(gen_values_.data()), 3, stream_);
+  }
   backend_.adam_step(config_.adam_generator, g_, stream_);
   backend_.advance(it_.data(), stream_);
   ++iteration_;

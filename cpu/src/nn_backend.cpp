@@ -70,15 +70,18 @@ void CpuNnBackend::draw_normal(std::uint64_t seed, dnn::DrawStream s, int k, std
   for (std::int64_t i = 0; i < n; ++i) out[i] = float(philox_normal_at(seed, stream, std::uint64_t(first + i)));
 }
 
-void CpuNnBackend::draw_uniform(std::uint64_t seed, dnn::DrawStream s, int k, std::int64_t n, float* out, Stream) {
+void CpuNnBackend::draw_uniform(std::uint64_t seed, dnn::DrawStream s, int k, std::int64_t first, std::int64_t n, float* out, Stream) {
+  DGCS_CHECK(first >= 0, "CpuNnBackend::draw_uniform: first < 0");
   const std::uint64_t stream = stream_of(s, k);
-  for (std::int64_t i = 0; i < n; ++i) out[i] = float(philox_uniform_at(seed, stream, std::uint64_t(i)));
+  for (std::int64_t i = 0; i < n; ++i) out[i] = float(philox_uniform_at(seed, stream, std::uint64_t(first + i)));
 }
 
-void CpuNnBackend::draw_rows(const dnn::DeviceDataset& data, std::uint64_t seed, dnn::DrawStream s, int k, int batch, int* rows,
-                             int* instance, float* x, float* tau, Stream) {
+void CpuNnBackend::draw_rows(const dnn::DeviceDataset& data, std::uint64_t seed, dnn::DrawStream s, int k, std::int64_t first, int batch,
+                             int* rows, int* instance, float* x, float* tau, Stream) {
   DGCS_CHECK(data.n >= 1 && data.n <= 0xffffffffll, "CpuNnBackend::draw_rows: the dataset has no rows (or too many)");
+  DGCS_CHECK(first >= 0, "CpuNnBackend::draw_rows: first < 0");
   PhiloxStream pick(seed, stream_of(s, k));
+  for (std::int64_t b = 0; b < first; ++b) (void)pick.below(std::uint32_t(data.n));
   for (int b = 0; b < batch; ++b) {
     const int i = int(pick.below(std::uint32_t(data.n)));
     const int inst = data.instance.data()[i];

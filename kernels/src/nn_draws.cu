@@ -20,18 +20,21 @@ __global__ void normal_kernel(std::uint64_t seed, std::uint64_t base, const std:
     out[i] = float(philox_normal_at(seed, stream, std::uint64_t(first + i)));
 }
 
-__global__ void uniform_kernel(std::uint64_t seed, std::uint64_t base, const std::int64_t* iteration, int k, std::int64_t n,
-                               float* out /* n */) {
+__global__ void uniform_kernel(std::uint64_t seed, std::uint64_t base, const std::int64_t* iteration, int k, std::int64_t first,
+                               std::int64_t n, float* out /* n */) {
   const std::uint64_t stream = stream_at(base, iteration, k);
   for (std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x; i < n; i += std::int64_t(gridDim.x) * blockDim.x)
-    out[i] = float(philox_uniform_at(seed, stream, std::uint64_t(i)));
+    out[i] = float(philox_uniform_at(seed, stream, std::uint64_t(first + i)));
 }
 
 // One thread: PhiloxStream(seed, s).below(n) in order (rejection makes draw b depend on the ones
 // before it), as the CPU does. Batches are small (<= a few thousand rows).
-__global__ void pick_rows_kernel(std::uint64_t seed, std::uint64_t base, const std::int64_t* iteration, int k, int batch,
-                                 std::uint32_t n, const int* data_instance /* n */, int* rows /* batch */, int* instance /* batch */) {
+// The first `first` picks are drawn and dropped (a data-parallel replica's slice of the batch).
+__global__ void pick_rows_kernel(std::uint64_t seed, std::uint64_t base, const std::int64_t* iteration, int k, std::int64_t first,
+                                 int batch, std::uint32_t n, const int* data_instance /* n */, int* rows /* batch */,
+                                 int* instance /* batch */) {
   PhiloxStream pick(seed, stream_at(base, iteration, k));
+  for (std::int64_t b = 0; b < first; ++b) (void)pick.below(n);
   for (int b = 0; b < batch; ++b) {
     const int i = int(pick.below(n));
     rows[b] = i;
@@ -84,17 +87,18 @@ void CudaNnBackend::draw_normal(std::uint64_t seed, dnn::DrawStream ds, int k, s
   DGCS_CUDA_LAUNCH_CHECK("normal_kernel");
 }
 
-void CudaNnBackend::draw_uniform(std::uint64_t seed, dnn::DrawStream ds, int k, std::int64_t n, float* out, Stream st) {
+void CudaNnBackend::draw_uniform(std::uint64_t seed, dnn::DrawStream ds, int k, std::int64_t first, std::int64_t n, float* out,
+                                 Stream st) {
   if (n <= 0) return;
-  DGCS_CHECK(out != nullptr, "CudaNnBackend::draw_uniform: out is null");
-  uniform_kernel<<<capped_grid(n), kThreads, 0, impl_->resolve(st)>>>(seed, ds.base, ds.iteration, k, n, out);
+  DGCS_CHECK(out != nullptr && first >= 0, "CudaNnBackend::draw_uniform: out is null or first < 0");
+  uniform_kernel<<<capped_grid(n), kThreads, 0, impl_->resolve(st)>>>(seed, ds.base, ds.iteration, k, first, n, out);
   DGCS_CUDA_LAUNCH_CHECK("uniform_kernel");
 }
 
-void CudaNnBackend::draw_rows(const dnn::DeviceDataset& data, std::uint64_t seed, dnn::DrawStream ds, int k, int batch, int* rows,
-                              int* instance, float* x, float* tau, Stream st) {
+void CudaNnBackend::draw_rows(const dnn::DeviceDataset& data, std::uint64_t seed, dnn::DrawStream ds, int k, std::int64_t first,
+                              int batch, int* rows, int* instance, float* x, float* tau, Stream st) {
   DGCS_CHECK(data.n >= 1 && data.n <= 0xffffffffll, "CudaNnBackend::draw_rows: the dataset has no rows (or too many)");
-  DGCS_CHECK(batch >= 0, "CudaNnBackend::draw_rows: batch < 0");
+  DGCS_CHECK(batch >= 0 && first >= 0, "CudaNnBackend::draw_rows: batch < 0 or first < 0");
   if (batch == 0) return;
   const cudaStream_t s = impl_->resolve(st);
   if (!rows || !instance) {
@@ -108,7 +112,7 @@ void CudaNnBackend::draw_rows(const dnn::DeviceDataset& data, std::uint64_t seed
     if (!rows) rows = impl_->row_scratch.data();
     if (!instance) instance = impl_->row_scratch.data() + batch;
   }
-  pick_rows_kernel<<<1, 1, 0, s>>>(seed, ds.base, ds.iteration, k, batch, std::uint32_t(data.n), data.instance.data(), rows, instance);
+  pick_rows_kernel<<<1, 1, 0, s>>>(seed, ds.base, ds.iteration, k, first, batch, std::uint32_t(data.n), data.instance.data(), rows, instance);
   DGCS_CUDA_LAUNCH_CHECK("pick_rows_kernel");
   if (x) gather(s, data.rows.data(), rows, batch, data.row_dim, x);
   if (tau) gather(s, data.tau.data(), instance, batch, data.tau_numel, tau);

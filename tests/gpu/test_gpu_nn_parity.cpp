@@ -180,8 +180,8 @@ TEST(GpuNnParity, DrawsEqualTheCpuBitForBit) {
       be.gpu.draw_normal(seed, sg, 3, 11, n, b.data(), {});
       std::vector<float> ga = to_host(b);
       EXPECT_EQ(0, std::memcmp(ga.data(), a.data(), sizeof(float) * std::size_t(n))) << "normals, n " << n;
-      be.cpu.draw_uniform(seed, sc, 5, n, a.data(), {});
-      be.gpu.draw_uniform(seed, sg, 5, n, b.data(), {});
+      be.cpu.draw_uniform(seed, sc, 5, 3, n, a.data(), {});
+      be.gpu.draw_uniform(seed, sg, 5, 3, n, b.data(), {});
       ga = to_host(b);
       EXPECT_EQ(0, std::memcmp(ga.data(), a.data(), sizeof(float) * std::size_t(n))) << "uniforms, n " << n;
     }
@@ -203,14 +203,14 @@ TEST(GpuNnParity, DrawsEqualTheCpuBitForBit) {
   const DeviceDataset dc = make(be.cpu), dg = make(be.gpu);
   Array<int> rc(be.cpu, batch), ic(be.cpu, batch), rg(be.gpu, batch), ig(be.gpu, batch);
   Array<float> xc(be.cpu, batch * dim), xg(be.gpu, batch * dim), tc(be.cpu, std::int64_t(batch) * tau_n), tg(be.gpu, std::int64_t(batch) * tau_n);
-  be.cpu.draw_rows(dc, seed, {77, it_c.data()}, 4, batch, rc.data(), ic.data(), xc.data(), tc.data(), {});
-  be.gpu.draw_rows(dg, seed, {77, it_g.data()}, 4, batch, rg.data(), ig.data(), xg.data(), tg.data(), {});
+  be.cpu.draw_rows(dc, seed, {77, it_c.data()}, 4, 5, batch, rc.data(), ic.data(), xc.data(), tc.data(), {});
+  be.gpu.draw_rows(dg, seed, {77, it_g.data()}, 4, 5, batch, rg.data(), ig.data(), xg.data(), tg.data(), {});
   EXPECT_EQ(to_host(rg), to_host(rc));
   EXPECT_EQ(to_host(ig), to_host(ic));
   EXPECT_EQ(to_host(xg), to_host(xc));
   EXPECT_EQ(to_host(tg), to_host(tc));
   be.gpu.zero(tg.data(), sizeof(float) * std::size_t(tg.size()), {});
-  be.gpu.draw_rows(dg, seed, {77, it_g.data()}, 4, batch, nullptr, nullptr, nullptr, tg.data(), {});
+  be.gpu.draw_rows(dg, seed, {77, it_g.data()}, 4, 5, batch, nullptr, nullptr, nullptr, tg.data(), {});
   EXPECT_EQ(to_host(tg), to_host(tc)) << "tau gathered without rows / instance buffers";
   // The counter: advance, then the draw follows it.
   be.cpu.advance(it_c.data(), {});

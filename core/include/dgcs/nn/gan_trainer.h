@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "dgcs/nn/checkpoint.h"
+#include "dgcs/nn/data_parallel.h"
 #include "dgcs/nn/model.h"
 #include "dgcs/nn/nn_backend.h"
 #include "dgcs/nn/tensor.h"
@@ -108,9 +109,13 @@ class GanTrainer {
   // config.beta must be 0); it must be prepared on a constraint backend whose memory the network
   // backend's ops can read (the CPU with the CPU, CUDA with CUDA). The backend and phi must
   // outlive the trainer; the data are uploaded.
-  GanTrainer(GanModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi);
-  // Resumes from a checkpoint with a training state.
-  GanTrainer(const Checkpoint& ckpt, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi);
+  // replica: this trainer's place in a data-parallel run (data_parallel.h): config.batch is the
+  // whole batch, this replica computes batch / world of its rows; none: a plain run.
+  GanTrainer(GanModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi,
+             Replica replica = {});
+  // Resumes from a checkpoint with a training state (a checkpoint of any replica count: its batch
+  // is the whole batch).
+  GanTrainer(const Checkpoint& ckpt, NnBackend& backend, const GanDataset& data, const ProblemBatch* phi, Replica replica = {});
 
   // One generator update, after config.critic_steps critic updates; reads the losses back.
   GanStepLog step();
@@ -126,6 +131,7 @@ class GanTrainer {
   std::int64_t sync_iteration();
   const GanModel& model() const { return model_; }
   const GanTrainConfig& config() const { return config_; }
+  const Replica& replica() const { return replica_; }
   NnBackend& backend() const { return backend_; }
   Stream stream() const { return stream_; }
   const NetState& generator() const { return g_; }
@@ -143,6 +149,8 @@ class GanTrainer {
   GanTrainConfig config_;
   NnBackend& backend_;
   const ProblemBatch* phi_;
+  Replica replica_;
+  int local_batch_ = 0;  // config_.batch / replica_.world()
   Stream stream_;
   DeviceDataset data_;
   NetState g_, d_;

@@ -154,13 +154,16 @@ class NnBackend {
   // --- random draws (docs/nn.md, "Random draws"), element i of a draw from stream s of `seed`:
   // normals: PhiloxStream(seed, s).normal() number first + i (one Philox block each);
   // uniforms: its uniform() number first + i.
+  // `first` lets replica r of a data-parallel run (data_parallel.h) draw its slice of the whole
+  // batch's numbers, so that N replicas of batch B / N draw what one run of batch B draws.
   virtual void draw_normal(std::uint64_t seed, DrawStream s, int k, std::int64_t first, std::int64_t n, float* out, Stream st) = 0;
-  virtual void draw_uniform(std::uint64_t seed, DrawStream s, int k, std::int64_t n, float* out, Stream st) = 0;
-  // batch rows drawn uniformly with replacement (PhiloxStream(seed, s).below(data.n) in order),
-  // gathered: rows[b], instance[b], x[b] = data.rows[rows[b]], tau[b] = data.tau[instance[b]]
-  // (x, tau nullable: not gathered).
-  virtual void draw_rows(const DeviceDataset& data, std::uint64_t seed, DrawStream s, int k, int batch, int* rows, int* instance,
-                         float* x, float* tau, Stream st) = 0;
+  virtual void draw_uniform(std::uint64_t seed, DrawStream s, int k, std::int64_t first, std::int64_t n, float* out, Stream st) = 0;
+  // batch rows drawn uniformly with replacement: picks first .. first + batch - 1 of
+  // PhiloxStream(seed, s).below(data.n) in order (the first `first` picks are drawn and dropped:
+  // rejection makes pick b depend on those before it), gathered: rows[b], instance[b],
+  // x[b] = data.rows[rows[b]], tau[b] = data.tau[instance[b]] (x, tau nullable: not gathered).
+  virtual void draw_rows(const DeviceDataset& data, std::uint64_t seed, DrawStream s, int k, std::int64_t first, int batch, int* rows,
+                         int* instance, float* x, float* tau, Stream st) = 0;
   // counter[0] += 1.
   virtual void advance(std::int64_t* counter, Stream st) = 0;
 

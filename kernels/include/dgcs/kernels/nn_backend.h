@@ -49,10 +49,10 @@ class CudaNnBackend final : public dgcs::nn::NnBackend {
   std::unique_ptr<dgcs::nn::Workspace> make_workspace() override;
 
   void draw_normal(std::uint64_t seed, dgcs::nn::DrawStream s, int k, std::int64_t first, std::int64_t n, float* out, Stream st) override;
-  void draw_uniform(std::uint64_t seed, dgcs::nn::DrawStream s, int k, std::int64_t n, float* out, Stream st) override;
+  void draw_uniform(std::uint64_t seed, dgcs::nn::DrawStream s, int k, std::int64_t first, std::int64_t n, float* out, Stream st) override;
   // rows / instance null: the indices go to a scratch buffer of the backend (grown outside capture).
-  void draw_rows(const dgcs::nn::DeviceDataset& data, std::uint64_t seed, dgcs::nn::DrawStream s, int k, int batch, int* rows,
-                 int* instance, float* x, float* tau, Stream st) override;
+  void draw_rows(const dgcs::nn::DeviceDataset& data, std::uint64_t seed, dgcs::nn::DrawStream s, int k, std::int64_t first, int batch,
+                 int* rows, int* instance, float* x, float* tau, Stream st) override;
   void advance(std::int64_t* counter, Stream st) override;
 
   void forward(const dgcs::nn::ConditionalNet& net, const float* params, const float* side, const float* tau, int tau_rows,
