@@ -12,3 +12,4 @@ target_link_libraries(dgcs_kernels PRIVATE CUDA::cublas)
 # The batched projector on the GPU (projection_batched.cu): batched_projector.h's template, the
 # CPU's certification and the Ipopt pool for what it leaves (dgcs/projection/batched.h).
 target_link_libraries(dgcs_kernels PUBLIC dgcs_projection)
+target_link_libraries(dgcs_kernels PRIVATE ${CMAKE_DL_LIBS})  # nccl_group.cu loads libnccl at run time

@@ -148,6 +148,57 @@ TEST_F(NnCli, TrainsResumesAndSamples) {
   EXPECT_EQ(dgcs::decode_npy(*dgcs::read_npz(p("raw.npz")).find("x")).shape[0], 3u);
 }
 
+// --replicas N on the CPU: the data-parallel path of `dgcs train` (threads averaging through
+// ThreadReducerGroup; the GPUs' is the same code with NCCL) against the plain run of the same
+// batch. The generator's parameters agree within 1e-4 after 4 steps (the gradients differ by the
+// batch sums' order; Adam turns that into at most a small fraction of lr 1e-4 a step, except for
+// components whose gradient is ~0: see test_nn_data_parallel.cpp); the replicas' checkpoint resumes
+// with one replica; refusals name what is wrong.
+TEST_F(NnCli, ReplicasTrainTheRunOfTheSummedBatch) {
+  const std::string data = p("data"), one = p("dp1.safetensors"), two = p("dp2.safetensors");
+  const std::string tiny = " --encoder-channels 2 --feature-dim 8 --hidden 16 --z-dim 4 --batch 8 --critic-steps 1 --seed 3 --eval-every 0";
+  const std::string base = "train --data '" + data + "' --beta 0.1 --device cpu --steps 4" + tiny;
+  CliRun r = run_cli(base + " --out '" + one + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli(base + " --replicas 2 --out '" + two + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("2 replicas on CPU threads"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("4 rows each"), std::string::npos) << r.out;
+  const dgcs::nn::Checkpoint a = dgcs::nn::load_checkpoint(one), b = dgcs::nn::load_checkpoint(two);
+  EXPECT_EQ(b.iteration, 4);
+  EXPECT_EQ(b.config.batch, 8) << "the checkpoint holds the whole batch";
+  ASSERT_EQ(a.generator.size(), b.generator.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < a.generator.size(); ++i) worst = std::max(worst, double(std::fabs(a.generator[i] - b.generator[i])));
+  std::printf("max |generator param, 2 replicas - 1|: %.3g\n", worst);
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_NE(a.generator, std::vector<float>()) << "trained";
+  // resumed with one replica to 5 steps
+  r = run_cli("train --data '" + data + "' --beta 0.1 --device cpu --steps 5" + tiny + " --out '" + two + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(dgcs::nn::load_checkpoint(two).iteration, 5);
+  // refusals
+  r = run_cli(base + " --replicas 3 --out '" + p("dp3.safetensors") + "'");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--batch 8 does not split over 3 replicas"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(p("dp3.safetensors")));
+  r = run_cli(base + " --replicas 2 --gpus 2 --out '" + p("dp3.safetensors") + "'");
+  EXPECT_EQ(r.status, 2) << r.out;
+  r = run_cli(base + " --gpus 1 --out '" + p("dp3.safetensors") + "'");
+  EXPECT_EQ(r.status, 2) << r.out << "--gpus with --device cpu";
+  r = run_cli(base + " --replicas 0 --out '" + p("dp3.safetensors") + "'");
+  EXPECT_EQ(r.status, 2) << r.out;
+  r = run_cli(base + " --model factored --replicas 2 --out '" + p("dp3.safetensors") + "'");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--model factored trains on one device"), std::string::npos) << r.out;
+  if (!have_gpu()) {
+    r = run_cli("train --data '" + data + "' --beta 0.1 --steps 4" + tiny + " --gpus 2 --out '" + p("dp3.safetensors") + "'");
+    EXPECT_EQ(r.status, 1) << r.out;
+    EXPECT_NE(r.out.find("--device cuda"), std::string::npos) << r.out;
+  }
+  EXPECT_FALSE(fs::exists(p("dp3.safetensors")));
+}
+
 TEST_F(NnCli, LogsTheHeldOutMetric) {
   // The test split's scene, every 2 steps: at step 0 (before training), 2 and 4; the metric moves
   // with the parameters; without a test split the last train instances are held out.

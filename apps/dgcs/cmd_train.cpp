@@ -21,6 +21,7 @@
 #include "cli.h"
 #include "train_factored.h"
 #include "train_log.h"
+#include "train_replicas.h"
 #include "dgcs/backend.h"
 #include "device_option.h"
 #include "dgcs/cpu/cpu_backend.h"
@@ -95,7 +96,7 @@ int run_train(const std::vector<std::string>& argv) {
   using namespace dgcs;
   Args args(argv, {"data", "model", "beta", "device", "out", "steps", "batch", "seed", "log", "plot", "save-every", "print-every",
                    "z-dim", "encoder-channels", "feature-dim", "hidden", "critic-steps", "eval-every", "eval-scenes", "eval-seeds",
-                   "threads", "critic-input", "row-scales", "betas", "bound-weight"});
+                   "threads", "critic-input", "row-scales", "betas", "bound-weight", "gpus", "replicas"});
   args.expect_positional(0, "no positional argument");
   const std::string data_dir = args.require("data");
   const std::string out = args.require("out");
@@ -109,7 +110,17 @@ int run_train(const std::vector<std::string>& argv) {
     throw UsageError{"--model factored: the parents enter in the standard critic input form; --critic-input identity is the joint model's"};
   if (!factored && args.get("betas")) throw UsageError{"--betas (beta per variable) goes with --model factored"};
   const std::map<std::string, double> betas = args.get("betas") ? dgcs::cli::parse_betas(*args.get("betas")) : std::map<std::string, double>{};
-  const cli::Device device = cli::resolve_device(args.get("device").value_or("auto"));
+  // --gpus N|all: data-parallel over N GPUs (implies --device cuda); --replicas N: the same on
+  // whichever device (on the CPU: threads, a check of the data-parallel path)
+  if (args.get("gpus") && args.get("replicas")) throw UsageError{"--gpus and --replicas say the same thing: give one"};
+  if (args.get("gpus") && args.get("device") && *args.get("device") == "cpu")
+    throw UsageError{"--gpus runs on GPUs: it does not go with --device cpu (--replicas N runs CPU replicas)"};
+  const cli::Device device = cli::resolve_device(args.get("gpus") ? std::string("cuda") : args.get("device").value_or("auto"));
+  long long world = 1;
+  if (auto g = args.get("gpus")) world = *g == "all" ? cli::gpu_count() : cli::parse_int(*g, "--gpus");
+  if (auto r = args.get("replicas")) world = cli::parse_int(*r, "--replicas");
+  if (world < 1 || world > 64) throw UsageError{"--gpus / --replicas must be in 1 .. 64 (or --gpus all), got " + std::to_string(world)};
+  if (factored && world > 1) throw UsageError{"--model factored trains on one device (data-parallel training is the joint model's so far)"};
   const long long steps = cli::parse_int(args.get("steps").value_or("1000"), "--steps");
   if (steps < 1 || steps > 100000000) throw UsageError{"--steps must be in 1 .. 1e8, got " + std::to_string(steps)};
   const long long save_every = cli::parse_int(args.get("save-every").value_or("100"), "--save-every");
@@ -131,6 +142,9 @@ int run_train(const std::vector<std::string>& argv) {
   const long long batch = cli::parse_int(args.get("batch").value_or("64"), "--batch");
   if (batch < 1 || batch > 65536) throw UsageError{"--batch must be in 1 .. 65536, got " + std::to_string(batch)};
   config.batch = int(batch);
+  if (batch % world != 0)
+    throw UsageError{"--batch " + std::to_string(batch) + " does not split over " + std::to_string(world) +
+                     " replicas: it must be a multiple of the replica count (each computes batch / N rows)"};
   config.beta = cli::parse_double(args.get("beta").value_or("0"), "--beta");
   if (config.beta < 0) throw UsageError{"--beta must be >= 0"};
   if (auto c = args.get("critic-steps")) {
@@ -249,12 +263,19 @@ int run_train(const std::vector<std::string>& argv) {
   batch_options.unit_scales = config.unit_row_scales;
   if (config.bound_weight > 0) batch_options.bound_weights.assign(problems.problems.at(0)->variables().size(), config.bound_weight);
   const std::unique_ptr<ProblemBatch> phi = constraint_backend->prepare(problems.problems, batch_options);
+  cli::TrainReplicas replicas(device, int(world));
   const std::unique_ptr<nn::NnBackend> backend_ptr = cli::make_nn_backend(device);
   nn::NnBackend& backend = *backend_ptr;
   std::unique_ptr<nn::GanTrainer> trainer;
   std::string csv = kCsvHeader;
-  if (fs::exists(out)) {
-    nn::Checkpoint ck;
+  nn::Checkpoint ck;
+  const bool resuming = fs::exists(out);
+  // every replica's trainer: from the checkpoint or fresh, the same parameters everywhere
+  auto make_trainer = [&](nn::NnBackend& be, const ProblemBatch* phi_r, nn::Replica replica) {
+    return resuming ? std::make_unique<nn::GanTrainer>(ck, be, split.data, phi_r, replica)
+                    : std::make_unique<nn::GanTrainer>(model, config, be, split.data, phi_r, replica);
+  };
+  if (resuming) {
     try {
       ck = nn::load_checkpoint(out);
     } catch (const Error& e) {
@@ -268,7 +289,7 @@ int run_train(const std::vector<std::string>& argv) {
       throw Error(out + ": holds a run of other training settings (" + nn::train_config_to_json(ck.config) +
                   "); cannot resume (use the same --beta/--batch/--seed/--critic-steps or another --out)");
     if (ck.iteration > steps) throw Error(out + ": already at step " + std::to_string(ck.iteration) + ", beyond --steps " + std::to_string(steps));
-    trainer = std::make_unique<nn::GanTrainer>(ck, backend, split.data, phi.get());
+    trainer = make_trainer(backend, phi.get(), replicas.replica(0, backend));
     // keep the earlier log rows up to the resumed step
     if (log && fs::exists(*log)) {
       std::istringstream in(read_file(*log));
@@ -283,7 +304,7 @@ int run_train(const std::vector<std::string>& argv) {
     }
     std::fprintf(stderr, "dgcs train: resuming %s at step %lld of %lld\n", out.c_str(), (long long)ck.iteration, steps);
   } else {
-    trainer = std::make_unique<nn::GanTrainer>(model, config, backend, split.data, phi.get());
+    trainer = make_trainer(backend, phi.get(), replicas.replica(0, backend));
   }
   const std::string gpu_name = cli::device_description(device);
   const std::string device_text = std::string(cli::device_name(device)) + (gpu_name.empty() ? "" : " (" + gpu_name + ")");
@@ -294,6 +315,7 @@ int run_train(const std::vector<std::string>& argv) {
                critic_input == "identity" ? (" (" + std::to_string(split.flipped) + " quaternion signs flipped to w >= 0)").c_str() : "",
                (long long)nn::conditional_param_count(model.generator), (long long)nn::conditional_param_count(model.critic), config.beta,
                config.batch, device_text.c_str(), threads);
+  if (world > 1) std::fprintf(stderr, "dgcs train: data parallel: %s, %d rows each\n", replicas.describe().c_str(), int(batch / world));
   const bool evaluating = eval_every > 0 && held_set.scenes() > 0;
   if (evaluating)
     std::fprintf(stderr, "dgcs train: held-out metric every %lld steps on %s, %lld seeds each\n", eval_every, held_from.c_str(), eval_seeds);
@@ -316,6 +338,20 @@ int run_train(const std::vector<std::string>& argv) {
     if (plot) plot_losses(*plot, csv);
     nn::save_checkpoint(out, trainer->checkpoint(problem0.task(), problem0.variables()));
   };
+  // ranks 1 .. N-1: their own backend, analytic term and trainer; the same steps as rank 0 below
+  replicas.start([&](int rank) {
+    const std::unique_ptr<Backend> cb = cli::make_constraint_backend(device, int(threads));
+    const std::unique_ptr<ProblemBatch> phi_r = cb->prepare(problems.problems, batch_options);
+    const std::unique_ptr<nn::NnBackend> be = cli::make_nn_backend(device);
+    const std::unique_ptr<nn::GanTrainer> t = make_trainer(*be, phi_r.get(), replicas.replica(rank, *be));
+    cli::StepRunner run(device, *t);
+    while (t->iteration() < steps) {
+      const nn::GanStepLog l = run.step();
+      if (!std::isfinite(l.critic.loss) || !std::isfinite(l.gen_loss))
+        throw Error("replica " + std::to_string(rank) + ", step " + std::to_string(l.iteration) + ": the loss is not finite");
+    }
+  });
+  try {
   cli::StepRunner runner(device, *trainer);
   while (trainer->iteration() < steps) {
     const nn::GanStepLog l = runner.step();
@@ -335,6 +371,16 @@ int run_train(const std::vector<std::string>& argv) {
     if (eval_now) print_eval(l.iteration, h);
     if (l.iteration % save_every == 0 && l.iteration != steps) save();
   }
+  } catch (...) {
+    replicas.abort();  // the other replicas wait in a collective for this one: release them
+    try {
+      replicas.join();
+    } catch (...) {
+      // rank 0's error is the one to report (the others failed because it did)
+    }
+    throw;
+  }
+  replicas.join();
   save();
   std::fprintf(stderr, "dgcs train: wrote %s%s%s%s%s\n", out.c_str(), log ? ", " : "", log ? log->c_str() : "", plot ? ", " : "",
                plot ? plot->c_str() : "");
@@ -347,7 +393,7 @@ const bool registered = dgcs::cli::register_command(
      "       [--batch B] [--seed S] [--log L.csv [--plot P.png]] [--save-every K] [--print-every K] [--critic-steps C]\n"
      "       [--z-dim Z] [--encoder-channels C1,C2,..] [--feature-dim F] [--hidden H1,H2,..]\n"
      "       [--eval-every K] [--eval-scenes S] [--eval-seeds N] [--threads T] [--critic-input standard|identity]\n"
-     "       [--row-scales rows|unit] [--bound-weight W]\n"
+     "       [--row-scales rows|unit] [--bound-weight W] [--gpus N|all | --replicas N]\n"
      "  --model factored: one generator and critic per variable of the task's graph, sampled in its order\n"
      "  (docs/factored.md); --beta is every factor's beta_v unless --betas names the variable.\n"
      "  defaults: --model joint, --beta 0, --device auto (cuda where a GPU is present, else cpu), --steps 1000,\n"
@@ -360,7 +406,10 @@ const bool registered = dgcs::cli::register_command(
      "  Any task's dataset (pick-place, handover, assembly).\n"
      "  Held-out metric (docs/nn.md) at step 0 and every K steps (default steps / 20; 0: never) on S scenes\n"
      "  (default 8: the test split's first, else the last S train instances, then not trained on), N seeds each\n"
-     "  (default 16), into the log's heldout_* columns. An existing --out with the same settings is resumed.",
+     "  (default 16), into the log's heldout_* columns. An existing --out with the same settings is resumed.\n"
+     "  --gpus N|all: data-parallel on N GPUs (NCCL, loaded at run time: $DGCS_NCCL_LIBRARY or libnccl.so.2),\n"
+     "  each computing batch / N rows, gradients averaged every update: the run of --batch B on one device\n"
+     "  within rounding (docs/multi-gpu.md); --replicas N: the same on --device (cpu: threads, no faster).",
      run_train});
 
 }  // namespace

@@ -31,6 +31,14 @@ Device resolve_device(const std::string& option) {
 
 const char* device_name(Device d) { return d == Device::cuda ? "cuda" : "cpu"; }
 
+int gpu_count() {
+#if defined(DGCS_WITH_CUDA)
+  return cuda::cuda_device_count();
+#else
+  return 0;
+#endif
+}
+
 std::string device_description(Device d) {
 #if defined(DGCS_WITH_CUDA)
   if (d == Device::cuda) return cuda::cuda_device_name();

@@ -19,6 +19,8 @@ enum class Device { cpu, cuda };
 // where this build has no CUDA or no CUDA device is present (saying which).
 Device resolve_device(const std::string& option);
 const char* device_name(Device d);
+// CUDA devices present (0 without CUDA or a GPU).
+int gpu_count();
 // The GPU's name for the log line ("" on the CPU).
 std::string device_description(Device d);
 

@@ -58,7 +58,7 @@ GradientReducer& ThreadReducerGroup::reducer(int rank) {
   return *members_[std::size_t(rank)];
 }
 
-void ThreadReducerGroup::abort() {
+void ThreadReducerGroup::abort() noexcept {
   std::lock_guard<std::mutex> lock(mu_);
   aborted_ = true;
   cv_.notify_all();

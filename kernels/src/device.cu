@@ -33,6 +33,12 @@ std::string cuda_device_name() {
   return prop.name;
 }
 
+void set_cuda_device(int device) {
+  const int n = cuda_device_count();
+  DGCS_CHECK(device >= 0 && device < n, "CUDA device " + std::to_string(device) + " does not exist (" + std::to_string(n) + " present)");
+  DGCS_CUDA_CHECK(cudaSetDevice(device));
+}
+
 void* device_malloc(std::size_t bytes) {
   void* p = nullptr;
   DGCS_CUDA_CHECK(cudaMalloc(&p, bytes));

@@ -36,23 +36,32 @@ struct Replica {
   int rank() const { return reducer ? reducer->rank() : 0; }
 };
 
+// The replicas' collective as a whole: one reducer per rank, and abort() for a replica that
+// failed, which releases the others from the collective they wait in (later calls throw).
+class ReducerGroup {
+ public:
+  virtual ~ReducerGroup() = default;
+  virtual int world() const = 0;
+  virtual void abort() noexcept = 0;
+};
+
 // Checks that a batch splits over the replicas: throws dgcs::Error naming both otherwise.
 int local_batch(int batch, const Replica& replica);
 
 // Replicas on host memory in one process, one thread each (the CPU backend): a reusable barrier,
 // sums in rank order (so the bits do not depend on thread timing). For tests and CPU runs; GPU
 // replicas use NCCL (dgcs/kernels/nccl_reducer.h).
-class ThreadReducerGroup {
+class ThreadReducerGroup final : public ReducerGroup {
  public:
   explicit ThreadReducerGroup(int world);
-  ~ThreadReducerGroup();
+  ~ThreadReducerGroup() override;
   ThreadReducerGroup(const ThreadReducerGroup&) = delete;
   ThreadReducerGroup& operator=(const ThreadReducerGroup&) = delete;
-  int world() const { return world_; }
+  int world() const override { return world_; }
   GradientReducer& reducer(int rank);  // 0 <= rank < world
   // Releases every replica waiting in mean() with an error (a replica that failed calls it so
   // that the others do not wait for it forever); later mean() calls throw at once.
-  void abort();
+  void abort() noexcept override;
 
  private:
   class Member;

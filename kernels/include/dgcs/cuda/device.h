@@ -20,6 +20,9 @@ namespace dgcs::cuda {
 int cuda_device_count();
 // The current device's name ("NVIDIA H100 80GB HBM3"); "" where there is none.
 std::string cuda_device_name();
+// Makes `device` (0 .. cuda_device_count() - 1) the calling thread's current device; throws
+// dgcs::Error naming it otherwise. The current device of a thread is where its backends live.
+void set_cuda_device(int device);
 
 // Raw device memory and synchronous copies; throw dgcs::Error on failure. device_free never
 // throws (it runs in destructors): a failure there is reported on stderr.
