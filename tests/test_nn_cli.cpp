@@ -197,6 +197,23 @@ TEST_F(NnCli, ReplicasTrainTheRunOfTheSummedBatch) {
     EXPECT_NE(r.out.find("--device cuda"), std::string::npos) << r.out;
   }
   EXPECT_FALSE(fs::exists(p("dp3.safetensors")));
+  // sample and solve: --gpus refused where it cannot mean anything
+  const std::string sample = "sample --model '" + one + "' --scene '" + p("scene.json") + "' --n 8 --out '" + p("dp.npz") + "'";
+  r = run_cli(sample + " --gpus 1 --device cpu");
+  EXPECT_EQ(r.status, 2) << r.out;
+  r = run_cli(sample + " --gpus 0");
+  EXPECT_EQ(r.status, have_gpu() ? 2 : 1) << r.out;
+  r = run_cli("solve '" + p("scene.json") + "' --n 4 --gpus 1 --projector ipopt --out '" + p("dp.npz") + "'");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--gpus splits the GPU projector"), std::string::npos) << r.out;
+  if (!have_gpu()) {
+    r = run_cli(sample + " --gpus 2");
+    EXPECT_EQ(r.status, 1) << r.out;
+    r = run_cli("solve '" + p("scene.json") + "' --n 4 --gpus all --projector gpu --out '" + p("dp.npz") + "'");
+    EXPECT_EQ(r.status, 1) << r.out;
+    EXPECT_NE(r.out.find("--gpus all: no CUDA device"), std::string::npos) << r.out;
+  }
+  EXPECT_FALSE(fs::exists(p("dp.npz")));
 }
 
 TEST_F(NnCli, LogsTheHeldOutMetric) {

@@ -261,6 +261,13 @@ TEST(NnFactored, AncestralSamplingFollowsTheGraph) {
     return false;
   };
   const std::vector<float> x0 = sample();
+  {  // rows 4 .. 5 alone (first_row: a device's slice of the set) are the whole set's
+    std::vector<const float*> p;
+    for (auto& a : params) p.push_back(a.data());
+    std::vector<float> tail(std::size_t(2) * 28);
+    nn::sample_factored(be, m, p, tau.data.data(), 2, 1, 2, tail.data(), 3, 4);
+    EXPECT_EQ(tail, std::vector<float>(x0.begin() + 4 * 28, x0.end()));
+  }
   for (int q = 0; q < 28; q += 7) {  // unit quaternions where the layout has them, joints inside their limits
     EXPECT_TRUE(std::isfinite(x0[std::size_t(q)]));
   }

@@ -208,6 +208,10 @@ TEST(NnTrainer, SamplingIsDeterministicAndIndependentOfTheChunkSize) {
   sample_generator(be, s.model, t.generator_params().data(), s.toy.data.tau.data(), n, 1, 1, c.data(), 256);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
+  // rows 20 .. 49 drawn alone (first_row: a device's slice of the set) are the whole set's
+  std::vector<float> tail(2 * 30);
+  sample_generator(be, s.model, t.generator_params().data(), s.toy.data.tau.data(), 30, 1, 0, tail.data(), 7, 20);
+  EXPECT_EQ(tail, std::vector<float>(a.begin() + 40, a.end()));
 }
 
 TEST(NnTrainer, RefusesWhatDoesNotFit) {

@@ -44,12 +44,15 @@ constexpr double kShippedModelRandShare = 0.5;  // --rand-share's default withou
 
 int run_sample(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device", "projector", "stop-after", "rand-share"}, {"project"});
+  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device", "projector", "stop-after", "rand-share", "gpus"}, {"project"});
   args.expect_positional(0, "no positional argument");
   const std::string scene_path = args.require("scene");
   const std::optional<std::string> model_option = args.get("model");
   const std::string out = args.require("out");
-  const cli::Device device = cli::resolve_device(args.get("device").value_or("auto"));
+  // --gpus N|all: the generator's seeds (and the GPU projector's work) split over N GPUs
+  if (args.get("gpus") && args.get("device") && *args.get("device") == "cpu") throw UsageError{"--gpus does not go with --device cpu"};
+  const cli::Device device = cli::resolve_device(args.get("gpus") ? std::string("cuda") : args.get("device").value_or("auto"));
+  const int gpus = cli::parse_gpus(args.get("gpus"));
   const long long n = cli::parse_int(args.get("n").value_or("100"), "--n");
   if (n < 1 || n > 10000000) throw UsageError{"--n must be in 1 .. 1e7, got " + std::to_string(n)};
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
@@ -104,7 +107,19 @@ int run_sample(const std::vector<std::string>& argv) {
 
   const auto g0 = std::chrono::steady_clock::now();
   std::vector<float> xs(size_t(n) * size_t(dim));
-  model.sample(tau.data.data(), int(n), std::uint64_t(seed), 0, xs.data());
+  if (gpus == 1) {
+    model.sample(tau.data.data(), int(n), std::uint64_t(seed), 0, xs.data());
+  } else {
+    // slice r of the seeds on GPU r, cut at the sampler's chunks: the seeds of one GPU's run
+    const auto slices = cli::split_rows(n, gpus, 256);
+    cli::on_gpus(gpus, [&](int r) {
+      const auto [a, b] = slices[std::size_t(r)];
+      if (a == b) return;
+      const std::unique_ptr<nn::NnBackend> be = cli::make_nn_backend(device);
+      cli::ModelSampler m(model_path, *be);
+      m.sample(tau.data.data(), int(b - a), std::uint64_t(seed), 0, xs.data() + a * dim, a);
+    });
+  }
   const double generator_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
   std::vector<std::vector<double>> seeds(static_cast<size_t>(n), std::vector<double>(static_cast<size_t>(dim)));
   for (size_t i = 0; i < size_t(n); ++i)
@@ -121,7 +136,7 @@ int run_sample(const std::vector<std::string>& argv) {
   double projection_start_ms = 0;  // after the generator's start
   if (project) {
     projection_start_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
-    results = cli::run_projector(projector, problem, seeds, opt, int(workers), &stats, &paths, stop_after);
+    results = cli::run_projector(projector, problem, seeds, opt, int(workers), &stats, &paths, stop_after, gpus);
   } else {
     for (const auto& s : seeds) {
       ProjectionResult r;
@@ -149,6 +164,7 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"seed", seed},
                   {"rand_share", rand_share},
                   {"device", cli::device_name(device)},
+                  {"gpus", gpus},
                   {"projected", project},
                   {"projector", project ? projector : std::string("none")},
                   {"path_counts", paths},
@@ -182,7 +198,7 @@ int run_sample(const std::vector<std::string>& argv) {
 const bool registered = dgcs::cli::register_command(
     {"sample", "draw seeds from a trained model for a scene, optionally projected (Ipopt)",
      "dgcs sample [--model M.safetensors] (joint or factored) --scene F.json --out S.npz [--n N] [--seed S] [--device cpu|cuda|auto]\n"
-     "       [--rand-share F]\n"
+     "       [--rand-share F] [--gpus N|all]\n"
      "       [--project [--workers W] [--max-iter K] [--time-budget-ms B] [--projector ipopt|batched|gpu|auto] [--stop-after K]]\n"
      "  defaults: --model the scene task's shipped model (models/<task>.safetensors; DGCS_MODELS names another\n"
      "  folder), --n 100, --seed 0, --device auto (the generator on the GPU where one is present; the projection\n"
@@ -193,7 +209,9 @@ const bool registered = dgcs::cli::register_command(
      "  the model has not learned. Default 0.5 with the shipped model (on 200 fresh Pick-and-Place instances it needs\n"
      "  3.78 trials to solve one against 4.82 alone and Rand's 4.27: docs/nn.md), 0 with --model (the model's seeds only).\n"
      "  Without --project, x = the seeds (mobile bases' yaws wrapped by 2 pi k into their bounds, as the projection\n"
-     "  starts from them) and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.",
+     "  starts from them) and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.\n"
+     "  --gpus N|all: the seeds drawn on N GPUs (slices of the one run's: the same seeds), and --projector gpu's\n"
+     "  work split over them (docs/multi-gpu.md).",
      run_sample});
 
 }  // namespace

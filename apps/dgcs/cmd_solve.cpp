@@ -24,6 +24,7 @@
 #include "dgcs/scenes/task.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
+#include "device_option.h"
 #include "projector_choice.h"
 
 namespace {
@@ -49,7 +50,7 @@ void check_parent_dir(const std::string& path, const std::string& what) {
 
 int run_solve(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"seeder", "n", "workers", "out", "report", "data", "seed", "max-iter", "time-budget-ms", "hessian", "mu-strategy", "linear-solver", "lbfgs-history", "projector", "stop-after"});
+  Args args(argv, {"seeder", "n", "workers", "out", "report", "data", "seed", "max-iter", "time-budget-ms", "hessian", "mu-strategy", "linear-solver", "lbfgs-history", "projector", "stop-after", "gpus"});
   args.expect_positional(1, "one scene file (F.json)");
   const std::string scene_path = args.positional()[0];
   const std::string seeder = args.get("seeder").value_or("rand");
@@ -64,6 +65,9 @@ int run_solve(const std::vector<std::string>& argv) {
   const std::string projector = args.get("projector").value_or("ipopt");
   cli::require_projector(projector);
   const int stop_after = cli::parse_stop_after(args.get("stop-after"), projector);
+  if (args.get("gpus") && projector != "gpu" && projector != "auto")
+    throw UsageError{"--gpus splits the GPU projector over GPUs: it goes with --projector gpu or auto"};
+  const int gpus = cli::parse_gpus(args.get("gpus"));
   const std::string out = args.require("out");
   const auto report = args.get("report");
   ProjectionOptions opt;
@@ -113,7 +117,7 @@ int run_solve(const std::vector<std::string>& argv) {
 
   PoolStats stats;
   std::map<std::string, int> paths;
-  const auto results = cli::run_projector(projector, problem, seeds, opt, int(workers), &stats, &paths, stop_after);
+  const auto results = cli::run_projector(projector, problem, seeds, opt, int(workers), &stats, &paths, stop_after, gpus);
 
   // --- summary
   const size_t N = results.size();
@@ -159,6 +163,7 @@ int run_solve(const std::vector<std::string>& argv) {
                   {"projections_per_s", stats.wall_ms > 0 ? 1000.0 * double(N) / stats.wall_ms : 0.0},
                   {"status_counts", statuses},
                   {"projector", projector},
+                  {"gpus", gpus},
                   {"path_counts", paths},
                   {"options",
                    {{"tol", opt.tol},
@@ -207,12 +212,13 @@ const bool registered = dgcs::cli::register_command(
      "dgcs solve F.json --out S.npz [--seeder rand|rand-data] [--data D.npz] [--n N] [--workers W]\n"
      "       [--report R.json] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|fd|objective]\n"
      "       [--mu-strategy adaptive|monotone] [--linear-solver dense|mumps] [--lbfgs-history H]\n"
-     "       [--projector ipopt|batched|gpu|auto] [--stop-after K]\n"
+     "       [--projector ipopt|batched|gpu|auto] [--stop-after K] [--gpus N|all]\n"
      "  defaults: --seeder rand, --n 100, --workers = online CPUs (0: in this process), --seed 0,\n"
      "  --max-iter 150, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver dense, --lbfgs-history 2,\n"
      "  --projector ipopt (batched: the batched projector on W threads; gpu: the batched projector on the GPU, then Ipopt on what it\n"
      "  leaves; auto: the same on the GPU where one is present, else batched on W threads, then Ipopt). --stop-after K (ipopt):\n"
-     "  return once K seeds projected feasibly, the unfinished ones Cancelled (the first solution fast). docs/solve-format.md.",
+     "  return once K seeds projected feasibly, the unfinished ones Cancelled (the first solution fast). docs/solve-format.md.\n"
+     "  --gpus N|all (with --projector gpu or auto): the seeds split over N GPUs (default 1; docs/multi-gpu.md).",
      run_solve});
 
 }  // namespace

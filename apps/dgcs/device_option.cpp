@@ -1,5 +1,9 @@
 #include "device_option.h"
 
+#include <algorithm>
+#include <exception>
+#include <thread>
+
 #include "cli.h"
 #include "dgcs/cpu/cpu_backend.h"
 #include "dgcs/cpu/nn_backend.h"
@@ -37,6 +41,57 @@ int gpu_count() {
 #else
   return 0;
 #endif
+}
+
+int parse_gpus(const std::optional<std::string>& value) {
+  if (!value) return 1;
+  long long n = 0;
+  if (*value == "all") {
+    n = gpu_count();
+    if (n == 0) throw Error("--gpus all: no CUDA device is present here (or this dgcs was built without CUDA)");
+  } else {
+    n = parse_int(*value, "--gpus");
+    if (n < 1 || n > 64) throw UsageError{"--gpus must be in 1 .. 64 or all, got " + *value};
+  }
+  const int present = gpu_count();
+  if (n > present)
+    throw Error("--gpus " + std::to_string(n) + ": " + std::to_string(present) + " CUDA device(s) present (CUDA_VISIBLE_DEVICES decides which)");
+  return int(n);
+}
+
+void on_gpus(int gpus, const std::function<void(int rank)>& fn) {
+  DGCS_CHECK(gpus >= 1, "on_gpus: gpus must be >= 1");
+  if (gpus == 1) {
+    fn(0);
+    return;
+  }
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(gpus));
+  std::vector<std::thread> threads;
+  for (int r = 0; r < gpus; ++r)
+    threads.emplace_back([&, r] {
+      try {
+#if defined(DGCS_WITH_CUDA)
+        cuda::set_cuda_device(r);
+#endif
+        fn(r);
+      } catch (...) {
+        errors[std::size_t(r)] = std::current_exception();
+      }
+    });
+  for (std::thread& t : threads) t.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+std::vector<std::pair<std::int64_t, std::int64_t>> split_rows(std::int64_t n, int parts, int align) {
+  DGCS_CHECK(n >= 0 && parts >= 1 && align >= 1, "split_rows: n >= 0, parts >= 1, align >= 1 needed");
+  const std::int64_t blocks = (n + align - 1) / align;
+  std::vector<std::pair<std::int64_t, std::int64_t>> out;
+  for (int r = 0; r < parts; ++r) {
+    const std::int64_t a = std::min(n, blocks * r / parts * align), b = std::min(n, blocks * (r + 1) / parts * align);
+    out.emplace_back(a, r + 1 == parts ? n : b);
+  }
+  return out;
 }
 
 std::string device_description(Device d) {

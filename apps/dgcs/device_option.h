@@ -4,8 +4,13 @@
 // tests/gpu/test_gpu_nn_parity.cpp (not the same bits); the Ipopt projection always runs on the CPU.
 #pragma once
 
+#include <cstdint>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "dgcs/backend.h"
 #include "dgcs/nn/gan_trainer.h"
@@ -21,6 +26,15 @@ Device resolve_device(const std::string& option);
 const char* device_name(Device d);
 // CUDA devices present (0 without CUDA or a GPU).
 int gpu_count();
+// `--gpus N|all` (absent: 1): UsageError for anything but a count >= 1 or "all"; dgcs::Error when
+// more GPUs are asked for than are present (naming both; CUDA_VISIBLE_DEVICES decides which).
+int parse_gpus(const std::optional<std::string>& value);
+// fn(r) for r = 0 .. gpus - 1, each on a thread of its own whose current CUDA device is r (gpus 1:
+// on this thread, its device as it is); waits for all, then rethrows the first error.
+void on_gpus(int gpus, const std::function<void(int rank)>& fn);
+// [0, n) in `parts` contiguous slices whose starts are multiples of `align` (the last slice takes
+// the rest; slices may be empty): {begin, end} each.
+std::vector<std::pair<std::int64_t, std::int64_t>> split_rows(std::int64_t n, int parts, int align);
 // The GPU's name for the log line ("" on the CPU).
 std::string device_description(Device d);
 

@@ -43,13 +43,13 @@ void ModelSampler::check_fits(const Problem& problem, const std::string& what) c
   }
 }
 
-void ModelSampler::sample(const float* tau, int n, std::uint64_t seed, std::uint64_t stream, float* x) {
+void ModelSampler::sample(const float* tau, int n, std::uint64_t seed, std::uint64_t stream, float* x, std::int64_t first_row) {
   if (kind_ == "joint") {
-    nn::sample_generator(backend_, joint_.model, params_[0].data(), tau, n, seed, stream, x);
+    nn::sample_generator(backend_, joint_.model, params_[0].data(), tau, n, seed, stream, x, 256, first_row);
   } else {
     std::vector<const float*> p;
     for (const auto& a : params_) p.push_back(a.data());
-    nn::sample_factored(backend_, factored_.model, p, tau, n, seed, stream, x);
+    nn::sample_factored(backend_, factored_.model, p, tau, n, seed, stream, x, 256, first_row);
   }
 }
 

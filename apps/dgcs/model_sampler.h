@@ -27,8 +27,9 @@ class ModelSampler {
   // Throws dgcs::Error "--model 'PATH' does not fit WHAT: ..." when the model is of another task,
   // variable layout or (factored) graph than `problem`.
   void check_fits(const Problem& problem, const std::string& what) const;
-  // n seeds for one tau (host), PhiloxStream(seed, stream ...) as sample_generator / sample_factored.
-  void sample(const float* tau, int n, std::uint64_t seed, std::uint64_t stream, float* x);
+  // n seeds for one tau (host), PhiloxStream(seed, stream ...) as sample_generator / sample_factored;
+  // rows first_row .. first_row + n - 1 of that sample set.
+  void sample(const float* tau, int n, std::uint64_t seed, std::uint64_t stream, float* x, std::int64_t first_row = 0);
   int x_dim() const;
 
  private:

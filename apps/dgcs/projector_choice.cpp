@@ -34,7 +34,7 @@ bool gpu_projector_usable() {
 std::vector<ProjectionResult> run_projector(const std::string& name, const Problem& problem,
                                             const std::vector<std::vector<double>>& seeds,
                                             const ProjectionOptions& options, int workers, PoolStats* stats,
-                                            std::map<std::string, int>* paths, int stop_after_feasible) {
+                                            std::map<std::string, int>* paths, int stop_after_feasible, int gpus) {
   require_projector(name);
   require_stop_after_fits(stop_after_feasible, name);
   PoolOptions pool;
@@ -75,7 +75,7 @@ std::vector<ProjectionResult> run_projector(const std::string& name, const Probl
 #if defined(DGCS_WITH_CUDA)
     if (!cuda::gpu_projector_available())
       throw Error("--projector gpu: no CUDA device (or no driver) is present; use batched, ipopt or auto");
-    res = cuda::project_hybrid(problem, seeds, h, &p);
+    res = gpus > 1 ? cuda::project_hybrid_on_gpus(problem, seeds, h, gpus, &p) : cuda::project_hybrid(problem, seeds, h, &p);
 #else
     throw Error("--projector gpu: this dgcs was built without CUDA; use batched, ipopt or auto");
 #endif

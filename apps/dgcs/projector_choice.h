@@ -30,10 +30,12 @@ void require_projector(const std::string& name);
 // every result at once): return once K feasible results are in, the rest Cancelled
 // (PoolOptions::stop_after_feasible). stats->first_feasible_ms: the pool's; for batched, gpu and
 // auto the call's wall time when any result is feasible (their results come together).
+// gpus > 1: the GPU part of gpu (and of auto where it runs on the GPU) split over that many GPUs
+// (cuda::project_hybrid_on_gpus); the other projectors ignore it.
 std::vector<ProjectionResult> run_projector(const std::string& name, const Problem& problem,
                                             const std::vector<std::vector<double>>& seeds,
                                             const ProjectionOptions& options, int workers, PoolStats* stats,
-                                            std::map<std::string, int>* paths, int stop_after_feasible = 0);
+                                            std::map<std::string, int>* paths, int stop_after_feasible = 0, int gpus = 1);
 // Parses `--stop-after K` (absent: 0) and refuses it with a projector other than ipopt.
 int parse_stop_after(const std::optional<std::string>& value, const std::string& projector);
 // Throws UsageError unless 0 <= K <= 2^30 and (K == 0 or the projector is ipopt).

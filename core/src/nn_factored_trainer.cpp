@@ -300,8 +300,8 @@ FactoredCheckpoint FactoredTrainer::checkpoint(const std::string& task, const st
 }
 
 void sample_factored(NnBackend& be, const FactoredModel& model, const std::vector<const float*>& gparams, const float* tau, int n,
-                     std::uint64_t seed, std::uint64_t stream, float* x, int chunk) {
-  DGCS_CHECK(n >= 0 && chunk >= 1, "sample_factored: n >= 0 and chunk >= 1 needed");
+                     std::uint64_t seed, std::uint64_t stream, float* x, int chunk, std::int64_t first_row) {
+  DGCS_CHECK(n >= 0 && chunk >= 1 && first_row >= 0, "sample_factored: n >= 0, chunk >= 1 and first_row >= 0 needed");
   DGCS_CHECK(gparams.size() == model.factors.size(), "sample_factored: one parameter buffer per factor needed");
   if (n == 0) return;
   const Stream st;
@@ -338,7 +338,7 @@ void sample_factored(NnBackend& be, const FactoredModel& model, const std::vecto
         ctx = tail.get();
       }
       const int cp = f.parent_code_dim(), gs = f.z_dim + cp;
-      be.draw_normal(seed, DrawStream{stream + (std::uint64_t(k) << 48), nullptr}, 0, std::int64_t(at) * f.z_dim,
+      be.draw_normal(seed, DrawStream{stream + (std::uint64_t(k) << 48), nullptr}, 0, (first_row + at) * f.z_dim,
                      std::int64_t(b) * f.z_dim, p.z.data(), st);
       be.axpby_columns(b, f.z_dim, 1.f, p.z.data(), f.z_dim, 0.f, p.side.data(), gs, st);
       if (cp > 0) {  // the parents sampled before, in their critic input form

@@ -316,8 +316,8 @@ GanStepLog GanTrainer::step() {
 }
 
 void sample_generator(NnBackend& be, const GanModel& model, const float* gparams, const float* tau, int n, std::uint64_t seed,
-                      std::uint64_t stream, float* x, int chunk) {
-  DGCS_CHECK(n >= 0 && chunk >= 1, "sample_generator: n >= 0 and chunk >= 1 needed");
+                      std::uint64_t stream, float* x, int chunk, std::int64_t first_row) {
+  DGCS_CHECK(n >= 0 && chunk >= 1 && first_row >= 0, "sample_generator: n >= 0, chunk >= 1 and first_row >= 0 needed");
   if (n == 0) return;
   const Stream st;
   const int rows = std::min(chunk, n);
@@ -332,7 +332,7 @@ void sample_generator(NnBackend& be, const GanModel& model, const float* gparams
       tail = be.make_context(model.generator, b);
       ctx = tail.get();
     }
-    be.draw_normal(seed, DrawStream{stream, nullptr}, 0, std::int64_t(at) * model.z_dim, std::int64_t(b) * model.z_dim, z.data(), st);
+    be.draw_normal(seed, DrawStream{stream, nullptr}, 0, (first_row + at) * model.z_dim, std::int64_t(b) * model.z_dim, z.data(), st);
     be.forward(model.generator, gparams, z.data(), tau_b.data(), 1, *ctx, *ws, st);
     be.download(x + std::int64_t(at) * model.x_dim, ctx->output(), sizeof(float) * std::size_t(b) * std::size_t(model.x_dim), st);
   }

@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -108,6 +110,26 @@ TEST(GpuCli, TrainsResumesExactlyLearnsAsTheCpuAndSamples) {
   for (size_t i = 0; i < sg.size(); ++i) worst = std::max(worst, std::abs(sg[i] - sc[i]) / (1 + std::abs(sc[i])));
   std::printf("  seeds, gpu vs cpu: worst |difference| / (1 + |cpu|) %.3g over %zu values\n", worst, sg.size());
   EXPECT_LT(worst, 1e-4);
+
+  // --gpus all (issue 16): the seeds of slices on every GPU present are the one GPU's, bit for bit
+  // (slices cut at the sampler's 256-row chunks; 600 rows: a tail chunk too), and the GPU projector
+  // split over them gives as many certified results. With one GPU this checks the option's path.
+  const std::string n600 = " --n 600 --project --projector gpu --workers 4";
+  r = run_cli("sample --model '" + p("gpu.safetensors") + "' --scene '" + scene + "' --device cuda" + n600 + " --out '" + p("g1.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli("sample --model '" + p("gpu.safetensors") + "' --scene '" + scene + "' --gpus all" + n600 + " --out '" + p("gall.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto one = dgcs::read_npz(p("g1.npz")), all = dgcs::read_npz(p("gall.npz"));
+  EXPECT_EQ(dgcs::decode_npy(*all.find("seeds")).values<double>(), dgcs::decode_npy(*one.find("seeds")).values<double>());
+  const auto feas1 = dgcs::decode_npy(*one.find("feasible")).values<std::uint8_t>();
+  const auto feasn = dgcs::decode_npy(*all.find("feasible")).values<std::uint8_t>();
+  std::printf("  --gpus all (%d GPU(s)): feasible %zu of 600, one GPU %zu\n", dgcs::cuda::cuda_device_count(),
+              size_t(std::count(feasn.begin(), feasn.end(), 1)), size_t(std::count(feas1.begin(), feas1.end(), 1)));
+  EXPECT_EQ(feasn, feas1);
+  r = run_cli("sample --model '" + p("gpu.safetensors") + "' --scene '" + scene + "' --gpus " +
+              std::to_string(dgcs::cuda::cuda_device_count() + 1) + " --out '" + p("gx.npz") + "'");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("CUDA device(s) present"), std::string::npos) << r.out;
   fs::remove_all(dir);
 }
 

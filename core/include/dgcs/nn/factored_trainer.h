@@ -97,8 +97,9 @@ class FactoredTrainer {
 // n ancestral samples for one instance (tau: host, the full tau_shape): factor k's z from
 // PhiloxStream(seed, stream + k 2^48) (n x z_dim normals in order), x (n x x_dim, host) in
 // chunks of `chunk` rows. gparams: each factor's generator parameters in backend memory.
+// first_row: rows first_row .. first_row + n - 1 of the sample set (as sample_generator's).
 void sample_factored(NnBackend& backend, const FactoredModel& model, const std::vector<const float*>& gparams, const float* tau,
-                     int n, std::uint64_t seed, std::uint64_t stream, float* x, int chunk = 256);
+                     int n, std::uint64_t seed, std::uint64_t stream, float* x, int chunk = 256, std::int64_t first_row = 0);
 
 // n samples of factor k alone given its parents' values: parents (host, n x parent_dim(), the
 // parents' values packed in the graph's order), z from PhiloxStream(seed, stream) (n x z_dim

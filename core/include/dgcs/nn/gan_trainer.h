@@ -167,8 +167,11 @@ class GanTrainer {
 
 // n samples of G for one instance: z drawn from PhiloxStream(seed, stream) (n x z_dim normals in
 // order), x (n x x_dim, host) computed in chunks of `chunk` rows; the encoder runs once per chunk
-// on the one tau (host, tau_shape). gparams: backend memory.
+// on the one tau (host, tau_shape). gparams: backend memory. first_row: these are rows
+// first_row .. first_row + n - 1 of the stream's samples (their z), so that several devices can
+// each draw a slice of one sample set (a slice starting at a multiple of `chunk` gives the same
+// bits on the same kind of device as the whole run).
 void sample_generator(NnBackend& backend, const GanModel& model, const float* gparams, const float* tau, int n,
-                      std::uint64_t seed, std::uint64_t stream, float* x, int chunk = 256);
+                      std::uint64_t seed, std::uint64_t stream, float* x, int chunk = 256, std::int64_t first_row = 0);
 
 }  // namespace dgcs::nn

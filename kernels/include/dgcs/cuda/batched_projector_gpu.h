@@ -79,4 +79,17 @@ std::vector<ProjectionResult> project_hybrid(const Problem& problem, const std::
                                              const HybridOptions& options, std::vector<ProjectionPath>* paths = nullptr,
                                              cudaStream_t stream = nullptr);
 
+// Several GPUs of this process (issue 16): the seeds cut into `gpus` contiguous slices, slice r
+// projected by project_batched above on CUDA device r (a host thread each; the certification's
+// threads shared out), the results in the order of the seeds. gpus 1 is project_batched on the
+// current device. A slice's problems are the same problems as in one call, so the results are
+// those of one GPU (the kernel may differ: kAuto decides per slice). Throws dgcs::Error for gpus
+// < 1 or more than the devices present, and as project_batched (the first slice's error).
+std::vector<ProjectionResult> project_batched_on_gpus(const Problem& problem, const std::vector<std::vector<double>>& seeds,
+                                                      const BatchedOptions& options, int gpus);
+// The hybrid with the GPU part on `gpus` GPUs (project_batched_on_gpus), then the Ipopt pool.
+std::vector<ProjectionResult> project_hybrid_on_gpus(const Problem& problem, const std::vector<std::vector<double>>& seeds,
+                                                     const HybridOptions& options, int gpus,
+                                                     std::vector<ProjectionPath>* paths = nullptr);
+
 }  // namespace dgcs::cuda
