@@ -17,6 +17,7 @@
 #include "dgcs/io/npy.h"
 #include "dgcs/io/png.h"
 #include "dgcs/nn/checkpoint.h"
+#include "dgcs/nn/factored_checkpoint.h"
 #include "dgcs/projection/seeders.h"
 #if defined(DGCS_WITH_CUDA)
 #include "dgcs/cuda/device.h"
@@ -188,9 +189,23 @@ TEST_F(NnCli, ReplicasTrainTheRunOfTheSummedBatch) {
   EXPECT_EQ(r.status, 2) << r.out << "--gpus with --device cpu";
   r = run_cli(base + " --replicas 0 --out '" + p("dp3.safetensors") + "'");
   EXPECT_EQ(r.status, 2) << r.out;
-  r = run_cli(base + " --model factored --replicas 2 --out '" + p("dp3.safetensors") + "'");
-  EXPECT_EQ(r.status, 2) << r.out;
-  EXPECT_NE(r.out.find("--model factored trains on one device"), std::string::npos) << r.out;
+  // the factored model: every factor's generator as the plain run's
+  r = run_cli(base + " --model factored --out '" + p("df1.safetensors") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli(base + " --model factored --replicas 2 --out '" + p("df2.safetensors") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("2 replicas on CPU threads"), std::string::npos) << r.out;
+  const dgcs::nn::FactoredCheckpoint fa = dgcs::nn::load_factored_checkpoint(p("df1.safetensors")),
+                                     fb = dgcs::nn::load_factored_checkpoint(p("df2.safetensors"));
+  ASSERT_EQ(fa.generator.size(), fb.generator.size());
+  double fworst = 0;
+  for (std::size_t k = 0; k < fa.generator.size(); ++k) {
+    ASSERT_EQ(fa.generator[k].size(), fb.generator[k].size());
+    for (std::size_t i = 0; i < fa.generator[k].size(); ++i)
+      fworst = std::max(fworst, double(std::fabs(fa.generator[k][i] - fb.generator[k][i])));
+  }
+  std::printf("max |factored generator param, 2 replicas - 1|: %.3g over %zu factors\n", fworst, fa.generator.size());
+  EXPECT_LT(fworst, 1e-4);
   if (!have_gpu()) {
     r = run_cli("train --data '" + data + "' --beta 0.1 --steps 4" + tiny + " --gpus 2 --out '" + p("dp3.safetensors") + "'");
     EXPECT_EQ(r.status, 1) << r.out;

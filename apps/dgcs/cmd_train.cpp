@@ -120,7 +120,6 @@ int run_train(const std::vector<std::string>& argv) {
   if (auto g = args.get("gpus")) world = *g == "all" ? cli::gpu_count() : cli::parse_int(*g, "--gpus");
   if (auto r = args.get("replicas")) world = cli::parse_int(*r, "--replicas");
   if (world < 1 || world > 64) throw UsageError{"--gpus / --replicas must be in 1 .. 64 (or --gpus all), got " + std::to_string(world)};
-  if (factored && world > 1) throw UsageError{"--model factored trains on one device (data-parallel training is the joint model's so far)"};
   const long long steps = cli::parse_int(args.get("steps").value_or("1000"), "--steps");
   if (steps < 1 || steps > 100000000) throw UsageError{"--steps must be in 1 .. 1e8, got " + std::to_string(steps)};
   const long long save_every = cli::parse_int(args.get("save-every").value_or("100"), "--save-every");
@@ -250,6 +249,7 @@ int run_train(const std::vector<std::string>& argv) {
     in.sizes = mc;
     in.threads = int(threads);
     in.device = device;
+    in.world = int(world);
     in.steps = steps, in.save_every = save_every, in.print_every = print_every, in.eval_every = eval_every, in.eval_seeds = eval_seeds;
     in.out = out;
     in.log = log;

@@ -1,5 +1,7 @@
 #include "train_factored.h"
 
+#include "train_replicas.h"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -75,28 +77,39 @@ int run_train_factored(const FactoredTrainInputs& in) {
       [&](const std::string& v) { return in.betas.count(v) ? in.betas.at(v) : in.config.beta; });
 
   // one analytic term per factor: the blocks whose last-sampled variable is v
+  // (each replica prepares its own, on its device)
+  auto prepare_phis = [&](Backend& cb, std::vector<std::unique_ptr<ProblemBatch>>& phis) {
+    std::vector<const ProblemBatch*> phi;
+    for (const nn::FactorNet& f : model.factors) {
+      BatchOptions o;
+      o.unit_scales = in.config.unit_row_scales;
+      o.block_weight = nn::factor_block_weight(P.variables(), P.sampling_order(), f.variable);
+      if (in.config.bound_weight > 0) {  // v's own bounds (its parents' are their factors')
+        o.bound_weights.assign(P.variables().size(), 0.0);
+        for (size_t k = 0; k < P.variables().size(); ++k)
+          if (P.variables()[k].name == f.variable) o.bound_weights[k] = in.config.bound_weight;
+      }
+      phis.push_back(cb.prepare(in.problems, o));
+      phi.push_back(phis.back().get());
+    }
+    return phi;
+  };
   const std::unique_ptr<Backend> constraint_backend = make_constraint_backend(in.device, in.threads);
   std::vector<std::unique_ptr<ProblemBatch>> phis;
-  std::vector<const ProblemBatch*> phi;
-  for (const nn::FactorNet& f : model.factors) {
-    BatchOptions o;
-    o.unit_scales = in.config.unit_row_scales;
-    o.block_weight = nn::factor_block_weight(P.variables(), P.sampling_order(), f.variable);
-    if (in.config.bound_weight > 0) {  // v's own bounds (its parents' are their factors')
-      o.bound_weights.assign(P.variables().size(), 0.0);
-      for (size_t k = 0; k < P.variables().size(); ++k)
-        if (P.variables()[k].name == f.variable) o.bound_weights[k] = in.config.bound_weight;
-    }
-    phis.push_back(constraint_backend->prepare(in.problems, o));
-    phi.push_back(phis.back().get());
-  }
+  const std::vector<const ProblemBatch*> phi = prepare_phis(*constraint_backend, phis);
 
+  TrainReplicas replicas(in.device, in.world);
   const std::unique_ptr<nn::NnBackend> backend_ptr = make_nn_backend(in.device);
   nn::NnBackend& backend = *backend_ptr;
   std::unique_ptr<nn::FactoredTrainer> trainer;
   std::string csv = kCsvHeader;
-  if (fs::exists(in.out)) {
-    nn::FactoredCheckpoint ck;
+  nn::FactoredCheckpoint ck;
+  const bool resuming = fs::exists(in.out);
+  auto make_trainer = [&](nn::NnBackend& be, const std::vector<const ProblemBatch*>& phi_r, nn::Replica replica) {
+    return resuming ? std::make_unique<nn::FactoredTrainer>(ck, be, *in.data, phi_r, replica)
+                    : std::make_unique<nn::FactoredTrainer>(model, in.config, be, *in.data, phi_r, replica);
+  };
+  if (resuming) {
     try {
       ck = nn::load_factored_checkpoint(in.out);
     } catch (const Error& e) {
@@ -111,7 +124,7 @@ int run_train_factored(const FactoredTrainInputs& in) {
       throw Error(in.out + ": holds a run of other training settings (" + nn::train_config_to_json(ck.config) + "); cannot resume");
     if (ck.iteration > in.steps)
       throw Error(in.out + ": already at step " + std::to_string(ck.iteration) + ", beyond --steps " + std::to_string(in.steps));
-    trainer = std::make_unique<nn::FactoredTrainer>(ck, backend, *in.data, phi);
+    trainer = make_trainer(backend, phi, replicas.replica(0, backend));
     if (in.log && fs::exists(*in.log)) {
       std::istringstream s(read_file(*in.log));
       std::string line;
@@ -125,7 +138,7 @@ int run_train_factored(const FactoredTrainInputs& in) {
     }
     std::fprintf(stderr, "dgcs train: resuming %s at step %lld of %lld\n", in.out.c_str(), (long long)ck.iteration, in.steps);
   } else {
-    trainer = std::make_unique<nn::FactoredTrainer>(model, in.config, backend, *in.data, phi);
+    trainer = make_trainer(backend, phi, replicas.replica(0, backend));
   }
   std::int64_t ng = 0, nd = 0;
   for (const nn::FactorNet& f : model.factors) ng += nn::conditional_param_count(f.generator), nd += nn::conditional_param_count(f.critic);
@@ -140,6 +153,8 @@ int run_train_factored(const FactoredTrainInputs& in) {
     for (int c : f.channels) ch += (ch.empty() ? "" : ",") + std::to_string(c);
     std::fprintf(stderr, "  factor %-5s | %-24s channels %-8s beta %g\n", f.variable.c_str(), pa.empty() ? "-" : pa.c_str(), ch.c_str(), f.beta);
   }
+  if (in.world > 1)
+    std::fprintf(stderr, "dgcs train: data parallel: %s, %d rows each\n", replicas.describe().c_str(), in.config.batch / in.world);
   const bool evaluating = in.eval_every > 0 && in.held->scenes() > 0;
   auto evaluate = [&]() {
     return nn::evaluate_held_out(backend, model, trainer->generator_params(), *in.held, int(in.eval_seeds), in.config.seed);
@@ -159,6 +174,22 @@ int run_train_factored(const FactoredTrainInputs& in) {
     if (in.plot) plot_losses(*in.plot, csv);
     nn::save_factored_checkpoint(in.out, trainer->checkpoint(P.task(), P.variables()));
   };
+  auto finite = [](const nn::FactoredStepLog& f) {
+    for (const nn::FactorStepLog& x : f.factors)
+      if (!std::isfinite(x.critic.loss) || !std::isfinite(x.generator.loss)) return false;
+    return true;
+  };
+  // ranks 1 .. N-1: their own backend, analytic terms and trainer; the same steps as rank 0 below
+  replicas.start([&](int rank) {
+    const std::unique_ptr<Backend> cb = make_constraint_backend(in.device, in.threads);
+    std::vector<std::unique_ptr<ProblemBatch>> own;
+    const std::vector<const ProblemBatch*> phi_r = prepare_phis(*cb, own);
+    const std::unique_ptr<nn::NnBackend> be = make_nn_backend(in.device);
+    const std::unique_ptr<nn::FactoredTrainer> t = make_trainer(*be, phi_r, replicas.replica(rank, *be));
+    while (t->iteration() < in.steps)
+      if (!finite(t->step())) throw Error("replica " + std::to_string(rank) + ": a factor's loss is not finite");
+  });
+  try {
   while (trainer->iteration() < in.steps) {
     const nn::FactoredStepLog f = trainer->step();
     const nn::GanStepLog l = as_row(f);
@@ -177,6 +208,16 @@ int run_train_factored(const FactoredTrainInputs& in) {
     if (eval_now) print_eval(l.iteration, h);
     if (l.iteration % in.save_every == 0 && l.iteration != in.steps) save();
   }
+  } catch (...) {
+    replicas.abort();  // the other replicas wait in a collective for this one: release them
+    try {
+      replicas.join();
+    } catch (...) {
+      // rank 0's error is the one to report
+    }
+    throw;
+  }
+  replicas.join();
   save();
   std::fprintf(stderr, "dgcs train: wrote %s\n", in.out.c_str());
   return 0;

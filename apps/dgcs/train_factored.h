@@ -26,6 +26,7 @@ struct FactoredTrainInputs {
   nn::GanModelConfig sizes;                    // z_dim, encoder, feature_dim, hidden widths, slope
   int threads = 1;
   Device device = Device::cpu;                 // the backends (device_option.h)
+  int world = 1;                               // data-parallel replicas (--gpus / --replicas; train_replicas.h)
   long long steps = 0, save_every = 0, print_every = 0, eval_every = 0, eval_seeds = 0;
   std::string out;
   std::optional<std::string> log, plot;

@@ -40,8 +40,8 @@ void gather_parents(NnBackend& be, const FactorNet& f, const float* x, int x_str
 }  // namespace
 
 FactoredTrainer::FactoredTrainer(FactoredModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data,
-                                 std::vector<const ProblemBatch*> phi)
-    : model_(std::move(model)), config_(config), backend_(backend), phi_(std::move(phi)) {
+                                 std::vector<const ProblemBatch*> phi, Replica replica)
+    : model_(std::move(model)), config_(config), backend_(backend), phi_(std::move(phi)), replica_(replica) {
   setup(data);
   for (std::size_t k = 0; k < f_.size(); ++k) {
     Factor& f = *f_[k];
@@ -54,8 +54,8 @@ FactoredTrainer::FactoredTrainer(FactoredModel model, GanTrainConfig config, NnB
 }
 
 FactoredTrainer::FactoredTrainer(const FactoredCheckpoint& c, NnBackend& backend, const GanDataset& data,
-                                 std::vector<const ProblemBatch*> phi)
-    : model_(c.model), config_(c.config), backend_(backend), phi_(std::move(phi)) {
+                                 std::vector<const ProblemBatch*> phi, Replica replica)
+    : model_(c.model), config_(c.config), backend_(backend), phi_(std::move(phi)), replica_(replica) {
   DGCS_CHECK(c.has_training_state, "FactoredTrainer: the checkpoint holds no training state to resume from");
   const std::size_t nf = c.model.factors.size();
   DGCS_CHECK(c.generator.size() == nf && c.critic.size() == nf && c.generator_adam.size() == nf && c.critic_adam.size() == nf,
@@ -95,7 +95,8 @@ void FactoredTrainer::setup(const GanDataset& data) {
     DGCS_CHECK(!phi_[k] || (phi_[k]->num_variables() == X && phi_[k]->instances() == data.instances()),
                "FactoredTrainer: factor " + fn.variable + "'s analytic term does not fit the data (variables or instances)");
   }
-  const int B = config_.batch;
+  local_batch_ = local_batch(config_.batch, replica_);
+  const int B = local_batch_;
   const Stream st;
   it_ = to_backend(backend_, &iteration_, 1, st);
   x_ = to_backend(backend_, data.x.data(), data.x.size(), st);
@@ -166,20 +167,27 @@ void FactoredTrainer::setup(const GanDataset& data) {
 void FactoredTrainer::enqueue_factor(std::size_t k) {
   Factor& f = *f_[k];
   const FactorNet& fn = *f.net;
-  const int B = config_.batch, cs = f.cv + f.cp;
+  const int B = local_batch_, cs = f.cv + f.cp;
   const DrawStream at{factor_stream_base(k), it_.data()};
   const Stream st = f.stream;
+  GradientReducer* reduce = replica_.reducer;  // a data-parallel replica averages (data_parallel.h)
   if (config_.adversarial_weight > 0) {
     for (int j = 0; j < config_.critic_steps; ++j) {
       generate(k, 4 * j, 4 * j + 1);
       backend_.axpby_columns(B, cs, 1.f, f.batch.data(), f.R, 0.f, f.creal.data(), cs, st);
-      backend_.draw_uniform(config_.seed, at, 4 * j + 2, 0, B, f.eps.data(), st);
+      backend_.draw_uniform(config_.seed, at, 4 * j + 2, std::int64_t(replica_.rank()) * B, B, f.eps.data(), st);
       backend_.critic_loss_grad(fn.critic, f.d, f.creal.data(), f.cfake.data(), f.eps.data(), f.tau.data(), B, float(config_.lambda_gp),
                                 f.critic_values.data(), *f.ws, st);
+      if (reduce) reduce->mean(f.d.grads.data(), f.d.grads.size(), st);
       backend_.adam_step(config_.adam_critic, f.d, st);
     }
+    if (reduce) reduce->mean(reinterpret_cast<float*>(f.critic_values.data()), 5, st);
   }
   generator_grad(k);
+  if (reduce) {
+    reduce->mean(f.g.grads.data(), f.g.grads.size(), st);
+    reduce->mean(reinterpret_cast<float*>(f.gen_values.data()), 3, st);
+  }
   backend_.adam_step(config_.adam_generator, f.g, st);
 }
 
@@ -188,11 +196,12 @@ void FactoredTrainer::enqueue_factor(std::size_t k) {
 void FactoredTrainer::generate(std::size_t k, int jr, int jz) {
   Factor& f = *f_[k];
   const FactorNet& fn = *f.net;
-  const int B = config_.batch, cs = f.cv + f.cp, gs = fn.z_dim + f.cp;
+  const int B = local_batch_, cs = f.cv + f.cp, gs = fn.z_dim + f.cp;
+  const std::int64_t first = std::int64_t(replica_.rank()) * B;  // this replica's slice of the batch
   const DrawStream at{factor_stream_base(k), it_.data()};
   const Stream st = f.stream;
-  backend_.draw_rows(f.data, config_.seed, at, jr, 0, B, f.rows.data(), f.inst.data(), f.batch.data(), f.tau.data(), st);
-  backend_.draw_normal(config_.seed, at, jz, 0, f.z.size(), f.z.data(), st);
+  backend_.draw_rows(f.data, config_.seed, at, jr, first, B, f.rows.data(), f.inst.data(), f.batch.data(), f.tau.data(), st);
+  backend_.draw_normal(config_.seed, at, jz, first * fn.z_dim, f.z.size(), f.z.data(), st);
   backend_.axpby_columns(B, fn.z_dim, 1.f, f.z.data(), fn.z_dim, 0.f, f.gside.data(), gs, st);
   if (f.cp > 0) backend_.axpby_columns(B, f.cp, 1.f, f.batch.data() + f.cv, f.R, 0.f, f.gside.data() + fn.z_dim, gs, st);
   backend_.forward(fn.generator, f.g.params.data(), f.gside.data(), f.tau.data(), B, *f.gctx, *f.ws, st);
@@ -206,7 +215,7 @@ void FactoredTrainer::generate(std::size_t k, int jr, int jz) {
 void FactoredTrainer::generator_grad(std::size_t k) {
   Factor& f = *f_[k];
   const FactorNet& fn = *f.net;
-  const int B = config_.batch, X = model_.x_dim, cs = f.cv + f.cp;
+  const int B = local_batch_, X = model_.x_dim, cs = f.cv + f.cp;
   const Stream st = f.stream;
   generate(k, 252, 253);
   GeneratorLossValues* gv = f.gen_values.data();

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "dgcs/nn/data_parallel.h"
 #include "dgcs/nn/factored_model.h"
 #include "dgcs/nn/gan_trainer.h"
 #include "dgcs/nn/nn_backend.h"
@@ -54,9 +55,12 @@ class FactoredTrainer {
  public:
   // phi: one ProblemBatch per factor (nullptr where beta_v = 0 is allowed), each prepared with
   // factor_block_weight of its variable over the data's instances. Backend and phi outlive the trainer.
+  // replica: this trainer's place in a data-parallel run (data_parallel.h), as GanTrainer's: every
+  // factor computes config.batch / world rows, its gradients and loss values averaged.
   FactoredTrainer(FactoredModel model, GanTrainConfig config, NnBackend& backend, const GanDataset& data,
-                  std::vector<const ProblemBatch*> phi);
-  FactoredTrainer(const FactoredCheckpoint& ckpt, NnBackend& backend, const GanDataset& data, std::vector<const ProblemBatch*> phi);
+                  std::vector<const ProblemBatch*> phi, Replica replica = {});
+  FactoredTrainer(const FactoredCheckpoint& ckpt, NnBackend& backend, const GanDataset& data, std::vector<const ProblemBatch*> phi,
+                  Replica replica = {});
   ~FactoredTrainer();
 
   FactoredStepLog step();
@@ -88,6 +92,8 @@ class FactoredTrainer {
   GanTrainConfig config_;
   NnBackend& backend_;
   std::vector<const ProblemBatch*> phi_;
+  Replica replica_;
+  int local_batch_ = 0;  // config_.batch / replica_.world()
   std::int64_t iteration_ = 0;
   Array<std::int64_t> it_;
   Array<float> x_;  // the data rows (raw x), n x x_dim
