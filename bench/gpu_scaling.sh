@@ -24,7 +24,8 @@ dgcs=$D/build/apps/dgcs
 bpg=${BATCH_PER_GPU:-1024}
 s1=${S1:-20}
 s2=${S2:-120}
-present=$(nvidia-smi -L 2>/dev/null | wc -l)
+# the GPUs this process sees (CUDA_VISIBLE_DEVICES), as dgcs counts them
+present=$(python3 -c 'import torch; print(torch.cuda.device_count())' 2>/dev/null || nvidia-smi -L 2>/dev/null | wc -l)
 gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1)
 json=$out/gpu_scaling.json
 : > "$json"

@@ -151,10 +151,11 @@ TEST_F(NnCli, TrainsResumesAndSamples) {
 
 // --replicas N on the CPU: the data-parallel path of `dgcs train` (threads averaging through
 // ThreadReducerGroup; the GPUs' is the same code with NCCL) against the plain run of the same
-// batch. The generator's parameters agree within 1e-4 after 4 steps (the gradients differ by the
-// batch sums' order; Adam turns that into at most a small fraction of lr 1e-4 a step, except for
-// components whose gradient is ~0: see test_nn_data_parallel.cpp); the replicas' checkpoint resumes
-// with one replica; refusals name what is wrong.
+// batch. The generator's parameters agree within 1e-6 after 4 steps, 1 % of one Adam step at
+// lr 1e-4 (measured 1.5e-8 joint, 3.7e-9 factored: the gradients differ by the batch sums' order,
+// ~1e-7 relative; components whose gradient is ~0 can drift by up to lr, see
+// test_nn_data_parallel.cpp, but none did here); the replicas' checkpoint resumes with one replica;
+// refusals name what is wrong.
 TEST_F(NnCli, ReplicasTrainTheRunOfTheSummedBatch) {
   const std::string data = p("data"), one = p("dp1.safetensors"), two = p("dp2.safetensors");
   const std::string tiny = " --encoder-channels 2 --feature-dim 8 --hidden 16 --z-dim 4 --batch 8 --critic-steps 1 --seed 3 --eval-every 0";
@@ -172,8 +173,7 @@ TEST_F(NnCli, ReplicasTrainTheRunOfTheSummedBatch) {
   double worst = 0;
   for (std::size_t i = 0; i < a.generator.size(); ++i) worst = std::max(worst, double(std::fabs(a.generator[i] - b.generator[i])));
   std::printf("max |generator param, 2 replicas - 1|: %.3g\n", worst);
-  EXPECT_LT(worst, 1e-4);
-  EXPECT_NE(a.generator, std::vector<float>()) << "trained";
+  EXPECT_LT(worst, 1e-6);
   // resumed with one replica to 5 steps
   r = run_cli("train --data '" + data + "' --beta 0.1 --device cpu --steps 5" + tiny + " --out '" + two + "'");
   ASSERT_EQ(r.status, 0) << r.out;
@@ -205,11 +205,11 @@ TEST_F(NnCli, ReplicasTrainTheRunOfTheSummedBatch) {
       fworst = std::max(fworst, double(std::fabs(fa.generator[k][i] - fb.generator[k][i])));
   }
   std::printf("max |factored generator param, 2 replicas - 1|: %.3g over %zu factors\n", fworst, fa.generator.size());
-  EXPECT_LT(fworst, 1e-4);
+  EXPECT_LT(fworst, 1e-6);
   if (!have_gpu()) {
     r = run_cli("train --data '" + data + "' --beta 0.1 --steps 4" + tiny + " --gpus 2 --out '" + p("dp3.safetensors") + "'");
     EXPECT_EQ(r.status, 1) << r.out;
-    EXPECT_NE(r.out.find("--device cuda"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("--gpus 2: 0 CUDA device(s) present"), std::string::npos) << r.out;
   }
   EXPECT_FALSE(fs::exists(p("dp3.safetensors")));
   // sample and solve: --gpus refused where it cannot mean anything
@@ -217,7 +217,7 @@ TEST_F(NnCli, ReplicasTrainTheRunOfTheSummedBatch) {
   r = run_cli(sample + " --gpus 1 --device cpu");
   EXPECT_EQ(r.status, 2) << r.out;
   r = run_cli(sample + " --gpus 0");
-  EXPECT_EQ(r.status, have_gpu() ? 2 : 1) << r.out;
+  EXPECT_EQ(r.status, 2) << r.out;
   r = run_cli("solve '" + p("scene.json") + "' --n 4 --gpus 1 --projector ipopt --out '" + p("dp.npz") + "'");
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--gpus splits the GPU projector"), std::string::npos) << r.out;

@@ -51,8 +51,8 @@ int run_sample(const std::vector<std::string>& argv) {
   const std::string out = args.require("out");
   // --gpus N|all: the generator's seeds (and the GPU projector's work) split over N GPUs
   if (args.get("gpus") && args.get("device") && *args.get("device") == "cpu") throw UsageError{"--gpus does not go with --device cpu"};
+  const int gpus = cli::parse_gpus(args.get("gpus"));  // before the device: a bad count is a usage error everywhere
   const cli::Device device = cli::resolve_device(args.get("gpus") ? std::string("cuda") : args.get("device").value_or("auto"));
-  const int gpus = cli::parse_gpus(args.get("gpus"));
   const long long n = cli::parse_int(args.get("n").value_or("100"), "--n");
   if (n < 1 || n > 10000000) throw UsageError{"--n must be in 1 .. 1e7, got " + std::to_string(n)};
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");

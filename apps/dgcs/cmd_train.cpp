@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -115,11 +116,12 @@ int run_train(const std::vector<std::string>& argv) {
   if (args.get("gpus") && args.get("replicas")) throw UsageError{"--gpus and --replicas say the same thing: give one"};
   if (args.get("gpus") && args.get("device") && *args.get("device") == "cpu")
     throw UsageError{"--gpus runs on GPUs: it does not go with --device cpu (--replicas N runs CPU replicas)"};
+  long long world = args.get("gpus") ? cli::parse_gpus(args.get("gpus")) : 1;  // its count checked against the GPUs present
+  if (auto r = args.get("replicas")) {
+    world = cli::parse_int(*r, "--replicas");
+    if (world < 1 || world > 64) throw UsageError{"--replicas must be in 1 .. 64, got " + *r};
+  }
   const cli::Device device = cli::resolve_device(args.get("gpus") ? std::string("cuda") : args.get("device").value_or("auto"));
-  long long world = 1;
-  if (auto g = args.get("gpus")) world = *g == "all" ? cli::gpu_count() : cli::parse_int(*g, "--gpus");
-  if (auto r = args.get("replicas")) world = cli::parse_int(*r, "--replicas");
-  if (world < 1 || world > 64) throw UsageError{"--gpus / --replicas must be in 1 .. 64 (or --gpus all), got " + std::to_string(world)};
   const long long steps = cli::parse_int(args.get("steps").value_or("1000"), "--steps");
   if (steps < 1 || steps > 100000000) throw UsageError{"--steps must be in 1 .. 1e8, got " + std::to_string(steps)};
   const long long save_every = cli::parse_int(args.get("save-every").value_or("100"), "--save-every");
@@ -339,21 +341,24 @@ int run_train(const std::vector<std::string>& argv) {
     nn::save_checkpoint(out, trainer->checkpoint(problem0.task(), problem0.variables()));
   };
   // ranks 1 .. N-1: their own backend, analytic term and trainer; the same steps as rank 0 below
+  const cli::StepRunner::LaunchGuard guard = [&](const std::function<void()>& launch) { replicas.guarded_launch(launch); };
+  try {
   replicas.start([&](int rank) {
     const std::unique_ptr<Backend> cb = cli::make_constraint_backend(device, int(threads));
     const std::unique_ptr<ProblemBatch> phi_r = cb->prepare(problems.problems, batch_options);
     const std::unique_ptr<nn::NnBackend> be = cli::make_nn_backend(device);
     const std::unique_ptr<nn::GanTrainer> t = make_trainer(*be, phi_r.get(), replicas.replica(rank, *be));
-    cli::StepRunner run(device, *t);
+    cli::StepRunner run(device, *t, guard);
     while (t->iteration() < steps) {
+      replicas.check();
       const nn::GanStepLog l = run.step();
       if (!std::isfinite(l.critic.loss) || !std::isfinite(l.gen_loss))
         throw Error("replica " + std::to_string(rank) + ", step " + std::to_string(l.iteration) + ": the loss is not finite");
     }
   });
-  try {
-  cli::StepRunner runner(device, *trainer);
+  cli::StepRunner runner(device, *trainer, guard);
   while (trainer->iteration() < steps) {
+    replicas.check();
     const nn::GanStepLog l = runner.step();
     const bool eval_now = evaluating && l.iteration % eval_every == 0;
     nn::HeldOutMetric h;
@@ -372,13 +377,15 @@ int run_train(const std::vector<std::string>& argv) {
     if (l.iteration % save_every == 0 && l.iteration != steps) save();
   }
   } catch (...) {
-    replicas.abort();  // the other replicas wait in a collective for this one: release them
+    // the other replicas may wait in a collective for this one: release them; report the first
+    // failure (a replica's, when this one is the abort it caused)
+    const std::exception_ptr first = replicas.fail(std::current_exception());
+    replicas.abort();
     try {
       replicas.join();
     } catch (...) {
-      // rank 0's error is the one to report (the others failed because it did)
     }
-    throw;
+    std::rethrow_exception(first);
   }
   replicas.join();
   save();

@@ -128,7 +128,8 @@ struct StepRunner::Graph {
 struct StepRunner::Graph {};
 #endif
 
-StepRunner::StepRunner(Device d, nn::GanTrainer& trainer) : device_(d), trainer_(trainer) {}
+StepRunner::StepRunner(Device d, nn::GanTrainer& trainer, LaunchGuard launch_guard)
+    : device_(d), trainer_(trainer), guard_(std::move(launch_guard)) {}
 StepRunner::~StepRunner() = default;
 
 nn::GanStepLog StepRunner::step() {
@@ -139,7 +140,10 @@ nn::GanStepLog StepRunner::step() {
       graph_ = std::make_unique<Graph>(trainer_);
       return first;
     }
-    graph_->graph.replay();
+    if (guard_)
+      guard_([this] { graph_->graph.replay(); });
+    else
+      graph_->graph.replay();
     return trainer_.last_log();
   }
 #endif

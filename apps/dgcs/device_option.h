@@ -48,7 +48,10 @@ std::unique_ptr<Backend> make_constraint_backend(Device d, int threads);
 // GpuNnParity.CapturedStepEqualsTheUncapturedStep); on the CPU each step is enqueued.
 class StepRunner {
  public:
-  StepRunner(Device d, nn::GanTrainer& trainer);
+  // launch_guard (optional): runs each replay of the captured step (a data-parallel replica's
+  // TrainReplicas::guarded_launch, which keeps an abort from freeing what the replay uses).
+  using LaunchGuard = std::function<void(const std::function<void()>&)>;
+  StepRunner(Device d, nn::GanTrainer& trainer, LaunchGuard launch_guard = {});
   ~StepRunner();
   StepRunner(const StepRunner&) = delete;
   StepRunner& operator=(const StepRunner&) = delete;
@@ -58,6 +61,7 @@ class StepRunner {
   struct Graph;
   Device device_;
   nn::GanTrainer& trainer_;
+  LaunchGuard guard_;
   std::unique_ptr<Graph> graph_;
 };
 

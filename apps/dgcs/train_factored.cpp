@@ -180,17 +180,22 @@ int run_train_factored(const FactoredTrainInputs& in) {
     return true;
   };
   // ranks 1 .. N-1: their own backend, analytic terms and trainer; the same steps as rank 0 below
+  // (the factored step is not captured; its enqueue synchronizes inside, so it is not guarded:
+  // each rank checks for an abort before each step)
+  try {
   replicas.start([&](int rank) {
     const std::unique_ptr<Backend> cb = make_constraint_backend(in.device, in.threads);
     std::vector<std::unique_ptr<ProblemBatch>> own;
     const std::vector<const ProblemBatch*> phi_r = prepare_phis(*cb, own);
     const std::unique_ptr<nn::NnBackend> be = make_nn_backend(in.device);
     const std::unique_ptr<nn::FactoredTrainer> t = make_trainer(*be, phi_r, replicas.replica(rank, *be));
-    while (t->iteration() < in.steps)
+    while (t->iteration() < in.steps) {
+      replicas.check();
       if (!finite(t->step())) throw Error("replica " + std::to_string(rank) + ": a factor's loss is not finite");
+    }
   });
-  try {
   while (trainer->iteration() < in.steps) {
+    replicas.check();
     const nn::FactoredStepLog f = trainer->step();
     const nn::GanStepLog l = as_row(f);
     const bool eval_now = evaluating && l.iteration % in.eval_every == 0;
@@ -209,13 +214,14 @@ int run_train_factored(const FactoredTrainInputs& in) {
     if (l.iteration % in.save_every == 0 && l.iteration != in.steps) save();
   }
   } catch (...) {
-    replicas.abort();  // the other replicas wait in a collective for this one: release them
+    // release the replicas waiting for this one; report the first failure (see cmd_train.cpp)
+    const std::exception_ptr first = replicas.fail(std::current_exception());
+    replicas.abort();
     try {
       replicas.join();
     } catch (...) {
-      // rank 0's error is the one to report
     }
-    throw;
+    std::rethrow_exception(first);
   }
   replicas.join();
   save();

@@ -14,7 +14,6 @@ namespace dgcs::cli {
 
 TrainReplicas::TrainReplicas(Device device, int world) : device_(device), world_(world) {
   DGCS_CHECK(world >= 1, "the replica count must be >= 1, got " + std::to_string(world));
-  errors_.resize(std::size_t(world));
   if (world == 1) return;
   if (device == Device::cpu) {
     group_ = std::make_unique<nn::ThreadReducerGroup>(world);
@@ -77,21 +76,50 @@ void TrainReplicas::start(const std::function<void(int rank)>& body) {
 #endif
         body(r);
       } catch (...) {
-        errors_[std::size_t(r)] = std::current_exception();
+        fail(std::current_exception());
         abort();
       }
     });
 }
 
+void TrainReplicas::check() const {
+  if (aborted_.load()) throw Error("data parallel: another replica failed (the group was aborted)");
+}
+
+void TrainReplicas::guarded_launch(const std::function<void()>& launch) {
+  if (device_ == Device::cpu || world_ == 1) {
+    check();
+    launch();
+    return;
+  }
+  std::shared_lock<std::shared_mutex> lock(abort_mu_);
+  check();
+  launch();
+}
+
+std::exception_ptr TrainReplicas::fail(std::exception_ptr e) {
+  std::lock_guard<std::mutex> lock(fail_mu_);
+  if (!first_error_) first_error_ = e;
+  return first_error_;
+}
+
 void TrainReplicas::abort() noexcept {
-  if (group_) group_->abort();
+  if (!group_) return;
+  if (device_ == Device::cpu) {  // ThreadReducerGroup::abort is safe beside replicas in mean()
+    aborted_.store(true);
+    group_->abort();
+    return;
+  }
+  std::unique_lock<std::shared_mutex> lock(abort_mu_);  // no launch in progress
+  if (aborted_.exchange(true)) return;
+  group_->abort();
 }
 
 void TrainReplicas::join() {
   for (std::thread& t : threads_)
     if (t.joinable()) t.join();
-  for (const std::exception_ptr& e : errors_)
-    if (e) std::rethrow_exception(e);
+  std::lock_guard<std::mutex> lock(fail_mu_);
+  if (first_error_) std::rethrow_exception(first_error_);
 }
 
 }  // namespace dgcs::cli

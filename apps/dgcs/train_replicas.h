@@ -5,10 +5,14 @@
 // replicas average their gradients through NCCL on GPUs, through ThreadReducerGroup on the CPU.
 #pragma once
 
+#include <atomic>
 #include <exception>
 #include <functional>
 #include <memory>
+#include <mutex>
+#include <shared_mutex>
 #include <thread>
+#include <string>
 #include <vector>
 
 #include "device_option.h"
@@ -32,11 +36,21 @@ class TrainReplicas {
   // world 1: no reducer (the plain run).
   nn::Replica replica(int rank, nn::NnBackend& backend);
   // Starts ranks 1 .. world - 1: body(rank) on a thread of its own whose current device is rank's.
-  // A body that throws aborts the group (the others' collectives fail instead of waiting).
+  // A body that throws records its error (fail) and aborts the group (the others' collectives
+  // fail instead of waiting).
   void start(const std::function<void(int rank)>& body);
-  // Rank 0 failed: the others are released from their collectives.
+  // Every rank calls it before each step: throws once the group is aborted.
+  void check() const;
+  // launch() (a replay of a captured step: it must not block) under the shared side of the abort
+  // lock on GPUs, after check(): abort() waits for a launch in progress before it frees the
+  // communicators, so no launch uses a freed one. On the CPU it is check() and launch().
+  void guarded_launch(const std::function<void()>& launch);
+  // Records a rank's failure; returns the first one recorded (in time), which is the one to report:
+  // the others are usually the abort it caused.
+  std::exception_ptr fail(std::exception_ptr e);
+  // Releases every rank from its collectives (the failure of one); later check()s throw.
   void abort() noexcept;
-  // Waits for ranks 1 .. world - 1; rethrows the first failure of one.
+  // Waits for ranks 1 .. world - 1; rethrows the first failure recorded, if any.
   void join();
 
  private:
@@ -44,7 +58,10 @@ class TrainReplicas {
   int world_;
   std::unique_ptr<nn::ReducerGroup> group_;
   std::vector<std::thread> threads_;
-  std::vector<std::exception_ptr> errors_;
+  mutable std::shared_mutex abort_mu_;  // shared: a launch in progress; exclusive: abort
+  std::atomic<bool> aborted_{false};
+  std::mutex fail_mu_;
+  std::exception_ptr first_error_;
 };
 
 }  // namespace dgcs::cli

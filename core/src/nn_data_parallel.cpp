@@ -27,8 +27,15 @@ class ThreadReducerGroup::Member final : public GradientReducer {
     {
       std::lock_guard<std::mutex> lock(g_.mu_);
       g_.bufs_[std::size_t(rank_)] = buf;
+      g_.sizes_[std::size_t(rank_)] = n;
     }
     g_.barrier();
+    for (int r = 0; r < g_.world_; ++r)
+      if (g_.sizes_[std::size_t(r)] != n) {
+        g_.abort();  // the others would wait at the next barrier
+        throw Error("ThreadReducerGroup: replica " + std::to_string(r) + " averages " + std::to_string(g_.sizes_[std::size_t(r)]) +
+                    " values, replica " + std::to_string(rank_) + " " + std::to_string(n));
+      }
     scratch_.assign(std::size_t(n), 0.f);
     for (int r = 0; r < g_.world_; ++r) {
       const float* b = g_.bufs_[std::size_t(r)];
@@ -49,6 +56,7 @@ class ThreadReducerGroup::Member final : public GradientReducer {
 ThreadReducerGroup::ThreadReducerGroup(int world) : world_(world) {
   DGCS_CHECK(world >= 1, "ThreadReducerGroup: world must be >= 1, got " + std::to_string(world));
   bufs_.assign(std::size_t(world), nullptr);
+  sizes_.assign(std::size_t(world), 0);
   for (int r = 0; r < world; ++r) members_.push_back(std::make_unique<Member>(*this, r));
 }
 ThreadReducerGroup::~ThreadReducerGroup() = default;

@@ -64,6 +64,8 @@ const Nccl& nccl() {
       return;
     }
     if (n.get_version(&n.version) != 0) n.version = 0;
+    // 2.9: CUDA graph capture of collectives, and the version code major * 10000 + minor * 100 + patch
+    if (n.version < 20900) n.error = n.path + " is NCCL " + std::to_string(n.version) + " (code); dgcs needs NCCL 2.9 or later";
   });
   DGCS_CHECK(n.error.empty(), "NCCL: " + n.error + "; several GPUs need NCCL: install it, or set DGCS_NCCL_LIBRARY to its libnccl.so.2");
   return n;
@@ -99,6 +101,7 @@ class NcclGroup::Impl::Member final : public dgcs::nn::GradientReducer {
   Member(Impl& g, int rank, void* stream) : g_(g), rank_(rank), stream_(static_cast<cudaStream_t>(stream)) {}
   int world() const override { return int(g_.devices.size()); }
   int rank() const override { return rank_; }
+  void bind(void* stream) { stream_ = static_cast<cudaStream_t>(stream); }
   void mean(float* buf, std::int64_t n, dgcs::nn::Stream st) override {
     DGCS_CHECK(!g_.aborted, "NCCL: another replica failed (the group was aborted)");
     if (n <= 0) return;
@@ -154,8 +157,11 @@ int NcclGroup::world() const { return int(impl_->devices.size()); }
 
 dgcs::nn::GradientReducer& NcclGroup::reducer(int rank, void* stream) {
   DGCS_CHECK(rank >= 0 && rank < world(), "NcclGroup: rank " + std::to_string(rank) + " out of 0 .. " + std::to_string(world() - 1));
-  auto& m = impl_->members[std::size_t(rank)];
-  m = std::make_unique<Impl::Member>(*impl_, rank, stream);
+  auto& m = impl_->members[std::size_t(rank)];  // made once: a trainer keeps its pointer
+  if (!m)
+    m = std::make_unique<Impl::Member>(*impl_, rank, stream);
+  else
+    m->bind(stream);
   return *m;
 }
 

@@ -50,7 +50,7 @@ int local_batch(int batch, const Replica& replica);
 
 // Replicas on host memory in one process, one thread each (the CPU backend): a reusable barrier,
 // sums in rank order (so the bits do not depend on thread timing). For tests and CPU runs; GPU
-// replicas use NCCL (dgcs/kernels/nccl_reducer.h).
+// replicas use NCCL (dgcs/kernels/nccl_group.h).
 class ThreadReducerGroup final : public ReducerGroup {
  public:
   explicit ThreadReducerGroup(int world);
@@ -70,6 +70,7 @@ class ThreadReducerGroup final : public ReducerGroup {
   int world_;
   std::vector<std::unique_ptr<Member>> members_;
   std::vector<float*> bufs_;
+  std::vector<std::int64_t> sizes_;
   std::mutex mu_;
   std::condition_variable cv_;
   int arrived_ = 0;

@@ -82,8 +82,8 @@ std::vector<ProjectionResult> project_hybrid(const Problem& problem, const std::
 // Several GPUs of this process (issue 16): the seeds cut into `gpus` contiguous slices, slice r
 // projected by project_batched above on CUDA device r (a host thread each; the certification's
 // threads shared out), the results in the order of the seeds. gpus 1 is project_batched on the
-// current device. A slice's problems are the same problems as in one call, so the results are
-// those of one GPU (the kernel may differ: kAuto decides per slice). Throws dgcs::Error for gpus
+// current device. Every result is certified as in one call; kAuto picks the kernel per slice, so a
+// slice may run the other kernel than one call would and its bits may differ. Throws dgcs::Error for gpus
 // < 1 or more than the devices present, and as project_batched (the first slice's error).
 std::vector<ProjectionResult> project_batched_on_gpus(const Problem& problem, const std::vector<std::vector<double>>& seeds,
                                                       const BatchedOptions& options, int gpus);
