@@ -377,15 +377,7 @@ int run_train(const std::vector<std::string>& argv) {
     if (l.iteration % save_every == 0 && l.iteration != steps) save();
   }
   } catch (...) {
-    // the other replicas may wait in a collective for this one: release them; report the first
-    // failure (a replica's, when this one is the abort it caused)
-    const std::exception_ptr first = replicas.fail(std::current_exception());
-    replicas.abort();
-    try {
-      replicas.join();
-    } catch (...) {
-    }
-    std::rethrow_exception(first);
+    replicas.fail_and_rethrow(std::current_exception());  // the other replicas may wait for this one
   }
   replicas.join();
   save();

@@ -1,8 +1,6 @@
 #include "device_option.h"
 
 #include <algorithm>
-#include <exception>
-#include <thread>
 
 #include "cli.h"
 #include "dgcs/cpu/cpu_backend.h"
@@ -61,26 +59,12 @@ int parse_gpus(const std::optional<std::string>& value) {
 
 void on_gpus(int gpus, const std::function<void(int rank)>& fn) {
   DGCS_CHECK(gpus >= 1, "on_gpus: gpus must be >= 1");
-  if (gpus == 1) {
-    fn(0);
-    return;
-  }
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(gpus));
-  std::vector<std::thread> threads;
-  for (int r = 0; r < gpus; ++r)
-    threads.emplace_back([&, r] {
-      try {
 #if defined(DGCS_WITH_CUDA)
-        cuda::set_cuda_device(r);
+  cuda::on_devices(gpus, fn);
+#else
+  DGCS_CHECK(gpus == 1, "several GPUs: this dgcs was built without CUDA");
+  fn(0);
 #endif
-        fn(r);
-      } catch (...) {
-        errors[std::size_t(r)] = std::current_exception();
-      }
-    });
-  for (std::thread& t : threads) t.join();
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
 }
 
 std::vector<std::pair<std::int64_t, std::int64_t>> split_rows(std::int64_t n, int parts, int align) {

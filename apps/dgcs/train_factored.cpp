@@ -214,14 +214,7 @@ int run_train_factored(const FactoredTrainInputs& in) {
     if (l.iteration % in.save_every == 0 && l.iteration != in.steps) save();
   }
   } catch (...) {
-    // release the replicas waiting for this one; report the first failure (see cmd_train.cpp)
-    const std::exception_ptr first = replicas.fail(std::current_exception());
-    replicas.abort();
-    try {
-      replicas.join();
-    } catch (...) {
-    }
-    std::rethrow_exception(first);
+    replicas.fail_and_rethrow(std::current_exception());  // the other replicas may wait for this one
   }
   replicas.join();
   save();

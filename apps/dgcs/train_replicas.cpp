@@ -20,10 +20,7 @@ TrainReplicas::TrainReplicas(Device device, int world) : device_(device), world_
     return;
   }
 #if defined(DGCS_WITH_CUDA)
-  const int n = cuda::cuda_device_count();
-  if (world > n)
-    throw Error(std::to_string(world) + " replicas on GPUs: only " + std::to_string(n) + " CUDA device(s) present (CUDA_VISIBLE_DEVICES decides which)");
-  std::vector<int> devices;
+  std::vector<int> devices;  // NcclGroup refuses devices that are not present, naming the count
   for (int r = 0; r < world; ++r) devices.push_back(r);
   group_ = std::make_unique<cuda::NcclGroup>(devices);
 #else
@@ -113,6 +110,16 @@ void TrainReplicas::abort() noexcept {
   std::unique_lock<std::shared_mutex> lock(abort_mu_);  // no launch in progress
   if (aborted_.exchange(true)) return;
   group_->abort();
+}
+
+void TrainReplicas::fail_and_rethrow(std::exception_ptr e) {
+  const std::exception_ptr first = fail(e);
+  abort();
+  try {
+    join();
+  } catch (...) {
+  }
+  std::rethrow_exception(first);
 }
 
 void TrainReplicas::join() {

@@ -50,6 +50,9 @@ class TrainReplicas {
   std::exception_ptr fail(std::exception_ptr e);
   // Releases every rank from its collectives (the failure of one); later check()s throw.
   void abort() noexcept;
+  // Rank 0 failed with e: records it, releases the others, waits for them, and rethrows the first
+  // failure recorded (a replica's, when e is the abort it caused).
+  [[noreturn]] void fail_and_rethrow(std::exception_ptr e);
   // Waits for ranks 1 .. world - 1; rethrows the first failure recorded, if any.
   void join();
 

@@ -3,7 +3,10 @@
 #include <cuda_runtime.h>
 
 #include <cstdio>
+#include <exception>
 #include <string>
+#include <thread>
+#include <vector>
 
 namespace dgcs::cuda {
 
@@ -37,6 +40,28 @@ void set_cuda_device(int device) {
   const int n = cuda_device_count();
   DGCS_CHECK(device >= 0 && device < n, "CUDA device " + std::to_string(device) + " does not exist (" + std::to_string(n) + " present)");
   DGCS_CUDA_CHECK(cudaSetDevice(device));
+}
+
+void on_devices(int n, const std::function<void(int device)>& fn) {
+  DGCS_CHECK(n >= 1, "on_devices: n must be >= 1");
+  if (n == 1) {
+    fn(0);
+    return;
+  }
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(n));
+  std::vector<std::thread> threads;
+  for (int d = 0; d < n; ++d)
+    threads.emplace_back([&, d] {
+      try {
+        set_cuda_device(d);
+        fn(d);
+      } catch (...) {
+        errors[std::size_t(d)] = std::current_exception();
+      }
+    });
+  for (std::thread& t : threads) t.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
 }
 
 void* device_malloc(std::size_t bytes) {

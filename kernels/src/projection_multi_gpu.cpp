@@ -2,7 +2,6 @@
 // projector over several GPUs of this process, a host thread per GPU.
 #include <algorithm>
 #include <chrono>
-#include <exception>
 #include <string>
 #include <thread>
 #include <vector>
@@ -21,26 +20,15 @@ std::vector<ProjectionResult> project_batched_on_gpus(const Problem& problem, co
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t n = seeds.size();
   std::vector<std::vector<ProjectionResult>> parts(static_cast<std::size_t>(gpus));
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(gpus));
   BatchedOptions per = options;
   const int host_threads = options.threads > 0 ? options.threads : int(std::max(1u, std::thread::hardware_concurrency()));
   per.threads = std::max(1, host_threads / gpus);  // the certification's threads, shared out
-  std::vector<std::thread> threads;
-  for (int r = 0; r < gpus; ++r)
-    threads.emplace_back([&, r] {
-      try {
-        const std::size_t a = n * std::size_t(r) / std::size_t(gpus), b = n * std::size_t(r + 1) / std::size_t(gpus);
-        if (a == b) return;
-        set_cuda_device(r);
-        const std::vector<std::vector<double>> slice(seeds.begin() + std::ptrdiff_t(a), seeds.begin() + std::ptrdiff_t(b));
-        parts[std::size_t(r)] = cuda::project_batched(problem, slice, per, nullptr);
-      } catch (...) {
-        errors[std::size_t(r)] = std::current_exception();
-      }
-    });
-  for (std::thread& t : threads) t.join();
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
+  on_devices(gpus, [&](int r) {
+    const std::size_t a = n * std::size_t(r) / std::size_t(gpus), b = n * std::size_t(r + 1) / std::size_t(gpus);
+    if (a == b) return;
+    const std::vector<std::vector<double>> slice(seeds.begin() + std::ptrdiff_t(a), seeds.begin() + std::ptrdiff_t(b));
+    parts[std::size_t(r)] = cuda::project_batched(problem, slice, per, nullptr);
+  });
   std::vector<ProjectionResult> out;
   out.reserve(n);
   for (auto& p : parts)

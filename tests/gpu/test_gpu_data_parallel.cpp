@@ -10,9 +10,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
+#include <functional>
 #include <memory>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "../nn_toy_circles.h"
@@ -51,6 +51,19 @@ std::vector<int> all_devices() {
   return d;
 }
 
+// fn(r) on every rank's GPU (cuda::on_devices); a rank that fails aborts the group first, so
+// that the others are not left waiting in an all-reduce.
+void on_ranks(dgcs::cuda::NcclGroup& group, int world, const std::function<void(int)>& fn) {
+  dgcs::cuda::on_devices(world, [&](int r) {
+    try {
+      fn(r);
+    } catch (...) {
+      group.abort();
+      throw;
+    }
+  });
+}
+
 GanTrainConfig gpu_config() {
   GanTrainConfig c = toy_config();
   c.beta = 0;  // the toy's phi is host code; the analytic term's GPU path is the parity harness's
@@ -65,26 +78,14 @@ TEST(GpuDataParallel, TheAllReduceAveragesOverEveryGpu) {
   const int world = int(devices.size());
   const std::int64_t n = 100003;  // not a multiple of anything NCCL chunks by
   std::vector<std::vector<float>> got(static_cast<std::size_t>(world));
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(world));
-  std::vector<std::thread> threads;
-  for (int r = 0; r < world; ++r)
-    threads.emplace_back([&, r] {
-      try {
-        dgcs::cuda::set_cuda_device(r);
-        dgcs::cuda::CudaNnBackend be;
-        std::vector<float> host(static_cast<std::size_t>(n));
-        for (std::int64_t i = 0; i < n; ++i) host[std::size_t(i)] = float(r + 1) * float(i % 97) * 0.25f;  // exact in float
-        Array<float> buf = to_backend(be, host);
-        group->reducer(r, be.stream_handle()).mean(buf.data(), n, {});
-        got[std::size_t(r)] = to_host(buf);
-      } catch (...) {
-        errors[std::size_t(r)] = std::current_exception();
-        group->abort();
-      }
-    });
-  for (std::thread& t : threads) t.join();
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
+  on_ranks(*group, world, [&](int r) {
+    dgcs::cuda::CudaNnBackend be;
+    std::vector<float> host(static_cast<std::size_t>(n));
+    for (std::int64_t i = 0; i < n; ++i) host[std::size_t(i)] = float(r + 1) * float(i % 97) * 0.25f;  // exact in float
+    Array<float> buf = to_backend(be, host);
+    group->reducer(r, be.stream_handle()).mean(buf.data(), n, {});
+    got[std::size_t(r)] = to_host(buf);
+  });
   // sum over r of (r + 1) k / 4 = k W (W + 1) / 8, divided by W: exact for these small integers' quarters
   for (int r = 0; r < world; ++r)
     for (std::int64_t i = 0; i < n; i += 997) {
@@ -129,25 +130,13 @@ TEST(GpuDataParallel, ReplicasOnSeveralGpusEqualOneRunOfTheSummedBatch) {
   single.step();
   const std::vector<float> want_dg = to_host(single.critic().grads), want_gg = to_host(single.generator().grads);
   std::vector<std::vector<float>> dg(static_cast<std::size_t>(world)), gg(static_cast<std::size_t>(world));
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(world));
-  std::vector<std::thread> threads;
-  for (int r = 0; r < world; ++r)
-    threads.emplace_back([&, r] {
-      try {
-        dgcs::cuda::set_cuda_device(r);
-        dgcs::cuda::CudaNnBackend be;
-        GanTrainer t(m, c, be, toy.data, nullptr, Replica{&group->reducer(r, be.stream_handle())});
-        t.step();
-        dg[std::size_t(r)] = to_host(t.critic().grads);
-        gg[std::size_t(r)] = to_host(t.generator().grads);
-      } catch (...) {
-        errors[std::size_t(r)] = std::current_exception();
-        group->abort();
-      }
-    });
-  for (std::thread& t : threads) t.join();
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
+  on_ranks(*group, world, [&](int r) {
+    dgcs::cuda::CudaNnBackend be;
+    GanTrainer t(m, c, be, toy.data, nullptr, Replica{&group->reducer(r, be.stream_handle())});
+    t.step();
+    dg[std::size_t(r)] = to_host(t.critic().grads);
+    gg[std::size_t(r)] = to_host(t.generator().grads);
+  });
   auto rel = [](const std::vector<float>& a, const std::vector<float>& b) {
     double d = 0, s = 0;
     for (std::size_t i = 0; i < b.size(); ++i) d = std::max(d, double(std::fabs(a[i] - b[i]))), s = std::max(s, double(std::fabs(b[i])));

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -23,6 +24,10 @@ std::string cuda_device_name();
 // Makes `device` (0 .. cuda_device_count() - 1) the calling thread's current device; throws
 // dgcs::Error naming it otherwise. The current device of a thread is where its backends live.
 void set_cuda_device(int device);
+// fn(d) for d = 0 .. n - 1, each on a host thread of its own whose current device is d (n 1: on
+// the calling thread, its device as it is); waits for all, then rethrows the first error in device
+// order. What several GPUs of one process share: sampling, projection (docs/multi-gpu.md).
+void on_devices(int n, const std::function<void(int device)>& fn);
 
 // Raw device memory and synchronous copies; throw dgcs::Error on failure. device_free never
 // throws (it runs in destructors): a failure there is reported on stderr.
