@@ -225,7 +225,8 @@ DGCS_HD T grasp_opening(const mobile::ObjectGeom<T>& O, const T* t) {
 // Evaluates every block in order. The sink decides where values go:
 //   T* Sink::begin(int kind, int index, int rows, int var_mask, T*& J)
 // returns the block's f (rows values) and sets J (rows x Vars::cols(var_mask), zeroed);
-// a sink may return J = nullptr to skip Jacobians.
+// a sink may return J = nullptr to skip Jacobians, or f = nullptr to skip the block (nothing of
+// it is computed: block_sinks.h).
 template <class T, class Sink>
 DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   const T* xp[2] = {x + var_offset(kP1), x + var_offset(kP2)};
@@ -243,7 +244,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const T* xs[4] = {xp[0], xp[1], xt[0], xt[1]};
     const int vs[4] = {kP1, kP2, kTA, kTB};
     for (int i = 0; i < 4; ++i) {
-      f = sink.begin(kQuatNorm, i, 1, 1 << vs[i], J);
+      if (!(f = sink.begin(kQuatNorm, i, 1, 1 << vs[i], J))) continue;
       const T* v = xs[i];
       f[0] = v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6] - 1;
       if (J) for (int c = 0; c < 4; ++c) J[3 + c] = 2 * v[3 + c];
@@ -254,30 +255,30 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   {
     const int m = (1 << kP1) | (1 << kP2);
     const int ld = Vars::cols(m), c1 = Vars::col(m, kP1), c2 = Vars::col(m, kP2);
-    f = sink.begin(kAssemblyAxis, 0, 2, m, J);
-    assembly_axis_rows(xp[0], xp[1], f, J, ld, c1, c2);
-    f = sink.begin(kAssemblyAxisSign, 0, 1, m, J);
-    assembly_axis_sign_row(xp[0], xp[1], f, J, ld, c1, c2);
-    f = sink.begin(kAssemblyContact, 0, 1, m, J);
-    assembly_contact_row(P, xp[0], xp[1], f, J, ld, c1, c2);
-    f = sink.begin(kAssemblyOnFace, 0, 4, m, J);
-    assembly_on_face_rows(P, xp[0], xp[1], f, J, ld, c1, c2);
-    f = sink.begin(kAssemblyHeight, 0, 2, 1 << kP1, J);
-    assembly_height_rows(P, xp[0], f, J, 7, 0);
+    if ((f = sink.begin(kAssemblyAxis, 0, 2, m, J)))
+      assembly_axis_rows(xp[0], xp[1], f, J, ld, c1, c2);
+    if ((f = sink.begin(kAssemblyAxisSign, 0, 1, m, J)))
+      assembly_axis_sign_row(xp[0], xp[1], f, J, ld, c1, c2);
+    if ((f = sink.begin(kAssemblyContact, 0, 1, m, J)))
+      assembly_contact_row(P, xp[0], xp[1], f, J, ld, c1, c2);
+    if ((f = sink.begin(kAssemblyOnFace, 0, 4, m, J)))
+      assembly_on_face_rows(P, xp[0], xp[1], f, J, ld, c1, c2);
+    if ((f = sink.begin(kAssemblyHeight, 0, 2, 1 << kP1, J)))
+      assembly_height_rows(P, xp[0], f, J, 7, 0);
   }
 
   // --- grasps: A's on object 1, B's on object 2
   for (int a = 0; a < 2; ++a) {
     const int m = 1 << vt[a];
     const mobile::ObjectGeom<T>& O = P.object[a];
-    f = sink.begin(kGraspAxis, a, 2, m, J);
-    mobile::grasp_axis_rows(O, xt[a], f, J, 7, 0);
-    f = sink.begin(kGraspCenter, a, 1, m, J);
-    mobile::grasp_center_row(O, xt[a], f, J, 7, 0);
-    f = sink.begin(kGraspOnFace, a, 2, m, J);
-    mobile::grasp_on_face_rows(O, P.finger_pad_half, xt[a], f, J, 7, 0);
-    f = sink.begin(kGraspPalmClear, a, 1, m, J);
-    mobile::grasp_palm_clear_row(O, P.arm[a], P.collision_margin, xt[a], f, J, 7, 0);
+    if ((f = sink.begin(kGraspAxis, a, 2, m, J)))
+      mobile::grasp_axis_rows(O, xt[a], f, J, 7, 0);
+    if ((f = sink.begin(kGraspCenter, a, 1, m, J)))
+      mobile::grasp_center_row(O, xt[a], f, J, 7, 0);
+    if ((f = sink.begin(kGraspOnFace, a, 2, m, J)))
+      mobile::grasp_on_face_rows(O, P.finger_pad_half, xt[a], f, J, 7, 0);
+    if ((f = sink.begin(kGraspPalmClear, a, 1, m, J)))
+      mobile::grasp_palm_clear_row(O, P.arm[a], P.collision_margin, xt[a], f, J, 7, 0);
   }
 
   // --- kinematics: each arm at its pick and at the assembly
@@ -291,21 +292,21 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   for (int a = 0; a < 2; ++a) {
     const int m = (1 << vr[a]) | (1 << vt[a]) | (1 << vq1[a]);
     const int ld = Vars::cols(m), cr = Vars::col(m, vr[a]), ct = Vars::col(m, vt[a]), cq = Vars::col(m, vq1[a]);
-    f = sink.begin(kPickPosition, a, 3, m, J);
-    mobile::tcp_position_rows(k1[a], static_cast<const T*>(nullptr), P.object_init[a].X_WB, xt[a], f, J, ld, cr, cq,
-                              ct, -1);
-    f = sink.begin(kPickOrientation, a, 3, m, J);
-    mobile::tcp_orientation_rows(k1[a], static_cast<const T*>(nullptr), P.object_init[a].X_WB, xt[a], f, J, ld, cr,
-                                 cq, ct, -1);
+    if ((f = sink.begin(kPickPosition, a, 3, m, J)))
+      mobile::tcp_position_rows(k1[a], static_cast<const T*>(nullptr), P.object_init[a].X_WB, xt[a], f, J, ld, cr, cq,
+                                ct, -1);
+    if ((f = sink.begin(kPickOrientation, a, 3, m, J)))
+      mobile::tcp_orientation_rows(k1[a], static_cast<const T*>(nullptr), P.object_init[a].X_WB, xt[a], f, J, ld, cr,
+                                   cq, ct, -1);
   }
   for (int a = 0; a < 2; ++a) {
     const int m = (1 << vp[a]) | (1 << vr[a]) | (1 << vt[a]) | (1 << vq2[a]);
     const int ld = Vars::cols(m), cp = Vars::col(m, vp[a]), cr = Vars::col(m, vr[a]), ct = Vars::col(m, vt[a]),
               cq = Vars::col(m, vq2[a]);
-    f = sink.begin(kHoldPosition, a, 3, m, J);
-    mobile::tcp_position_rows(k2[a], xp[a], P.object_init[a].X_WB, xt[a], f, J, ld, cr, cq, ct, cp);
-    f = sink.begin(kHoldOrientation, a, 3, m, J);
-    mobile::tcp_orientation_rows(k2[a], xp[a], P.object_init[a].X_WB, xt[a], f, J, ld, cr, cq, ct, cp);
+    if ((f = sink.begin(kHoldPosition, a, 3, m, J)))
+      mobile::tcp_position_rows(k2[a], xp[a], P.object_init[a].X_WB, xt[a], f, J, ld, cr, cq, ct, cp);
+    if ((f = sink.begin(kHoldOrientation, a, 3, m, J)))
+      mobile::tcp_orientation_rows(k2[a], xp[a], P.object_init[a].X_WB, xt[a], f, J, ld, cr, cq, ct, cp);
   }
 
   // --- collisions at the picks: table, obstacles (all bodies), the initial objects (the arm's
@@ -318,8 +319,8 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
       const int obj = box - n_box;  // 0 object 1, 1 object 2, < 0 table or obstacle
       const BoxGeom<T>& b = box == 0 ? P.table : (obj < 0 ? P.obstacles[box - 1] : P.object_init[obj]);
       const int mask = obj == a ? mobile::kArmOnlyBodies : mobile::kAllBodies;
-      f = sink.begin(kCollisionPick, a * kMaxBoxes + box, 1, m, J);
-      mobile::arm_box_row(P.arm[a], k1[a], mask, opening[a], b, P.collision_margin, f, J, ld, cr, cq);
+      if ((f = sink.begin(kCollisionPick, a * kMaxBoxes + box, 1, m, J)))
+        mobile::arm_box_row(P.arm[a], k1[a], mask, opening[a], b, P.collision_margin, f, J, ld, cr, cq);
     }
   }
   // --- collisions at the assembly: table, obstacles, the two objects where they are held
@@ -328,52 +329,52 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const int ld = Vars::cols(m), cr = Vars::col(m, vr[a]), cq = Vars::col(m, vq2[a]);
     for (int box = 0; box < n_box; ++box) {
       const BoxGeom<T>& b = box == 0 ? P.table : P.obstacles[box - 1];
-      f = sink.begin(kCollisionAssembly, a * kMaxBoxes + box, 1, m, J);
-      mobile::arm_box_row(P.arm[a], k2[a], mobile::kAllBodies, opening[a], b, P.collision_margin, f, J, ld, cr, cq);
+      if ((f = sink.begin(kCollisionAssembly, a * kMaxBoxes + box, 1, m, J)))
+        mobile::arm_box_row(P.arm[a], k2[a], mobile::kAllBodies, opening[a], b, P.collision_margin, f, J, ld, cr, cq);
     }
     for (int obj = 0; obj < 2; ++obj) {
       const int mo = m | (1 << vp[obj]);
       const int ldo = Vars::cols(mo);
       const int mask = obj == a ? mobile::kArmOnlyBodies : mobile::kAllBodies;
-      f = sink.begin(kCollisionAssembly, a * kMaxBoxes + n_box + obj, 1, mo, J);
-      mobile::arm_moving_box_row(P.arm[a], k2[a], mask, opening[a], P.object[obj].half, xp[obj], P.collision_margin, f,
-                                 J, ldo, Vars::col(mo, vr[a]), Vars::col(mo, vq2[a]), Vars::col(mo, vp[obj]));
+      if ((f = sink.begin(kCollisionAssembly, a * kMaxBoxes + n_box + obj, 1, mo, J)))
+        mobile::arm_moving_box_row(P.arm[a], k2[a], mask, opening[a], P.object[obj].half, xp[obj], P.collision_margin, f,
+                                   J, ldo, Vars::col(mo, vr[a]), Vars::col(mo, vq2[a]), Vars::col(mo, vp[obj]));
     }
   }
   {
     const int m = (1 << kRA) | (1 << kRB) | (1 << kQA2) | (1 << kQB2);
-    f = sink.begin(kCollisionArms, 0, 1, m, J);
-    mobile::arm_arm_row(P.arm[0], k2[0], mobile::kAllBodies, opening[0], P.arm[1], k2[1], mobile::kAllBodies,
-                        opening[1], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, kRA), Vars::col(m, kQA2),
-                        Vars::col(m, kRB), Vars::col(m, kQB2));
+    if ((f = sink.begin(kCollisionArms, 0, 1, m, J)))
+      mobile::arm_arm_row(P.arm[0], k2[0], mobile::kAllBodies, opening[0], P.arm[1], k2[1], mobile::kAllBodies,
+                          opening[1], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, kRA), Vars::col(m, kQA2),
+                          Vars::col(m, kRB), Vars::col(m, kQB2));
   }
   // --- the held objects against the table and the obstacles
   for (int obj = 0; obj < 2; ++obj)
     for (int box = 0; box < n_box; ++box) {
       const BoxGeom<T>& b = box == 0 ? P.table : P.obstacles[box - 1];
-      f = sink.begin(kObjectClear, obj * kMaxBoxes + box, 1, 1 << vp[obj], J);
-      mobile::object_box_row(P.object[obj], xp[obj], b, P.collision_margin, f, J, 7, 0);
+      if ((f = sink.begin(kObjectClear, obj * kMaxBoxes + box, 1, 1 << vp[obj], J)))
+        mobile::object_box_row(P.object[obj], xp[obj], b, P.collision_margin, f, J, 7, 0);
     }
   // --- the bases: outside the table, apart from each other
   for (int a = 0; a < 2; ++a) {
-    f = sink.begin(kBaseTable, a, 1, 1 << vr[a], J);
-    mobile::base_box_row(xr[a], P.base_radius, P.table, P.collision_margin, f, J, 3, 0);
+    if ((f = sink.begin(kBaseTable, a, 1, 1 << vr[a], J)))
+      mobile::base_box_row(xr[a], P.base_radius, P.table, P.collision_margin, f, J, 3, 0);
   }
   {
     const int m = (1 << kRA) | (1 << kRB);
-    f = sink.begin(kBaseBase, 0, 1, m, J);
-    mobile::base_base_row(xr[0], xr[1], P.base_radius, P.collision_margin, f, J, Vars::cols(m), Vars::col(m, kRA),
-                          Vars::col(m, kRB));
+    if ((f = sink.begin(kBaseBase, 0, 1, m, J)))
+      mobile::base_base_row(xr[0], xr[1], P.base_radius, P.collision_margin, f, J, Vars::cols(m), Vars::col(m, kRA),
+                            Vars::col(m, kRB));
   }
   // --- every configuration's links 2-7 above the table top's plane (out of its own base, the floor)
   for (int a = 0; a < 2; ++a)
     for (int c = 0; c < 2; ++c) {
       const int vq = c == 0 ? vq1[a] : vq2[a];
       const int m = (1 << vr[a]) | (1 << vq);
-      f = sink.begin(kArmAboveBasePlane, a * 2 + c, 1, m, J);
-      mobile::arm_above_plane_row(P.arm[a], c == 0 ? k1[a] : k2[a], mobile::kAbovePlaneBodies, opening[a],
-                                  P.table_top_z, P.collision_margin, f, J, Vars::cols(m), Vars::col(m, vr[a]),
-                                  Vars::col(m, vq));
+      if ((f = sink.begin(kArmAboveBasePlane, a * 2 + c, 1, m, J)))
+        mobile::arm_above_plane_row(P.arm[a], c == 0 ? k1[a] : k2[a], mobile::kAbovePlaneBodies, opening[a],
+                                    P.table_top_z, P.collision_margin, f, J, Vars::cols(m), Vars::col(m, vr[a]),
+                                    Vars::col(m, vq));
     }
   // --- every configuration against itself; its hand and fingers above the table top's plane
   // (out of both bases and the floor beside the table)
@@ -381,25 +382,25 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     for (int c = 0; c < 2; ++c) {
       const int vq = c == 0 ? vq1[a] : vq2[a];
       const int m = (1 << vr[a]) | (1 << vq);
-      f = sink.begin(kSelfCollision, a * 2 + c, 1, m, J);
-      mobile::arm_self_row(P.arm[a], c == 0 ? k1[a] : k2[a], opening[a], P.self_collision_margin, f, J, Vars::cols(m),
-                           Vars::col(m, vr[a]), Vars::col(m, vq));
+      if ((f = sink.begin(kSelfCollision, a * 2 + c, 1, m, J)))
+        mobile::arm_self_row(P.arm[a], c == 0 ? k1[a] : k2[a], opening[a], P.self_collision_margin, f, J, Vars::cols(m),
+                             Vars::col(m, vr[a]), Vars::col(m, vq));
     }
   for (int a = 0; a < 2; ++a)
     for (int c = 0; c < 2; ++c) {
       const int vq = c == 0 ? vq1[a] : vq2[a];
       const int m = (1 << vr[a]) | (1 << vq);
-      f = sink.begin(kHandAbovePlane, a * 2 + c, 1, m, J);
-      mobile::arm_above_plane_row(P.arm[a], c == 0 ? k1[a] : k2[a], mobile::kHandBodies, opening[a], P.table_top_z,
-                                  T(0), f, J, Vars::cols(m), Vars::col(m, vr[a]), Vars::col(m, vq));
+      if ((f = sink.begin(kHandAbovePlane, a * 2 + c, 1, m, J)))
+        mobile::arm_above_plane_row(P.arm[a], c == 0 ? k1[a] : k2[a], mobile::kHandBodies, opening[a], P.table_top_z,
+                                    T(0), f, J, Vars::cols(m), Vars::col(m, vr[a]), Vars::col(m, vq));
     }
   // --- A against B at the picks (both pick at the same keyframe), all bodies
   {
     const int m = (1 << kRA) | (1 << kRB) | (1 << kQA1) | (1 << kQB1);
-    f = sink.begin(kCollisionArmsPick, 0, 1, m, J);
-    mobile::arm_arm_row(P.arm[0], k1[0], mobile::kAllBodies, opening[0], P.arm[1], k1[1], mobile::kAllBodies,
-                        opening[1], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, kRA), Vars::col(m, kQA1),
-                        Vars::col(m, kRB), Vars::col(m, kQB1));
+    if ((f = sink.begin(kCollisionArmsPick, 0, 1, m, J)))
+      mobile::arm_arm_row(P.arm[0], k1[0], mobile::kAllBodies, opening[0], P.arm[1], k1[1], mobile::kAllBodies,
+                          opening[1], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, kRA), Vars::col(m, kQA1),
+                          Vars::col(m, kRB), Vars::col(m, kQB1));
   }
 }
 

@@ -3,7 +3,11 @@
 //   T* Sink::begin(int kind, int index, int rows, int var_mask, T*& J)
 // returns the block's f (rows values) and sets J to its Jacobian (rows x block_cols(var_mask),
 // row-major, zeroed; columns: the variables of var_mask in ascending order), or J = nullptr when
-// the sink wants no Jacobian. A task describes its variables by a traits class Vars with
+// the sink wants no Jacobian. A sink may also skip a block: begin returns f = nullptr and the
+// template computes nothing of that block (work shared by several blocks, such as the forward
+// kinematics, is still done); it still calls begin for every block, in the same order, so a sink
+// that counts rows knows where each block sits (LaneSink deals the blocks to a warp's lanes with
+// this). A task describes its variables by a traits class Vars with
 //   static constexpr int kCount;             // number of variables (bits of a var_mask)
 //   DGCS_HD static constexpr int size(int v); // numbers in variable v
 // VarSizes<7, 7, 3, ...> is that class for a list of variable sizes, with the offsets and a
@@ -90,6 +94,49 @@ struct ArraySink {
       Jout = nullptr;
     }
     return out;
+  }
+};
+
+// Writes f and J in ArraySink's layout, but only of the blocks dealt to one lane of `lanes`
+// (block b to lane b % lanes); for the others begin returns nullptr and the template skips them.
+// Every lane counts every block, so row, nnz and nb end at the whole evaluation's totals on each
+// lane, and the lanes together write every block once (the warp projector, kernels/src/
+// projection_warp.cuh, evaluates one problem on 32 lanes this way). For its own blocks it also
+// records the first row, rows and variable mask (brow, brows, bmask: b_cap entries, or nullptr).
+// A template that emits more than the capacities (m_cap rows, nnz_cap values, b_cap blocks) sets
+// `overflow` and gets nullptr for the blocks past them: nothing is written out of bounds.
+template <class T, class Vars>
+struct LaneSink {
+  T* f;
+  T* J;  // nullptr: no Jacobian
+  int* brow = nullptr;
+  int* brows = nullptr;
+  int* bmask = nullptr;
+  int m_cap = 0, nnz_cap = 0, b_cap = 0;
+  int lane = 0, lanes = 1;
+  int row = 0, nnz = 0, nb = 0;
+  bool overflow = false;
+  DGCS_HD T* begin(int, int, int rows, int var_mask, T*& Jout) {
+    const int vals = rows * block_cols<Vars>(var_mask);
+    const int b = nb++, r0 = row, j0 = nnz;
+    row += rows;
+    nnz += vals;
+    Jout = nullptr;
+    if (row > m_cap || nnz > nnz_cap || nb > b_cap) {
+      overflow = true;
+      return nullptr;
+    }
+    if (b % lanes != lane) return nullptr;
+    if (brow) {
+      brow[b] = r0;
+      brows[b] = rows;
+      bmask[b] = var_mask;
+    }
+    if (J) {
+      Jout = J + j0;
+      for (int i = 0; i < vals; ++i) Jout[i] = T(0);
+    }
+    return f + r0;
   }
 };
 

@@ -91,7 +91,8 @@ DGCS_HD T grasp_opening(const Params<T>& P, const T* t) {
 }
 
 // Evaluates every block in order. Sink: T* begin(int kind, int index, int rows, int var_mask, T*& J)
-// returns the block's f and sets J (rows x Vars::cols(var_mask), zeroed) or nullptr.
+// returns the block's f and sets J (rows x Vars::cols(var_mask), zeroed) or nullptr; f = nullptr
+// skips the block (nothing of it is computed: block_sinks.h).
 template <class T, class Sink>
 DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   using namespace mobile;
@@ -106,7 +107,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   const int quat_vars[4] = {kPh, kP, kTa, kTb};
   for (int i = 0; i < 4; ++i) {
     const T* v = X[quat_vars[i]];
-    f = sink.begin(kQuatNorm, quat_vars[i], 1, bit(quat_vars[i]), J);
+    if (!(f = sink.begin(kQuatNorm, quat_vars[i], 1, bit(quat_vars[i]), J))) continue;
     f[0] = v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6] - 1;
     if (J)
       for (int c = 0; c < 4; ++c) J[3 + c] = 2 * v[3 + c];
@@ -117,34 +118,36 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const T* xp = X[kP];
     const Quat<T> q_p{xp[3], xp[4], xp[5], xp[6]};
     const Mat3<T> R_p = to_matrix(q_p);
-    Vec3<T> dz[4];
-    rotate_derivative(q_p, Vec3<T>{0, 0, 1}, dz);
-    f = sink.begin(kPlaceUpright, 0, 2, bit(kP), J);
-    f[0] = R_p.m[0][2];
-    f[1] = R_p.m[1][2];
-    if (J)
-      for (int c = 0; c < 4; ++c) { J[3 + c] = dz[c].x; J[7 + 3 + c] = dz[c].y; }
-    f = sink.begin(kPlaceHeight, 0, 1, bit(kP), J);
+    if ((f = sink.begin(kPlaceUpright, 0, 2, bit(kP), J))) {
+      Vec3<T> dz[4];
+      rotate_derivative(q_p, Vec3<T>{0, 0, 1}, dz);
+      f[0] = R_p.m[0][2];
+      f[1] = R_p.m[1][2];
+      if (J)
+        for (int c = 0; c < 4; ++c) { J[3 + c] = dz[c].x; J[7 + 3 + c] = dz[c].y; }
+    }
     // the object's half extent along the world z: its z side when upright or flipped
-    f[0] = xp[2] - P.table_top_z - P.object.half.z;
-    if (J) J[2] = 1;
+    if ((f = sink.begin(kPlaceHeight, 0, 1, bit(kP), J))) {
+      f[0] = xp[2] - P.table_top_z - P.object.half.z;
+      if (J) J[2] = 1;
+    }
     // the whole footprint (its 4 corners) inside the goal rectangle, as in Pick-and-Place
-    f = sink.begin(kPlaceInGoal, 0, 4, bit(kP), J);
-    mobile::footprint_in_goal_rows(P.object.half, P.X_WG, P.goal_half, xp, f, J, 7, 0);
+    if ((f = sink.begin(kPlaceInGoal, 0, 4, bit(kP), J)))
+      mobile::footprint_in_goal_rows(P.object.half, P.X_WG, P.goal_half, xp, f, J, 7, 0);
   }
 
   // --- grasps
   for (int a = 0; a < 2; ++a) {
     const int vt = a == 0 ? kTa : kTb;
     const T* t = X[vt];
-    f = sink.begin(kGraspAxis, a, 2, bit(vt), J);
-    grasp_axis_rows(P.object, t, f, J, 7, 0);
-    f = sink.begin(kGraspCenter, a, 1, bit(vt), J);
-    grasp_center_row(P.object, t, f, J, 7, 0);
-    f = sink.begin(kGraspOnFace, a, 2, bit(vt), J);
-    grasp_on_face_rows(P.object, P.finger_pad_half, t, f, J, 7, 0);
-    f = sink.begin(kGraspPalmClear, a, 1, bit(vt), J);
-    grasp_palm_clear_row(P.object, P.arm[a], P.collision_margin, t, f, J, 7, 0);
+    if ((f = sink.begin(kGraspAxis, a, 2, bit(vt), J)))
+      grasp_axis_rows(P.object, t, f, J, 7, 0);
+    if ((f = sink.begin(kGraspCenter, a, 1, bit(vt), J)))
+      grasp_center_row(P.object, t, f, J, 7, 0);
+    if ((f = sink.begin(kGraspOnFace, a, 2, bit(vt), J)))
+      grasp_on_face_rows(P.object, P.finger_pad_half, t, f, J, 7, 0);
+    if ((f = sink.begin(kGraspPalmClear, a, 1, bit(vt), J)))
+      grasp_palm_clear_row(P.object, P.arm[a], P.collision_margin, t, f, J, 7, 0);
   }
 
   // --- kinematics: the four keyframes
@@ -167,10 +170,10 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const int ld = Vars::cols(m);
     const int cr = Vars::col(m, K.r), cq = Vars::col(m, K.q), ct = Vars::col(m, K.t), cp = K.p >= 0 ? Vars::col(m, K.p) : -1;
     const T* p = K.p >= 0 ? X[K.p] : no_p;
-    f = sink.begin(K.kind_pos, K.index, 3, m, J);
-    tcp_position_rows(*K.k, p, P.object_init.X_WB, X[K.t], f, J, ld, cr, cq, ct, cp);
-    f = sink.begin(K.kind_rot, K.index, 3, m, J);
-    tcp_orientation_rows(*K.k, p, P.object_init.X_WB, X[K.t], f, J, ld, cr, cq, ct, cp);
+    if ((f = sink.begin(K.kind_pos, K.index, 3, m, J)))
+      tcp_position_rows(*K.k, p, P.object_init.X_WB, X[K.t], f, J, ld, cr, cq, ct, cp);
+    if ((f = sink.begin(K.kind_rot, K.index, 3, m, J)))
+      tcp_orientation_rows(*K.k, p, P.object_init.X_WB, X[K.t], f, J, ld, cr, cq, ct, cp);
   }
 
   // --- collisions of each configuration with table and obstacles (per box: nearest sphere)
@@ -188,72 +191,72 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const int m = bit(base_of(c)) | bit(joints_of(c));
     const int arm = arm_of(c);
     for (int box = 0; box <= P.n_obstacles; ++box) {
-      f = sink.begin(kCollisionPick + c, box, 1, m, J);  // kCollisionPick, ...HandoverA, ...HandoverB, ...Place
-      arm_box_row(P.arm[arm], kin(c), kAllBodies, arm == 0 ? open_a : open_b,
-                  box == 0 ? P.table : P.obstacles[box - 1], P.collision_margin, f, J, 10, 0, 3);
+      if ((f = sink.begin(kCollisionPick + c, box, 1, m, J)))  // kCollisionPick, ...HandoverA, ...HandoverB, ...Place
+        arm_box_row(P.arm[arm], kin(c), kAllBodies, arm == 0 ? open_a : open_b,
+                    box == 0 ? P.table : P.obstacles[box - 1], P.collision_margin, f, J, 10, 0, 3);
     }
   }
   // A's links at the pick against the object it grasps (hand and fingers touch it)
-  f = sink.begin(kCollisionPickObject, 0, 1, bit(kRa) | bit(kQa1), J);
-  arm_box_row(P.arm[0], k_a1, kArmOnlyBodies, open_a, P.object_init, P.collision_margin, f, J, 10, 0, 3);
+  if ((f = sink.begin(kCollisionPickObject, 0, 1, bit(kRa) | bit(kQa1), J)))
+    arm_box_row(P.arm[0], k_a1, kArmOnlyBodies, open_a, P.object_init, P.collision_margin, f, J, 10, 0, 3);
   // the two arms at the handover, all bodies (this keeps the grippers off each other too)
   {
     const int m = bit(kRa) | bit(kRb) | bit(kQa2) | bit(kQb2);
-    f = sink.begin(kCollisionArms, 0, 1, m, J);
-    arm_arm_row(P.arm[0], k_a2, kAllBodies, open_a, P.arm[1], k_b2, kAllBodies, open_b, P.collision_margin, f, J,
-                Vars::cols(m), Vars::col(m, kRa), Vars::col(m, kQa2), Vars::col(m, kRb), Vars::col(m, kQb2));
+    if ((f = sink.begin(kCollisionArms, 0, 1, m, J)))
+      arm_arm_row(P.arm[0], k_a2, kAllBodies, open_a, P.arm[1], k_b2, kAllBodies, open_b, P.collision_margin, f, J,
+                  Vars::cols(m), Vars::col(m, kRa), Vars::col(m, kQa2), Vars::col(m, kRb), Vars::col(m, kQb2));
   }
   // each arm's links against the object at the handover (a moving box)
   for (int a = 0; a < 2; ++a) {
     const int vr = a == 0 ? kRa : kRb, vq = a == 0 ? kQa2 : kQb2;
     const int m = bit(kPh) | bit(vr) | bit(vq);
-    f = sink.begin(kCollisionHandoverObject, a, 1, m, J);
-    arm_moving_box_row(P.arm[a], a == 0 ? k_a2 : k_b2, kArmOnlyBodies, a == 0 ? open_a : open_b, P.object.half,
-                       X[kPh], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, vr), Vars::col(m, vq), Vars::col(m, kPh));
+    if ((f = sink.begin(kCollisionHandoverObject, a, 1, m, J)))
+      arm_moving_box_row(P.arm[a], a == 0 ? k_a2 : k_b2, kArmOnlyBodies, a == 0 ? open_a : open_b, P.object.half,
+                         X[kPh], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, vr), Vars::col(m, vq), Vars::col(m, kPh));
   }
   // B's links at the place against the placed object
   {
     const int m = bit(kP) | bit(kRb) | bit(kQb3);
-    f = sink.begin(kCollisionPlaceObject, 0, 1, m, J);
-    arm_moving_box_row(P.arm[1], k_b3, kArmOnlyBodies, open_b, P.object.half, X[kP], P.collision_margin, f, J,
-                       Vars::cols(m), Vars::col(m, kRb), Vars::col(m, kQb3), Vars::col(m, kP));
+    if ((f = sink.begin(kCollisionPlaceObject, 0, 1, m, J)))
+      arm_moving_box_row(P.arm[1], k_b3, kArmOnlyBodies, open_b, P.object.half, X[kP], P.collision_margin, f, J,
+                         Vars::cols(m), Vars::col(m, kRb), Vars::col(m, kQb3), Vars::col(m, kP));
   }
   // the object at the handover clear of table and obstacles; placed, clear of the obstacles
   for (int box = 0; box <= P.n_obstacles; ++box) {
-    f = sink.begin(kObjectHandoverClear, box, 1, bit(kPh), J);
-    object_box_row(P.object, X[kPh], box == 0 ? P.table : P.obstacles[box - 1], P.collision_margin, f, J, 7, 0);
+    if ((f = sink.begin(kObjectHandoverClear, box, 1, bit(kPh), J)))
+      object_box_row(P.object, X[kPh], box == 0 ? P.table : P.obstacles[box - 1], P.collision_margin, f, J, 7, 0);
   }
   for (int o = 0; o < P.n_obstacles; ++o) {
-    f = sink.begin(kObjectPlaceClear, o, 1, bit(kP), J);
-    object_box_row(P.object, X[kP], P.obstacles[o], P.collision_margin, f, J, 7, 0);
+    if ((f = sink.begin(kObjectPlaceClear, o, 1, bit(kP), J)))
+      object_box_row(P.object, X[kP], P.obstacles[o], P.collision_margin, f, J, 7, 0);
   }
   // the bases: off the table, apart
   for (int a = 0; a < 2; ++a) {
     const int vr = a == 0 ? kRa : kRb;
-    f = sink.begin(kBaseTable, a, 1, bit(vr), J);
-    base_box_row(X[vr], P.base_radius, P.table, P.collision_margin, f, J, 3, 0);
+    if ((f = sink.begin(kBaseTable, a, 1, bit(vr), J)))
+      base_box_row(X[vr], P.base_radius, P.table, P.collision_margin, f, J, 3, 0);
   }
-  f = sink.begin(kBaseBase, 0, 1, bit(kRa) | bit(kRb), J);
-  base_base_row(X[kRa], X[kRb], P.base_radius, P.collision_margin, f, J, 6, 0, 3);
+  if ((f = sink.begin(kBaseBase, 0, 1, bit(kRa) | bit(kRb), J)))
+    base_base_row(X[kRa], X[kRb], P.base_radius, P.collision_margin, f, J, 6, 0, 3);
   // every configuration's links 2-7 above the table top's plane (out of its own base and the floor)
   for (int c = 0; c < 4; ++c) {
     const int arm = arm_of(c);
-    f = sink.begin(kArmAboveBasePlane, c, 1, bit(base_of(c)) | bit(joints_of(c)), J);
-    arm_above_plane_row(P.arm[arm], kin(c), kAbovePlaneBodies, arm == 0 ? open_a : open_b, P.table_top_z,
-                        P.collision_margin, f, J, 10, 0, 3);
+    if ((f = sink.begin(kArmAboveBasePlane, c, 1, bit(base_of(c)) | bit(joints_of(c)), J)))
+      arm_above_plane_row(P.arm[arm], kin(c), kAbovePlaneBodies, arm == 0 ? open_a : open_b, P.table_top_z,
+                          P.collision_margin, f, J, 10, 0, 3);
   }
   // each configuration against itself; its hand and fingers above the table top's plane (out
   // of both bases and the floor beside the table)
   for (int c = 0; c < 4; ++c) {
     const int arm = arm_of(c);
-    f = sink.begin(kSelfCollision, c, 1, bit(base_of(c)) | bit(joints_of(c)), J);
-    arm_self_row(P.arm[arm], kin(c), arm == 0 ? open_a : open_b, P.self_collision_margin, f, J, 10, 0, 3);
+    if ((f = sink.begin(kSelfCollision, c, 1, bit(base_of(c)) | bit(joints_of(c)), J)))
+      arm_self_row(P.arm[arm], kin(c), arm == 0 ? open_a : open_b, P.self_collision_margin, f, J, 10, 0, 3);
   }
   for (int c = 0; c < 4; ++c) {
     const int arm = arm_of(c);
-    f = sink.begin(kHandAbovePlane, c, 1, bit(base_of(c)) | bit(joints_of(c)), J);
-    arm_above_plane_row(P.arm[arm], kin(c), kHandBodies, arm == 0 ? open_a : open_b, P.table_top_z, T(0), f, J, 10,
-                        0, 3);
+    if ((f = sink.begin(kHandAbovePlane, c, 1, bit(base_of(c)) | bit(joints_of(c)), J)))
+      arm_above_plane_row(P.arm[arm], kin(c), kHandBodies, arm == 0 ? open_a : open_b, P.table_top_z, T(0), f, J, 10,
+                          0, 3);
   }
 }
 

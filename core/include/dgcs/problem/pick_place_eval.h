@@ -177,7 +177,8 @@ DGCS_HD void orientation_rows(const panda::Kinematics<T>& k, Quat<T> q_a, Quat<T
 // Evaluates every block in order. The sink decides where values go:
 //   T* Sink::begin(int kind, int index, int rows, int var_mask, T*& J)
 // returns the block's f (rows values) and sets J (rows x Vars::cols(var_mask), zeroed);
-// a sink may return J = nullptr to skip Jacobians.
+// a sink may return J = nullptr to skip Jacobians, or f = nullptr to skip the block (nothing of
+// it is computed: block_sinks.h).
 template <class T, class Sink>
 DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   const T* xp = x + var_offset(kP);
@@ -195,27 +196,31 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   const int mP = 1 << kP, mT = 1 << kT, mQ1 = 1 << kQ1, mQ2 = 1 << kQ2;
 
   // --- unit quaternions
-  f = sink.begin(kPQuatNorm, 0, 1, mP, J);
-  f[0] = norm2(q_p) - 1;
-  if (J) for (int c = 0; c < 4; ++c) J[3 + c] = 2 * xp[3 + c];
-  f = sink.begin(kTQuatNorm, 0, 1, mT, J);
-  f[0] = norm2(q_t) - 1;
-  if (J) for (int c = 0; c < 4; ++c) J[3 + c] = 2 * xt[3 + c];
+  if ((f = sink.begin(kPQuatNorm, 0, 1, mP, J))) {
+    f[0] = norm2(q_p) - 1;
+    if (J) for (int c = 0; c < 4; ++c) J[3 + c] = 2 * xp[3 + c];
+  }
+  if ((f = sink.begin(kTQuatNorm, 0, 1, mT, J))) {
+    f[0] = norm2(q_t) - 1;
+    if (J) for (int c = 0; c < 4; ++c) J[3 + c] = 2 * xt[3 + c];
+  }
 
   // --- placement: resting on the table (a face down, z axis vertical), inside the goal region
   {
-    Vec3<T> dz[4];
-    rotate_derivative(q_p, Vec3<T>{0, 0, 1}, dz);
-    f = sink.begin(kPlaceUpright, 0, 2, mP, J);
-    f[0] = R_p.m[0][2];
-    f[1] = R_p.m[1][2];
-    if (J) for (int c = 0; c < 4; ++c) { J[3 + c] = dz[c].x; J[7 + 3 + c] = dz[c].y; }
-    f = sink.begin(kPlaceHeight, 0, 1, mP, J);
-    f[0] = pos_p.z - P.table_top_z - P.object_half.z;
-    if (J) J[2] = 1;
+    if ((f = sink.begin(kPlaceUpright, 0, 2, mP, J))) {
+      Vec3<T> dz[4];
+      rotate_derivative(q_p, Vec3<T>{0, 0, 1}, dz);
+      f[0] = R_p.m[0][2];
+      f[1] = R_p.m[1][2];
+      if (J) for (int c = 0; c < 4; ++c) { J[3 + c] = dz[c].x; J[7 + 3 + c] = dz[c].y; }
+    }
+    if ((f = sink.begin(kPlaceHeight, 0, 1, mP, J))) {
+      f[0] = pos_p.z - P.table_top_z - P.object_half.z;
+      if (J) J[2] = 1;
+    }
     // the whole footprint (its 4 corners) inside the goal rectangle
-    f = sink.begin(kPlaceInGoal, 0, 4, mP, J);
-    mobile::footprint_in_goal_rows(P.object_half, P.X_WG, P.goal_half, xp, f, J, 7, 0);
+    if ((f = sink.begin(kPlaceInGoal, 0, 4, mP, J)))
+      mobile::footprint_in_goal_rows(P.object_half, P.X_WG, P.goal_half, xp, f, J, 7, 0);
   }
 
   // --- grasp: fingers on a pair of opposite faces, closing along an object axis
@@ -225,36 +230,39 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   const int ki = ka == 0 ? 1 : 0, kj = ka == 2 ? 1 : 2;
   const T opening = 2 * P.object_half[ka];
   {
-    Vec3<T> dg[4];
-    rotate_derivative(q_t, Vec3<T>{0, 1, 0}, dg);
-    f = sink.begin(kGraspAxis, 0, 2, mT, J);
-    f[0] = g[ki];
-    f[1] = g[kj];
-    if (J) for (int c = 0; c < 4; ++c) { J[3 + c] = dg[c][ki]; J[7 + 3 + c] = dg[c][kj]; }
-    f = sink.begin(kGraspCenter, 0, 1, mT, J);
-    f[0] = pos_t[ka];
-    if (J) J[ka] = 1;
-    // the whole finger pad inside the faces (mobile_rows.h)
-    f = sink.begin(kGraspOnFace, 0, 2, mT, J);
-    mobile::grasp_on_face_rows(P.object, P.finger_pad_half, xt, f, J, 7, 0);
-    // the palm's spheres, in the object frame, against the object
-    f = sink.begin(kGraspPalmClear, 0, 1, mT, J);
-    BoxGeom<T> obj{Pose<T>::identity(), P.object_half};
-    T dmin = T(1e30);
-    Vec3<T> gmin{0, 0, 0}, cG_min{0, 0, 0};
-    for (int s = P.body_begin[panda::kBodyHand]; s < P.body_begin[panda::kBodyHand + 1]; ++s) {
-      const Vec3<T> cG{P.sphere_c[s].x, P.sphere_c[s].y, P.sphere_c[s].z - T(panda::kTcpOffset)};
-      const Vec3<T> cO = R_t * cG + pos_t;
-      Vec3<T> gr;
-      const T d = point_box_distance(obj, cO, gr) - P.sphere_r[s];
-      if (d < dmin) { dmin = d; gmin = gr; cG_min = cG; }
+    if ((f = sink.begin(kGraspAxis, 0, 2, mT, J))) {
+      Vec3<T> dg[4];
+      rotate_derivative(q_t, Vec3<T>{0, 1, 0}, dg);
+      f[0] = g[ki];
+      f[1] = g[kj];
+      if (J) for (int c = 0; c < 4; ++c) { J[3 + c] = dg[c][ki]; J[7 + 3 + c] = dg[c][kj]; }
     }
-    f[0] = P.collision_margin - dmin;
-    if (J) {
-      Vec3<T> dc[4];
-      rotate_derivative(q_t, cG_min, dc);
-      for (int c = 0; c < 3; ++c) J[c] = -gmin[c];
-      for (int c = 0; c < 4; ++c) J[3 + c] = -dot(gmin, dc[c]);
+    if ((f = sink.begin(kGraspCenter, 0, 1, mT, J))) {
+      f[0] = pos_t[ka];
+      if (J) J[ka] = 1;
+    }
+    // the whole finger pad inside the faces (mobile_rows.h)
+    if ((f = sink.begin(kGraspOnFace, 0, 2, mT, J)))
+      mobile::grasp_on_face_rows(P.object, P.finger_pad_half, xt, f, J, 7, 0);
+    // the palm's spheres, in the object frame, against the object
+    if ((f = sink.begin(kGraspPalmClear, 0, 1, mT, J))) {
+      BoxGeom<T> obj{Pose<T>::identity(), P.object_half};
+      T dmin = T(1e30);
+      Vec3<T> gmin{0, 0, 0}, cG_min{0, 0, 0};
+      for (int s = P.body_begin[panda::kBodyHand]; s < P.body_begin[panda::kBodyHand + 1]; ++s) {
+        const Vec3<T> cG{P.sphere_c[s].x, P.sphere_c[s].y, P.sphere_c[s].z - T(panda::kTcpOffset)};
+        const Vec3<T> cO = R_t * cG + pos_t;
+        Vec3<T> gr;
+        const T d = point_box_distance(obj, cO, gr) - P.sphere_r[s];
+        if (d < dmin) { dmin = d; gmin = gr; cG_min = cG; }
+      }
+      f[0] = P.collision_margin - dmin;
+      if (J) {
+        Vec3<T> dc[4];
+        rotate_derivative(q_t, cG_min, dc);
+        for (int c = 0; c < 3; ++c) J[c] = -gmin[c];
+        for (int c = 0; c < 4; ++c) J[3 + c] = -dot(gmin, dc[c]);
+      }
     }
   }
 
@@ -266,52 +274,56 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   const Quat<T> q_WO = to_quat(X_WO.R);
   {
     const Vec3<T> tcp1 = k1.X_W[panda::kTcp].p;
-    f = sink.begin(kPickPosition, 0, 3, mT | mQ1, J);
-    const Vec3<T> target = X_WO * pos_t;
-    for (int r = 0; r < 3; ++r) f[r] = tcp1[r] - target[r];
-    if (J) {
-      const int ld = Vars::cols(mT | mQ1), cq = Vars::col(mT | mQ1, kQ1);
-      Vec3<T> cols[panda::kMaxDof];
-      point_jacobian(k1, panda::kTcp, tcp1, cols);
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) J[r * ld + c] = -X_WO.R.m[r][c];
-        for (int d = 0; d < 7; ++d) J[r * ld + cq + d] = cols[d][r];
+    if ((f = sink.begin(kPickPosition, 0, 3, mT | mQ1, J))) {
+      const Vec3<T> target = X_WO * pos_t;
+      for (int r = 0; r < 3; ++r) f[r] = tcp1[r] - target[r];
+      if (J) {
+        const int ld = Vars::cols(mT | mQ1), cq = Vars::col(mT | mQ1, kQ1);
+        Vec3<T> cols[panda::kMaxDof];
+        point_jacobian(k1, panda::kTcp, tcp1, cols);
+        for (int r = 0; r < 3; ++r) {
+          for (int c = 0; c < 3; ++c) J[r * ld + c] = -X_WO.R.m[r][c];
+          for (int d = 0; d < 7; ++d) J[r * ld + cq + d] = cols[d][r];
+        }
       }
     }
-    f = sink.begin(kPickOrientation, 0, 3, mT | mQ1, J);
-    if (J) {
-      const int ld = Vars::cols(mT | mQ1);
-      orientation_rows(k1, q_t, q_WO, f, J + 3, ld, static_cast<T*>(nullptr), 0, J + Vars::col(mT | mQ1, kQ1), ld);
-    } else {
-      T Ja[12], Jq[21];
-      orientation_rows(k1, q_t, q_WO, f, Ja, 4, static_cast<T*>(nullptr), 0, Jq, 7);
+    if ((f = sink.begin(kPickOrientation, 0, 3, mT | mQ1, J))) {
+      if (J) {
+        const int ld = Vars::cols(mT | mQ1);
+        orientation_rows(k1, q_t, q_WO, f, J + 3, ld, static_cast<T*>(nullptr), 0, J + Vars::col(mT | mQ1, kQ1), ld);
+      } else {
+        T Ja[12], Jq[21];
+        orientation_rows(k1, q_t, q_WO, f, Ja, 4, static_cast<T*>(nullptr), 0, Jq, 7);
+      }
     }
   }
   {
     const Vec3<T> tcp2 = k2.X_W[panda::kTcp].p;
     const int m = mP | mT | mQ2;
-    f = sink.begin(kPlacePosition, 0, 3, m, J);
-    const Vec3<T> target = R_p * pos_t + pos_p;
-    for (int r = 0; r < 3; ++r) f[r] = tcp2[r] - target[r];
-    if (J) {
-      const int ld = Vars::cols(m), ct = Vars::col(m, kT), cq = Vars::col(m, kQ2);
-      Vec3<T> dpt[4], cols[panda::kMaxDof];
-      rotate_derivative(q_p, pos_t, dpt);
-      point_jacobian(k2, panda::kTcp, tcp2, cols);
-      for (int r = 0; r < 3; ++r) {
-        J[r * ld + r] = -1;
-        for (int c = 0; c < 4; ++c) J[r * ld + 3 + c] = -dpt[c][r];
-        for (int c = 0; c < 3; ++c) J[r * ld + ct + c] = -R_p.m[r][c];
-        for (int d = 0; d < 7; ++d) J[r * ld + cq + d] = cols[d][r];
+    if ((f = sink.begin(kPlacePosition, 0, 3, m, J))) {
+      const Vec3<T> target = R_p * pos_t + pos_p;
+      for (int r = 0; r < 3; ++r) f[r] = tcp2[r] - target[r];
+      if (J) {
+        const int ld = Vars::cols(m), ct = Vars::col(m, kT), cq = Vars::col(m, kQ2);
+        Vec3<T> dpt[4], cols[panda::kMaxDof];
+        rotate_derivative(q_p, pos_t, dpt);
+        point_jacobian(k2, panda::kTcp, tcp2, cols);
+        for (int r = 0; r < 3; ++r) {
+          J[r * ld + r] = -1;
+          for (int c = 0; c < 4; ++c) J[r * ld + 3 + c] = -dpt[c][r];
+          for (int c = 0; c < 3; ++c) J[r * ld + ct + c] = -R_p.m[r][c];
+          for (int d = 0; d < 7; ++d) J[r * ld + cq + d] = cols[d][r];
+        }
       }
     }
-    f = sink.begin(kPlaceOrientation, 0, 3, m, J);
-    if (J) {
-      const int ld = Vars::cols(m);
-      orientation_rows(k2, q_t, q_p, f, J + Vars::col(m, kT) + 3, ld, J + 3, ld, J + Vars::col(m, kQ2), ld);
-    } else {
-      T Ja[12], Jb[12], Jq[21];
-      orientation_rows(k2, q_t, q_p, f, Ja, 4, Jb, 4, Jq, 7);
+    if ((f = sink.begin(kPlaceOrientation, 0, 3, m, J))) {
+      if (J) {
+        const int ld = Vars::cols(m);
+        orientation_rows(k2, q_t, q_p, f, J + Vars::col(m, kT) + 3, ld, J + 3, ld, J + Vars::col(m, kQ2), ld);
+      } else {
+        T Ja[12], Jb[12], Jq[21];
+        orientation_rows(k2, q_t, q_p, f, Ja, 4, Jb, 4, Jq, 7);
+      }
     }
   }
 
@@ -324,46 +336,47 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const int n_boxes = c == 0 ? P.n_obstacles + 2 : P.n_obstacles + 1;
     for (int box = 0; box < n_boxes; ++box) {
       const BoxGeom<T>& b = box == 0 ? P.table : (box <= P.n_obstacles ? P.obstacles[box - 1] : P.object_init);
-      NearestSphere<T> best{T(1e30), {0, 0, 0}, {0, 0, 0}, 0};
-      for (int body = 0; body < panda::kNumBodies; ++body) {
-        if (!(c == 0 ? collision_pair_pick(body, box, P.n_obstacles) : collision_pair_place(body, box, P.n_obstacles)))
-          continue;
-        const NearestSphere<T> n = nearest_sphere(P, k, body, b, opening);
-        if (P.collision_per_box) {
-          if (n.distance < best.distance) best = n;
-          continue;
-        }
-        f = sink.begin(kind, body * kMaxBoxes + box, 1, mask, J);
-        collision_row(P, k, n, f, J);
-      }
+      auto pair = [&](int body) {
+        return c == 0 ? collision_pair_pick(body, box, P.n_obstacles) : collision_pair_place(body, box, P.n_obstacles);
+      };
       if (P.collision_per_box) {
-        f = sink.begin(kind, panda::kNumBodies * kMaxBoxes + box, 1, mask, J);
+        if (!(f = sink.begin(kind, panda::kNumBodies * kMaxBoxes + box, 1, mask, J))) continue;
+        NearestSphere<T> best{T(1e30), {0, 0, 0}, {0, 0, 0}, 0};
+        for (int body = 0; body < panda::kNumBodies; ++body) {
+          if (!pair(body)) continue;
+          const NearestSphere<T> n = nearest_sphere(P, k, body, b, opening);
+          if (n.distance < best.distance) best = n;
+        }
         collision_row(P, k, best, f, J);
+        continue;
       }
+      for (int body = 0; body < panda::kNumBodies; ++body)
+        if (pair(body) && (f = sink.begin(kind, body * kMaxBoxes + box, 1, mask, J)))
+          collision_row(P, k, nearest_sphere(P, k, body, b, opening), f, J);
     }
   }
   // the placed object against the obstacles (it rests on the table: no table row): its nearest
   // sphere or corner (mobile::object_box_row)
   for (int o = 0; o < P.n_obstacles; ++o) {
-    f = sink.begin(kObjectPlaceClear, o, 1, mP, J);
-    mobile::object_box_row(P.object, xp, P.obstacles[o], P.collision_margin, f, J, 7, 0);
+    if ((f = sink.begin(kObjectPlaceClear, o, 1, mP, J)))
+      mobile::object_box_row(P.object, xp, P.obstacles[o], P.collision_margin, f, J, 7, 0);
   }
   // the arm's links (not hand and fingers, which hold it) at the place against the held object
   {
     const int m = mP | mQ2;
-    f = sink.begin(kCollisionPlaceObject, 0, 1, m, J);
-    mobile::arm_moving_box_row<T>(P, k2, mobile::kArmOnlyBodies, opening, P.object_half, xp, P.collision_margin, f, J,
-                                  Vars::cols(m), -1, Vars::col(m, kQ2), Vars::col(m, kP));
+    if ((f = sink.begin(kCollisionPlaceObject, 0, 1, m, J)))
+      mobile::arm_moving_box_row<T>(P, k2, mobile::kArmOnlyBodies, opening, P.object_half, xp, P.collision_margin, f, J,
+                                    Vars::cols(m), -1, Vars::col(m, kQ2), Vars::col(m, kP));
   }
   // each configuration against itself, and its hand and fingers above the table top's plane
   for (int c = 0; c < 2; ++c) {
-    f = sink.begin(kSelfCollision, c, 1, c == 0 ? mQ1 : mQ2, J);
-    mobile::arm_self_row<T>(P, c == 0 ? k1 : k2, opening, P.self_collision_margin, f, J, 7, -1, 0);
+    if ((f = sink.begin(kSelfCollision, c, 1, c == 0 ? mQ1 : mQ2, J)))
+      mobile::arm_self_row<T>(P, c == 0 ? k1 : k2, opening, P.self_collision_margin, f, J, 7, -1, 0);
   }
   for (int c = 0; c < 2; ++c) {
-    f = sink.begin(kHandAbovePlane, c, 1, c == 0 ? mQ1 : mQ2, J);
-    mobile::arm_above_plane_row<T>(P, c == 0 ? k1 : k2, mobile::kHandBodies, opening, P.table_top_z, T(0), f, J, 7, -1,
-                                   0);
+    if ((f = sink.begin(kHandAbovePlane, c, 1, c == 0 ? mQ1 : mQ2, J)))
+      mobile::arm_above_plane_row<T>(P, c == 0 ? k1 : k2, mobile::kHandBodies, opening, P.table_top_z, T(0), f, J, 7,
+                                     -1, 0);
   }
 }
 
