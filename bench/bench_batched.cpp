@@ -16,10 +16,11 @@
 // is present; on: required). The GPU's results are certified on the host by the same check,
 // on `workers` host threads. --no-ipopt skips the Ipopt pool and both hybrids (quick runs).
 // --latency-seeds L (with a GPU): per task, scene 1 of the first preset, L Rand seeds of one
-// instance projected --latency-reps times on the GPU by each kernel (warp and thread per
-// problem, after a warm-up call each; auto's call, which names the kernel it picks, warms that
-// one up): seeds to certified solutions, median and min ms, split into device (upload, kernel,
-// copy back) and host certification; the CPU batched projector on the same seeds once.
+// instance projected --latency-reps times on the GPU by each kernel (warp, thread per problem,
+// and warp-serial-eval: the warp kernel with the evaluation on lane 0 alone; after a warm-up call
+// each; auto's call, which names the kernel it picks, warms that one up): seeds to certified
+// solutions, median and min ms, split into device (upload, kernel, copy back) and host
+// certification; the CPU batched projector on the same seeds once.
 // Scenes: TaskSpec::sample_scene(1 .. scenes, preset), cached as JSON in --scene-dir (the same
 // folder as bench_pool_waste's); seeds rand_seeds(problem, reference_point, 0, seeds). Ipopt:
 // its defaults with no wall-clock budget (as in the trials benchmark), `workers` processes;
@@ -315,7 +316,8 @@ int main(int argc, char** argv) try {
       dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, &auto_times);
       nlohmann::json per_kernel;
       for (const auto& [kname, kernel] : {std::pair<const char*, dgcs::cuda::GpuProjectKernel>{"warp", dgcs::cuda::GpuProjectKernel::kWarp},
-                                          {"thread", dgcs::cuda::GpuProjectKernel::kThread}}) {
+                                          {"thread", dgcs::cuda::GpuProjectKernel::kThread},
+                                          {"warp-serial-eval", dgcs::cuda::GpuProjectKernel::kWarpSerialEval}}) {
         if (std::string(kname) != auto_times.kernel) dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, nullptr, kernel);
         std::vector<double> total, device, certify;
         int cert = 0;

@@ -21,6 +21,10 @@
 #include <nlohmann/json.hpp>
 
 #include "dgcs/dataset/dataset.h"
+#include "dgcs/error.h"
+#include "dgcs/io/npy.h"
+#include "dgcs/problem/problem.h"
+#include "dgcs/projection/batched.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -332,4 +336,106 @@ TEST_F(DatasetCli, BatchedProjectorIsCertifiedRecordedAndPartOfTheIdentity) {
   other[other.size() - 3] = "gradient-descent";
   EXPECT_EQ(shell(generate_cmd(work_dir("bad_projector"), 1, other), &out), 2) << out;
   EXPECT_NE(out.find("--projector"), std::string::npos) << out;
+}
+
+// --rounds: a shard's instances together, each round's attempts in one call of the batched
+// projector on the process's threads: the same bytes as the instance-parallel run (attempts are
+// taken in index order, and a seed's result does not depend on the call it is in).
+TEST_F(DatasetCli, RoundsOverAShardGiveTheInstanceByInstanceBytes) {
+  std::vector<std::string> spec = kSpec;
+  spec.insert(spec.end(), {"--projector", "batched", "--max-attempts", "40"});
+  const std::string dir = work_dir("by_instance"), rounds = work_dir("rounds"), rounds3 = work_dir("rounds_3threads");
+  std::string out;
+  ASSERT_EQ(shell(generate_cmd(dir, 2, spec), &out), 0) << out;
+  ASSERT_EQ(shell(generate_cmd(rounds, 1, spec) + " --rounds", &out), 0) << out;
+  expect_same_dataset(dir, rounds);
+  ASSERT_EQ(shell(generate_cmd(rounds3, 3, spec) + " --rounds", &out), 0) << out;
+  expect_same_dataset(dir, rounds3);
+  // --rounds is how the dataset is made, not what it is: a rounds run resumes a plain one
+  EXPECT_EQ(shell(generate_cmd(dir, 1, spec) + " --rounds", &out), 0) << out;
+  EXPECT_NE(out.find("4 already done"), std::string::npos) << out;
+  // with the Ipopt pool there are no rounds
+  EXPECT_EQ(shell(generate_cmd(work_dir("rounds_ipopt"), 1) + " --rounds", &out), 2) << out;
+  EXPECT_NE(out.find("--rounds goes with --projector batched or gpu"), std::string::npos) << out;
+}
+
+// --projector gpu where no GPU projector can run (no CUDA build, or no device: CI's machines):
+// a clear error, exit 1, nothing written; --gpus only with it.
+TEST_F(DatasetCli, GpuProjectorWithoutAGpuIsAClearError) {
+  std::string out;
+  const std::string dir = work_dir("gpu_without_gpu");
+  std::vector<std::string> spec = kSpec;
+  spec.insert(spec.end(), {"--projector", "gpu"});
+  const int rc = shell(generate_cmd(dir, 1, spec), &out);
+  if (rc == 0) GTEST_SKIP() << "a GPU projector ran here (tests/gpu covers it)";
+  EXPECT_EQ(rc, 1) << out;
+  EXPECT_NE(out.find("--projector gpu"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "manifest.json")) << "nothing may be written";
+  spec = kSpec;
+  spec.insert(spec.end(), {"--projector", "batched", "--gpus", "1"});
+  EXPECT_EQ(shell(generate_cmd(work_dir("gpus_without_gpu_projector"), 1, spec), &out), 2) << out;
+  EXPECT_NE(out.find("--gpus goes with --projector gpu"), std::string::npos) << out;
+}
+
+// The library's "gpu" path with a projector supplied by the caller (here the CPU batched one, as a
+// ManyInstanceProjector): the rounds run it, the spec records "gpu", and the solutions are the
+// batched projector's (the same per-seed results); without a projector generate refuses "gpu".
+TEST(DatasetGpuProjector, TheSuppliedProjectorRunsTheRounds) {
+  const fs::path base = process_dir() / "lib_gpu";
+  fs::remove_all(base);
+  dgcs::DatasetSpec spec;
+  spec.problems = 3;
+  spec.solutions = 2;
+  spec.test_problems = 1;
+  spec.test_solutions = 2;
+  spec.shard_size = 2;
+  spec.seed = 11;
+  spec.max_attempts = 40;
+  spec.projector = "gpu";
+  dgcs::DatasetRun run;
+  run.out = (base / "none").string();
+  run.quiet = true;
+  EXPECT_THROW(dgcs::generate_dataset(spec, run), dgcs::Error);
+  EXPECT_FALSE(fs::exists(base / "none" / "manifest.json"));
+  long long calls = 0, seeds_seen = 0;
+  run.out = (base / "gpu").string();
+  run.gpu_projector = [&](const std::vector<const dgcs::Problem*>& problems, const std::vector<int>& instance,
+                          const std::vector<std::vector<double>>& seeds) {
+    ++calls;
+    seeds_seen += (long long)seeds.size();
+    std::vector<dgcs::ProjectionResult> out;
+    for (size_t i = 0; i < seeds.size(); ++i)
+      out.push_back(dgcs::project_batched(*problems.at(size_t(instance.at(i))), {seeds[i]}).at(0));
+    return out;
+  };
+  const auto s = dgcs::generate_dataset(spec, run);
+  EXPECT_GT(calls, 0);
+  EXPECT_EQ(s.attempts <= seeds_seen, true);
+  const json m = json::parse(slurp(base / "gpu" / "manifest.json"));
+  EXPECT_TRUE(m.at("complete").get<bool>());
+  EXPECT_EQ(m.at("spec").at("projector"), "gpu");
+  // the same solutions as the batched projector's instance-by-instance run
+  spec.projector = "batched";
+  dgcs::DatasetRun plain;
+  plain.out = (base / "batched").string();
+  plain.quiet = true;
+  plain.workers = 1;
+  dgcs::generate_dataset(spec, plain);
+  int compared = 0;
+  for (const std::string split : {"train", "test"})
+    for (const auto& e : fs::directory_iterator(base / "batched" / split)) {
+      const std::string name = e.path().filename().string();
+      if (name.find(".solutions.") == std::string::npos) continue;
+      // every array but meta (which holds the spec, and so the projector's name)
+      const dgcs::NpzFile za = dgcs::read_npz(e.path().string()), zb = dgcs::read_npz((base / "gpu" / split / name).string());
+      ASSERT_EQ(za.names, zb.names) << split << "/" << name;
+      for (size_t k = 0; k < za.names.size(); ++k) {
+        if (za.names[k] == "meta") continue;
+        EXPECT_TRUE(za.npy_bytes[k] == zb.npy_bytes[k]) << split << "/" << name << ": " << za.names[k];
+      }
+      EXPECT_TRUE(slurp(base / "batched" / split / (name.substr(0, name.find(".solutions.")) + ".tau.npy")) ==
+                  slurp(base / "gpu" / split / (name.substr(0, name.find(".solutions.")) + ".tau.npy")));
+      ++compared;
+    }
+  EXPECT_EQ(compared, 3);
 }

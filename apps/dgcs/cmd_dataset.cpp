@@ -11,6 +11,8 @@
 #include "dgcs/dataset/dataset.h"
 #include "dgcs/error.h"
 #include "dgcs/scenes/task.h"
+#include "device_option.h"
+#include "projector_choice.h"
 
 namespace {
 
@@ -29,8 +31,8 @@ long long int_option(const Args& a, const std::string& name, long long def, long
 int run_generate(const std::vector<std::string>& argv) {
   Args a(argv, {"task", "problems", "solutions", "out", "workers", "seed", "test-problems", "test-solutions",
                 "shard-size", "max-attempts", "max-iter", "watchdog-ms", "progress", "difficulty", "progress-every",
-                "projector", "part"},
-         {"quiet"});
+                "projector", "part", "gpus"},
+         {"quiet", "rounds"});
   a.expect_positional(0, "no positional arguments");
   dgcs::DatasetSpec spec;
   dgcs::DatasetRun run;
@@ -76,6 +78,14 @@ int run_generate(const std::vector<std::string>& argv) {
     if (k < 1 || k > 1000000 || r < 0 || r >= k)
       throw UsageError{"--part must be R/K with K in 1 .. 1e6 and R in 0 .. K - 1, got '" + *p + "'"};
     run.part = int(r), run.parts = int(k);
+  }
+  run.shard_rounds = a.flag("rounds");
+  if (run.shard_rounds && spec.projector != "batched" && spec.projector != "gpu")
+    throw UsageError{"--rounds goes with --projector batched or gpu"};
+  if (a.get("gpus") && spec.projector != "gpu") throw UsageError{"--gpus goes with --projector gpu"};
+  if (spec.projector == "gpu") {
+    const int gpus = dgcs::cli::parse_gpus(a.get("gpus"));
+    run.gpu_projector = dgcs::cli::gpu_dataset_projector(gpus, run.workers);
   }
   const auto s = dgcs::generate_dataset(spec, run);
   if (run.parts > 1 && !run.quiet) {
@@ -140,7 +150,7 @@ const bool registered = dgcs::cli::register_command(
      "dgcs dataset generate --out DIR [--task pick-place|handover|assembly] [--problems N] [--solutions K] [--test-problems M]\n"
      "       [--test-solutions R] [--seed S] [--workers W] [--shard-size B] [--max-attempts A] [--max-iter I]\n"
      "       [--watchdog-ms T] [--progress auto|bar|log] [--progress-every SECONDS] [--difficulty hard|easy]\n"
-     "       [--projector ipopt|batched|hybrid] [--part R/K] [--quiet]\n"
+     "       [--projector ipopt|batched|hybrid|gpu] [--gpus N|all] [--rounds] [--part R/K] [--quiet]\n"
      "   or: dgcs dataset inspect DIR [--json]\n"
      "  defaults: --problems 4000, --solutions 1, --test-problems 30, --test-solutions 1000, --seed 0,\n"
      "  --workers = online CPUs, --shard-size 64, --max-attempts 0 (4 K + 16; 8 K + 32 with --projector batched),\n"
@@ -148,7 +158,10 @@ const bool registered = dgcs::cli::register_command(
      "  --difficulty hard (the scene preset: docs/scene-format.md), --progress-every 5 (log lines: projections done,\n"
      "  to go, rate, ETA), --projector ipopt (the Ipopt pool; batched: the batched projector on the workers' threads,\n"
      "  ~100x faster on the CPU, its own iteration limits; hybrid: batched, then Ipopt on what it leaves; part of the\n"
-     "  dataset's identity).\n"
+     "  dataset's identity; gpu: the batched projector's thread kernel on the GPU, a shard's instances in rounds of\n"
+     "  one call each, --gpus N|all splitting each call over N GPUs (the same bytes for any N), --workers host threads\n"
+     "  certify). --rounds: with batched, a shard's instances in rounds too, on --workers threads of one process\n"
+     "  (the same bytes as without).\n"
      "  Run again with the same arguments to resume; `mpirun -np K dgcs dataset generate ...` splits the shards;\n"
      "  --part R/K (no MPI: machines or jobs of their own) makes part R's shards; copy the other parts' train/ and\n"
      "  test/ files into one part's folder and run once there without --part to check them and complete the dataset.\n"

@@ -31,6 +31,23 @@ bool gpu_projector_usable() {
 #endif
 }
 
+ManyInstanceProjector gpu_dataset_projector(int gpus, int host_threads) {
+#if defined(DGCS_WITH_CUDA)
+  if (!cuda::gpu_projector_available())
+    throw Error("--projector gpu: no CUDA device (or no driver) is present; use batched, hybrid or ipopt");
+  BatchedOptions o;
+  o.threads = host_threads > 0 ? host_threads : -1;
+  return [gpus, o](const std::vector<const Problem*>& problems, const std::vector<int>& instance,
+                   const std::vector<std::vector<double>>& seeds) {
+    return cuda::project_batched_on_gpus(problems, instance, seeds, o, gpus, cuda::GpuProjectKernel::kThread);
+  };
+#else
+  (void)gpus;
+  (void)host_threads;
+  throw Error("--projector gpu: this dgcs was built without CUDA; use batched, hybrid or ipopt");
+#endif
+}
+
 std::vector<ProjectionResult> run_projector(const std::string& name, const Problem& problem,
                                             const std::vector<std::vector<double>>& seeds,
                                             const ProjectionOptions& options, int workers, PoolStats* stats,

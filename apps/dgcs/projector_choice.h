@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "dgcs/dataset/dataset.h"
 #include "dgcs/problem/problem.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/projector.h"
@@ -36,6 +37,11 @@ std::vector<ProjectionResult> run_projector(const std::string& name, const Probl
                                             const std::vector<std::vector<double>>& seeds,
                                             const ProjectionOptions& options, int workers, PoolStats* stats,
                                             std::map<std::string, int>* paths, int stop_after_feasible = 0, int gpus = 1);
+// The dataset's "gpu" projector (dgcs/dataset/dataset.h ManyInstanceProjector): the GPU batched
+// projector's thread kernel, default options, each call's seeds split over `gpus` GPUs
+// (cuda::project_batched_on_gpus), certified on `host_threads` threads (< 1: all CPUs). Throws
+// dgcs::Error where this build has no CUDA or no CUDA device is present.
+ManyInstanceProjector gpu_dataset_projector(int gpus, int host_threads);
 // Parses `--stop-after K` (absent: 0) and refuses it with a projector other than ipopt.
 int parse_stop_after(const std::optional<std::string>& value, const std::string& projector);
 // Throws UsageError unless 0 <= K <= 2^30 and (K == 0 or the projector is ipopt).

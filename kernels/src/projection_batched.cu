@@ -65,6 +65,7 @@ struct KernelArgs {
   const int* instance;                    // batch
   int batch;
   int use_float;                          // 1: float, then the double polish
+  int eval_lanes;                         // warp kernel: lanes the evaluation is dealt to (32, or 1)
   batched::Settings<float> sf;
   batched::Settings<double> sd, sp;       // the double iteration, the polish
   double* reals;                          // batch x reals_stride
@@ -112,7 +113,7 @@ __global__ void __launch_bounds__(warp::kLanes)
   float* fseed = a.fbuf + size_t(b) * 2 * n;
   int it = 0;
   const int st = warp::project_seed<Eval>(pf[i], pd[i], Lf, Ld, seed, a.use_float != 0, a.sf, a.sd, a.sp, wf, wd, fseed,
-                                          fseed + n, dseed, dx, &it, lane);
+                                          fseed + n, dseed, dx, &it, lane, a.eval_lanes);
   if (lane == 0) {
     a.status[b] = st;
     a.iterations[b] = it;
@@ -267,14 +268,17 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   const int chunk = std::min(batch_all, kGpuProjectChunk);
   // auto: a warp per problem while the whole batch fits on the device at once (the lowest
   // latency), else a thread per problem (a larger batch in flight: the higher throughput).
-  const bool use_warp = kernel == GpuProjectKernel::kWarp || (kernel == GpuProjectKernel::kAuto && chunk <= warp_capacity<Eval>());
+  const bool use_warp = kernel == GpuProjectKernel::kWarp || kernel == GpuProjectKernel::kWarpSerialEval ||
+                        (kernel == GpuProjectKernel::kAuto && chunk <= warp_capacity<Eval>());
   const long R = use_warp ? warp::work_reals(n, m_max, nnz_max, K) : batched::work_reals(n, m_max, nnz_max, K);
   const long I = use_warp ? warp::work_ints(n, nnz_max, b_max) : batched::work_ints(n, b_max), F = std::max(m_max, 1);
-  if (times) times->kernel = use_warp ? "warp" : "thread";
+  const bool serial_eval = kernel == GpuProjectKernel::kWarpSerialEval;
+  if (times) times->kernel = serial_eval ? "warp-serial-eval" : use_warp ? "warp" : "thread";
 
   KernelArgs a{};
   a.instances = instances;
   a.use_float = o.precision == "float";
+  a.eval_lanes = serial_eval ? 1 : warp::kLanes;
   a.sf = batched_settings<float>(o, false);
   a.sd = batched_settings<double>(o, false);
   a.sp = batched_settings<double>(o, true);

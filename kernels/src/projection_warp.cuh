@@ -10,8 +10,9 @@
 // gradient live in shared memory; assembly runs over the (column, column) pairs of a block,
 // the Cholesky factorization is right-looking (the trailing update spread over the lanes), the
 // triangular solves column-oriented; merit, activity, bounds and the trial point over rows or
-// variables. The task's evaluation (the constraint template, a sequential sink) runs on lane 0
-// while the others wait: it is the part left serial.
+// variables. The task's evaluation (the constraint template) runs on every lane through a
+// LaneSink (block_sinks.h): the template skips the blocks dealt to other lanes, so the blocks are
+// spread over the warp and only what they share (the forward kinematics) is computed 32 times.
 //
 // Same decisions as project_one (the same Settings, tests, statuses and iteration counting);
 // the arithmetic order differs in the merit's sum (a warp reduction), the factorization and the
@@ -235,10 +236,12 @@ __device__ bool activate_predicted(int blocks, const int* brow, const int* brows
 }
 
 // project_one with a warp: the same arguments (x and seed in global memory, n values each),
-// the same return value; every lane returns the same.
+// the same return value; every lane returns the same. eval_lanes: the lanes the evaluation is
+// dealt to (32; 1: lane 0 alone, as before the LaneSink, for A/B runs: the same bits either way).
 template <class Eval, class T>
 __device__ int project_one(const typename Eval::template Params<T>& params, const batched::Layout<T>& L, const T* seed, T* x,
-                           const batched::Settings<T>& S, Work<T> work, int* iterations, T* violation, int lane) {
+                           const batched::Settings<T>& S, Work<T> work, int* iterations, T* violation, int lane,
+                           int eval_lanes) {
   using Vars = typename Eval::Vars;
   const int n = L.n, m = L.m, nnz = L.nnz, B = L.blocks, K = S.stall_iterations > 0 ? S.stall_iterations : 0;
   T* f = work.reals;
@@ -259,17 +262,22 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
   T* C = work.shared;  // tri(n)
   T* g = C + tri(n);   // n
   T* dx = g + n;       // n
+  // The evaluation over the lanes: every lane runs the template, which skips the blocks a
+  // LaneSink does not deal to that lane (block b to lane b % 32), so each block is computed by one
+  // lane with the same code as on the CPU (the same bits); what blocks share (the kinematics) every
+  // lane computes. The owners also write the block table (first row, rows, variables).
+  // eval_lanes 1: lane 0 alone evaluates (the version before, kept for A/B runs).
   auto eval = [&](const T* at, T* fo, T* jo) -> bool {
-    int ok = 0;
     __syncwarp();
-    if (lane == 0) {
-      batched::RecordSink<T, Vars> sink{fo, jo, brow, brows, bmask, m, nnz, B};
+    bool ok = true;
+    if (lane < eval_lanes) {
+      blocks::LaneSink<T, Vars> sink{fo, jo, brow, brows, bmask, m, nnz, B, lane, eval_lanes};
       Eval::evaluate(params, at, sink);
       ok = !sink.overflow && sink.row == m && sink.nnz == nnz && sink.nb == B;
     }
-    ok = __shfl_sync(kAll, ok, 0);
+    ok = __all_sync(kAll, ok);
     __syncwarp();
-    return ok != 0;
+    return ok;
   };
 
   for (int i = lane; i < n; i += kLanes) x[i] = batched::detail::clamp(seed[i], L.lower[i], L.upper[i]);
@@ -360,15 +368,15 @@ __device__ int project_seed(const typename Eval::template Params<float>& pf, con
                             const batched::Layout<float>& Lf, const batched::Layout<double>& Ld, const double* seed,
                             bool use_float, const batched::Settings<float>& sf, const batched::Settings<double>& sd,
                             const batched::Settings<double>& sp, Work<float> wf, Work<double> wd, float* fseed, float* fx,
-                            double* dseed, double* x, int* iterations, int lane) {
+                            double* dseed, double* x, int* iterations, int lane, int eval_lanes) {
   const int n = Ld.n;
   double viol = 0;
   *iterations = 0;
-  if (!use_float) return project_one<Eval, double>(pd, Ld, seed, x, sd, wd, iterations, &viol, lane);
+  if (!use_float) return project_one<Eval, double>(pd, Ld, seed, x, sd, wd, iterations, &viol, lane, eval_lanes);
   for (int k = lane; k < n; k += kLanes) fseed[k] = float(seed[k]);
   __syncwarp();
   float vf = 0;
-  const int sfl = project_one<Eval, float>(pf, Lf, fseed, fx, sf, wf, iterations, &vf, lane);
+  const int sfl = project_one<Eval, float>(pf, Lf, fseed, fx, sf, wf, iterations, &vf, lane, eval_lanes);
   __syncwarp();
   for (int k = lane; k < n; k += kLanes) dseed[k] = double(fx[k]);
   __syncwarp();
@@ -378,7 +386,7 @@ __device__ int project_seed(const typename Eval::template Params<float>& pf, con
     return sfl;
   }
   int it2 = 0;
-  const int st = project_one<Eval, double>(pd, Ld, dseed, x, sp, wd, &it2, &viol, lane);
+  const int st = project_one<Eval, double>(pd, Ld, dseed, x, sp, wd, &it2, &viol, lane, eval_lanes);
   *iterations += it2;
   return st;
 }

@@ -248,6 +248,42 @@ TEST(GpuBatchedProjector, ControlAndChunks) {
 #endif
 }
 
+// The warp kernel's evaluation dealt to the lanes (LaneSink) against lane 0 alone (the version
+// before, kWarpSerialEval): each block is the same code on the same inputs on either lane, so
+// every seed's x, status and iteration count must be the same bits, in double and in float, on
+// every task (a missed or doubled block, a stale table entry or a race would show here).
+TEST(GpuBatchedProjector, EvaluationOverTheLanesGivesTheSerialEvaluationsBits) {
+  DGCS_REQUIRE_GPU();
+#if defined(DGCS_WITH_CUDA)
+  for (const char* task : {"pick-place", "handover", "assembly"})
+    for (const char* precision : {"double", "float"}) {
+      SCOPED_TRACE(std::string(task) + ", " + precision);
+      const auto in = instances(task, 2, 48);
+      BatchedOptions o;
+      o.precision = precision;
+      int compared = 0, certified = 0;
+      for (const auto& inst : in) {
+        cuda::GpuProjectTimes tl, ts;
+        const auto lanes = cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &tl, cuda::GpuProjectKernel::kWarp);
+        const auto serial =
+            cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &ts, cuda::GpuProjectKernel::kWarpSerialEval);
+        EXPECT_STREQ(tl.kernel, "warp");
+        EXPECT_STREQ(ts.kernel, "warp-serial-eval");
+        ASSERT_EQ(lanes.size(), serial.size());
+        for (size_t i = 0; i < lanes.size(); ++i) {
+          EXPECT_EQ(lanes[i].x, serial[i].x) << "seed " << i;
+          EXPECT_EQ(lanes[i].status, serial[i].status) << "seed " << i;
+          EXPECT_EQ(lanes[i].iterations, serial[i].iterations) << "seed " << i;
+          ++compared;
+          certified += lanes[i].feasible;
+        }
+      }
+      EXPECT_EQ(compared, 96);
+      EXPECT_GT(certified, 0) << "no seed certified: the comparison says little";
+    }
+#endif
+}
+
 // The hybrid on the GPU: every path's result certified, the paths account for every seed, and
 // Ipopt ran only on what the GPU left.
 TEST(GpuBatchedProjector, HybridSendsWhatItLeavesToIpopt) {
@@ -334,4 +370,35 @@ TEST(GpuBatchedProjector, ErrorsNameTheSeedTheInstanceAndTheTask) {
     EXPECT_NE(std::string(e.what()).find("not of the first problem's task"), std::string::npos) << e.what();
   }
 #endif
+}
+
+// `dgcs dataset generate --projector gpu`: a shard's instances in rounds on the GPU's thread
+// kernel; every stored solution re-checked by inspect; the bytes do not depend on the host
+// threads that certify nor on --gpus (1 here: the only count a one-GPU machine can run).
+TEST(GpuBatchedProjector, DatasetGenerateProjectsOnTheGpu) {
+  DGCS_REQUIRE_GPU();
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("dgcs_gpu_dataset_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  const std::string spec = " --task handover --problems 4 --solutions 2 --test-problems 1 --test-solutions 4 --shard-size 2"
+                           " --seed 5 --max-attempts 48 --projector gpu --quiet";
+  auto run = test::run_cli("dataset generate --out '" + (dir / "a").string() + "' --workers 2" + spec);
+  ASSERT_EQ(run.status, 0) << run.out;
+  run = test::run_cli("dataset inspect --json '" + (dir / "a").string() + "'");
+  ASSERT_EQ(run.status, 0) << run.out;
+  const auto j = nlohmann::json::parse(run.out);
+  EXPECT_EQ(j.at("checksums"), "ok");
+  EXPECT_LE(j.at("max_violation").get<double>(), 1e-6);
+  EXPECT_GT(j.at("train").at("solutions").get<int>(), 0) << run.out;
+  run = test::run_cli("dataset generate --out '" + (dir / "b").string() + "' --workers 5 --gpus 1" + spec);
+  ASSERT_EQ(run.status, 0) << run.out;
+  int compared = 0;
+  for (const char* split : {"train", "test"})
+    for (const auto& e : std::filesystem::directory_iterator(dir / "a" / split)) {
+      const std::string name = e.path().filename().string();
+      if (name.find(".stats.") != std::string::npos || name.find(".record.") != std::string::npos) continue;
+      EXPECT_TRUE(read_file(e.path().string()) == read_file((dir / "b" / split / name).string())) << split << "/" << name;
+      ++compared;
+    }
+  EXPECT_EQ(compared, 3 * 3);
+  std::filesystem::remove_all(dir);
 }

@@ -12,12 +12,14 @@
 #include <cstring>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <set>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -78,7 +80,9 @@ std::uint64_t dataset_scene_seed(const DatasetSpec& spec, const std::string& spl
   return base + (split == "test" ? (1ull << 31) : 0ull) + std::uint64_t(i);
 }
 
-void require_dataset_projector(const std::string& name) { require_cpu_projector(name); }
+void require_dataset_projector(const std::string& name) {
+  if (name != "gpu") require_cpu_projector(name);
+}
 
 long long dataset_attempt_cap(const DatasetSpec& spec, const std::string& split) {
   const long long k = split == "test" ? spec.test_solutions : spec.solutions;
@@ -182,6 +186,79 @@ struct InstanceOut {
   json layout;
 };
 
+// One instance's attempts: its scene, problem and mode round-robin, the seeds of attempts
+// next .. next + batch - 1 (`draw`), and the results of a batch taken in attempt order until K
+// are feasible (`take`). Attempts are numbered and seeded by index, so the solutions depend only
+// on the projector's result per seed, never on how the attempts are batched (make_instance: one
+// instance at a time; make_instances_in_rounds: a shard's instances together).
+struct InstanceAttempts {
+  const DatasetSpec& spec;
+  const TaskSpec& task;
+  InstanceOut out;
+  std::uint64_t scene_seed = 0;
+  std::unique_ptr<Problem> problem;
+  std::vector<int> modes;
+  long long mode_start = 0, want = 0, cap = 0, found = 0, next = 0;
+
+  InstanceAttempts(const DatasetSpec& sp, const std::string& split, long long i)
+      : spec(sp), task(task_spec(sp.task)), scene_seed(dataset_scene_seed(sp, split, i)) {
+    out.scene = task.sample_scene(scene_seed, parse_difficulty(spec.difficulty));
+    problem = task.make_problem(out.scene);
+    out.layout = variable_layout(task, *problem);
+    modes = task.modes(*problem);
+    if (modes.empty()) throw Error("instance " + std::to_string(i) + " of " + split + ": the object admits no grasp mode");
+    out.n_modes = int(modes.size());
+    // Where this instance's round-robin starts: instances with few solutions (K = 1) still spread
+    // over every mode the distribution admits.
+    mode_start = (long long)PhiloxStream(scene_seed, kModeStartStream).below(std::uint32_t(modes.size()));
+    want = split == "test" ? spec.test_solutions : spec.solutions;
+    cap = dataset_attempt_cap(spec, split);
+  }
+  bool finished() const { return found >= want || next >= cap; }
+  // Batch size: enough for the missing solutions at the rate seen so far, a multiple of `lanes`,
+  // at most 64 lanes' worth. Only waste depends on it, never the result.
+  long long batch_size(int lanes) const {
+    const double rate = next > 0 ? std::max(0.2, double(found) / double(next)) : 0.8;
+    long long batch = (long long)std::ceil(double(want - found) / rate);
+    batch = ((std::max<long long>(batch, lanes) + lanes - 1) / lanes) * lanes;
+    batch = std::min(batch, cap - next);
+    return std::min<long long>(batch, 64ll * lanes);
+  }
+  // The seeds of the next `batch` attempts (appended), their modes into seed_modes.
+  void draw(long long batch, std::vector<std::vector<double>>& seeds, std::vector<int>& seed_modes) {
+    const auto ts = Clock::now();
+    for (long long b = 0; b < batch; ++b) {
+      const long long j = next + b;
+      const int m = modes[size_t((j + mode_start) % (long long)modes.size())];
+      seed_modes.push_back(m);
+      PhiloxStream rng(scene_seed, kAttemptStreamBase + std::uint64_t(j));
+      seeds.push_back(task.mode_seed(*problem, m, rng));
+    }
+    out.seed_ms += ms_since(ts);
+  }
+  // The results of the attempts next .. next + batch - 1 (results[0 .. batch)); returns the
+  // solutions found.
+  long long take(const ProjectionResult* results, const int* seed_modes, long long batch) {
+    const int dim = problem->num_variables();
+    out.projected += batch;
+    const long long found_before = found;
+    for (long long b = 0; b < batch; ++b) out.solve_ms_sum += results[b].wall_ms;
+    for (long long b = 0; b < batch && found < want; ++b) {
+      const auto& r = results[b];
+      out.attempts = next + b + 1;
+      if (!r.feasible || int(r.x.size()) != dim) continue;
+      out.x.insert(out.x.end(), r.x.begin(), r.x.end());
+      out.mode.push_back(task.classify_mode(*problem, r.x.data()));
+      out.seed_mode.push_back(seed_modes[b]);
+      out.attempt.push_back(std::int32_t(next + b));
+      out.violation.push_back(r.max_violation);
+      ++found;
+    }
+    next += batch;
+    return found - found_before;
+  }
+};
+
 // pool_workers 0: every solve in this process. in_child: this is a child of make_instances, and a
 // solve running past the watchdog ends it by SIGALRM (the parent then redoes the instance through
 // the pool, whose watchdog handles that seed).
@@ -189,81 +266,93 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
                           int pool_workers, bool in_child = false, LiveSlot* live = nullptr,
                           const std::function<void()>& tick = {}) {
   const auto t0 = Clock::now();
-  InstanceOut out;
-  const std::uint64_t scene_seed = dataset_scene_seed(spec, split, i);
-  const TaskSpec& task = task_spec(spec.task);
-  out.scene = task.sample_scene(scene_seed, parse_difficulty(spec.difficulty));
-  const auto problem_ptr = task.make_problem(out.scene);
-  const Problem& problem = *problem_ptr;
-  out.layout = variable_layout(task, problem);
-  const std::vector<int> modes = task.modes(problem);
-  if (modes.empty()) throw Error("instance " + std::to_string(i) + " of " + split + ": the object admits no grasp mode");
-  out.n_modes = int(modes.size());
-  // Where this instance's round-robin starts: instances with few solutions (K = 1) still spread
-  // over every mode the distribution admits.
-  const long long mode_start = (long long)PhiloxStream(scene_seed, kModeStartStream).below(std::uint32_t(modes.size()));
-  const int dim = problem.num_variables();
-  const long long want = split == "test" ? spec.test_solutions : spec.solutions;
-  const long long cap = dataset_attempt_cap(spec, split);
+  InstanceAttempts in(spec, split, i);
   const ProjectionOptions opt = projection_options(spec);
   PoolOptions pool;
   pool.workers = pool_workers;
   pool.watchdog_ms = run.watchdog_ms > 0 ? run.watchdog_ms : -1;
   const int lanes = std::max(1, pool.workers);
-
-  long long found = 0, next = 0;
-  while (found < want && next < cap) {
-    // Batch size: enough for the missing solutions at the rate seen so far, a multiple of the
-    // workers. Only waste depends on it, never the result: attempts are taken in index order and
-    // the ones after the K-th feasible are dropped.
-    const double rate = next > 0 ? std::max(0.2, double(found) / double(next)) : 0.8;
-    long long batch = (long long)std::ceil(double(want - found) / rate);
-    batch = ((std::max<long long>(batch, lanes) + lanes - 1) / lanes) * lanes;
-    batch = std::min(batch, cap - next);
-    batch = std::min<long long>(batch, 64ll * lanes);
-    if (lanes == 1) batch = 1;  // one solve at a time: nothing to gain from a batch, so no attempt wasted
-    std::vector<std::vector<double>> seeds(static_cast<size_t>(batch));
-    std::vector<int> seed_modes(static_cast<size_t>(batch));
-    const auto ts = Clock::now();
-    for (long long b = 0; b < batch; ++b) {
-      const long long j = next + b;
-      const int m = modes[size_t((j + mode_start) % (long long)modes.size())];
-      seed_modes[size_t(b)] = m;
-      PhiloxStream rng(scene_seed, kAttemptStreamBase + std::uint64_t(j));
-      seeds[size_t(b)] = task.mode_seed(problem, m, rng);
-    }
-    out.seed_ms += ms_since(ts);
+  while (!in.finished()) {
+    // one solve at a time: nothing to gain from a batch, so no attempt wasted
+    const long long batch = lanes == 1 ? 1 : in.batch_size(lanes);
+    std::vector<std::vector<double>> seeds;
+    std::vector<int> seed_modes;
+    in.draw(batch, seeds, seed_modes);
     const auto tp = Clock::now();
     PoolStats st;
     const unsigned alarm_s = in_child && run.watchdog_ms > 0 ? unsigned(std::ceil(run.watchdog_ms / 1000.0 * double(batch))) : 0;
     if (alarm_s) ::alarm(alarm_s);
-    const auto results = project_attempts(spec, problem, seeds, opt, pool, &st);
+    const auto results = project_attempts(spec, *in.problem, seeds, opt, pool, &st);
     if (alarm_s) ::alarm(0);
-    out.projection_ms += ms_since(tp);
-    out.crashed += st.crashed;
-    out.watchdog_killed += st.watchdog_killed;
-    out.projected += batch;
-    for (const auto& r : results) out.solve_ms_sum += r.wall_ms;
-    const long long found_before = found;
-    for (long long b = 0; b < batch && found < want; ++b) {
-      const auto& r = results[size_t(b)];
-      out.attempts = next + b + 1;
-      if (!r.feasible || int(r.x.size()) != dim) continue;
-      out.x.insert(out.x.end(), r.x.begin(), r.x.end());
-      out.mode.push_back(task.classify_mode(problem, r.x.data()));
-      out.seed_mode.push_back(seed_modes[size_t(b)]);
-      out.attempt.push_back(std::int32_t(next + b));
-      out.violation.push_back(r.max_violation);
-      ++found;
-    }
-    next += batch;
+    in.out.projection_ms += ms_since(tp);
+    in.out.crashed += st.crashed;
+    in.out.watchdog_killed += st.watchdog_killed;
+    const long long got = in.take(results.data(), seed_modes.data(), batch);
     if (live) {  // progress from inside the instance (the parent reads the slot)
       __atomic_add_fetch(&live->projections, batch, __ATOMIC_RELAXED);
-      __atomic_add_fetch(&live->solutions, found - found_before, __ATOMIC_RELAXED);
+      __atomic_add_fetch(&live->solutions, got, __ATOMIC_RELAXED);
     }
     if (tick) tick();
   }
-  out.wall_ms = ms_since(t0);
+  in.out.wall_ms = ms_since(t0);
+  return std::move(in.out);
+}
+
+// The instances [first, first + count) of `split` together, in rounds: each round draws the next
+// attempts of every unfinished instance (InstanceAttempts::batch_size with `lanes` 8) and projects
+// them all in one call of `project` (seed i onto instance[i]'s problem), so a GPU projector gets
+// thousands of seeds at once. The same solutions as make_instance with the same projector (the
+// attempts are taken in index order); `done` is called as each instance finishes.
+std::vector<InstanceOut> make_instances_in_rounds(const DatasetSpec& spec, const std::string& split, long long first,
+                                                  long long count, const ManyInstanceProjector& project, Progress* progress,
+                                                  const std::function<void(const InstanceOut&)>& done) {
+  const auto t0 = Clock::now();
+  std::vector<std::unique_ptr<InstanceAttempts>> in;
+  for (long long k = 0; k < count; ++k) in.push_back(std::make_unique<InstanceAttempts>(spec, split, first + k));
+  std::vector<const Problem*> problems;
+  for (const auto& a : in) problems.push_back(a->problem.get());
+  std::vector<char> reported(static_cast<size_t>(count), 0);
+  long long live_p = 0, live_s = 0;
+  for (;;) {
+    std::vector<std::vector<double>> seeds;
+    std::vector<int> seed_modes, instance;
+    std::vector<long long> begin(static_cast<size_t>(count), 0), size(static_cast<size_t>(count), 0);
+    for (long long k = 0; k < count; ++k) {
+      InstanceAttempts& a = *in[size_t(k)];
+      if (a.finished()) continue;
+      begin[size_t(k)] = (long long)seeds.size();
+      size[size_t(k)] = a.batch_size(8);
+      a.draw(size[size_t(k)], seeds, seed_modes);
+      instance.insert(instance.end(), size_t(size[size_t(k)]), int(k));
+    }
+    if (seeds.empty()) break;
+    const auto tp = Clock::now();
+    const std::vector<ProjectionResult> results = project(problems, instance, seeds);
+    if (results.size() != seeds.size())
+      throw Error("dataset: the projector returned " + std::to_string(results.size()) + " results for " +
+                  std::to_string(seeds.size()) + " seeds");
+    const double ms = ms_since(tp);
+    for (long long k = 0; k < count; ++k) {
+      if (!size[size_t(k)]) continue;
+      InstanceAttempts& a = *in[size_t(k)];
+      a.out.projection_ms += ms * double(size[size_t(k)]) / double(seeds.size());  // the call's time, shared by seeds
+      live_s += a.take(results.data() + begin[size_t(k)], seed_modes.data() + begin[size_t(k)], size[size_t(k)]);
+    }
+    live_p += (long long)seeds.size();
+    for (long long k = 0; k < count; ++k) {
+      InstanceAttempts& a = *in[size_t(k)];
+      if (!a.finished() || reported[size_t(k)]) continue;
+      reported[size_t(k)] = 1;
+      a.out.wall_ms = ms_since(t0);
+      live_p -= a.out.projected;
+      live_s -= (long long)a.out.mode.size();
+      if (progress) progress->instance_done((long long)a.out.mode.size(), a.out.attempts, a.out.projected, a.want);
+      done(a.out);
+    }
+    if (progress) progress->tick(live_p, live_s);
+  }
+  std::vector<InstanceOut> out;
+  for (auto& a : in) out.push_back(std::move(a->out));
   return out;
 }
 
@@ -363,10 +452,43 @@ class LiveSlots {
 
 // The instances [first, first + count) of `split`, in order; `done` is called as each finishes
 // (before it, progress->instance_done), progress->tick while they run.
+// The CPU batched projector (the dataset's "batched", default options) as a ManyInstanceProjector:
+// seeds dealt to `threads` threads one at a time (each seed's result does not depend on the batch).
+ManyInstanceProjector cpu_batched_many(int threads) {
+  return [threads](const std::vector<const Problem*>& problems, const std::vector<int>& instance,
+                   const std::vector<std::vector<double>>& seeds) {
+    std::vector<ProjectionResult> out(seeds.size());
+    std::atomic<size_t> next{0};
+    std::vector<std::string> errors(static_cast<size_t>(std::max(1, threads)));
+    auto work = [&](int t) {
+      try {
+        for (size_t i; (i = next.fetch_add(1)) < seeds.size();) {
+          const auto t0 = Clock::now();
+          out[i] = project_batched(*problems.at(size_t(instance.at(i))), {seeds[i]}, BatchedOptions{}).at(0);
+          out[i].wall_ms = ms_since(t0);
+        }
+      } catch (const std::exception& e) {
+        errors[size_t(t)] = e.what();
+        next = seeds.size();
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+    work(0);
+    for (auto& th : pool) th.join();
+    for (const auto& e : errors)
+      if (!e.empty()) throw Error("dataset: batched projection: " + e);
+    return out;
+  };
+}
+
 std::vector<InstanceOut> make_instances(const DatasetSpec& spec, const DatasetRun& run, const std::string& split,
                                         long long first, long long count, Progress* progress,
                                         const std::function<void(const InstanceOut&)>& done) {
   const int workers = run.workers < 0 ? online_cpus() : run.workers;
+  if (spec.projector == "gpu") return make_instances_in_rounds(spec, split, first, count, run.gpu_projector, progress, done);
+  if (run.shard_rounds)
+    return make_instances_in_rounds(spec, split, first, count, cpu_batched_many(std::max(1, workers)), progress, done);
   std::vector<InstanceOut> out(static_cast<size_t>(count));
   LiveSlots live(workers + 1);
   const long long want = split == "test" ? spec.test_solutions : spec.solutions;
@@ -808,6 +930,11 @@ GenerateSummary generate_dataset(const DatasetSpec& spec, const DatasetRun& run)
   if (spec.seed >= (1ull << 32)) throw Error("--seed must be < 2^32");
   if (spec.max_iter < 1) throw Error("--max-iter must be >= 1");
   if (spec.max_attempts < 0) throw Error("--max-attempts must be >= 0 (0: automatic)");
+  if (spec.projector == "gpu" && !run.gpu_projector)
+    throw Error("--projector gpu: no GPU projector here (dgcs built without CUDA, or no CUDA device present)");
+  if (run.shard_rounds && spec.projector != "batched" && spec.projector != "gpu")
+    throw Error("--rounds goes with --projector batched or gpu (the Ipopt pool projects instance by instance), not " +
+                spec.projector);
   return generate_dataset_ranks(spec, run);
 }
 

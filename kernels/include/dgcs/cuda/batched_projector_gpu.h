@@ -32,13 +32,15 @@ namespace dgcs::cuda {
 constexpr int kGpuProjectChunk = 16384;  // problems per kernel launch (bounds the work memory)
 
 // Which kernel projects. kWarp: one warp per problem (the linear algebra over 32 lanes, the
-// system's matrix in shared memory; the task's evaluation on one lane): the lowest latency.
+// system's matrix in shared memory, the task's blocks dealt to the lanes): the lowest latency.
 // kThread: one thread per problem (batched::project_seed, the CPU's code): slower per problem,
 // but a batch larger than the device holds as warps is all in flight at once. kAuto: kWarp
 // while the batch (or chunk) fits on the device as warps at once, else kThread.
 // Measured (H200, one call, 1000 / 16384 Rand seeds of one easy Pick-and-Place instance, seeds
 // to certified solutions; docs/projection-speed.md): warp 179 / 1058 ms, thread 269 / 502 ms.
-enum class GpuProjectKernel { kAuto, kWarp, kThread };
+// kWarpSerialEval: the warp kernel with the task's evaluation on lane 0 alone (before the
+// evaluation was dealt to the lanes, 2026-12-24), for A/B runs; its bits equal kWarp's.
+enum class GpuProjectKernel { kAuto, kWarp, kThread, kWarpSerialEval };
 
 // Where a call's time went (wall clock on the host): device the uploads, the kernel launches
 // and the copies back, synchronized; certify the host's check of every result; the kernel
@@ -87,6 +89,13 @@ std::vector<ProjectionResult> project_hybrid(const Problem& problem, const std::
 // < 1 or more than the devices present, and as project_batched (the first slice's error).
 std::vector<ProjectionResult> project_batched_on_gpus(const Problem& problem, const std::vector<std::vector<double>>& seeds,
                                                       const BatchedOptions& options, int gpus);
+// Seeds of several instances (as the multi-instance project_batched above) on `gpus` GPUs,
+// contiguous slices, every slice with `kernel` (not kAuto: a seed's result must not depend on the
+// slice, so the bits do not depend on gpus). The dataset's "gpu" projector (kThread).
+std::vector<ProjectionResult> project_batched_on_gpus(const std::vector<const Problem*>& problems,
+                                                      const std::vector<int>& instance,
+                                                      const std::vector<std::vector<double>>& seeds,
+                                                      const BatchedOptions& options, int gpus, GpuProjectKernel kernel);
 // The hybrid with the GPU part on `gpus` GPUs (project_batched_on_gpus), then the Ipopt pool.
 std::vector<ProjectionResult> project_hybrid_on_gpus(const Problem& problem, const std::vector<std::vector<double>>& seeds,
                                                      const HybridOptions& options, int gpus,

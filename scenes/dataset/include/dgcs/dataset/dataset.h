@@ -12,7 +12,11 @@
 #include <string>
 #include <vector>
 
+#include "dgcs/projection/projector.h"  // ProjectionResult
+
 namespace dgcs {
+
+class Problem;
 
 // What the dataset IS: every field here is stored in the manifest and must match on resume.
 struct DatasetSpec {
@@ -29,14 +33,23 @@ struct DatasetSpec {
   // (before presets) reads as "easy".
   std::string difficulty = "hard";
   // How each attempt's seed is projected: "ipopt" (the default: the Ipopt pool, max_iter above),
-  // "batched" (the batched projector on CPU threads, batched.h, its own defaults), or "hybrid"
-  // (batched, then the Ipopt pool on what it leaves). The manifest records it when not "ipopt"
-  // (datasets from before the option read as "ipopt"). docs/dataset-format.md.
+  // "batched" (the batched projector on CPU threads, batched.h, its own defaults), "hybrid"
+  // (batched, then the Ipopt pool on what it leaves), or "gpu" (the batched projector on the GPU,
+  // its thread kernel, default options: DatasetRun::gpu_projector; a shard's instances in rounds).
+  // The manifest records it when not "ipopt" (datasets from before the option read as "ipopt").
+  // docs/dataset-format.md.
   std::string projector = "ipopt";
 };
 
-// Throws dgcs::Error unless `name` is a dataset projector (ipopt, batched, hybrid).
+// Throws dgcs::Error unless `name` is a dataset projector (ipopt, batched, hybrid, gpu).
 void require_dataset_projector(const std::string& name);
+
+// Projects the seeds of several instances in one call, seed i onto *problems[instance[i]];
+// results in the order of the seeds, each certified by check_violation (ProjectionResult::feasible).
+// A seed's result must not depend on the other seeds of the call (the dataset's bytes would then
+// depend on how attempts are batched).
+using ManyInstanceProjector = std::function<std::vector<ProjectionResult>(
+    const std::vector<const Problem*>& problems, const std::vector<int>& instance, const std::vector<std::vector<double>>& seeds)>;
 
 // How it is made (not part of the identity: results do not depend on these).
 struct DatasetRun {
@@ -55,6 +68,13 @@ struct DatasetRun {
   int part = 0, parts = 1;
   // Test hook: called after each committed shard (split, shard index).
   std::function<void(const std::string&, int)> on_shard;
+  // A shard's instances in rounds (`--rounds`, "batched" only): each round projects the next
+  // attempts of every unfinished instance of the shard in one call (the batched projector on
+  // `workers` threads of this process), not one instance per worker process. The same bytes.
+  // "gpu" always runs so.
+  bool shard_rounds = false;
+  // The projector of "gpu" (the app supplies dgcs::cuda's; generate refuses "gpu" without one).
+  ManyInstanceProjector gpu_projector;
 };
 
 // The scene seed of instance i of "train" or "test".
