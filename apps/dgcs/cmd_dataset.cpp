@@ -153,7 +153,7 @@ const bool registered = dgcs::cli::register_command(
      "       [--projector ipopt|batched|hybrid|gpu] [--gpus N|all] [--rounds] [--part R/K] [--quiet]\n"
      "   or: dgcs dataset inspect DIR [--json]\n"
      "  defaults: --problems 4000, --solutions 1, --test-problems 30, --test-solutions 1000, --seed 0,\n"
-     "  --workers = online CPUs, --shard-size 64, --max-attempts 0 (4 K + 16; 8 K + 32 with --projector batched),\n"
+     "  --workers = online CPUs, --shard-size 64, --max-attempts 0 (4 K + 16; 8 K + 32 with --projector batched or gpu),\n"
      "  --max-iter 300, --watchdog-ms 60000,\n"
      "  --difficulty hard (the scene preset: docs/scene-format.md), --progress-every 5 (log lines: projections done,\n"
      "  to go, rate, ETA), --projector ipopt (the Ipopt pool; batched: the batched projector on the workers' threads,\n"

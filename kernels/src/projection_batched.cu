@@ -19,6 +19,8 @@
 #include <cuda_runtime.h>
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -157,13 +159,27 @@ __global__ void __launch_bounds__(kThreadBlockMax)
 }
 
 // The SMs of the current device (1 if it cannot be asked).
+// Per device (the calling thread's current one): several GPUs of one process each run their own
+// calls at once (project_batched_on_gpus), so the SM count and the work arena are kept per device.
+constexpr int kMaxDevices = 64;
+
+int current_device() {
+  int dev = 0;
+  DGCS_CUDA_CHECK(cudaGetDevice(&dev));
+  DGCS_CHECK(dev >= 0 && dev < kMaxDevices, "gpu batched projector: device " + std::to_string(dev) + " (at most " +
+                                                std::to_string(kMaxDevices) + " devices)");
+  return dev;
+}
+
 int sm_count() {
-  static const int sms = [] {
-    int dev = 0, count = 0;
-    if (cudaGetDevice(&dev) != cudaSuccess || cudaDeviceGetAttribute(&count, cudaDevAttrMultiProcessorCount, dev) != cudaSuccess)
-      return 1;
-    return std::max(1, count);
-  }();
+  static std::array<std::atomic<int>, kMaxDevices> cache{};  // 0: not asked yet
+  const int dev = current_device();
+  int sms = cache[size_t(dev)].load();
+  if (sms > 0) return sms;
+  int count = 0;
+  if (cudaDeviceGetAttribute(&count, cudaDevAttrMultiProcessorCount, dev) != cudaSuccess) count = 1;
+  sms = std::max(1, count);
+  cache[size_t(dev)].store(sms);
   return sms;
 }
 
@@ -182,8 +198,8 @@ int warp_capacity() {
   return std::max(1, per_sm) * sm_count();
 }
 
-// Device memory kept between calls: one grow-only arena, carved per call. One call at a time
-// uses it (the mutex), whatever the thread. Freed at exit without a word (the runtime may be
+// Device memory kept between calls: one grow-only arena per device, carved per call. One call at a
+// time uses a device's arena (the mutex), whatever the thread. Freed at exit without a word (the runtime may be
 // unloading by then: cudaFree's error is of no use).
 struct Arena {
   std::mutex mutex;
@@ -217,8 +233,8 @@ struct Arena {
 };
 
 Arena& arena() {
-  static Arena a;
-  return a;
+  static std::array<Arena, kMaxDevices> a;
+  return a[size_t(current_device())];
 }
 
 std::size_t aligned(std::size_t bytes) { return (bytes + 255) / 256 * 256; }
@@ -278,7 +294,7 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   KernelArgs a{};
   a.instances = instances;
   a.use_float = o.precision == "float";
-  a.eval_lanes = serial_eval ? 1 : warp::kLanes;
+  a.eval_lanes = serial_eval ? 1 : warp::kLanes;  // 1 .. kLanes (0 would skip the evaluation)
   a.sf = batched_settings<float>(o, false);
   a.sd = batched_settings<double>(o, false);
   a.sp = batched_settings<double>(o, true);

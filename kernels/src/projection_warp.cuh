@@ -283,6 +283,7 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
   for (int i = lane; i < n; i += kLanes) x[i] = batched::detail::clamp(seed[i], L.lower[i], L.upper[i]);
   *iterations = 0;
   *violation = T(INFINITY);
+  if (eval_lanes < 1 || eval_lanes > kLanes) return batched::kLayoutMismatch;  // never a skipped evaluation
   if (!eval(x, f, jv)) return batched::kLayoutMismatch;
   block_tables<Vars>(B, bmask, brows, bcols, bjo, coff, cmap, lane);
   T mer = 0, viol = 0;

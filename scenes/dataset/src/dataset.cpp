@@ -89,7 +89,7 @@ long long dataset_attempt_cap(const DatasetSpec& spec, const std::string& split)
   if (spec.max_attempts > 0) return spec.max_attempts;
   // automatic: 4 K + 16; twice that for the batched projector, whose success per attempt on the
   // sequence's seeds is about half Ipopt's (docs/dataset-format.md)
-  return spec.projector == "batched" ? 8 * k + 32 : 4 * k + 16;
+  return spec.projector == "batched" || spec.projector == "gpu" ? 8 * k + 32 : 4 * k + 16;
 }
 
 namespace dataset_detail {
@@ -200,9 +200,10 @@ struct InstanceAttempts {
   std::vector<int> modes;
   long long mode_start = 0, want = 0, cap = 0, found = 0, next = 0;
 
-  InstanceAttempts(const DatasetSpec& sp, const std::string& split, long long i)
+  // scene: the instance's scene when already sampled (sample_scenes), else sampled here
+  InstanceAttempts(const DatasetSpec& sp, const std::string& split, long long i, const Scene* scene = nullptr)
       : spec(sp), task(task_spec(sp.task)), scene_seed(dataset_scene_seed(sp, split, i)) {
-    out.scene = task.sample_scene(scene_seed, parse_difficulty(spec.difficulty));
+    out.scene = scene ? *scene : task.sample_scene(scene_seed, parse_difficulty(spec.difficulty));
     problem = task.make_problem(out.scene);
     out.layout = variable_layout(task, *problem);
     modes = task.modes(*problem);
@@ -284,6 +285,9 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
     if (alarm_s) ::alarm(alarm_s);
     const auto results = project_attempts(spec, *in.problem, seeds, opt, pool, &st);
     if (alarm_s) ::alarm(0);
+    if ((long long)results.size() != batch)
+      throw Error("dataset: the projector returned " + std::to_string(results.size()) + " results for " +
+                  std::to_string(batch) + " seeds");
     in.out.projection_ms += ms_since(tp);
     in.out.crashed += st.crashed;
     in.out.watchdog_killed += st.watchdog_killed;
@@ -298,17 +302,108 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
   return std::move(in.out);
 }
 
+void write_all(int fd, const std::string& b);
+
+// The scenes of instances [first, first + count) of `split`, sampled in up to `workers` child
+// processes at once (the `hard` preset's solvability check runs the dataset sequence with Ipopt in
+// process, one solve at a time per process: ~1 s an instance), child w taking the instances
+// w, w + workers, ... and writing each scene's JSON (length-prefixed) to its pipe. What a child
+// did not deliver (it died) is sampled here. The same scenes as sampling them in order here.
+std::vector<Scene> sample_scenes(const DatasetSpec& spec, const std::string& split, long long first, long long count,
+                                 int workers) {
+  const TaskSpec& task = task_spec(spec.task);
+  const Difficulty difficulty = parse_difficulty(spec.difficulty);
+  std::vector<Scene> out(static_cast<size_t>(count));
+  std::vector<char> have(static_cast<size_t>(count), 0);
+  workers = int(std::min<long long>(std::max(1, workers), count));
+  if (workers > 1) {
+    struct Child { pid_t pid; int fd; std::string bytes; };
+    std::vector<Child> kids;
+    std::fflush(stdout);
+    std::fflush(stderr);
+    for (int w = 0; w < workers; ++w) {
+      int fds[2];
+      if (::pipe(fds) != 0) throw Error(std::string("pipe: ") + std::strerror(errno));
+      const pid_t pid = ::fork();
+      if (pid < 0) throw Error(std::string("fork: ") + std::strerror(errno));
+      if (pid == 0) {
+        ::close(fds[0]);
+        int code = 0;
+        try {
+          for (long long k = w; k < count; k += workers) {
+            const std::string j = scene_to_json(task.sample_scene(dataset_scene_seed(spec, split, first + k), difficulty));
+            std::string rec;
+            const long long len = (long long)j.size();
+            rec.append(reinterpret_cast<const char*>(&k), sizeof k).append(reinterpret_cast<const char*>(&len), sizeof len);
+            write_all(fds[1], rec + j);
+          }
+        } catch (...) {
+          code = 3;
+        }
+        ::_exit(code);
+      }
+      ::close(fds[1]);
+      kids.push_back({pid, fds[0], {}});
+    }
+    // every pipe read as it fills, to its end (a child whose pipe is full waits for us)
+    std::vector<char> open(kids.size(), 1);
+    for (size_t left = kids.size(); left > 0;) {
+      std::vector<pollfd> pfd;
+      std::vector<size_t> which;
+      for (size_t c = 0; c < kids.size(); ++c)
+        if (open[c]) pfd.push_back({kids[c].fd, POLLIN, 0}), which.push_back(c);
+      if (::poll(pfd.data(), nfds_t(pfd.size()), -1) < 0) {
+        if (errno == EINTR) continue;
+        throw Error("poll failed");
+      }
+      for (size_t i = 0; i < pfd.size(); ++i) {
+        if (!(pfd[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+        Child& c = kids[which[i]];
+        char buf[1 << 16];
+        const ssize_t r = ::read(c.fd, buf, sizeof buf);
+        if (r > 0) {
+          c.bytes.append(buf, size_t(r));
+          continue;
+        }
+        if (r < 0 && errno == EINTR) continue;
+        ::close(c.fd);
+        open[which[i]] = 0;
+        --left;
+      }
+    }
+    for (auto& c : kids) {
+      int st = 0;
+      ::waitpid(c.pid, &st, 0);
+      for (size_t at = 0; at + 2 * sizeof(long long) <= c.bytes.size();) {  // complete records only
+        long long k = 0, len = 0;
+        std::memcpy(&k, c.bytes.data() + at, sizeof k);
+        std::memcpy(&len, c.bytes.data() + at + sizeof k, sizeof len);
+        at += 2 * sizeof(long long);
+        if (k < 0 || k >= count || len < 0 || at + size_t(len) > c.bytes.size()) break;
+        out[size_t(k)] = parse_scene_json(c.bytes.substr(at, size_t(len)));  // exactly the child's (round-trips)
+        have[size_t(k)] = 1;
+        at += size_t(len);
+      }
+    }
+  }
+  for (long long k = 0; k < count; ++k)
+    if (!have[size_t(k)]) out[size_t(k)] = task.sample_scene(dataset_scene_seed(spec, split, first + k), difficulty);
+  return out;
+}
+
 // The instances [first, first + count) of `split` together, in rounds: each round draws the next
 // attempts of every unfinished instance (InstanceAttempts::batch_size with `lanes` 8) and projects
 // them all in one call of `project` (seed i onto instance[i]'s problem), so a GPU projector gets
 // thousands of seeds at once. The same solutions as make_instance with the same projector (the
 // attempts are taken in index order); `done` is called as each instance finishes.
 std::vector<InstanceOut> make_instances_in_rounds(const DatasetSpec& spec, const std::string& split, long long first,
-                                                  long long count, const ManyInstanceProjector& project, Progress* progress,
-                                                  const std::function<void(const InstanceOut&)>& done) {
+                                                  long long count, const ManyInstanceProjector& project, int workers,
+                                                  Progress* progress, const std::function<void(const InstanceOut&)>& done) {
   const auto t0 = Clock::now();
+  const std::vector<Scene> scenes = sample_scenes(spec, split, first, count, workers);
   std::vector<std::unique_ptr<InstanceAttempts>> in;
-  for (long long k = 0; k < count; ++k) in.push_back(std::make_unique<InstanceAttempts>(spec, split, first + k));
+  for (long long k = 0; k < count; ++k)
+    in.push_back(std::make_unique<InstanceAttempts>(spec, split, first + k, &scenes[size_t(k)]));
   std::vector<const Problem*> problems;
   for (const auto& a : in) problems.push_back(a->problem.get());
   std::vector<char> reported(static_cast<size_t>(count), 0);
@@ -486,9 +581,11 @@ std::vector<InstanceOut> make_instances(const DatasetSpec& spec, const DatasetRu
                                         long long first, long long count, Progress* progress,
                                         const std::function<void(const InstanceOut&)>& done) {
   const int workers = run.workers < 0 ? online_cpus() : run.workers;
-  if (spec.projector == "gpu") return make_instances_in_rounds(spec, split, first, count, run.gpu_projector, progress, done);
+  if (spec.projector == "gpu")
+    return make_instances_in_rounds(spec, split, first, count, run.gpu_projector, workers, progress, done);
   if (run.shard_rounds)
-    return make_instances_in_rounds(spec, split, first, count, cpu_batched_many(std::max(1, workers)), progress, done);
+    return make_instances_in_rounds(spec, split, first, count, cpu_batched_many(std::max(1, workers)), workers, progress,
+                                    done);
   std::vector<InstanceOut> out(static_cast<size_t>(count));
   LiveSlots live(workers + 1);
   const long long want = split == "test" ? spec.test_solutions : spec.solutions;

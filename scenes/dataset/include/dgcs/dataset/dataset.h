@@ -27,7 +27,7 @@ struct DatasetSpec {
   long long test_solutions = 1000;  // reference-set size per test instance (R)
   std::uint64_t seed = 0;           // S: scene seeds S * 2^32 + i (train), S * 2^32 + 2^31 + i (test)
   int shard_size = 64;              // instances per shard
-  long long max_attempts = 0;       // attempt cap per instance; 0: 4 x solutions + 16 (batched: 8 K + 32)
+  long long max_attempts = 0;       // attempt cap per instance; 0: 4 x solutions + 16 (batched, gpu: 8 K + 32)
   int max_iter = 300;               // Ipopt max_iter (no wall-clock budget: reproducible)
   // The scene preset (TaskSpec::sample_scene): "hard" (default) or "easy". A version-2 dataset
   // (before presets) reads as "easy".
