@@ -17,7 +17,7 @@
 // on `workers` host threads. --no-ipopt skips the Ipopt pool and both hybrids (quick runs).
 // --latency-seeds L (with a GPU): per task, scene 1 of the first preset, L Rand seeds of one
 // instance projected --latency-reps times on the GPU by each kernel (warp, thread per problem,
-// and warp-serial-eval: the warp kernel with the evaluation on lane 0 alone; after a warm-up call
+// and warp-lane-eval: the warp kernel with the evaluation dealt to the lanes; after a warm-up call
 // each; auto's call, which names the kernel it picks, warms that one up): seeds to certified
 // solutions, median and min ms, split into device (upload, kernel, copy back) and host
 // certification; the CPU batched projector on the same seeds once.
@@ -317,7 +317,7 @@ int main(int argc, char** argv) try {
       nlohmann::json per_kernel;
       for (const auto& [kname, kernel] : {std::pair<const char*, dgcs::cuda::GpuProjectKernel>{"warp", dgcs::cuda::GpuProjectKernel::kWarp},
                                           {"thread", dgcs::cuda::GpuProjectKernel::kThread},
-                                          {"warp-serial-eval", dgcs::cuda::GpuProjectKernel::kWarpSerialEval}}) {
+                                          {"warp-lane-eval", dgcs::cuda::GpuProjectKernel::kWarpLaneEval}}) {
         if (std::string(kname) != auto_times.kernel) dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, nullptr, kernel);
         std::vector<double> total, device, certify;
         int cert = 0;

@@ -284,17 +284,17 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   const int chunk = std::min(batch_all, kGpuProjectChunk);
   // auto: a warp per problem while the whole batch fits on the device at once (the lowest
   // latency), else a thread per problem (a larger batch in flight: the higher throughput).
-  const bool use_warp = kernel == GpuProjectKernel::kWarp || kernel == GpuProjectKernel::kWarpSerialEval ||
+  const bool use_warp = kernel == GpuProjectKernel::kWarp || kernel == GpuProjectKernel::kWarpLaneEval ||
                         (kernel == GpuProjectKernel::kAuto && chunk <= warp_capacity<Eval>());
   const long R = use_warp ? warp::work_reals(n, m_max, nnz_max, K) : batched::work_reals(n, m_max, nnz_max, K);
   const long I = use_warp ? warp::work_ints(n, nnz_max, b_max) : batched::work_ints(n, b_max), F = std::max(m_max, 1);
-  const bool serial_eval = kernel == GpuProjectKernel::kWarpSerialEval;
-  if (times) times->kernel = serial_eval ? "warp-serial-eval" : use_warp ? "warp" : "thread";
+  const bool lane_eval = kernel == GpuProjectKernel::kWarpLaneEval;
+  if (times) times->kernel = lane_eval ? "warp-lane-eval" : use_warp ? "warp" : "thread";
 
   KernelArgs a{};
   a.instances = instances;
   a.use_float = o.precision == "float";
-  a.eval_lanes = serial_eval ? 1 : warp::kLanes;  // 1 .. kLanes (0 would skip the evaluation)
+  a.eval_lanes = lane_eval ? warp::kLanes : 1;  // 1 .. kLanes (0 would skip the evaluation)
   a.sf = batched_settings<float>(o, false);
   a.sd = batched_settings<double>(o, false);
   a.sp = batched_settings<double>(o, true);

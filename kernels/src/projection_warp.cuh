@@ -10,9 +10,11 @@
 // gradient live in shared memory; assembly runs over the (column, column) pairs of a block,
 // the Cholesky factorization is right-looking (the trailing update spread over the lanes), the
 // triangular solves column-oriented; merit, activity, bounds and the trial point over rows or
-// variables. The task's evaluation (the constraint template) runs on every lane through a
-// LaneSink (block_sinks.h): the template skips the blocks dealt to other lanes, so the blocks are
-// spread over the warp and only what they share (the forward kinematics) is computed 32 times.
+// variables. The task's evaluation (the constraint template) runs on lane 0 (eval_lanes 1), or,
+// with eval_lanes 32 (GpuProjectKernel::kWarpLaneEval, opt-in until it has run on a GPU), on
+// every lane through a LaneSink (block_sinks.h): the template skips the blocks dealt to other
+// lanes, so the blocks are spread over the warp and only what they share (the forward
+// kinematics) is computed 32 times.
 //
 // Same decisions as project_one (the same Settings, tests, statuses and iteration counting);
 // the arithmetic order differs in the merit's sum (a warp reduction), the factorization and the
@@ -237,7 +239,7 @@ __device__ bool activate_predicted(int blocks, const int* brow, const int* brows
 
 // project_one with a warp: the same arguments (x and seed in global memory, n values each),
 // the same return value; every lane returns the same. eval_lanes: the lanes the evaluation is
-// dealt to (32; 1: lane 0 alone, as before the LaneSink, for A/B runs: the same bits either way).
+// dealt to (1: lane 0 alone, kWarp; 32: kWarpLaneEval; the same bits either way).
 template <class Eval, class T>
 __device__ int project_one(const typename Eval::template Params<T>& params, const batched::Layout<T>& L, const T* seed, T* x,
                            const batched::Settings<T>& S, Work<T> work, int* iterations, T* violation, int lane,
@@ -266,7 +268,7 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
   // LaneSink does not deal to that lane (block b to lane b % 32), so each block is computed by one
   // lane with the same code as on the CPU (the same bits); what blocks share (the kinematics) every
   // lane computes. The owners also write the block table (first row, rows, variables).
-  // eval_lanes 1: lane 0 alone evaluates (the version before, kept for A/B runs).
+  // eval_lanes 1: lane 0 alone evaluates (kWarp); 32: every lane, each its own blocks (kWarpLaneEval).
   auto eval = [&](const T* at, T* fo, T* jo) -> bool {
     __syncwarp();
     bool ok = true;

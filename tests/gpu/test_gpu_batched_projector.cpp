@@ -249,7 +249,7 @@ TEST(GpuBatchedProjector, ControlAndChunks) {
 }
 
 // The warp kernel's evaluation dealt to the lanes (LaneSink) against lane 0 alone (the version
-// before, kWarpSerialEval): each block is the same code on the same inputs on either lane, so
+// kWarp, which kWarpLaneEval is to replace): each block is the same code on the same inputs on either lane, so
 // every seed's x, status and iteration count must be the same bits, in double and in float, on
 // every task (a missed or doubled block, a stale table entry or a race would show here).
 TEST(GpuBatchedProjector, EvaluationOverTheLanesGivesTheSerialEvaluationsBits) {
@@ -264,11 +264,11 @@ TEST(GpuBatchedProjector, EvaluationOverTheLanesGivesTheSerialEvaluationsBits) {
       int compared = 0, certified = 0;
       for (const auto& inst : in) {
         cuda::GpuProjectTimes tl, ts;
-        const auto lanes = cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &tl, cuda::GpuProjectKernel::kWarp);
-        const auto serial =
-            cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &ts, cuda::GpuProjectKernel::kWarpSerialEval);
-        EXPECT_STREQ(tl.kernel, "warp");
-        EXPECT_STREQ(ts.kernel, "warp-serial-eval");
+        const auto lanes =
+            cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &tl, cuda::GpuProjectKernel::kWarpLaneEval);
+        const auto serial = cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &ts, cuda::GpuProjectKernel::kWarp);
+        EXPECT_STREQ(tl.kernel, "warp-lane-eval");
+        EXPECT_STREQ(ts.kernel, "warp");
         ASSERT_EQ(lanes.size(), serial.size());
         for (size_t i = 0; i < lanes.size(); ++i) {
           EXPECT_EQ(lanes[i].x, serial[i].x) << "seed " << i;

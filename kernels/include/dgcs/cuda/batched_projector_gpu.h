@@ -32,15 +32,17 @@ namespace dgcs::cuda {
 constexpr int kGpuProjectChunk = 16384;  // problems per kernel launch (bounds the work memory)
 
 // Which kernel projects. kWarp: one warp per problem (the linear algebra over 32 lanes, the
-// system's matrix in shared memory, the task's blocks dealt to the lanes): the lowest latency.
+// system's matrix in shared memory, the task's evaluation on lane 0): the lowest latency.
 // kThread: one thread per problem (batched::project_seed, the CPU's code): slower per problem,
 // but a batch larger than the device holds as warps is all in flight at once. kAuto: kWarp
 // while the batch (or chunk) fits on the device as warps at once, else kThread.
 // Measured (H200, one call, 1000 / 16384 Rand seeds of one easy Pick-and-Place instance, seeds
 // to certified solutions; docs/projection-speed.md): warp 179 / 1058 ms, thread 269 / 502 ms.
-// kWarpSerialEval: the warp kernel with the task's evaluation on lane 0 alone (before the
-// evaluation was dealt to the lanes, 2026-12-24), for A/B runs; its bits equal kWarp's.
-enum class GpuProjectKernel { kAuto, kWarp, kThread, kWarpSerialEval };
+// kWarpLaneEval: the warp kernel with the task's blocks dealt to the 32 lanes (LaneSink,
+// 2026-12-24): by construction the same bits as kWarp, and meant to replace it, but not yet run on
+// a GPU (no machine started): opt-in until GpuBatchedProjector's lane test and bench_batched's
+// A/B have run; auto never picks it.
+enum class GpuProjectKernel { kAuto, kWarp, kThread, kWarpLaneEval };
 
 // Where a call's time went (wall clock on the host): device the uploads, the kernel launches
 // and the copies back, synchronized; certify the host's check of every result; the kernel
