@@ -304,6 +304,27 @@ InstanceOut make_instance(const DatasetSpec& spec, const DatasetRun& run, const 
 
 void write_all(int fd, const std::string& b);
 
+// A child process that runs write(fd) on the write end of a pipe and exits (status 0, or 3 when
+// write threw); returns its pid and the read end. Flush stdio before the first call.
+std::pair<pid_t, int> fork_writer(const std::function<void(int fd)>& write) {
+  int fds[2];
+  if (::pipe(fds) != 0) throw Error(std::string("pipe: ") + std::strerror(errno));
+  const pid_t pid = ::fork();
+  if (pid < 0) throw Error(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    ::close(fds[0]);
+    int code = 0;
+    try {
+      write(fds[1]);
+    } catch (...) {
+      code = 3;
+    }
+    ::_exit(code);
+  }
+  ::close(fds[1]);
+  return {pid, fds[0]};
+}
+
 // The scenes of instances [first, first + count) of `split`, sampled in up to `workers` child
 // processes at once (the `hard` preset's solvability check runs the dataset sequence with Ipopt in
 // process, one solve at a time per process: ~1 s an instance), child w taking the instances
@@ -322,28 +343,16 @@ std::vector<Scene> sample_scenes(const DatasetSpec& spec, const std::string& spl
     std::fflush(stdout);
     std::fflush(stderr);
     for (int w = 0; w < workers; ++w) {
-      int fds[2];
-      if (::pipe(fds) != 0) throw Error(std::string("pipe: ") + std::strerror(errno));
-      const pid_t pid = ::fork();
-      if (pid < 0) throw Error(std::string("fork: ") + std::strerror(errno));
-      if (pid == 0) {
-        ::close(fds[0]);
-        int code = 0;
-        try {
-          for (long long k = w; k < count; k += workers) {
-            const std::string j = scene_to_json(task.sample_scene(dataset_scene_seed(spec, split, first + k), difficulty));
-            std::string rec;
-            const long long len = (long long)j.size();
-            rec.append(reinterpret_cast<const char*>(&k), sizeof k).append(reinterpret_cast<const char*>(&len), sizeof len);
-            write_all(fds[1], rec + j);
-          }
-        } catch (...) {
-          code = 3;
+      const auto [pid, fd] = fork_writer([&](int out) {
+        for (long long k = w; k < count; k += workers) {
+          const std::string j = scene_to_json(task.sample_scene(dataset_scene_seed(spec, split, first + k), difficulty));
+          std::string rec;
+          const long long len = (long long)j.size();
+          rec.append(reinterpret_cast<const char*>(&k), sizeof k).append(reinterpret_cast<const char*>(&len), sizeof len);
+          write_all(out, rec + j);
         }
-        ::_exit(code);
-      }
-      ::close(fds[1]);
-      kids.push_back({pid, fds[0], {}});
+      });
+      kids.push_back({pid, fd, {}});
     }
     // every pipe read as it fills, to its end (a child whose pipe is full waits for us)
     std::vector<char> open(kids.size(), 1);
@@ -617,26 +626,14 @@ std::vector<InstanceOut> make_instances(const DatasetSpec& spec, const DatasetRu
       const int slot = free_slots.back();
       free_slots.pop_back();
       live.clear(slot);
-      int fds[2];
-      if (::pipe(fds) != 0) throw Error(std::string("pipe: ") + std::strerror(errno));
-      const pid_t pid = ::fork();
-      if (pid < 0) throw Error(std::string("fork: ") + std::strerror(errno));
-      if (pid == 0) {
-        ::close(fds[0]);
+      const auto [pid, fd] = fork_writer([&](int out) {
         ::signal(SIGALRM, SIG_DFL);
         // Test hook: the child of train instance N dies as a crashing solve would.
         if (const char* c = std::getenv("DGCS_DATASET_TEST_CRASH"))
           if (split == "train" && std::atoll(c) == first + next) ::raise(SIGSEGV);
-        int code = 0;
-        try {
-          write_all(fds[1], encode_instance(make_instance(spec, run, split, first + next, 0, true, live.slot(slot))));
-        } catch (...) {
-          code = 3;
-        }
-        ::_exit(code);
-      }
-      ::close(fds[1]);
-      running.push_back({pid, fds[0], next, {}, slot});
+        write_all(out, encode_instance(make_instance(spec, run, split, first + next, 0, true, live.slot(slot))));
+      });
+      running.push_back({pid, fd, next, {}, slot});
       ++next;
     }
     std::vector<pollfd> pfd;
