@@ -191,9 +191,10 @@ Scene draw_hard_handover_scene(std::uint64_t seed, int draw) {
         rng, "obstacle_" + std::to_string(i), H::kMaxRejections,
         [&](Draws& g) {
           BoxDraw c;
-          c.sx = g.uniform(H::kObstacleSideMin, H::kObstacleSideMax);
-          c.sy = g.uniform(H::kObstacleSideMin, H::kObstacleSideMax);
-          c.sz = g.uniform(i == 2 ? H::kMiddleHeightMin : H::kObstacleHeightMin, H::kObstacleHeightMax);
+          const double side_min = i == 2 ? H::kMiddleSideMin : H::kObstacleSideMin;
+          c.sx = g.uniform(side_min, H::kObstacleSideMax);
+          c.sy = g.uniform(side_min, H::kObstacleSideMax);
+          c.sz = g.uniform(i == 2 ? H::kMiddleHeightMin : (i < 2 ? H::kNearHeightMin : H::kObstacleHeightMin), H::kObstacleHeightMax);
           const double rc = half_diagonal(c.sx, c.sy);
           if (i == 0 || i == 1) {
             near_circle(g, i == 0 ? oc : gc, rc, H::kNearGapMin, H::kNearGapMax, c);

@@ -60,7 +60,10 @@ namespace {
 // place the TCP for it: the solvability check and the seeds differ, and a version-4 dataset's
 // solutions may hang up to 3.3 mm of a pad over a face's edge; Assembly's `hard` preset re-tuned
 // (obstacle_0/1 closer and taller), so its `hard` seeds give other scenes. The layout is version 3's.
-constexpr int kFormatVersion = 5;
+// 6: Handover's `hard` preset re-tuned against a 600-solution pool (obstacle_0/1 closer and at
+// least 0.15 m tall, obstacle_2 at least 0.35 m tall and 0.10 m wide): its `hard` seeds give other
+// scenes. The layout is version 3's.
+constexpr int kFormatVersion = 6;
 constexpr std::uint64_t kAttemptStreamBase = 0xDA7A5E7000000000ull;  // attempt j: stream base + j
 constexpr std::uint64_t kModeStartStream = 0xDA7A5E6F00000000ull;    // the round-robin's first mode
 const char* kDataFiles[] = {"scenes.json", "tau.npy", "solutions.npz", "stats.json"};

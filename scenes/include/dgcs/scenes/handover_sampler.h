@@ -68,13 +68,14 @@ struct HandoverHardDistribution {
   static constexpr double kGoalXMin = 0.0, kGoalXMax = 0.25;
   static constexpr double kGoalAbsYMin = 0.40, kGoalAbsYMax = 0.68;
 
-  // Obstacles: obstacle_0 next to the object, obstacle_1 next to the goal, obstacle_2 in the
-  // middle (|x| <= kMiddleX, |y| <= kMiddleY) at least kMiddleHeightMin tall, the rest anywhere.
+  // Obstacles: obstacle_0 next to the object and obstacle_1 next to the goal, both at least
+  // kNearHeightMin tall; obstacle_2 in the middle (|x| <= kMiddleX, |y| <= kMiddleY) at least
+  // kMiddleHeightMin tall with sides at least kMiddleSideMin, the rest anywhere.
   static constexpr int kObstaclesMin = 3, kObstaclesMax = 5;
   static constexpr double kObstacleSideMin = 0.05, kObstacleSideMax = 0.16;
   static constexpr double kObstacleHeightMin = 0.08, kObstacleHeightMax = 0.40;
-  static constexpr double kNearGapMin = 0.015, kNearGapMax = 0.05;
-  static constexpr double kMiddleX = 0.12, kMiddleY = 0.20, kMiddleHeightMin = 0.30;
+  static constexpr double kNearGapMin = 0.005, kNearGapMax = 0.03, kNearHeightMin = 0.15;
+  static constexpr double kMiddleX = 0.12, kMiddleY = 0.20, kMiddleHeightMin = 0.35, kMiddleSideMin = 0.10;
   static constexpr double kObstacleXMax = 0.35, kObstacleYMax = 0.75;
   static constexpr double kClearObject = 0.015, kClearGoal = 0.0, kClearObstacle = 0.005;
 
