@@ -14,7 +14,8 @@
 #   datasets and the checkpoint resume where they stopped, trial results newer than the checkpoints are kept)
 #   A trained model whose per-seed success is below its untrained control's is not written (exit 3).
 # Environment: PROBLEMS (300), STEPS (400), THREADS and WORKERS (online CPUs), REPEATS (3), FORCE (1: ship anyway),
-#   DEVICE (cpu: the same bits on every machine; cuda trains on the GPU), BUILD (build).
+#   DEVICE (cpu: the same bits on every machine; cuda trains on the GPU, and the card names the GPU),
+#   TRIALS_DEVICE (cpu: the backend of the trials' generator), BUILD (build).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 task=${1:?usage: retrain-model.sh TASK [WORK_DIR]}
@@ -64,7 +65,7 @@ for s in deep deep-mix deep-untrained rand-data rand; do
   esac
   # a result newer than both checkpoints is kept (a rerun of the script resumes)
   [ "trials_$s.json" -nt model.safetensors ] && [ "trials_$s.json" -nt untrained.safetensors ] && continue
-  "$trials" --data test30 --pool data "${extra[@]}" --trials 10 --repeats "$repeats" --workers "$workers" \
+  "$trials" --data test30 --pool data "${extra[@]}" --device "${TRIALS_DEVICE:-cpu}" --trials 10 --repeats "$repeats" --workers "$workers" \
     --first-feasible 16 --json "trials_$s.json.tmp" > "trials_$s.log" 2>&1
   mv "trials_$s.json.tmp" "trials_$s.json"
 done
@@ -119,7 +120,9 @@ trap 'rm -f "$tmp_model" "$tmp_card"' EXIT
   echo "- \`dgcs dataset generate --task $task --problems $problems --solutions 2 --test-problems 4 --test-solutions 2\`"
   echo "  (hard preset, seed 0): $("$dgcs" dataset inspect data | sed -n 3p | sed 's/^ *//')"
   echo "- \`dgcs train --steps $steps --beta 10 --bound-weight 1 --batch 64 --critic-steps 5 --seed 0 --device $device\`"
-  echo "  on $(uname -m), $(nproc) CPUs ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')), $threads threads: $(cat train_seconds) s wall."
+  gpu=""
+  [ "$device" = cuda ] && gpu=", GPU $(nvidia-smi --query-gpu=name --format=csv,noheader 2> /dev/null | head -1)"
+  echo "  on $(uname -m), $(nproc) CPUs ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//'))$gpu, $threads threads: $(cat train_seconds) s wall."
   echo "  The log's held-out lines (4 test scenes x 16 seeds, unprojected):"
   echo '```'
   grep "held out" train.log
