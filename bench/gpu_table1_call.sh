@@ -11,7 +11,11 @@
 # (the dataset: bench/results/table1_pick-place_4000_baselines_dev-machine_2core_2026-12-22/README.md;
 # .devcarry/ ignored through .git/info/exclude), then run(command="bash bench/gpu_table1_call.sh",
 # carry=[".devcarry"], timeout_s=600). Environment: as gpu_table1.sh (SEEDS, STEPS, TRAIN_S, EVAL_N,
-# EVAL_S), BENCH_S, REPS, TESTS_S, FILTER.
+# EVAL_S), BENCH_S, REPS, TESTS_S, FILTER. Measured on 2026-12-24 (H200): the A/B 66 s; eight
+# trainings reach 3000 (joint) / 2500 (factored) steps in 300 s; ten evaluations at n 4000 with
+# 2 threads each did not finish in 150 s (one takes ~360 CPU-s with the generator on the CPU; four
+# factored ones with the generator on the GPU and 4 threads each took 135 s), hence TRAIN_S 230,
+# EVAL_S 260.
 set -u
 tar xzf .devcarry/bundle.tgz
 G=$PWD/gpu-out; mkdir -p $G/t1; tar xzf .devcarry/t1data.tgz -C $G/t1
@@ -26,7 +30,7 @@ echo "bench done at $SECONDS s"
 nvidia-cuda-mps-control -d
 (cd $D/build && timeout ${TESTS_S:-300} ./tests/dgcs_tests --gtest_filter="${FILTER:-Gpu*:DataParallel*:NnCli.Replicas*}" \
    > $OUT/gpu_tests.txt 2>&1; echo "rc $? at $SECONDS s" >> $OUT/gpu_tests.txt) &
-MPS_RUNNING=1 STAGES="${STAGES:-train eval}" SEEDS="${SEEDS:-0 1}" STEPS=${STEPS:-3000} TRAIN_S=${TRAIN_S:-300} EVAL_N=${EVAL_N:-4000} EVAL_S=${EVAL_S:-150} \
+MPS_RUNNING=1 STAGES="${STAGES:-train eval}" SEEDS="${SEEDS:-0 1}" STEPS=${STEPS:-3000} TRAIN_S=${TRAIN_S:-230} EVAL_N=${EVAL_N:-4000} EVAL_S=${EVAL_S:-260} \
   WALL_S=$(( ${WALL_S:-575} - SECONDS )) bash bench/gpu_table1.sh $D $G/t1/data
 wait
 echo quit | nvidia-cuda-mps-control
