@@ -210,6 +210,18 @@ int run_train_factored(const FactoredTrainInputs& in) {
       std::fprintf(stderr, "step %lld/%lld  critic %.4g (gp %.4g)  gen %.4g (adv %.4g, analytic %.4g), sums over %zu factors\n",
                    (long long)l.iteration, in.steps, l.critic.loss, l.critic.gp, l.gen_loss, l.gen_adversarial, l.gen_analytic,
                    f.factors.size());
+    if (l.iteration % in.print_every == 0 || l.iteration == in.steps) {
+      // each factor's own terms (the CSV holds the sums): which factor holds a residual
+      std::string per = "  per factor (critic, d_real, adv, analytic ||phi_v||^2):";
+      for (std::size_t k = 0; k < f.factors.size(); ++k) {
+        char c[160];
+        const nn::FactorStepLog& x = f.factors[k];
+        std::snprintf(c, sizeof c, "%s %s %.4g, %.4g, %.4g, %.4g", k ? ";" : "", model.factors[k].variable.c_str(), x.critic.loss,
+                      x.critic.d_real, x.generator.adversarial, x.generator.analytic);
+        per += c;
+      }
+      std::fprintf(stderr, "%s\n", per.c_str());
+    }
     if (eval_now) print_eval(l.iteration, h);
     if (l.iteration % in.save_every == 0 && l.iteration != in.steps) save();
   }
