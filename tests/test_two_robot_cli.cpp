@@ -98,7 +98,7 @@ TEST(TwoRobotDataset, OneSolutionPerInstanceStillSpreadsOverModes) {
   // a dataset of the old format (another sequence) is not resumed
   const std::string m = dir + "/manifest.json";
   auto man = nlohmann::json::parse(dgcs::read_file(m));
-  EXPECT_EQ(man.at("version").get<int>(), 5);
+  EXPECT_EQ(man.at("version").get<int>(), 6);
   man["version"] = 3;  // the problems and the hard preset before issue 12's rows and re-tune
   dgcs::write_file_atomic(m, man.dump(2));
   r = run_cli("dataset generate --task handover --problems 12 --solutions 1 --max-attempts 1 --test-problems 0 "
