@@ -206,11 +206,10 @@ int run_train_factored(const FactoredTrainInputs& in) {
       if (!std::isfinite(f.factors[k].critic.loss) || !std::isfinite(f.factors[k].generator.loss))
         throw Error("step " + std::to_string(l.iteration) + ": factor " + model.factors[k].variable + "'s loss is not finite; " + in.out +
                     " and the log hold the last save; try a smaller beta");
-    if (l.iteration % in.print_every == 0 || l.iteration == in.steps)
+    if (l.iteration % in.print_every == 0 || l.iteration == in.steps) {
       std::fprintf(stderr, "step %lld/%lld  critic %.4g (gp %.4g)  gen %.4g (adv %.4g, analytic %.4g), sums over %zu factors\n",
                    (long long)l.iteration, in.steps, l.critic.loss, l.critic.gp, l.gen_loss, l.gen_adversarial, l.gen_analytic,
                    f.factors.size());
-    if (l.iteration % in.print_every == 0 || l.iteration == in.steps) {
       // each factor's own terms (the CSV holds the sums): which factor holds a residual
       std::string per = "  per factor (critic, d_real, adv, analytic ||phi_v||^2):";
       for (std::size_t k = 0; k < f.factors.size(); ++k) {

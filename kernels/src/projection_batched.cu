@@ -158,7 +158,6 @@ __global__ void __launch_bounds__(kThreadBlockMax)
   a.iterations[b] = it;
 }
 
-// The SMs of the current device (1 if it cannot be asked).
 // Per device (the calling thread's current one): several GPUs of one process each run their own
 // calls at once (project_batched_on_gpus), so the SM count and the work arena are kept per device.
 constexpr int kMaxDevices = 64;
@@ -171,6 +170,7 @@ int current_device() {
   return dev;
 }
 
+// The SMs of the current device (1 if it cannot be asked).
 int sm_count() {
   static std::array<std::atomic<int>, kMaxDevices> cache{};  // 0: not asked yet
   const int dev = current_device();

@@ -11,7 +11,7 @@
 // the Cholesky factorization is right-looking (the trailing update spread over the lanes), the
 // triangular solves column-oriented; merit, activity, bounds and the trial point over rows or
 // variables. The task's evaluation (the constraint template) runs on lane 0 (eval_lanes 1), or,
-// with eval_lanes 32 (GpuProjectKernel::kWarpLaneEval, opt-in until it has run on a GPU), on
+// with eval_lanes 32 (GpuProjectKernel::kWarpLaneEval, opt-in: the same bits, no faster), on
 // every lane through a LaneSink (block_sinks.h): the template skips the blocks dealt to other
 // lanes, so the blocks are spread over the warp and only what they share (the forward
 // kinematics) is computed 32 times.

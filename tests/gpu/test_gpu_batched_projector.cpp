@@ -248,8 +248,8 @@ TEST(GpuBatchedProjector, ControlAndChunks) {
 #endif
 }
 
-// The warp kernel's evaluation dealt to the lanes (LaneSink) against lane 0 alone (the version
-// kWarp, which kWarpLaneEval is to replace): each block is the same code on the same inputs on either lane, so
+// The warp kernel's evaluation dealt to the lanes (LaneSink, kWarpLaneEval) against lane 0 alone
+// (kWarp): each block is the same code on the same inputs on either lane, so
 // every seed's x, status and iteration count must be the same bits, in double and in float, on
 // every task (a missed or doubled block, a stale table entry or a race would show here).
 TEST(GpuBatchedProjector, EvaluationOverTheLanesGivesTheSerialEvaluationsBits) {

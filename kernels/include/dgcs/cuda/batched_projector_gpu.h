@@ -39,9 +39,9 @@ constexpr int kGpuProjectChunk = 16384;  // problems per kernel launch (bounds t
 // Measured (H200, one call, 1000 / 16384 Rand seeds of one easy Pick-and-Place instance, seeds
 // to certified solutions; docs/projection-speed.md): warp 179 / 1058 ms, thread 269 / 502 ms.
 // kWarpLaneEval: the warp kernel with the task's blocks dealt to the 32 lanes (LaneSink,
-// 2026-12-24): by construction the same bits as kWarp, and meant to replace it, but not yet run on
-// a GPU (no machine started): opt-in until GpuBatchedProjector's lane test and bench_batched's
-// A/B have run; auto never picks it.
+// 2026-12-24): the same bits as kWarp (GpuBatchedProjector's lane test, H200), but no faster
+// (H200, 1000 seeds: -0.8 to +0.6 % on every task; docs/projection-speed.md), so opt-in; auto
+// never picks it.
 enum class GpuProjectKernel { kAuto, kWarp, kThread, kWarpLaneEval };
 
 // Where a call's time went (wall clock on the host): device the uploads, the kernel launches
