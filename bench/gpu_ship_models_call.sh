@@ -10,7 +10,8 @@
 #     where WORK/retrain-TASK/{data,test30} were made as scripts/retrain-model.sh makes them
 # then run(command="bash bench/gpu_ship_models_call.sh", carry=[".devcarry"], timeout_s=600).
 # Results in $OUT: models/TASK.{safetensors,md} for each task whose model beat its untrained control
-# (retrain-model.sh's rule), retrain_TASK.log, ship_logs.tgz (train logs, trial JSONs, tables).
+# (retrain-model.sh's rule), retrain_TASK.log, ship_logs.tgz (train logs, trial JSONs, tables),
+# checkpoint_TASK.safetensors (the trained checkpoint, whether or not the trials finished).
 # Environment: TASKS ("handover assembly"), PROBLEMS (900), STEPS (5000), REPEATS (3), WALL_S (570).
 set -u
 tar xzf .devcarry/bundle.tgz
@@ -34,6 +35,8 @@ mkdir -p "$OUT/models"
 for task in $tasks; do
   tail -3 "$OUT/retrain_$task.log"
   [ -f "models/$task.md" ] && cp "models/$task.safetensors" "models/$task.md" "$OUT/models/"
+  # the trained checkpoint too (~10 MB), so that trials cut off by the call's limit can be rerun elsewhere
+  [ -f "$W/retrain-$task/model.safetensors" ] && cp "$W/retrain-$task/model.safetensors" "$OUT/checkpoint_$task.safetensors"
 done
 (cd "$W" && tar -czf "$OUT/ship_logs.tgz" $(ls -d retrain-*/{train.log,train.csv,table.md,train_seconds,trials_*.json,trials_*.log} 2> /dev/null))
 ls -la "$OUT" "$OUT/models"
