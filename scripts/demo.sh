@@ -55,6 +55,10 @@ for task in handover assembly; do
     step "a picture of its solutions: both arms at every keyframe" \
       "$dgcs" render "$out/$task.json" --solutions "$out/$task-solutions.npz" --max-solutions 2 --out "$out/$task-solutions.png"
   fi
+  if [ -f "models/$task.safetensors" ]; then
+    step "16 seeds of the shipped $task generator (models/$task.safetensors; every second one Rand's), projected the same way" \
+      "$dgcs" sample --scene "$out/$task.json" --n 16 --seed 1 --project --out "$out/$task-model-solutions.npz"
+  fi
 done
 
 # A sanity check of the constraint model on a hand-made scene whose exact solution is known.
