@@ -6,7 +6,7 @@
 //   bench_trials --data DIR [--seeder rand-data|rand|deep --model M.safetensors] [--trials 10]
 //                [--repeats 1] [--test-problems M] [--workers W] [--seed S] [--max-iter I]
 //                [--json OUT.json] [--difficulty hard|easy] [--device cpu|cuda] [--pool DIR]
-//                [--first-feasible N] [--rand-share F]
+//                [--first-feasible N] [--first-feasible-projector ipopt|hybrid|gpu] [--rand-share F]
 // --rand-share F (with --seeder deep): the share F of each instance's seeds replaced by Rand seeds,
 // spread evenly (mix_in_rand_seeds, seeders.h: F = 0.5 alternates the generator's and Rand's,
 // the first trial the generator's); the Rand seeds from the same stream as the generator's z.
@@ -25,7 +25,11 @@
 // seeds (the seeder's own time counted: for deep, tau's rendering and the generator) projected by the
 // pool with stop_after_feasible 1 (one pool call per instance, its workers' start included), from the
 // seeder's start to the first feasible result; median and p95 over the instances solved, and how many
-// were not solved by N seeds. Also reported from the trials: distinct feasible solutions (per instance,
+// were not solved by N seeds. --first-feasible-projector (default ipopt, the pool as above): hybrid
+// the batched projector on --workers CPU threads first, then the pool with stop_after_feasible 1 on
+// what it left (none when it certified one: `dgcs solve --projector auto --stop-after 1`); gpu the
+// same with the batched half on the GPU (where built; `--projector gpu`). The trials themselves stay
+// Ipopt's (the paper's setting). Also reported from the trials: distinct feasible solutions (per instance,
 // none within 1e-3 in x of another) per second of the whole trials run.
 // Reports per repeat: instances solved within the trials, mean trials over instances; over the
 // repeats their mean; the standard deviation over instances of their mean trials (the paper's
@@ -48,6 +52,7 @@
 #include "dgcs/dataset/dataset_reader.h"
 #include "dgcs/error.h"
 #include "dgcs/io/atomic_file.h"
+#include "dgcs/projection/batched.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
 #include "dgcs/nn/checkpoint.h"
@@ -55,6 +60,7 @@
 #include "dgcs/scenes/task.h"
 #include "dgcs/scenes/tau.h"
 #if defined(DGCS_WITH_CUDA)
+#include "dgcs/cuda/batched_projector_gpu.h"
 #include "dgcs/kernels/nn_backend.h"
 #endif
 
@@ -93,7 +99,7 @@ long long parse_int(const std::string& opt, const std::string& v, long long lo) 
 
 int run(int argc, char** argv) {
   using nlohmann::json;
-  std::string data, pool_dir, seeder = "rand-data", json_out, difficulty, model_path, device = "cpu";
+  std::string data, pool_dir, seeder = "rand-data", json_out, difficulty, model_path, device = "cpu", first_projector = "ipopt";
   int trials = 10, repeats = 1, workers = dgcs::online_cpus(), max_iter = 150, first_feasible = 0;
   long long test_problems = -1;
   unsigned long long seed = 0;
@@ -112,6 +118,7 @@ int run(int argc, char** argv) {
     else if (a == "--seed") seed = (unsigned long long)parse_int(a, v, 0);
     else if (a == "--max-iter") max_iter = int(parse_int(a, v, 1));
     else if (a == "--first-feasible") first_feasible = int(parse_int(a, v, 1));
+    else if (a == "--first-feasible-projector") first_projector = v;
     else if (a == "--json") json_out = v;
     else if (a == "--rand-share") {
       char* end = nullptr;
@@ -129,6 +136,11 @@ int run(int argc, char** argv) {
   if ((seeder == "deep") != !model_path.empty()) throw dgcs::Error("--model M.safetensors goes with --seeder deep (and it needs one)");
   if (rand_share > 0 && seeder != "deep") throw dgcs::Error("--rand-share goes with --seeder deep (a mix of the generator's seeds and Rand's)");
   if (device != "cpu" && device != "cuda") throw dgcs::Error("--device must be cpu or cuda, got '" + device + "'");
+  if (first_projector != "ipopt" && first_projector != "hybrid" && first_projector != "gpu")
+    throw dgcs::Error("--first-feasible-projector must be ipopt, hybrid or gpu, got '" + first_projector + "'");
+#if !defined(DGCS_WITH_CUDA)
+  if (first_projector == "gpu") throw dgcs::Error("--first-feasible-projector gpu: this build has no CUDA");
+#endif
   if (!json_out.empty()) {  // fail now, not after the run
     const auto parent = std::filesystem::absolute(json_out).parent_path();
     if (!std::filesystem::is_directory(parent)) throw dgcs::Error("--json: the folder " + parent.string() + " does not exist");
@@ -261,9 +273,17 @@ int run(int argc, char** argv) {
   // the time to an instance's first solution (--first-feasible N)
   std::vector<double> first_ms;
   long long first_unsolved = 0;
+  std::map<std::string, int> first_paths;  // the path of each instance's first feasible result
   if (first_feasible > 0) {
     dgcs::PoolOptions fp = pool;
     fp.stop_after_feasible = 1;
+    dgcs::HybridOptions hybrid;
+    hybrid.batched.threads = std::max(1, workers);
+    hybrid.batched.feasibility_tolerance = opt.feasibility_tolerance;
+    hybrid.ipopt = opt;
+    hybrid.pool = fp;
+    if (first_projector != "ipopt" && !dgcs::batched_supports(*problems.at(0)))
+      throw dgcs::Error("--first-feasible-projector " + first_projector + ": the batched projector does not support task " + train.task);
     for (long long j = 0; j < M; ++j) {
       const dgcs::Problem& problem = *problems[size_t(j)];
       const std::uint64_t s = (std::uint64_t(seed) << 40) ^ (std::uint64_t(repeats + 1) << 24) ^ std::uint64_t(j) ^ (1ull << 39);
@@ -271,7 +291,30 @@ int run(int argc, char** argv) {
       const auto sj = instance_seeds(j, s, first_feasible);
       const double seeding_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c0).count();
       dgcs::PoolStats st;
-      (void)dgcs::project_all(problem, sj, opt, fp, &st);
+      if (first_projector == "ipopt") {
+        (void)dgcs::project_all(problem, sj, opt, fp, &st);
+        if (st.first_feasible_ms >= 0) ++first_paths["ipopt"];
+      } else {
+        // the batched half, timed on its own: its certified results come together, before the pool's
+        const auto b0 = std::chrono::steady_clock::now();
+        std::vector<dgcs::ProjectionResult> b;
+#if defined(DGCS_WITH_CUDA)
+        if (first_projector == "gpu") b = dgcs::cuda::project_batched(problem, sj, hybrid.batched);
+#endif
+        if (first_projector == "hybrid") b = dgcs::project_batched(problem, sj, hybrid.batched);
+        const double batched_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - b0).count();
+        bool any = false;
+        for (const auto& r : b) any = any || r.feasible;
+        dgcs::PoolStats ps;
+        (void)dgcs::project_hybrid_from(problem, sj, std::move(b), hybrid, nullptr, &ps);
+        if (any) {
+          st.first_feasible_ms = batched_ms;
+          ++first_paths[first_projector == "gpu" ? "gpu" : "batched"];
+        } else if (ps.first_feasible_ms >= 0) {
+          st.first_feasible_ms = batched_ms + ps.first_feasible_ms;
+          ++first_paths["ipopt"];
+        }
+      }
       if (st.first_feasible_ms >= 0) first_ms.push_back(seeding_ms + st.first_feasible_ms);
       else ++first_unsolved;
     }
@@ -319,6 +362,9 @@ int run(int argc, char** argv) {
                        {"first_feasible_ms_median", first_ms.empty() ? -1.0 : percentile(first_ms, 0.5)},
                        {"first_feasible_ms_p95", first_ms.empty() ? -1.0 : percentile(first_ms, 0.95)},
                        {"first_feasible_unsolved", first_unsolved},
+                       {"first_feasible_projector", first_projector},
+                       // which path gave each solved instance its first feasible result ("ipopt", "batched", "gpu")
+                       {"first_feasible_paths", first_paths},
                        {"histogram_mean_trials", h},
                        {"per_instance_mean_trials", instance_means},
                        // per instance, per repeat: the first feasible trial (1-based), 0 when none was

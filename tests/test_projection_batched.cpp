@@ -135,13 +135,72 @@ TEST(ProjectionBatched, HybridReportsThePoolsCrashes) {
   for (size_t i = 0; i < res.size(); ++i) {
     EXPECT_EQ(paths[i], ProjectionPath::kIpopt);
     EXPECT_EQ(res[i].status == kStatusWorkerCrashed, i == 3 || i == 8) << i;
-    if (i != 3 && i != 8) EXPECT_TRUE(res[i].feasible) << i;
+    if (i != 3 && i != 8) {
+      EXPECT_TRUE(res[i].feasible) << i;
+    }
   }
   // all certified by the first half: no pool, zero stats
   for (auto& r : first) r.feasible = true;
   project_hybrid_from(P, seeds, first, o, nullptr, &stats);
   EXPECT_EQ(stats.crashed, 0);
   EXPECT_EQ(stats.workers, 0);
+}
+
+// pool.stop_after_feasible K (`--projector auto --stop-after K`): the batched half certified C; C >= K:
+// the pool does not run, the uncertified seeds are cancelled (the seed as x, path kCancelled); C < K:
+// the pool runs on the uncertified ones and stops once K - C of them are feasible.
+TEST(ProjectionBatched, HybridStopAfterSkipsOrStopsThePool) {
+  const test::SphereProblem P(3, test::Misbehave::kSegvOnMagic);
+  std::vector<std::vector<double>> seeds(10, std::vector<double>{0.3, -0.2, 0.1});
+  for (size_t i = 0; i < seeds.size(); ++i) seeds[i][1] += 0.05 * double(i);
+  std::vector<ProjectionResult> first(seeds.size());
+  for (size_t i = 0; i < seeds.size(); ++i) {
+    first[i].x = seeds[i];
+    first[i].max_violation = 1.0;
+  }
+  first[4].feasible = true;  // the batched half certified seed 4 and seed 7 only
+  first[4].max_violation = 0;
+  first[7].feasible = true;
+  first[7].max_violation = 0;
+  HybridOptions o;
+  o.pool.workers = 0;  // in this process, serial: which seeds the pool finishes first is known
+  o.ipopt.time_budget_ms = 0;
+  std::vector<ProjectionPath> paths;
+  PoolStats stats;
+  for (int k : {1, 2}) {
+    o.pool.stop_after_feasible = k;
+    const auto res = project_hybrid_from(P, seeds, first, o, &paths, &stats);
+    EXPECT_EQ(stats.cancelled, 8) << "K " << k;
+    EXPECT_EQ(stats.workers, 0) << "K " << k;
+    for (size_t i = 0; i < res.size(); ++i) {
+      const bool certified = i == 4 || i == 7;
+      EXPECT_EQ(res[i].feasible, certified) << "K " << k << " seed " << i;
+      EXPECT_EQ(paths[i], certified ? ProjectionPath::kBatched : ProjectionPath::kCancelled) << "K " << k << " seed " << i;
+      if (!certified) {
+        EXPECT_EQ(res[i].status, kStatusCancelled) << i;
+        EXPECT_EQ(res[i].x, seeds[i]) << i;
+      }
+    }
+  }
+  EXPECT_STREQ(projection_path_name(ProjectionPath::kCancelled), "cancelled");
+  // K 3: one more needed; the serial pool solves seed 0 (feasible: a sphere projection), the rest cancelled
+  o.pool.stop_after_feasible = 3;
+  const auto res = project_hybrid_from(P, seeds, first, o, &paths, &stats);
+  int feasible = 0;
+  for (const auto& r : res) feasible += r.feasible ? 1 : 0;
+  EXPECT_EQ(feasible, 3);
+  EXPECT_TRUE(res[0].feasible);
+  EXPECT_EQ(paths[0], ProjectionPath::kIpopt);
+  EXPECT_EQ(stats.cancelled, 7);
+  for (size_t i = 1; i < res.size(); ++i)
+    if (i != 4 && i != 7) {
+      EXPECT_EQ(paths[i], ProjectionPath::kCancelled) << i;
+    }
+  // K 0: every uncertified seed is projected
+  o.pool.stop_after_feasible = 0;
+  const auto all = project_hybrid_from(P, seeds, first, o, &paths, &stats);
+  for (size_t i = 0; i < all.size(); ++i) EXPECT_TRUE(all[i].feasible) << i;
+  EXPECT_EQ(stats.cancelled, 0);
 }
 
 // A toy task for the template itself: variables a (2 numbers), b (1); E: |a|^2 - 1 = 0;

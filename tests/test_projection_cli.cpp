@@ -155,7 +155,20 @@ TEST(ProjectionCli, StopAfterReturnsAtTheFirstFeasibleAndTimesIt) {
   EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --n 4 --projector batched --stop-after 1 --out " + (d / "o.npz"),
                     d / "log"),
             2);
-  EXPECT_NE(read_file(d / "log").find("--stop-after goes with --projector ipopt"), std::string::npos);
+  EXPECT_NE(read_file(d / "log").find("--stop-after goes with --projector ipopt, gpu or auto"), std::string::npos);
+
+  // the hybrid (auto on a GPU-less machine: batched on the CPU, then Ipopt): every seed here is
+  // certified by the batched half, so with --stop-after 1 the pool does not run and the rest of the
+  // seeds is cancelled; first_feasible_ms is the batched half's time
+  ASSERT_EQ(run_cli("solve " + (d / "scene.json") + " --seeder rand-data --data " + (d / "s.npz") +
+                        " --n 12 --workers 2 --projector auto --stop-after 1 --out " + (d / "s3.npz") + " --report " + (d / "r3.json"),
+                    d / "log"),
+            0)
+      << read_file(d / "log");
+  const auto rep3 = nlohmann::json::parse(read_file(d / "r3.json"));
+  EXPECT_EQ(rep3["n_feasible"].get<int>(), 12) << rep3.dump();  // the batched projector's results come together
+  EXPECT_EQ(rep3["cancelled"].get<int>(), 0) << rep3.dump();
+  EXPECT_GT(rep3["first_feasible_ms"].get<double>(), 0);
   EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --n 4 --stop-after 0 --out " + (d / "o.npz"), d / "log"), 2);
   EXPECT_FALSE(fs::exists(d / "o.npz"));
 }

@@ -216,8 +216,9 @@ const bool registered = dgcs::cli::register_command(
      "  defaults: --seeder rand, --n 100, --workers = online CPUs (0: in this process), --seed 0,\n"
      "  --max-iter 150, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver dense, --lbfgs-history 2,\n"
      "  --projector ipopt (batched: the batched projector on W threads; gpu: the batched projector on the GPU, then Ipopt on what it\n"
-     "  leaves; auto: the same on the GPU where one is present, else batched on W threads, then Ipopt). --stop-after K (ipopt):\n"
-     "  return once K seeds projected feasibly, the unfinished ones Cancelled (the first solution fast). docs/solve-format.md.\n"
+     "  leaves; auto: the same on the GPU where one is present, else batched on W threads, then Ipopt). --stop-after K (ipopt, gpu,\n"
+     "  auto): return once K seeds projected feasibly, the unfinished ones Cancelled (the first solution fast; gpu and auto: Ipopt\n"
+     "  does not run when the batched half certified K). docs/solve-format.md.\n"
      "  --gpus N|all (with --projector gpu or auto): the seeds split over N GPUs (default 1; docs/multi-gpu.md).",
      run_solve});
 

@@ -86,36 +86,47 @@ std::vector<ProjectionResult> run_projector(const std::string& name, const Probl
   h.batched = b;
   h.ipopt = options;
   h.pool = pool;
-  std::vector<ProjectionPath> p;
   const bool gpu = name == "gpu" || (name == "auto" && gpu_projector_usable());
+  // the batched half first, timed on its own: with --stop-after its certified results are the
+  // first ones in, and the pool (if it runs) starts after it
+  std::vector<ProjectionResult> first;
   if (gpu) {
 #if defined(DGCS_WITH_CUDA)
     if (!cuda::gpu_projector_available())
       throw Error("--projector gpu: no CUDA device (or no driver) is present; use batched, ipopt or auto");
-    res = gpus > 1 ? cuda::project_hybrid_on_gpus(problem, seeds, h, gpus, &p) : cuda::project_hybrid(problem, seeds, h, &p);
+    first = gpus > 1 ? cuda::project_batched_on_gpus(problem, seeds, b, gpus) : cuda::project_batched(problem, seeds, b);
 #else
     throw Error("--projector gpu: this dgcs was built without CUDA; use batched, ipopt or auto");
 #endif
   } else {
-    res = project_hybrid(problem, seeds, h, &p);
+    first = project_batched(problem, seeds, b);
   }
+  const double batched_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  bool batched_feasible = false;
+  for (const auto& r : first) batched_feasible = batched_feasible || r.feasible;
+  std::vector<ProjectionPath> p;
+  PoolStats ps;
+  res = project_hybrid_from(problem, seeds, std::move(first), h, &p, &ps);
   if (paths)
     for (auto q : p) {
-      std::string path = projection_path_name(q);  // "batched", "batched+ipopt", "ipopt"
+      std::string path = projection_path_name(q);  // "batched", "batched+ipopt", "ipopt", "cancelled"
       if (gpu && path.compare(0, 7, "batched") == 0) path = "gpu" + path.substr(7);
       ++(*paths)[path];
     }
-  if (stats) stats->workers = workers;
-  if (stats) stats->wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  if (stats && any_feasible()) stats->first_feasible_ms = stats->wall_ms;
+  if (stats) {
+    *stats = ps;  // the pool's counts (zero where it did not run)
+    stats->workers = workers;
+    stats->wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    stats->first_feasible_ms = batched_feasible ? batched_ms : ps.first_feasible_ms >= 0 ? batched_ms + ps.first_feasible_ms : -1;
+  }
   return res;
 }
 
 void require_stop_after_fits(long long stop_after_feasible, const std::string& projector) {
   if (stop_after_feasible < 0 || stop_after_feasible > (1ll << 30))
     throw UsageError{"--stop-after must be in 1 .. 2^30 (feasible results), got " + std::to_string(stop_after_feasible)};
-  if (stop_after_feasible > 0 && projector != "ipopt")
-    throw UsageError{"--stop-after goes with --projector ipopt (the batched projectors give every result at once)"};
+  if (stop_after_feasible > 0 && projector == "batched")
+    throw UsageError{"--stop-after goes with --projector ipopt, gpu or auto (the batched projector gives every result at once)"};
 }
 
 int parse_stop_after(const std::optional<std::string>& value, const std::string& projector) {

@@ -26,11 +26,13 @@ bool gpu_projector_usable();
 void require_projector(const std::string& name);
 
 // Runs the named projector; *paths counts the path each result took ("ipopt", "batched",
-// "batched+ipopt", or on the GPU "gpu", "gpu+ipopt"), *stats the pool's (zero workers when no
-// pool ran). stop_after_feasible > 0 (`--stop-after K`, ipopt only: the batched projectors give
-// every result at once): return once K feasible results are in, the rest Cancelled
-// (PoolOptions::stop_after_feasible). stats->first_feasible_ms: the pool's; for batched, gpu and
-// auto the call's wall time when any result is feasible (their results come together).
+// "batched+ipopt", "cancelled", or on the GPU "gpu", "gpu+ipopt"), *stats the pool's (zero
+// workers when no pool ran). stop_after_feasible > 0 (`--stop-after K`; ipopt, gpu and auto, not
+// batched, which gives every result at once): return once K feasible results are in, the rest
+// Cancelled (PoolOptions::stop_after_feasible; for gpu and auto, project_hybrid_from: the pool
+// does not run when the batched half certified K). stats->first_feasible_ms: the pool's; for
+// batched the call's wall time when any result is feasible (its results come together); for gpu
+// and auto the batched half's time when it certified any, else that plus the pool's.
 // gpus > 1: the GPU part of gpu (and of auto where it runs on the GPU) split over that many GPUs
 // (cuda::project_hybrid_on_gpus); the other projectors ignore it.
 std::vector<ProjectionResult> run_projector(const std::string& name, const Problem& problem,

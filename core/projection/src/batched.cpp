@@ -146,6 +146,7 @@ const char* projection_path_name(ProjectionPath p) {
   switch (p) {
     case ProjectionPath::kBatched: return "batched";
     case ProjectionPath::kBatchedIpopt: return "batched+ipopt";
+    case ProjectionPath::kCancelled: return "cancelled";
     default: return "ipopt";
   }
 }
@@ -163,8 +164,29 @@ std::vector<ProjectionResult> project_hybrid_from(const Problem& problem, const 
   DGCS_CHECK(options.warm_start_violation >= 0, "hybrid option warm_start_violation must be >= 0");
   DGCS_CHECK(first.size() == seeds.size(), "project_hybrid_from: " + std::to_string(first.size()) +
                                                " batched results for " + std::to_string(seeds.size()) + " seeds");
+  DGCS_CHECK(options.pool.stop_after_feasible >= 0, "hybrid pool option stop_after_feasible must be >= 0");
   std::vector<ProjectionResult> out = std::move(first);
   std::vector<ProjectionPath> path(seeds.size(), ProjectionPath::kBatched);
+  int certified = 0;
+  for (const auto& r : out) certified += r.feasible ? 1 : 0;
+  const int stop_after = options.pool.stop_after_feasible;
+  if (stop_after > 0 && certified >= stop_after) {
+    // enough certified by the batched projector: Ipopt does not run; the rest is cancelled as the pool cancels
+    for (size_t i = 0; i < out.size(); ++i) {
+      if (out[i].feasible) continue;
+      ProjectionResult r;
+      r.x = seeds[i];
+      r.status = kStatusCancelled;
+      r.wall_ms = out[i].wall_ms;
+      r.max_violation = std::numeric_limits<double>::infinity();
+      r.error = "cancelled: " + std::to_string(stop_after) + " feasible result(s) were in";
+      out[i] = std::move(r);
+      path[i] = ProjectionPath::kCancelled;
+      if (stats) ++stats->cancelled;
+    }
+    if (paths) *paths = std::move(path);
+    return out;
+  }
   std::vector<std::vector<double>> again;
   std::vector<size_t> which;
   for (size_t i = 0; i < out.size(); ++i) {
@@ -175,9 +197,12 @@ std::vector<ProjectionResult> project_hybrid_from(const Problem& problem, const 
     which.push_back(i);
   }
   if (!again.empty()) {
-    const auto res = project_all(problem, again, options.ipopt, options.pool, stats);
+    PoolOptions pool = options.pool;  // the feasible results still missing (0: all of them)
+    if (stop_after > 0) pool.stop_after_feasible = stop_after - certified;
+    const auto res = project_all(problem, again, options.ipopt, pool, stats);
     for (size_t k = 0; k < which.size(); ++k) {
       ProjectionResult r = res[k];
+      if (r.status == kStatusCancelled) path[which[k]] = ProjectionPath::kCancelled;
       r.wall_ms += out[which[k]].wall_ms;
       r.iterations += out[which[k]].iterations;
       double obj = 0;  // the distance to the original seed, whatever Ipopt started from

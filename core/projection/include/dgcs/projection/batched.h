@@ -85,9 +85,11 @@ enum class ProjectionPath {
   kBatched,       // certified by the batched projector
   kBatchedIpopt,  // batched left it near-feasible (max_violation <= warm_start_violation):
                   // Ipopt from the batched x (its objective: the distance to that x)
-  kIpopt          // batched left it far: Ipopt from the seed
+  kIpopt,         // batched left it far: Ipopt from the seed
+  kCancelled      // pool.stop_after_feasible was met before Ipopt finished it (or, when the batched
+                  // projector certified enough, before Ipopt ran): kStatusCancelled, x = the seed
 };
-const char* projection_path_name(ProjectionPath p);  // "batched", "batched+ipopt", "ipopt"
+const char* projection_path_name(ProjectionPath p);  // "batched", "batched+ipopt", "ipopt", "cancelled"
 
 struct HybridOptions {
   BatchedOptions batched;
@@ -98,7 +100,10 @@ struct HybridOptions {
 
 // Batched on every seed, then the Ipopt pool on every uncertified one (paths above). stats: the
 // pool's (crashed or watchdog-killed solves, workers; all zero when every seed was certified by
-// the batched projector and the pool did not run).
+// the batched projector and the pool did not run). options.pool.stop_after_feasible K > 0 (a user
+// who wants the first K solutions fast): when the batched projector certified C >= K, the pool
+// does not run and every uncertified seed is cancelled (kStatusCancelled, x = the seed, path
+// kCancelled, counted in stats->cancelled); else the pool runs with K - C and cancels as it does.
 std::vector<ProjectionResult> project_hybrid(const Problem& problem, const std::vector<std::vector<double>>& seeds,
                                              const HybridOptions& options, std::vector<ProjectionPath>* paths = nullptr,
                                              PoolStats* stats = nullptr);
