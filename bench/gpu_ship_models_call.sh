@@ -9,10 +9,16 @@
 #   (cd WORK && tar -czf $REPO/.devcarry/ship-data.tgz retrain-handover retrain-assembly)
 #     where WORK/retrain-TASK/{data,test30} were made as scripts/retrain-model.sh makes them
 # then run(command="bash bench/gpu_ship_models_call.sh", carry=[".devcarry"], timeout_s=600).
-# Results in $OUT: models/TASK.{safetensors,md} for each task whose model beat its untrained control
-# (retrain-model.sh's rule), retrain_TASK.log, ship_logs.tgz (train logs, trial JSONs, tables),
-# checkpoint_TASK.safetensors (the trained checkpoint, whether or not the trials finished).
-# Environment: TASKS ("handover assembly"), PROBLEMS (900), STEPS (5000), REPEATS (3), WALL_S (570).
+# Results in $OUT (at most 8 files come back): retrain_TASK.log, checkpoint_TASK.safetensors (the
+# trained checkpoint, whether or not the trials finished; `dgcs model strip` makes the shipped file),
+# ship_logs.tgz (train logs, trial JSONs, tables, the cards models/TASK.md of each task whose model
+# beat its untrained control (retrain-model.sh's rule), the first-feasible JSONs).
+# Then, with FIRST=1 (default) and the cores free again: the time to an instance's first feasible
+# sample, per task, for the new model (pick-place: models/pick-place.safetensors) and Rand, with
+# bench_trials --first-feasible 16 --first-feasible-projector ipopt|hybrid|gpu (16 workers or threads).
+# Environment: TASKS ("handover assembly"), PROBLEMS (900), STEPS (5000), REPEATS (3), WALL_S (570),
+#   DATA_PROJECTOR (ipopt: the one the carried datasets were made with), FIRST (1), FIRST_TASKS
+#   ("pick-place $TASKS"; pick-place reads W/retrain-pick-place/test30 from ship-data.tgz).
 set -u
 tar xzf .devcarry/bundle.tgz
 D=$PWD/.devbuild-gpu
@@ -25,19 +31,35 @@ echo "$(nproc) CPUs; $(nvidia-smi --query-gpu=name,driver_version --format=csv,n
 nvidia-cuda-mps-control -d
 for task in $tasks; do
   rm -f "models/$task.safetensors" "models/$task.md"  # this copy of the checkout: what comes back is this call's
-  (BUILD=$D/build DEVICE=cuda PROBLEMS=${PROBLEMS:-900} STEPS=${STEPS:-5000} THREADS=$per WORKERS=$per REPEATS=${REPEATS:-3} \
-     timeout $(( ${WALL_S:-570} - SECONDS - 20 )) bash scripts/retrain-model.sh "$task" "$W/retrain-$task" > "$OUT/retrain_$task.log" 2>&1
+  (BUILD=$D/build DEVICE=cuda DATA_PROJECTOR=${DATA_PROJECTOR:-ipopt} PROBLEMS=${PROBLEMS:-900} STEPS=${STEPS:-5000} THREADS=$per WORKERS=$per REPEATS=${REPEATS:-3} \
+     timeout $(( ${WALL_S:-570} - SECONDS - ${FIRST_RESERVE_S:-130} )) bash scripts/retrain-model.sh "$task" "$W/retrain-$task" > "$OUT/retrain_$task.log" 2>&1
    echo "rc $? at $SECONDS s" >> "$OUT/retrain_$task.log") &
 done
 wait
 echo quit | nvidia-cuda-mps-control
-mkdir -p "$OUT/models"
 for task in $tasks; do
   tail -3 "$OUT/retrain_$task.log"
-  [ -f "models/$task.md" ] && cp "models/$task.safetensors" "models/$task.md" "$OUT/models/"
-  # the trained checkpoint too (~10 MB), so that trials cut off by the call's limit can be rerun elsewhere
+  [ -f "models/$task.md" ] && cp "models/$task.md" "$W/retrain-$task/card.md"
+  # the trained checkpoint (~10 MB), so that trials cut off by the call's limit can be rerun elsewhere
   [ -f "$W/retrain-$task/model.safetensors" ] && cp "$W/retrain-$task/model.safetensors" "$OUT/checkpoint_$task.safetensors"
 done
-(cd "$W" && tar -czf "$OUT/ship_logs.tgz" $(ls -d retrain-*/{train.log,train.csv,table.md,train_seconds,trials_*.json,trials_*.log} 2> /dev/null))
-ls -la "$OUT" "$OUT/models"
+if [ "${FIRST:-1}" = 1 ]; then
+  for task in ${FIRST_TASKS:-pick-place $tasks}; do
+    w=$W/retrain-$task
+    model=$w/model.safetensors
+    [ "$task" = pick-place ] && model=$PWD/models/pick-place.safetensors
+    for run in deep:ipopt deep:hybrid deep:gpu rand:hybrid rand:gpu; do
+      seeder=${run%%:*} proj=${run##*:}
+      [ $(( ${WALL_S:-570} - SECONDS )) -gt 25 ] || { echo "first feasible: no time left for $task $run"; continue; }
+      extra=(--seeder "$seeder")
+      [ "$seeder" = deep ] && extra=(--seeder deep --model "$model" --device cuda)
+      timeout $(( ${WALL_S:-570} - SECONDS - 15 )) $D/build/bench/bench_trials --data "$w/test30" "${extra[@]}" --trials 1 \
+        --repeats 1 --workers $(nproc) --first-feasible 16 --first-feasible-projector "$proj" \
+        --json "$w/first_${seeder}_$proj.json" > "$w/first_${seeder}_$proj.log" 2>&1
+      echo "first feasible $task $seeder $proj: rc $? $(grep 'first feasible:' "$w/first_${seeder}_$proj.log")"
+    done
+  done
+fi
+(cd "$W" && tar -czf "$OUT/ship_logs.tgz" $(ls -d retrain-*/{train.log,train.csv,table.md,train_seconds,card.md,trials_*.json,trials_*.log,first_*.json,first_*.log} 2> /dev/null))
+ls -la "$OUT"
 echo "total $SECONDS s"

@@ -15,7 +15,9 @@
 #   A trained model whose per-seed success is below its untrained control's is not written (exit 3).
 # Environment: PROBLEMS (300), STEPS (400), THREADS and WORKERS (online CPUs), REPEATS (3), FORCE (1: ship anyway),
 #   DEVICE (cpu: the same bits on every machine; cuda trains on the GPU, and the card names the GPU),
-#   TRIALS_DEVICE (cpu: the backend of the trials' generator), BUILD (build).
+#   TRIALS_DEVICE (cpu: the backend of the trials' generator), BUILD (build),
+#   DATA_PROJECTOR (ipopt: the training dataset's --projector; batched makes it ~the scenes' sampling
+#   time, at half Ipopt's success per attempt: docs/dataset-format.md).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 task=${1:?usage: retrain-model.sh TASK [WORK_DIR]}
@@ -31,13 +33,14 @@ threads=${THREADS:-$(nproc)}
 workers=${WORKERS:-$(nproc)}
 repeats=${REPEATS:-3}
 device=${DEVICE:-cpu}
+data_projector=${DATA_PROJECTOR:-ipopt}
 mkdir -p "$work"
 cd "$work"
 t0=$(date +%s)
 
 echo "== datasets ($task, $problems instances x 2 solutions; 30 fresh instances)"
 "$dgcs" dataset generate --task "$task" --problems "$problems" --solutions 2 --test-problems 4 --test-solutions 2 \
-  --workers "$workers" --progress log --progress-every 60 --out data 2>&1 | tail -1
+  --projector "$data_projector" --workers "$workers" --progress log --progress-every 60 --out data 2>&1 | tail -1
 "$dgcs" dataset generate --task "$task" --problems 1 --solutions 1 --test-problems 30 --test-solutions 1 --seed 2 \
   --workers "$workers" --progress log --out test30 2>&1 | tail -1
 t1=$(date +%s)
@@ -117,7 +120,7 @@ trap 'rm -f "$tmp_model" "$tmp_card"' EXIT
   echo "Trained $steps steps."
   echo
   echo "## Data and training"
-  echo "- \`dgcs dataset generate --task $task --problems $problems --solutions 2 --test-problems 4 --test-solutions 2\`"
+  echo "- \`dgcs dataset generate --task $task --problems $problems --solutions 2 --test-problems 4 --test-solutions 2 --projector $data_projector\`"
   echo "  (hard preset, seed 0): $("$dgcs" dataset inspect data | sed -n 3p | sed 's/^ *//')"
   echo "- \`dgcs train --steps $steps --beta 10 --bound-weight 1 --batch 64 --critic-steps 5 --seed 0 --device $device\`"
   gpu=""
