@@ -14,11 +14,13 @@
 # ship_logs.tgz (train logs, trial JSONs, tables, the cards models/TASK.md of each task whose model
 # beat its untrained control (retrain-model.sh's rule), the first-feasible JSONs).
 # Then, with FIRST=1 (default) and the cores free again: the time to an instance's first feasible
-# sample, per task, for the new model (pick-place: models/pick-place.safetensors) and Rand, with
-# bench_trials --first-feasible 16 --first-feasible-projector ipopt|hybrid|gpu (16 workers or threads).
+# sample, per task, for the new model (else the shipped one) and Rand, with bench_trials
+# --first-feasible 16 --first-feasible-projector ipopt|hybrid|gpu (all cores as workers or threads).
 # Environment: TASKS ("handover assembly"), PROBLEMS (900), STEPS (5000), REPEATS (3), WALL_S (570),
 #   DATA_PROJECTOR (ipopt: the one the carried datasets were made with), FIRST (1), FIRST_TASKS
-#   ("pick-place $TASKS"; pick-place reads W/retrain-pick-place/test30 from ship-data.tgz).
+#   ("pick-place $TASKS"; a task not retrained here uses its shipped model and reads
+#   W/retrain-TASK/test30 from ship-data.tgz), FIRST_RUNS ("deep:ipopt deep:hybrid rand:ipopt
+#   rand:hybrid": seeder:projector), FIRST_RESERVE_S (130: the seconds kept for it).
 set -u
 tar xzf .devcarry/bundle.tgz
 D=$PWD/.devbuild-gpu
@@ -46,9 +48,9 @@ done
 if [ "${FIRST:-1}" = 1 ]; then
   for task in ${FIRST_TASKS:-pick-place $tasks}; do
     w=$W/retrain-$task
-    model=$w/model.safetensors
-    [ "$task" = pick-place ] && model=$PWD/models/pick-place.safetensors
-    for run in deep:ipopt deep:hybrid deep:gpu rand:hybrid rand:gpu; do
+    model=$w/model.safetensors  # this call's, else the shipped one
+    [ -f "$model" ] || model=$PWD/models/$task.safetensors
+    for run in ${FIRST_RUNS:-deep:ipopt deep:hybrid rand:ipopt rand:hybrid}; do
       seeder=${run%%:*} proj=${run##*:}
       [ $(( ${WALL_S:-570} - SECONDS )) -gt 25 ] || { echo "first feasible: no time left for $task $run"; continue; }
       extra=(--seeder "$seeder")
