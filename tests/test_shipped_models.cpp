@@ -21,7 +21,7 @@ using dgcs::test::CliRun;
 using dgcs::test::run_cli;
 
 // The tasks whose model is shipped: each must be there (a missing file fails, never skips).
-const std::vector<std::string> kShippedTasks = {"pick-place", "handover"};
+const std::vector<std::string> kShippedTasks = {"pick-place", "handover", "assembly"};
 
 // Scene seeds far from every dataset's train range (instance i of seed 0 is scene i) and from the
 // test range (2^31 + j): fresh scenes.
