@@ -303,16 +303,12 @@ int run(int argc, char** argv) {
 #endif
         if (first_projector == "hybrid") b = dgcs::project_batched(problem, sj, hybrid.batched);
         const double batched_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - b0).count();
-        bool any = false;
-        for (const auto& r : b) any = any || r.feasible;
-        dgcs::PoolStats ps;
-        (void)dgcs::project_hybrid_from(problem, sj, std::move(b), hybrid, nullptr, &ps);
-        if (any) {
-          st.first_feasible_ms = batched_ms;
-          ++first_paths[first_projector == "gpu" ? "gpu" : "batched"];
-        } else if (ps.first_feasible_ms >= 0) {
-          st.first_feasible_ms = batched_ms + ps.first_feasible_ms;
-          ++first_paths["ipopt"];
+        std::vector<dgcs::ProjectionPath> paths;
+        (void)dgcs::project_hybrid_from(problem, sj, std::move(b), hybrid, &paths, &st);
+        if (st.first_feasible_ms >= 0) {
+          st.first_feasible_ms += batched_ms;
+          const bool batched = std::count(paths.begin(), paths.end(), dgcs::ProjectionPath::kBatched) > 0;
+          ++first_paths[batched ? (first_projector == "gpu" ? "gpu" : "batched") : "ipopt"];
         }
       }
       if (st.first_feasible_ms >= 0) first_ms.push_back(seeding_ms + st.first_feasible_ms);

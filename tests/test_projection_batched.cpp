@@ -132,6 +132,7 @@ TEST(ProjectionBatched, HybridReportsThePoolsCrashes) {
   ASSERT_EQ(res.size(), seeds.size());
   EXPECT_EQ(stats.crashed, 2);
   EXPECT_EQ(stats.workers, 2);
+  EXPECT_GT(stats.first_feasible_ms, 0);  // none certified by the first half: the pool's time
   for (size_t i = 0; i < res.size(); ++i) {
     EXPECT_EQ(paths[i], ProjectionPath::kIpopt);
     EXPECT_EQ(res[i].status == kStatusWorkerCrashed, i == 3 || i == 8) << i;
@@ -172,6 +173,7 @@ TEST(ProjectionBatched, HybridStopAfterSkipsOrStopsThePool) {
     const auto res = project_hybrid_from(P, seeds, first, o, &paths, &stats);
     EXPECT_EQ(stats.cancelled, 8) << "K " << k;
     EXPECT_EQ(stats.workers, 0) << "K " << k;
+    EXPECT_EQ(stats.first_feasible_ms, 0) << "K " << k;  // the batched results held one at the start
     for (size_t i = 0; i < res.size(); ++i) {
       const bool certified = i == 4 || i == 7;
       EXPECT_EQ(res[i].feasible, certified) << "K " << k << " seed " << i;
@@ -201,6 +203,7 @@ TEST(ProjectionBatched, HybridStopAfterSkipsOrStopsThePool) {
   const auto all = project_hybrid_from(P, seeds, first, o, &paths, &stats);
   for (size_t i = 0; i < all.size(); ++i) EXPECT_TRUE(all[i].feasible) << i;
   EXPECT_EQ(stats.cancelled, 0);
+  EXPECT_EQ(stats.first_feasible_ms, 0);
 }
 
 // A toy task for the template itself: variables a (2 numbers), b (1); E: |a|^2 - 1 = 0;

@@ -102,8 +102,6 @@ std::vector<ProjectionResult> run_projector(const std::string& name, const Probl
     first = project_batched(problem, seeds, b);
   }
   const double batched_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  bool batched_feasible = false;
-  for (const auto& r : first) batched_feasible = batched_feasible || r.feasible;
   std::vector<ProjectionPath> p;
   PoolStats ps;
   res = project_hybrid_from(problem, seeds, std::move(first), h, &p, &ps);
@@ -117,7 +115,7 @@ std::vector<ProjectionResult> run_projector(const std::string& name, const Probl
     *stats = ps;  // the pool's counts (zero where it did not run)
     stats->workers = workers;
     stats->wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    stats->first_feasible_ms = batched_feasible ? batched_ms : ps.first_feasible_ms >= 0 ? batched_ms + ps.first_feasible_ms : -1;
+    stats->first_feasible_ms = ps.first_feasible_ms >= 0 ? batched_ms + ps.first_feasible_ms : -1;
   }
   return res;
 }

@@ -170,17 +170,12 @@ std::vector<ProjectionResult> project_hybrid_from(const Problem& problem, const 
   int certified = 0;
   for (const auto& r : out) certified += r.feasible ? 1 : 0;
   const int stop_after = options.pool.stop_after_feasible;
+  if (stats && certified > 0) stats->first_feasible_ms = 0;  // the batched results were in at the start
   if (stop_after > 0 && certified >= stop_after) {
     // enough certified by the batched projector: Ipopt does not run; the rest is cancelled as the pool cancels
     for (size_t i = 0; i < out.size(); ++i) {
       if (out[i].feasible) continue;
-      ProjectionResult r;
-      r.x = seeds[i];
-      r.status = kStatusCancelled;
-      r.wall_ms = out[i].wall_ms;
-      r.max_violation = std::numeric_limits<double>::infinity();
-      r.error = "cancelled: " + std::to_string(stop_after) + " feasible result(s) were in";
-      out[i] = std::move(r);
+      out[i] = cancelled_result(seeds[i], stop_after, out[i].wall_ms);
       path[i] = ProjectionPath::kCancelled;
       if (stats) ++stats->cancelled;
     }
@@ -200,6 +195,7 @@ std::vector<ProjectionResult> project_hybrid_from(const Problem& problem, const 
     PoolOptions pool = options.pool;  // the feasible results still missing (0: all of them)
     if (stop_after > 0) pool.stop_after_feasible = stop_after - certified;
     const auto res = project_all(problem, again, options.ipopt, pool, stats);
+    if (stats && certified > 0) stats->first_feasible_ms = 0;  // the pool's own start counts after the batched results
     for (size_t k = 0; k < which.size(); ++k) {
       ProjectionResult r = res[k];
       if (r.status == kStatusCancelled) path[which[k]] = ProjectionPath::kCancelled;

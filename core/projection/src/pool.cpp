@@ -172,6 +172,14 @@ std::string cancelled_error(int stop_after) {
   return "cancelled: " + std::to_string(stop_after) + " feasible result(s) were in";
 }
 
+}  // namespace
+
+ProjectionResult cancelled_result(const std::vector<double>& seed, int stop_after_feasible, double wall_ms) {
+  return unfinished(seed, kStatusCancelled, cancelled_error(stop_after_feasible), wall_ms);
+}
+
+namespace {
+
 class Pool {
  public:
   Pool(const std::vector<const Problem*>& problems, const std::vector<int>& problem_of,
@@ -410,7 +418,7 @@ std::vector<ProjectionResult> project_all(const std::vector<const Problem*>& pro
     int n_feasible = 0;
     for (size_t i = 0; i < seeds.size(); ++i) {
       if (pool.stop_after_feasible > 0 && n_feasible >= pool.stop_after_feasible) {
-        results.push_back(unfinished(seeds[i], kStatusCancelled, cancelled_error(pool.stop_after_feasible)));
+        results.push_back(cancelled_result(seeds[i], pool.stop_after_feasible));
         ++stats.cancelled;
         continue;
       }

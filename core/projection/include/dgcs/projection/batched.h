@@ -110,7 +110,9 @@ std::vector<ProjectionResult> project_hybrid(const Problem& problem, const std::
 
 // The hybrid's second half: `first` the certified batched results of `seeds` (from the CPU's
 // project_batched or the GPU's), the Ipopt pool on every uncertified one. options.batched is
-// not used. Throws dgcs::Error when first and seeds differ in size.
+// not used. stats->first_feasible_ms counts from this call's start, when the batched results are
+// in: 0 when they hold a certified one, else the pool's (a caller adds the batched half's time).
+// Throws dgcs::Error when first and seeds differ in size.
 std::vector<ProjectionResult> project_hybrid_from(const Problem& problem, const std::vector<std::vector<double>>& seeds,
                                                   std::vector<ProjectionResult> first, const HybridOptions& options,
                                                   std::vector<ProjectionPath>* paths = nullptr, PoolStats* stats = nullptr);

@@ -52,6 +52,10 @@ struct PoolStats {
   int cancelled = 0;          // seeds left unfinished by stop_after_feasible
 };
 
+// A seed left unfinished because `stop_after_feasible` feasible results were in: kStatusCancelled,
+// x = the seed, not feasible (the pool's, and the hybrid's when its batched half certified enough).
+ProjectionResult cancelled_result(const std::vector<double>& seed, int stop_after_feasible, double wall_ms = 0);
+
 // Results in the order of `seeds`. Throws dgcs::Error only for invalid options or when no worker
 // process can be started at all; every per-seed failure is a result.
 std::vector<ProjectionResult> project_all(const Problem& problem, const std::vector<std::vector<double>>& seeds,
