@@ -164,4 +164,55 @@ TEST_F(FactoredCli, EvaluatesAJointModelAndRefusesBadInputs) {
   EXPECT_NE(r.out.find("not a factored dgcs checkpoint"), std::string::npos) << r.out;
 }
 
+// --order: Pick-and-Place with the pick configuration before the grasp. The checkpoint records the
+// order with the parents its blocks need; sample and evaluate read it; resuming with another order,
+// an order that misses, repeats or misnames a variable, and --order with the joint model are
+// refused, naming what is wrong.
+TEST_F(FactoredCli, TrainsAnotherSamplingOrderAndRefusesBrokenOnes) {
+  const std::string data = p("data-pick-place"), model = p("order.safetensors");
+  if (!fs::exists(data)) {
+    const CliRun g = run_cli("dataset generate --task pick-place --difficulty easy --out '" + data +
+                             "' --problems 2 --solutions 2 --test-problems 2 --test-solutions 2 --shard-size 4 --workers 1 --progress log");
+    ASSERT_EQ(g.status, 0) << g.out;
+  }
+  CliRun r = run_cli("train --data '" + data + "' --model factored --order p,q1,t,q2 --beta 1 --out '" + model +
+                     "' --steps 2 --eval-every 0" + std::string(kTinyArch));
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("factor t     | q1"), std::string::npos) << r.out;
+  const dgcs::nn::FactoredCheckpoint ck = dgcs::nn::load_factored_checkpoint(model);
+  ASSERT_EQ(ck.model.factors.size(), 4u);
+  EXPECT_EQ(ck.model.factors[1].variable, "q1");
+  EXPECT_TRUE(ck.model.factors[1].parents.empty());
+  EXPECT_EQ(ck.model.factors[2].variable, "t");
+  EXPECT_EQ(ck.model.factors[2].parents, (std::vector<std::string>{"q1"}));
+  // resumed with the same order; another order (the task's own) refused
+  r = run_cli("train --data '" + data + "' --model factored --order p,q1,t,q2 --beta 1 --out '" + model +
+              "' --steps 3 --eval-every 0" + std::string(kTinyArch));
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(dgcs::nn::load_factored_checkpoint(model).iteration, 3);
+  r = run_cli("train --data '" + data + "' --model factored --beta 1 --out '" + model + "' --steps 4 --eval-every 0" + std::string(kTinyArch));
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("the checkpoint's is p, q1, t|q1, q2|t,p, this run's p, t|p, q1|t, q2|t,p"), std::string::npos) << r.out;
+  EXPECT_EQ(dgcs::nn::load_factored_checkpoint(model).iteration, 3);
+  // sample and evaluate read the recorded order
+  const auto scenes = nlohmann::json::parse(dgcs::read_file(data + "/test/shard-00000.scenes.json"));
+  dgcs::write_file_atomic(p("order-scene.json"), scenes.at(0).dump());
+  r = run_cli("sample --model '" + model + "' --scene '" + p("order-scene.json") + "' --n 3 --out '" + p("order-s.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli("evaluate --model '" + model + "' --data '" + data + "' --json --test-instances 1 --n 2 --no-project");
+  ASSERT_EQ(r.status, 0) << r.out;
+  // any permutation is a valid graph once the parents follow the blocks; broken: a missing
+  // variable, an unknown one, one twice, an empty entry
+  for (const std::string& bad : {std::string("p,t,q1"), std::string("p,t,q1,q3"), std::string("p,t,t,q1,q2"), std::string("p,,t,q1,q2")}) {
+    const std::string out = p("bad.safetensors");
+    r = run_cli("train --data '" + data + "' --model factored --order " + bad + " --out '" + out + "' --steps 1" + std::string(kTinyArch));
+    EXPECT_EQ(r.status, 2) << bad << ": " << r.out;
+    EXPECT_NE(r.out.find("--order: sampling order"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  r = run_cli("train --data '" + data + "' --model joint --order p,q1,t,q2 --out '" + p("bad.safetensors") + "' --steps 1" + std::string(kTinyArch));
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--order (the factors' sampling order) goes with --model factored"), std::string::npos) << r.out;
+}
+
 }  // namespace

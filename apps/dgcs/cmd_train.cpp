@@ -36,6 +36,7 @@
 #include "dgcs/io/npy.h"
 #include "dgcs/io/png.h"
 #include "dgcs/io/scene_json.h"
+#include "dgcs/problem/sampling_order.h"
 #include "dgcs/nn/checkpoint.h"
 #include "dgcs/nn/gan_trainer.h"
 #include "dgcs/projection/pool.h"
@@ -97,7 +98,7 @@ int run_train(const std::vector<std::string>& argv) {
   using namespace dgcs;
   Args args(argv, {"data", "model", "beta", "device", "out", "steps", "batch", "seed", "log", "plot", "save-every", "print-every",
                    "z-dim", "encoder-channels", "feature-dim", "hidden", "critic-steps", "eval-every", "eval-scenes", "eval-seeds",
-                   "threads", "critic-input", "row-scales", "betas", "bound-weight", "gpus", "replicas"});
+                   "threads", "critic-input", "row-scales", "betas", "bound-weight", "gpus", "replicas", "order"});
   args.expect_positional(0, "no positional argument");
   const std::string data_dir = args.require("data");
   const std::string out = args.require("out");
@@ -110,6 +111,7 @@ int run_train(const std::vector<std::string>& argv) {
   if (factored && critic_input != "standard")
     throw UsageError{"--model factored: the parents enter in the standard critic input form; --critic-input identity is the joint model's"};
   if (!factored && args.get("betas")) throw UsageError{"--betas (beta per variable) goes with --model factored"};
+  if (!factored && args.get("order")) throw UsageError{"--order (the factors' sampling order) goes with --model factored"};
   const std::map<std::string, double> betas = args.get("betas") ? dgcs::cli::parse_betas(*args.get("betas")) : std::map<std::string, double>{};
   // --gpus N|all: data-parallel over N GPUs (implies --device cuda); --replicas N: the same on
   // whichever device (on the CPU: threads, a check of the data-parallel path)
@@ -248,6 +250,13 @@ int run_train(const std::vector<std::string>& argv) {
     in.data_dir = data_dir;
     in.config = config;
     in.betas = betas;
+    try {
+      in.order = args.get("order") ? parse_sampling_order(*problems.problems.at(0), *args.get("order"))
+                                   : problems.problems.at(0)->sampling_order();
+      for (const Problem* p : problems.problems) check_sampling_order(*p, in.order);  // every instance's blocks
+    } catch (const Error& e) {
+      throw UsageError{std::string("--order: ") + e.what()};
+    }
     in.sizes = mc;
     in.threads = int(threads);
     in.device = device;
@@ -392,9 +401,10 @@ const bool registered = dgcs::cli::register_command(
      "       [--batch B] [--seed S] [--log L.csv [--plot P.png]] [--save-every K] [--print-every K] [--critic-steps C]\n"
      "       [--z-dim Z] [--encoder-channels C1,C2,..] [--feature-dim F] [--hidden H1,H2,..]\n"
      "       [--eval-every K] [--eval-scenes S] [--eval-seeds N] [--threads T] [--critic-input standard|identity]\n"
-     "       [--row-scales rows|unit] [--bound-weight W] [--gpus N|all | --replicas N]\n"
+     "       [--row-scales rows|unit] [--bound-weight W] [--gpus N|all | --replicas N] [--order v1,v2,..]\n"
      "  --model factored: one generator and critic per variable of the task's graph, sampled in its order\n"
-     "  (docs/factored.md); --beta is every factor's beta_v unless --betas names the variable.\n"
+     "  (docs/factored.md); --beta is every factor's beta_v unless --betas names the variable; --order v1,v2,..:\n"
+     "  another sampling order (each variable's parents: the others of the blocks it completes; checked).\n"
      "  defaults: --model joint, --beta 0, --device auto (cuda where a GPU is present, else cpu), --steps 1000,\n"
      "  --batch 64, --seed 0, --save-every 100,"
      "  --critic-steps 5, the docs/nn.md architecture, --threads = online CPUs (the same bits for any count),\n"

@@ -37,7 +37,7 @@ void ModelSampler::check_fits(const Problem& problem, const std::string& what) c
     if (kind_ == "joint")
       nn::check_checkpoint_matches(joint_, problem.task(), problem.variables());
     else
-      nn::check_factored_checkpoint_matches(factored_, problem.task(), problem.variables(), problem.sampling_order());
+      nn::check_factored_checkpoint_fits(factored_, problem);
   } catch (const Error& e) {
     throw Error("--model '" + path_ + "' does not fit " + what + ": " + e.what());
   }

@@ -72,7 +72,7 @@ int run_train_factored(const FactoredTrainInputs& in) {
   mc.tau_shape = in.sizes.tau_shape;
   const std::string task = in.task;
   const nn::FactoredModel model = nn::make_factored_model(
-      P.variables(), P.sampling_order(), P.lower(), P.upper(), in.data->x.data(), in.data->size(), mc,
+      P.variables(), in.order, P.lower(), P.upper(), in.data->x.data(), in.data->size(), mc,
       [&](const std::string& v) { return factor_tau_channels(task, v); },
       [&](const std::string& v) { return in.betas.count(v) ? in.betas.at(v) : in.config.beta; });
 
@@ -83,7 +83,7 @@ int run_train_factored(const FactoredTrainInputs& in) {
     for (const nn::FactorNet& f : model.factors) {
       BatchOptions o;
       o.unit_scales = in.config.unit_row_scales;
-      o.block_weight = nn::factor_block_weight(P.variables(), P.sampling_order(), f.variable);
+      o.block_weight = nn::factor_block_weight(P.variables(), in.order, f.variable);
       if (in.config.bound_weight > 0) {  // v's own bounds (its parents' are their factors')
         o.bound_weights.assign(P.variables().size(), 0.0);
         for (size_t k = 0; k < P.variables().size(); ++k)
@@ -116,7 +116,7 @@ int run_train_factored(const FactoredTrainInputs& in) {
       throw Error("--out '" + in.out + "' exists and is not a factored dgcs checkpoint to resume (" + e.what() +
                   "); remove it or choose another --out");
     }
-    nn::check_factored_checkpoint_matches(ck, P.task(), P.variables(), P.sampling_order());
+    nn::check_factored_checkpoint_matches(ck, P.task(), P.variables(), in.order);
     if (!ck.has_training_state) throw Error(in.out + ": a model without training state; cannot resume (choose another --out)");
     if (nn::factored_model_to_json(ck.model) != nn::factored_model_to_json(model))
       throw Error(in.out + ": holds a run of another architecture (size options, betas or dataset statistics differ); cannot resume");

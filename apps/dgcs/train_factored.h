@@ -23,6 +23,7 @@ struct FactoredTrainInputs {
   std::string held_from, data_dir;
   nn::GanTrainConfig config;                   // config.beta: every factor's beta unless `betas` names it
   std::map<std::string, double> betas;         // --betas v=b,...
+  std::vector<Factor> order;                   // the sampling order (--order; default the task's), checked
   nn::GanModelConfig sizes;                    // z_dim, encoder, feature_dim, hidden widths, slope
   int threads = 1;
   Device device = Device::cpu;                 // the backends (device_option.h)

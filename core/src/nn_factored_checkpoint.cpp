@@ -8,6 +8,7 @@
 #include "dgcs/error.h"
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/nn/checkpoint.h"
+#include "dgcs/problem/sampling_order.h"
 #include "nn_json_error.h"
 #include "nn_trained_steps.h"
 
@@ -254,8 +255,21 @@ void check_factored_checkpoint_matches(const FactoredCheckpoint& c, const std::s
   for (std::size_t k = 0; k < order.size(); ++k) {
     const FactorNet& f = c.model.factors[k];
     if (f.variable != order[k].variable || f.parents != order[k].parents)
-      fail("factor " + std::to_string(k) + " (" + f.variable + ") does not match the problem's sampling order (" + order[k].variable + ")");
+      fail("factor " + std::to_string(k) + " (" + f.variable + ") does not match the sampling order: the checkpoint's is " +
+           sampling_order_text(checkpoint_sampling_order(c)) + ", this run's " + sampling_order_text(order));
   }
+}
+
+std::vector<Factor> checkpoint_sampling_order(const FactoredCheckpoint& c) {
+  std::vector<Factor> order;
+  for (const FactorNet& f : c.model.factors) order.push_back({f.variable, f.parents});
+  return order;
+}
+
+void check_factored_checkpoint_fits(const FactoredCheckpoint& c, const Problem& problem) {
+  const std::vector<Factor> order = checkpoint_sampling_order(c);
+  check_factored_checkpoint_matches(c, problem.task(), problem.variables(), order);
+  check_sampling_order(problem, order);
 }
 
 }  // namespace dgcs::nn

@@ -17,6 +17,7 @@
 
 #include "dgcs/nn/factored_trainer.h"
 #include "dgcs/nn/safetensors.h"
+#include "dgcs/problem/problem.h"
 
 namespace dgcs::nn {
 
@@ -34,8 +35,15 @@ FactoredCheckpoint load_factored_checkpoint(const std::string& path);           
 std::string checkpoint_model_kind(const std::string& path);
 
 // Throws dgcs::Error when the checkpoint does not fit a problem (another task, another layout, or
-// a factor whose parents differ from the problem's sampling order).
+// a factor whose variable or parents differ from `order`: resuming a run of that order).
 void check_factored_checkpoint_matches(const FactoredCheckpoint& ckpt, const std::string& task, const std::vector<VariableInfo>& variables,
                                        const std::vector<Factor>& order);
+
+// The sampling order the checkpoint's factors record (variable and parents, in sampling order).
+std::vector<Factor> checkpoint_sampling_order(const FactoredCheckpoint& ckpt);
+
+// For sampling: the checkpoint fits the problem's task and layout, and its recorded order (the
+// task's own or one given to `dgcs train --order`) passes check_sampling_order on this problem.
+void check_factored_checkpoint_fits(const FactoredCheckpoint& ckpt, const Problem& problem);
 
 }  // namespace dgcs::nn
