@@ -7,9 +7,14 @@
 //                [--repeats 1] [--test-problems M] [--workers W] [--seed S] [--max-iter I]
 //                [--json OUT.json] [--difficulty hard|easy] [--device cpu|cuda] [--pool DIR]
 //                [--first-feasible N] [--first-feasible-projector ipopt|hybrid|gpu] [--rand-share F]
+//                [--rank-from N [--min-distance D]]
 // --rand-share F (with --seeder deep): the share F of each instance's seeds replaced by Rand seeds,
 // spread evenly (mix_in_rand_seeds, seeders.h: F = 0.5 alternates the generator's and Rand's,
 // the first trial the generator's); the Rand seeds from the same stream as the generator's z.
+// --rank-from N (any seeder): each instance's tried seeds are the first of rank_seeds (seeders.h)
+// over N drawn ones: ordered by seed_violation_sq (the analytic term's squared violation), those
+// within --min-distance D (default 0.05, RMS over components in units of their bound range) of a
+// seed already taken pushed to the end.
 // --pool DIR: the Rand Data pool from the train split of another dataset of the same task and preset
 // (default: --data's own), so a dataset made only for its test split can be measured against a large pool.
 // --difficulty: the scene preset the dataset must have been made with (refused otherwise); the
@@ -103,7 +108,8 @@ int run(int argc, char** argv) {
   int trials = 10, repeats = 1, workers = dgcs::online_cpus(), max_iter = 150, first_feasible = 0;
   long long test_problems = -1;
   unsigned long long seed = 0;
-  double rand_share = 0;
+  double rand_share = 0, min_distance = 0.05;
+  int rank_from = 0;
   for (int i = 1; i < argc; i += 2) {
     const std::string a = argv[i];
     if (i + 1 >= argc) throw dgcs::Error(a + " needs a value");
@@ -126,6 +132,13 @@ int run(int argc, char** argv) {
       if (end == v.c_str() || *end != '\0' || !(rand_share >= 0 && rand_share <= 1))
         throw dgcs::Error("--rand-share must be a number in [0, 1], got '" + v + "'");
     }
+    else if (a == "--rank-from") rank_from = int(parse_int(a, v, 0));
+    else if (a == "--min-distance") {
+      char* end = nullptr;
+      min_distance = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(min_distance >= 0) || !std::isfinite(min_distance))
+        throw dgcs::Error("--min-distance must be a number >= 0, got '" + v + "'");
+    }
     else if (a == "--model") model_path = v;
     else if (a == "--device") device = v;
     else if (a == "--difficulty") difficulty = dgcs::difficulty_name(dgcs::parse_difficulty(v));
@@ -135,6 +148,8 @@ int run(int argc, char** argv) {
   if (seeder != "rand-data" && seeder != "rand" && seeder != "deep") throw dgcs::Error("--seeder must be rand-data, rand or deep");
   if ((seeder == "deep") != !model_path.empty()) throw dgcs::Error("--model M.safetensors goes with --seeder deep (and it needs one)");
   if (rand_share > 0 && seeder != "deep") throw dgcs::Error("--rand-share goes with --seeder deep (a mix of the generator's seeds and Rand's)");
+  if (rank_from > 0 && rank_from < trials)
+    throw dgcs::Error("--rank-from " + std::to_string(rank_from) + ": the candidates must be at least --trials (" + std::to_string(trials) + ")");
   if (device != "cpu" && device != "cuda") throw dgcs::Error("--device must be cpu or cuda, got '" + device + "'");
   if (first_projector != "ipopt" && first_projector != "hybrid" && first_projector != "gpu")
     throw dgcs::Error("--first-feasible-projector must be ipopt, hybrid or gpu, got '" + first_projector + "'");
@@ -208,12 +223,22 @@ int run(int argc, char** argv) {
     problem_ptrs.push_back(problems.back().get());
   }
   // test instance j's n seeds from the chosen seeder, stream s
-  auto instance_seeds = [&](long long j, std::uint64_t s, int n) {
+  auto drawn_seeds = [&](long long j, std::uint64_t s, int n) {
     const dgcs::Problem& problem = *problems[size_t(j)];
     if (seeder == "rand-data") return dgcs::rand_data_seeds(train.x, problem.num_variables(), s, n);
     if (seeder == "rand") return dgcs::rand_seeds(problem, task.reference_point(problem), s, n);
     auto out = deep_seeds(test.scenes[size_t(j)], problem.num_variables(), s, n);
     dgcs::mix_in_rand_seeds(problem, task.reference_point(problem), s, rand_share, out);
+    return out;
+  };
+  // --rank-from N: the n tried are the first n of rank_seeds over N drawn (ranking time in seed_s)
+  double rank_s = 0;
+  auto instance_seeds = [&](long long j, std::uint64_t s, int n) {
+    if (rank_from == 0) return drawn_seeds(j, s, n);
+    const auto candidates = drawn_seeds(j, s, std::max(n, rank_from));
+    const auto r0 = std::chrono::steady_clock::now();
+    auto out = dgcs::rank_seeds(*problems[size_t(j)], candidates, n, min_distance);
+    rank_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
     return out;
   };
   for (int r = 0; r < repeats; ++r) {
@@ -330,6 +355,9 @@ int run(int argc, char** argv) {
                        {"pool", pool_dir.empty() ? data : pool_dir},
                        {"seeder", seeder},
                        {"rand_share", rand_share},
+                       {"rank_from", rank_from},
+                       {"min_distance", rank_from > 0 ? min_distance : 0.0},
+                       {"rank_s", rank_s},
                        {"difficulty", train.spec.difficulty},
                        {"train_solutions", train.x.size()},
                        {"test_instances", M},

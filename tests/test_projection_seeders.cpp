@@ -9,6 +9,7 @@
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/npy.h"
 #include "dgcs/io/solutions_file.h"
+#include "dgcs/math/philox.h"
 #include "dgcs/problem/pick_place_problem.h"
 #include "dgcs/projection/seeders.h"
 #include "dgcs/scenes/pick_place_task.h"
@@ -90,6 +91,52 @@ TEST(ProjectionSeeders, ReferenceIsUprightAtTheGoalWithATopGrasp) {
         b.family == "grasp_center") {
       EXPECT_LE(b.max_violation, 1e-12) << b.name;
     }
+}
+
+// seed_violation_sq: zero at an exact solution, quadratic in a small step off it (the equality
+// rows dominate: doubling the step quadruples it), bound excursions counted.
+TEST(ProjectionSeeders, SeedViolationIsTheSquaredScaledViolation) {
+  const auto hm = test::hand_made_pick_place();
+  const PickPlaceProblem P(hm.scene);
+  EXPECT_LT(seed_violation_sq(P, hm.x), 1e-12);
+  std::vector<double> d(hm.x.size());
+  PhiloxStream rng(5, 0);
+  for (auto& v : d) v = rng.normal();
+  auto at = [&](double e) {
+    std::vector<double> x = hm.x;
+    for (std::size_t k = 0; k < x.size(); ++k) x[k] += e * d[k] * (P.upper()[k] - P.lower()[k]) * 1e-3;
+    return seed_violation_sq(P, x);
+  };
+  const double s1 = at(1e-2), s2 = at(2e-2);
+  EXPECT_GT(s1, 0.0);
+  EXPECT_NEAR(s2 / s1, 4.0, 0.05) << s1 << " " << s2;
+  std::vector<double> out = hm.x;
+  out[14] = P.upper()[14] + 0.5;  // q1's first joint past its limit
+  EXPECT_GE(seed_violation_sq(P, out), 0.25);
+  out[14] = std::nan("");
+  EXPECT_TRUE(std::isinf(seed_violation_sq(P, out)));
+  EXPECT_THROW(seed_violation_sq(P, std::vector<double>(3, 0.0)), Error);
+}
+
+// rank_seeds: by violation, a near-duplicate of a taken seed pushed behind the others.
+TEST(ProjectionSeeders, RankSeedsOrdersByViolationAndSkipsNearDuplicates) {
+  const auto hm = test::hand_made_pick_place();
+  const PickPlaceProblem P(hm.scene);
+  std::vector<double> dup = hm.x, mid = hm.x, bad = hm.x;
+  dup[14] += 1e-4;
+  mid[14] += 0.3, mid[15] -= 0.3;
+  for (int k = 14; k < 28; ++k) bad[std::size_t(k)] += 0.8 * ((k % 2) ? 1 : -1);
+  const std::vector<std::vector<double>> c = {bad, mid, hm.x, dup};
+  ASSERT_LT(seed_violation_sq(P, dup), seed_violation_sq(P, mid));
+  ASSERT_LT(seed_violation_sq(P, mid), seed_violation_sq(P, bad));
+  EXPECT_EQ(rank_seeds(P, c, 3, 0.01), (std::vector<std::vector<double>>{hm.x, mid, bad}));
+  EXPECT_EQ(rank_seeds(P, c, 4, 0.01), (std::vector<std::vector<double>>{hm.x, mid, bad, dup}));
+  EXPECT_EQ(rank_seeds(P, c, 3, 0.0), (std::vector<std::vector<double>>{hm.x, dup, mid}));
+  EXPECT_EQ(rank_seeds(P, c, 9, 0.0).size(), 4u);
+  EXPECT_TRUE(rank_seeds(P, c, 0, 0.0).empty());
+  EXPECT_THROW(rank_seeds(P, c, -1, 0.0), Error);
+  EXPECT_THROW(rank_seeds(P, c, 1, -0.1), Error);
+  EXPECT_THROW(rank_seeds(P, {std::vector<double>(3, 0.0)}, 1, 0.0), Error);
 }
 
 TEST(ProjectionSeeders, RandDataDrawsRowsOfTheSet) {

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "dgcs/error.h"
 #include "dgcs/math/philox.h"
@@ -84,6 +85,60 @@ void mix_in_rand_seeds(const Problem& problem, const std::vector<double>& refere
   const auto rand = rand_seeds(problem, reference, seed, int(seeds.size()), options);
   for (size_t i = 0; i < seeds.size(); ++i)
     if (is_rand_in_mix(int(i), share)) seeds[i] = rand[i];
+}
+
+double seed_violation_sq(const Problem& problem, const std::vector<double>& seed) {
+  if (int(seed.size()) != problem.num_variables())
+    throw Error("seed_violation_sq: a seed of " + std::to_string(seed.size()) + " values for a problem of " +
+                std::to_string(problem.num_variables()));
+  const std::vector<double> x = wrap_seed_yaws(problem, seed);
+  std::vector<double> f(std::size_t(problem.num_constraints()));
+  problem.evaluate(x.data(), f.data(), nullptr);
+  double s = 0;
+  for (const BlockInfo& b : problem.blocks())
+    for (int r = b.row; r < b.row + b.rows; ++r) {
+      const double v = b.type == ConstraintType::kEquality ? f[std::size_t(r)] : std::max(0.0, f[std::size_t(r)]);
+      s += (b.scale * v) * (b.scale * v);
+    }
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    const double out = std::max({0.0, problem.lower()[k] - x[k], x[k] - problem.upper()[k]});
+    s += out * out;
+  }
+  return std::isfinite(s) ? s : std::numeric_limits<double>::infinity();
+}
+
+std::vector<std::vector<double>> rank_seeds(const Problem& problem, const std::vector<std::vector<double>>& candidates, int n,
+                                            double min_distance) {
+  if (n < 0) throw Error("rank_seeds: n must be >= 0, got " + std::to_string(n));
+  if (!(min_distance >= 0)) throw Error("rank_seeds: min_distance must be >= 0");
+  const std::size_t dim = std::size_t(problem.num_variables());
+  std::vector<double> score;
+  for (const auto& c : candidates) score.push_back(seed_violation_sq(problem, c));  // checks the size
+  std::vector<std::size_t> order(candidates.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return score[a] < score[b]; });
+  auto distance = [&](const std::vector<double>& a, const std::vector<double>& b) {
+    double s = 0;
+    for (std::size_t k = 0; k < dim; ++k) {
+      const double d = (a[k] - b[k]) / (problem.upper()[k] - problem.lower()[k]);
+      s += d * d;
+    }
+    return std::sqrt(s / double(dim));
+  };
+  const std::size_t want = std::min(std::size_t(n), candidates.size());
+  std::vector<std::vector<double>> out;
+  std::vector<std::size_t> skipped;
+  for (std::size_t i : order) {
+    if (out.size() == want) break;
+    bool near = false;
+    for (const auto& y : out) near = near || distance(candidates[i], y) < min_distance;
+    if (near)
+      skipped.push_back(i);
+    else
+      out.push_back(candidates[i]);
+  }
+  for (std::size_t k = 0; k < skipped.size() && out.size() < want; ++k) out.push_back(candidates[skipped[k]]);
+  return out;
 }
 
 }  // namespace dgcs

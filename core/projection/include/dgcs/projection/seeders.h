@@ -55,4 +55,19 @@ bool is_rand_in_mix(int i, double share);
 void mix_in_rand_seeds(const Problem& problem, const std::vector<double>& reference, std::uint64_t seed, double share,
                        std::vector<std::vector<double>>& seeds, const RandSeederOptions& options = {});
 
+// How far a seed is from feasible, as the analytic term measures it (docs/constraints.md): the
+// sum over phi's rows of (s_b v)^2, v = phi on equality rows and max(0, phi) on inequality rows,
+// s_b the block's row scale, plus each component's squared distance outside its bounds; taken at
+// wrap_seed_yaws(seed), where the projection starts. Non-finite: +infinity.
+double seed_violation_sq(const Problem& problem, const std::vector<double>& seed);
+
+// The order in which to try seeds (bench_trials --rank-from, dgcs solve|sample --rank-from): the
+// candidates sorted by seed_violation_sq, each taken unless it lies within `min_distance` of one
+// already taken (distance: the root mean square over components of the difference divided by the
+// component's bound range), so that a cluster of near-equal seeds costs one trial; the skipped
+// ones follow in the same order. Returns min(n, candidates) seeds. Deterministic (ties keep the
+// candidates' order). Throws dgcs::Error for a negative n or min_distance, or a seed of the wrong size.
+std::vector<std::vector<double>> rank_seeds(const Problem& problem, const std::vector<std::vector<double>>& candidates, int n,
+                                            double min_distance);
+
 }  // namespace dgcs
