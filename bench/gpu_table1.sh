@@ -13,7 +13,8 @@
 #   STAGES    "train eval" (default), "train" or "eval"
 #   STEPS     each model's steps (5000); TRAIN_S the wall-clock cap of this call's training (500 s):
 #             `timeout` cuts it, the last checkpoint (--save-every 250) counts, the next call resumes
-#   SEEDS     training seeds ("0 1 2"); VARIANTS ("joint:0 joint:10 factored:0 factored:10", model:beta)
+#   SEEDS     training seeds ("0 1 2"); VARIANTS ("joint:0 joint:10 factored:0 factored:10", model:beta, or
+#             model:beta:order for a factored model of another sampling order, e.g. factored:10:p,q1,t,q2)
 #   EVAL_N    seeds per test instance in evaluate (4000, the paper's); EVAL_INSTANCES (30)
 #   EVAL_WORKERS batched-projector threads per evaluate (2; all models are evaluated at once);
 #             EVAL_S a wall-clock cap per evaluate (150 s: a model cut there has no JSON, the rest do)
@@ -68,7 +69,11 @@ else
   if command -v nvidia-cuda-mps-control > /dev/null && nvidia-cuda-mps-control -d 2> /dev/null; then mps=1; fi
   echo "MPS: $mps" | tee -a "$status"
 fi
-name_of() { echo "${1%%:*}-b${1##*:}-s$2"; }
+# a variant: model:beta[:order] (order: `dgcs train --order`, commas, factored only)
+kind_of() { echo "${1%%:*}"; }
+beta_of() { local r=${1#*:}; echo "${r%%:*}"; }
+order_of() { local r=${1#*:}; [ "$r" != "${r#*:}" ] && echo "${r#*:}"; }
+name_of() { local o; o=$(order_of "$1"); echo "$(kind_of "$1")-b$(beta_of "$1")${o:+-o${o//,/_}}-s$2"; }
 # whatever happens: MPS stopped (if this script started it) and the logs archived
 finish() {
   [ "$mps" = 1 ] && echo quit | nvidia-cuda-mps-control
@@ -87,8 +92,9 @@ if [[ " $stages " == *" train "* ]]; then
   for s in $seeds; do
     for v in $variants; do
       n=$(name_of "$v" "$s")
-      timeout -k 10 "$train_s" "$dgcs" train --data "$data" --out "$state/models/$n.safetensors" --model "${v%%:*}" \
-        --beta "${v##*:}" --steps "$steps" --seed "$s" --device "$device" --threads 1 --save-every 250 \
+      o=$(order_of "$v")
+      timeout -k 10 "$train_s" "$dgcs" train --data "$data" --out "$state/models/$n.safetensors" --model "$(kind_of "$v")" \
+        --beta "$(beta_of "$v")" ${o:+--order "$o"} --steps "$steps" --seed "$s" --device "$device" --threads 1 --save-every 250 \
         --eval-every 1000 --eval-scenes 8 --eval-seeds 16 --log "$state/logs/$n.csv" "${train_args[@]}" >> "$state/logs/$n.log" 2>&1 &
     done
   done
@@ -143,7 +149,7 @@ elif [[ " $stages " == *" eval "* ]]; then
   done
   (cd "$state/eval" && tar -czf "$out/table1_eval.tgz" ./*.json ./*.err 2> /dev/null)
   # the joint models, stripped, one file per beta (each file that comes back must stay under 16 MiB)
-  for b in $(for v in $variants; do [ "${v%%:*}" = joint ] && echo "${v##*:}"; done); do
+  for b in $(for v in $variants; do [ "$(kind_of "$v")" = joint ] && beta_of "$v"; done); do
     (cd "$state/eval" && tar -czf "$out/table1_models_joint_b$b.tgz" joint-b$b-*.gen.safetensors 2> /dev/null)
   done
 fi

@@ -103,7 +103,7 @@ struct CircleRun {
   std::unique_ptr<nn::FactoredTrainer> trainer;
 };
 
-CircleRun make_run(dgcs::cpu::CpuNnBackend& be, bool y_has_parent, const nn::GanDataset& d) {
+CircleRun make_run(dgcs::cpu::CpuNnBackend& be, bool y_has_parent, const nn::GanDataset& d, std::int64_t sampled_parents_from = 0) {
   CircleRun r;
   r.problem = std::make_unique<CircleProblem>(y_has_parent);
   const nn::FactoredModel m = circle_model(*r.problem, d);
@@ -112,7 +112,9 @@ CircleRun make_run(dgcs::cpu::CpuNnBackend& be, bool y_has_parent, const nn::Gan
   o.unit_scales = true;
   o.block_weight = nn::factor_block_weight(r.problem->variables(), r.problem->sampling_order(), "y");
   r.phi_y = cb.prepare({r.problem.get()}, o);
-  r.trainer = std::make_unique<nn::FactoredTrainer>(m, circle_config(), be, d, std::vector<const dgcs::ProblemBatch*>{nullptr, r.phi_y.get()});
+  nn::GanTrainConfig config = circle_config();
+  config.sampled_parents_from = sampled_parents_from;
+  r.trainer = std::make_unique<nn::FactoredTrainer>(m, config, be, d, std::vector<const dgcs::ProblemBatch*>{nullptr, r.phi_y.get()});
   return r;
 }
 
@@ -185,6 +187,40 @@ TEST(NnFactored, ToyCircleLearnsTheConditionalAndCoversIt) {
   EXPECT_GT(before.radius_error, 0.1);  // the untrained control is off the manifold
   EXPECT_LT(std::abs(ctrl.slope), 0.1);  // without the parent, y cannot follow x
   EXPECT_GT(ctrl.radius_error, 1.5 * after.radius_error);
+  // the second phase from step 300 (y | x on x drawn by G_x): the conditional stays learned
+  CircleRun second = make_run(be, true, d, kSteps / 2);
+  for (int i = 0; i < kSteps; ++i) second.trainer->step();
+  const CircleScore two = score(be, *second.trainer, 400);
+  std::printf("second phase from step %d: radius error %.4f, slope %.3f, ancestral slope %.3f, min angle bin %.3f\n", kSteps / 2,
+              two.radius_error, two.slope, two.ancestral_slope, two.min_angle_bin);
+  EXPECT_LT(two.radius_error, 0.3 * before.radius_error);
+  EXPECT_NEAR(two.slope, 0.25, 0.07);
+  EXPECT_NEAR(two.ancestral_slope, 0.25, 0.07);
+}
+
+// The second phase starts at update S: before it the run is the first phase's bit for bit, from
+// it on the updates differ (y's parents now G_x's, not the data's); a run resumed inside the
+// second phase continues it exactly.
+TEST(NnFactored, SecondPhaseStartsAtItsStepAndResumes) {
+  const nn::GanDataset d = circle_data(64, 4);
+  dgcs::cpu::CpuNnBackend be;
+  CircleRun plain = make_run(be, true, d), second = make_run(be, true, d, 3);
+  for (int i = 0; i < 2; ++i) plain.trainer->step(), second.trainer->step();
+  EXPECT_EQ(plain.trainer->generator_params_host(1), second.trainer->generator_params_host(1));
+  plain.trainer->step(), second.trainer->step();
+  EXPECT_NE(plain.trainer->generator_params_host(1), second.trainer->generator_params_host(1));
+  EXPECT_EQ(plain.trainer->generator_params_host(0), second.trainer->generator_params_host(0));  // x has no parents
+  CircleRun straight = make_run(be, true, d, 2);
+  for (int i = 0; i < 5; ++i) straight.trainer->step();
+  CircleRun first = make_run(be, true, d, 2);
+  for (int i = 0; i < 3; ++i) first.trainer->step();
+  const nn::FactoredCheckpoint c = nn::factored_checkpoint_from_safetensors(nn::decode_safetensors(
+      nn::encode_safetensors(nn::factored_checkpoint_to_safetensors(first.trainer->checkpoint("toy-circle", first.problem->variables())))));
+  EXPECT_EQ(c.config.sampled_parents_from, 2);
+  nn::FactoredTrainer resumed(c, be, d, {nullptr, first.phi_y.get()});
+  for (int i = 0; i < 2; ++i) resumed.step();
+  EXPECT_EQ(straight.trainer->checkpoint("toy-circle", straight.problem->variables()).generator,
+            resumed.checkpoint("toy-circle", first.problem->variables()).generator);
 }
 
 // d L_y / d params of the generator (adversarial + beta ||phi_y||^2, through the critic, the
@@ -192,7 +228,8 @@ TEST(NnFactored, ToyCircleLearnsTheConditionalAndCoversIt) {
 TEST(NnFactored, GeneratorGradientMatchesCentralDifferences) {
   const nn::GanDataset d = circle_data(128, 2);
   dgcs::cpu::CpuNnBackend be;
-  CircleRun run = make_run(be, true, d);
+  for (std::int64_t sampled_from : {0, 1}) {  // the data's parents; the second phase's sampled ones
+  CircleRun run = make_run(be, true, d, sampled_from);
   for (int i = 0; i < 3; ++i) run.trainer->step();  // a critic that is not at its initialization
   for (std::size_t k : {std::size_t(0), std::size_t(1)}) {
     run.trainer->generator_loss_grad(k);
@@ -215,8 +252,9 @@ TEST(NnFactored, GeneratorGradientMatchesCentralDifferences) {
     }
     run.trainer->set_generator_params(k, p0);
     // a leaky ReLU kink inside +-h may spoil one difference; more means a wrong gradient
-    EXPECT_GE(ok, checked - 1) << "factor " << k;
+    EXPECT_GE(ok, checked - 1) << "factor " << k << ", sampled parents from " << sampled_from;
     EXPECT_GE(checked, 20);
+  }
   }
 }
 

@@ -98,7 +98,7 @@ int run_train(const std::vector<std::string>& argv) {
   using namespace dgcs;
   Args args(argv, {"data", "model", "beta", "device", "out", "steps", "batch", "seed", "log", "plot", "save-every", "print-every",
                    "z-dim", "encoder-channels", "feature-dim", "hidden", "critic-steps", "eval-every", "eval-scenes", "eval-seeds",
-                   "threads", "critic-input", "row-scales", "betas", "bound-weight", "gpus", "replicas", "order"});
+                   "threads", "critic-input", "row-scales", "betas", "bound-weight", "gpus", "replicas", "order", "sampled-parents-from"});
   args.expect_positional(0, "no positional argument");
   const std::string data_dir = args.require("data");
   const std::string out = args.require("out");
@@ -160,6 +160,11 @@ int run_train(const std::vector<std::string>& argv) {
   config.unit_row_scales = row_scales == "unit";
   config.bound_weight = cli::parse_double(args.get("bound-weight").value_or("1"), "--bound-weight");
   if (!(config.bound_weight >= 0)) throw UsageError{"--bound-weight must be >= 0"};
+  if (auto sp = args.get("sampled-parents-from")) {
+    if (!factored) throw UsageError{"--sampled-parents-from (the second phase: parents drawn by the upstream generators) goes with --model factored"};
+    config.sampled_parents_from = cli::parse_int(*sp, "--sampled-parents-from");
+    if (config.sampled_parents_from < 0) throw UsageError{"--sampled-parents-from must be >= 0 (0: never)"};
+  }
   try {
     nn::validate_train_config(config);
   } catch (const Error& e) {
@@ -402,9 +407,12 @@ const bool registered = dgcs::cli::register_command(
      "       [--z-dim Z] [--encoder-channels C1,C2,..] [--feature-dim F] [--hidden H1,H2,..]\n"
      "       [--eval-every K] [--eval-scenes S] [--eval-seeds N] [--threads T] [--critic-input standard|identity]\n"
      "       [--row-scales rows|unit] [--bound-weight W] [--gpus N|all | --replicas N] [--order v1,v2,..]\n"
+     "       [--sampled-parents-from S]\n"
      "  --model factored: one generator and critic per variable of the task's graph, sampled in its order\n"
      "  (docs/factored.md); --beta is every factor's beta_v unless --betas names the variable; --order v1,v2,..:\n"
-     "  another sampling order (each variable's parents: the others of the blocks it completes; checked).\n"
+     "  another sampling order (each variable's parents: the others of the blocks it completes; checked);\n"
+     "  --sampled-parents-from S: from generator update S on, each factor's update conditions on parents drawn\n"
+     "  by the upstream generators (the second phase; default 0: never).\n"
      "  defaults: --model joint, --beta 0, --device auto (cuda where a GPU is present, else cpu), --steps 1000,\n"
      "  --batch 64, --seed 0, --save-every 100,"
      "  --critic-steps 5, the docs/nn.md architecture, --threads = online CPUs (the same bits for any count),\n"

@@ -21,6 +21,7 @@ struct FactoredTrainer::Factor {
   int cv = 0, cp = 0, R = 0;
   Array<int> rows, inst;
   Array<float> batch, tau, z, gside, cfake, creal, cvtmp, eps, dout, gdside, dx, xfull, sq, gradfull;
+  Array<float> xps, cps;  // the second phase: sampled parents (B x parent_dim) and their code (B x cp)
   Array<CriticLossValues> critic_values;
   Array<GeneratorLossValues> gen_values;
 };
@@ -36,6 +37,12 @@ void gather_parents(NnBackend& be, const FactorNet& f, const float* x, int x_str
     at += f.parent_sizes[k];
   }
 }
+
+// The second phase's rows: one stream for every factor, so that all factors draw the same rows
+// (draw_rows' picks depend on the seed, the stream, k and data.n only, and every factor's dataset
+// has the data's n rows); distinct from every factor's own stream base ((k + 1) 2^40).
+constexpr std::uint64_t kChainRowsStream = std::uint64_t(0xFFFFFF) << 40;
+constexpr int kChainRowsDraw = 252, kChainZDraw = 254;
 
 }  // namespace
 
@@ -156,9 +163,52 @@ void FactoredTrainer::setup(const GanDataset& data) {
     f->xfull = Array<float>(backend_, std::int64_t(B) * X);
     f->sq = Array<float>(backend_, B);
     f->gradfull = Array<float>(backend_, std::int64_t(B) * X);
+    f->xps = Array<float>(backend_, std::int64_t(B) * std::max(1, fn.parent_dim()));
+    f->cps = Array<float>(backend_, std::int64_t(B) * std::max(1, f->cp));
     f->critic_values = zeros<CriticLossValues>(backend_, 1, st);
     f->gen_values = zeros<GeneratorLossValues>(backend_, 1, st);
     f_.push_back(std::move(f));
+  }
+  xs_ = Array<float>(backend_, std::int64_t(B) * X);
+}
+
+bool FactoredTrainer::sampled_phase() const {
+  return config_.sampled_parents_from > 0 && iteration_ + 1 >= config_.sampled_parents_from;
+}
+
+// The second phase's chain: on the step's common rows (kChainRowsStream), every factor in the
+// graph's order draws x_v = G_v(z, c(x_Pa)) with x_Pa the values drawn before it in this pass
+// (factor 0's: the data rows' x), into xs_ (B x x_dim). Parameters as at the start of the step.
+void FactoredTrainer::sample_parents_chain() {
+  const int B = local_batch_, X = model_.x_dim;
+  const std::int64_t first = std::int64_t(replica_.rank()) * B;
+  for (std::size_t k = 0; k < f_.size(); ++k) {
+    Factor& f = *f_[k];
+    const FactorNet& fn = *f.net;
+    const Stream st = f.stream;
+    const int gs = fn.z_dim + f.cp;
+    backend_.draw_rows(f.data, config_.seed, DrawStream{kChainRowsStream, it_.data()}, kChainRowsDraw, first, B, f.rows.data(),
+                       f.inst.data(), f.batch.data(), f.tau.data(), st);
+    if (k == 0) backend_.axpby_columns(B, X, 1.f, f.batch.data() + f.cv + f.cp, f.R, 0.f, xs_.data(), X, st);
+    backend_.draw_normal(config_.seed, DrawStream{factor_stream_base(k), it_.data()}, kChainZDraw, first * fn.z_dim, f.z.size(),
+                         f.z.data(), st);
+    backend_.axpby_columns(B, fn.z_dim, 1.f, f.z.data(), fn.z_dim, 0.f, f.gside.data(), gs, st);
+    if (f.cp > 0) {
+      gather_parents(backend_, fn, xs_.data(), X, B, f.xps.data(), st);
+      backend_.encode_rows(fn.parent_input, fn.parent_dim(), f.xps.data(), B, f.cps.data(), st);
+      backend_.axpby_columns(B, f.cp, 1.f, f.cps.data(), f.cp, 0.f, f.gside.data() + fn.z_dim, gs, st);
+    }
+    backend_.forward(fn.generator, f.g.params.data(), f.gside.data(), f.tau.data(), B, *f.gctx, *f.ws, st);
+    backend_.axpby_columns(B, fn.size, 1.f, f.gctx->output(), fn.size, 0.f, xs_.data() + fn.offset, X, st);
+    backend_.synchronize(st);  // the next factor reads xs_ on its own stream
+  }
+  // every factor's sampled parents, in code form, for its generator update
+  for (auto& fp : f_) {
+    Factor& f = *fp;
+    if (f.cp == 0) continue;
+    gather_parents(backend_, *f.net, xs_.data(), X, B, f.xps.data(), f.stream);
+    backend_.encode_rows(f.net->parent_input, f.net->parent_dim(), f.xps.data(), B, f.cps.data(), f.stream);
+    backend_.synchronize(f.stream);
   }
 }
 
@@ -193,22 +243,30 @@ void FactoredTrainer::enqueue_factor(std::size_t k) {
 
 // Factor k's batch (draws jr, jz of the current iteration), its generator side [z | c(x_Pa) of the
 // batch's rows], G_v's forward pass and the fake critic input [c(G_v) | c(x_Pa)].
-void FactoredTrainer::generate(std::size_t k, int jr, int jz) {
+// sampled: the second phase's generator update: the chain's rows, the parents' code from
+// sample_parents_chain (f.cps) instead of the data's.
+void FactoredTrainer::generate(std::size_t k, int jr, int jz, bool sampled) {
   Factor& f = *f_[k];
   const FactorNet& fn = *f.net;
   const int B = local_batch_, cs = f.cv + f.cp, gs = fn.z_dim + f.cp;
   const std::int64_t first = std::int64_t(replica_.rank()) * B;  // this replica's slice of the batch
   const DrawStream at{factor_stream_base(k), it_.data()};
   const Stream st = f.stream;
-  backend_.draw_rows(f.data, config_.seed, at, jr, first, B, f.rows.data(), f.inst.data(), f.batch.data(), f.tau.data(), st);
+  if (sampled)
+    backend_.draw_rows(f.data, config_.seed, DrawStream{kChainRowsStream, it_.data()}, kChainRowsDraw, first, B, f.rows.data(),
+                       f.inst.data(), f.batch.data(), f.tau.data(), st);
+  else
+    backend_.draw_rows(f.data, config_.seed, at, jr, first, B, f.rows.data(), f.inst.data(), f.batch.data(), f.tau.data(), st);
   backend_.draw_normal(config_.seed, at, jz, first * fn.z_dim, f.z.size(), f.z.data(), st);
   backend_.axpby_columns(B, fn.z_dim, 1.f, f.z.data(), fn.z_dim, 0.f, f.gside.data(), gs, st);
-  if (f.cp > 0) backend_.axpby_columns(B, f.cp, 1.f, f.batch.data() + f.cv, f.R, 0.f, f.gside.data() + fn.z_dim, gs, st);
+  const float* parent_code = sampled ? f.cps.data() : f.batch.data() + f.cv;
+  const int parent_stride = sampled ? f.cp : f.R;
+  if (f.cp > 0) backend_.axpby_columns(B, f.cp, 1.f, parent_code, parent_stride, 0.f, f.gside.data() + fn.z_dim, gs, st);
   backend_.forward(fn.generator, f.g.params.data(), f.gside.data(), f.tau.data(), B, *f.gctx, *f.ws, st);
   // the fake critic input [c(G) | c(x_Pa)]
   backend_.encode_rows(fn.x_input, fn.size, f.gctx->output(), B, f.cvtmp.data(), st);
   backend_.axpby_columns(B, f.cv, 1.f, f.cvtmp.data(), f.cv, 0.f, f.cfake.data(), cs, st);
-  if (f.cp > 0) backend_.axpby_columns(B, f.cp, 1.f, f.batch.data() + f.cv, f.R, 0.f, f.cfake.data() + f.cv, cs, st);
+  if (f.cp > 0) backend_.axpby_columns(B, f.cp, 1.f, parent_code, parent_stride, 0.f, f.cfake.data() + f.cv, cs, st);
 }
 
 // The generator update's loss gradient of factor k into its gradient buffer (no update).
@@ -217,7 +275,8 @@ void FactoredTrainer::generator_grad(std::size_t k) {
   const FactorNet& fn = *f.net;
   const int B = local_batch_, X = model_.x_dim, cs = f.cv + f.cp;
   const Stream st = f.stream;
-  generate(k, 252, 253);
+  const bool sampled = sampled_phase();
+  generate(k, 252, 253, sampled);
   GeneratorLossValues* gv = f.gen_values.data();
   if (config_.adversarial_weight > 0) {
     backend_.forward(fn.critic, f.d.params.data(), f.cfake.data(), f.tau.data(), B, *f.dctx, *f.ws, st);
@@ -230,8 +289,12 @@ void FactoredTrainer::generator_grad(std::size_t k) {
     backend_.zero(&gv->adversarial, sizeof(float), st);
   }
   if (phi_[k] && fn.beta > 0) {
-    // x of the batch's rows with x_v replaced by G_v's: phi_v sees v and its parents
-    backend_.axpby_columns(B, X, 1.f, f.batch.data() + cs, f.R, 0.f, f.xfull.data(), X, st);
+    // x of the batch's rows with x_v replaced by G_v's: phi_v sees v and its parents (the second
+    // phase: the chain's x, its parents sampled)
+    if (sampled)
+      backend_.copy(f.xfull.data(), xs_.data(), sizeof(float) * std::size_t(B) * std::size_t(X), st);
+    else
+      backend_.axpby_columns(B, X, 1.f, f.batch.data() + cs, f.R, 0.f, f.xfull.data(), X, st);
     backend_.axpby_columns(B, fn.size, 1.f, f.gctx->output(), fn.size, 0.f, f.xfull.data() + fn.offset, X, st);
     backend_.synchronize(st);
     phi_[k]->violation_sq(f.xfull.data(), f.inst.data(), B, f.sq.data(), f.gradfull.data(), st.handle);
@@ -245,6 +308,7 @@ void FactoredTrainer::generator_grad(std::size_t k) {
 
 float FactoredTrainer::generator_loss_grad(std::size_t k) {
   DGCS_CHECK(k < f_.size(), "generator_loss_grad: no factor " + std::to_string(k));
+  if (sampled_phase()) sample_parents_chain();
   generator_grad(k);
   const GeneratorLossValues v = to_host(f_[k]->gen_values, f_[k]->stream).at(0);
   return float(config_.adversarial_weight * v.adversarial + f_[k]->net->beta * v.analytic);
@@ -257,6 +321,7 @@ void FactoredTrainer::set_generator_params(std::size_t k, const std::vector<floa
 }
 
 void FactoredTrainer::enqueue_step() {
+  if (sampled_phase()) sample_parents_chain();  // before any update: the parents at the step's start
   for (std::size_t k = 0; k < f_.size(); ++k) enqueue_factor(k);
   for (auto& f : f_) backend_.synchronize(f->stream);
   backend_.advance(it_.data(), Stream{});

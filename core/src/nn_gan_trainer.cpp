@@ -204,6 +204,7 @@ GanTrainer::GanTrainer(const Checkpoint& c, NnBackend& backend, const GanDataset
 void GanTrainer::check(const GanDataset& data) const {
   validate_model(model_);
   validate_train_config(config_);
+  DGCS_CHECK(config_.sampled_parents_from == 0, "GanTrainer: the joint model has no parents to sample (sampled_parents_from is the factored model's)");
   data.validate(model_);
   (void)local_batch(config_.batch, replica_);
   DGCS_CHECK(phi_ != nullptr || config_.beta == 0.0, "GanTrainer: beta > 0 needs an analytic term");

@@ -77,6 +77,7 @@ std::string train_config_to_json(const GanTrainConfig& c) {
          {"seed", std::to_string(c.seed)}};
   if (c.unit_row_scales) j["unit_row_scales"] = true;
   if (c.bound_weight != 0) j["bound_weight"] = c.bound_weight;
+  if (c.sampled_parents_from != 0) j["sampled_parents_from"] = c.sampled_parents_from;
   return j.dump();
 }
 
@@ -97,6 +98,10 @@ GanTrainConfig train_config_from_json(const std::string& text) {
   if (j.contains("bound_weight")) {  // absent: 0 (checkpoints before the bound rows)
     c.bound_weight = num(j["bound_weight"], "bound_weight");
     j.erase("bound_weight");
+  }
+  if (j.contains("sampled_parents_from")) {  // absent: 0 (never; checkpoints before the second phase)
+    c.sampled_parents_from = integer(j["sampled_parents_from"], "sampled_parents_from");
+    j.erase("sampled_parents_from");
   }
   only(j, "", {"batch", "critic_steps", "lambda_gp", "beta", "adversarial_weight", "adam_generator", "adam_critic", "seed"});
   c.batch = int(integer(j["batch"], "batch"));
@@ -124,6 +129,7 @@ void validate_train_config(const GanTrainConfig& c) {
   if (!(c.beta >= 0 && std::isfinite(c.beta))) fail("beta", "must be finite and >= 0");
   if (!(c.adversarial_weight >= 0 && std::isfinite(c.adversarial_weight))) fail("adversarial_weight", "must be finite and >= 0");
   if (!(c.bound_weight >= 0 && std::isfinite(c.bound_weight))) fail("bound_weight", "must be finite and >= 0");
+  if (c.sampled_parents_from < 0) fail("sampled_parents_from", "must be >= 0 (0: never)");
   if (c.adversarial_weight > 0 && c.critic_steps < 1) fail("critic_steps", "must be >= 1 when adversarial_weight > 0");
   check_adam(c.adam_generator, "adam_generator");
   check_adam(c.adam_critic, "adam_critic");

@@ -5,7 +5,11 @@
 //   L_v = -w E D_v(c(G_v(z; tau[C_v], c(x_Pa))), c(x_Pa)) + beta_v E ||phi_v(x with x_v = G_v(..))||^2
 // with phi_v the blocks whose last-sampled variable is v (a ProblemBatch prepared with
 // factor_block_weight). Each factor holds its own contexts, workspace and buffers, so all factors'
-// ops are in flight together (one stream each on the GPU). Draws: factor k uses
+// ops are in flight together (one stream each on the GPU). Second phase (config.sampled_parents_from
+// = S > 0: from update S on): at the start of the step one ancestral pass of all factors on common
+// rows draws every variable; each factor's generator update then conditions on its parents from
+// that pass (adversarial and analytic terms alike; no gradient into the upstream factors), its
+// critic still on the data's conditionals. Draws: factor k uses
 // PhiloxStream(seed, (k + 1) 2^40 + train_stream(iteration, j)) with the joint trainer's j.
 #pragma once
 
@@ -85,8 +89,10 @@ class FactoredTrainer {
   struct Factor;
   void setup(const GanDataset& data);
   void enqueue_factor(std::size_t k);
-  void generate(std::size_t k, int jr, int jz);
+  void generate(std::size_t k, int jr, int jz, bool sampled = false);
   void generator_grad(std::size_t k);
+  bool sampled_phase() const;   // config_.sampled_parents_from reached at this step
+  void sample_parents_chain();  // the second phase's ancestral pass into xs_
 
   FactoredModel model_;
   GanTrainConfig config_;
@@ -97,6 +103,7 @@ class FactoredTrainer {
   std::int64_t iteration_ = 0;
   Array<std::int64_t> it_;
   Array<float> x_;  // the data rows (raw x), n x x_dim
+  Array<float> xs_;  // the second phase: the chain's x on the step's common rows (local batch x x_dim)
   std::vector<std::unique_ptr<Factor>> f_;
 };
 

@@ -45,6 +45,11 @@ struct GanTrainConfig {
   // The variables' bounds as rows of the analytic term, each of this weight (BatchOptions::
   // bound_weights; docs/constraints.md, "The analytic term"): 0, none (checkpoints before them).
   double bound_weight = 0.0;
+  // The factored model's second phase (docs/factored.md): from generator update S on (iteration
+  // >= S - 1, so S = 1 is every update), each factor's generator update conditions on parents
+  // sampled by the upstream generators at the start of the step instead of the data's; 0: never.
+  // The joint model has no parents and refuses it.
+  std::int64_t sampled_parents_from = 0;
 };
 
 // As JSON (the checkpoint's "training_config" metadata) and back; reading names the bad field.
