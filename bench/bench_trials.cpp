@@ -7,10 +7,11 @@
 //                [--repeats 1] [--test-problems M] [--workers W] [--seed S] [--max-iter I]
 //                [--json OUT.json] [--difficulty hard|easy] [--device cpu|cuda] [--pool DIR]
 //                [--first-feasible N] [--first-feasible-projector ipopt|hybrid|gpu] [--rand-share F]
-//                [--rank-from N [--min-distance D]]
+//                [--rand-data-share F] [--rank-from N [--min-distance D]]
 // --rand-share F (with --seeder deep): the share F of each instance's seeds replaced by Rand seeds,
 // spread evenly (mix_in_rand_seeds, seeders.h: F = 0.5 alternates the generator's and Rand's,
 // the first trial the generator's); the Rand seeds from the same stream as the generator's z.
+// --rand-data-share F (with --seeder deep, not with --rand-share): the same, with Rand Data seeds.
 // --rank-from N (any seeder): each instance's tried seeds are the first of rank_seeds (seeders.h)
 // over N drawn ones: ordered by seed_violation_sq (the analytic term's squared violation), those
 // within --min-distance D (default 0.05, RMS over components in units of their bound range) of a
@@ -108,7 +109,7 @@ int run(int argc, char** argv) {
   int trials = 10, repeats = 1, workers = dgcs::online_cpus(), max_iter = 150, first_feasible = 0;
   long long test_problems = -1;
   unsigned long long seed = 0;
-  double rand_share = 0, min_distance = 0.05;
+  double rand_share = 0, rand_data_share = 0, min_distance = 0.05;
   int rank_from = 0;
   for (int i = 1; i < argc; i += 2) {
     const std::string a = argv[i];
@@ -132,6 +133,12 @@ int run(int argc, char** argv) {
       if (end == v.c_str() || *end != '\0' || !(rand_share >= 0 && rand_share <= 1))
         throw dgcs::Error("--rand-share must be a number in [0, 1], got '" + v + "'");
     }
+    else if (a == "--rand-data-share") {
+      char* end = nullptr;
+      rand_data_share = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(rand_data_share >= 0 && rand_data_share <= 1))
+        throw dgcs::Error("--rand-data-share must be a number in [0, 1], got '" + v + "'");
+    }
     else if (a == "--rank-from") rank_from = int(parse_int(a, v, 0));
     else if (a == "--min-distance") {
       char* end = nullptr;
@@ -147,6 +154,8 @@ int run(int argc, char** argv) {
   if (data.empty()) throw dgcs::Error("--data DIR (a dataset with train and test splits) is required");
   if (seeder != "rand-data" && seeder != "rand" && seeder != "deep") throw dgcs::Error("--seeder must be rand-data, rand or deep");
   if ((seeder == "deep") != !model_path.empty()) throw dgcs::Error("--model M.safetensors goes with --seeder deep (and it needs one)");
+  if (rand_data_share > 0 && (seeder != "deep" || rand_share > 0))
+    throw dgcs::Error("--rand-data-share goes with --seeder deep, without --rand-share (a mix of the generator's seeds and Rand Data's)");
   if (rand_share > 0 && seeder != "deep") throw dgcs::Error("--rand-share goes with --seeder deep (a mix of the generator's seeds and Rand's)");
   if (rank_from > 0 && rank_from < trials)
     throw dgcs::Error("--rank-from " + std::to_string(rank_from) + ": the candidates must be at least --trials (" + std::to_string(trials) + ")");
@@ -169,7 +178,7 @@ int run(int argc, char** argv) {
   const dgcs::TaskSpec& task = dgcs::task_spec(train.task);
   if (!difficulty.empty() && train.spec.difficulty != difficulty)
     throw dgcs::Error(data + ": a dataset of difficulty '" + train.spec.difficulty + "', not '" + difficulty + "'");
-  if (seeder == "rand-data" && train.x.empty()) throw dgcs::Error(data + ": the train split has no solutions");
+  if ((seeder == "rand-data" || rand_data_share > 0) && train.x.empty()) throw dgcs::Error(data + ": the train split has no solutions");
   long long M = (long long)test.scenes.size();
   if (test_problems >= 0) M = std::min(M, test_problems);
   if (M < 1) throw dgcs::Error(data + ": no test instances");
@@ -229,6 +238,11 @@ int run(int argc, char** argv) {
     if (seeder == "rand") return dgcs::rand_seeds(problem, task.reference_point(problem), s, n);
     auto out = deep_seeds(test.scenes[size_t(j)], problem.num_variables(), s, n);
     dgcs::mix_in_rand_seeds(problem, task.reference_point(problem), s, rand_share, out);
+    if (rand_data_share > 0) {  // the same positions as a Rand mix, Rand Data's seed i there
+      const auto rd = dgcs::rand_data_seeds(train.x, problem.num_variables(), s, n);
+      for (int i = 0; i < n; ++i)
+        if (dgcs::is_rand_in_mix(i, rand_data_share)) out[size_t(i)] = rd[size_t(i)];
+    }
     return out;
   };
   // --rank-from N: the n tried are the first n of rank_seeds over N drawn (ranking time in seed_s)
@@ -355,6 +369,7 @@ int run(int argc, char** argv) {
                        {"pool", pool_dir.empty() ? data : pool_dir},
                        {"seeder", seeder},
                        {"rand_share", rand_share},
+                       {"rand_data_share", rand_data_share},
                        {"rank_from", rank_from},
                        {"min_distance", rank_from > 0 ? min_distance : 0.0},
                        {"rank_s", rank_s},

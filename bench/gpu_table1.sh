@@ -14,7 +14,8 @@
 #   STEPS     each model's steps (5000); TRAIN_S the wall-clock cap of this call's training (500 s):
 #             `timeout` cuts it, the last checkpoint (--save-every 250) counts, the next call resumes
 #   SEEDS     training seeds ("0 1 2"); VARIANTS ("joint:0 joint:10 factored:0 factored:10", model:beta, or
-#             model:beta:order for a factored model of another sampling order, e.g. factored:10:p,q1,t,q2)
+#             model:beta:opt for a factored model of another sampling order, e.g. factored:10:p,q1,t,q2, or
+#             with the second phase from step S, e.g. factored:10:sp1000)
 #   EVAL_N    seeds per test instance in evaluate (4000, the paper's); EVAL_INSTANCES (30)
 #   EVAL_WORKERS batched-projector threads per evaluate (2; all models are evaluated at once);
 #             EVAL_S a wall-clock cap per evaluate (150 s: a model cut there has no JSON, the rest do)
@@ -69,11 +70,13 @@ else
   if command -v nvidia-cuda-mps-control > /dev/null && nvidia-cuda-mps-control -d 2> /dev/null; then mps=1; fi
   echo "MPS: $mps" | tee -a "$status"
 fi
-# a variant: model:beta[:order] (order: `dgcs train --order`, commas, factored only)
+# a variant: model:beta[:opt], opt either an order (`dgcs train --order`, commas) or spS
+# (`--sampled-parents-from S`); factored only
 kind_of() { echo "${1%%:*}"; }
 beta_of() { local r=${1#*:}; echo "${r%%:*}"; }
-order_of() { local r=${1#*:}; [ "$r" != "${r#*:}" ] && echo "${r#*:}"; }
-name_of() { local o; o=$(order_of "$1"); echo "$(kind_of "$1")-b$(beta_of "$1")${o:+-o${o//,/_}}-s$2"; }
+opt_of() { local r=${1#*:}; [ "$r" != "${r#*:}" ] && echo "${r#*:}"; }
+opt_args() { local o; o=$(opt_of "$1"); case $o in "") ;; sp*) echo "--sampled-parents-from ${o#sp}" ;; *) echo "--order $o" ;; esac; }
+name_of() { local o; o=$(opt_of "$1"); o=${o//,/_}; [ -n "$o" ] && [ "${o#sp}" = "$o" ] && o=o$o; echo "$(kind_of "$1")-b$(beta_of "$1")${o:+-$o}-s$2"; }
 # whatever happens: MPS stopped (if this script started it) and the logs archived
 finish() {
   [ "$mps" = 1 ] && echo quit | nvidia-cuda-mps-control
@@ -92,9 +95,9 @@ if [[ " $stages " == *" train "* ]]; then
   for s in $seeds; do
     for v in $variants; do
       n=$(name_of "$v" "$s")
-      o=$(order_of "$v")
+      read -r -a o <<< "$(opt_args "$v")"
       timeout -k 10 "$train_s" "$dgcs" train --data "$data" --out "$state/models/$n.safetensors" --model "$(kind_of "$v")" \
-        --beta "$(beta_of "$v")" ${o:+--order "$o"} --steps "$steps" --seed "$s" --device "$device" --threads 1 --save-every 250 \
+        --beta "$(beta_of "$v")" "${o[@]}" --steps "$steps" --seed "$s" --device "$device" --threads 1 --save-every 250 \
         --eval-every 1000 --eval-scenes 8 --eval-seeds 16 --log "$state/logs/$n.csv" "${train_args[@]}" >> "$state/logs/$n.log" 2>&1 &
     done
   done

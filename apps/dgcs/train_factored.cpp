@@ -153,6 +153,9 @@ int run_train_factored(const FactoredTrainInputs& in) {
     for (int c : f.channels) ch += (ch.empty() ? "" : ",") + std::to_string(c);
     std::fprintf(stderr, "  factor %-5s | %-24s channels %-8s beta %g\n", f.variable.c_str(), pa.empty() ? "-" : pa.c_str(), ch.c_str(), f.beta);
   }
+  if (in.config.sampled_parents_from > 0)
+    std::fprintf(stderr, "dgcs train: second phase from update %lld: parents drawn by the upstream generators\n",
+                 (long long)in.config.sampled_parents_from);
   if (in.world > 1)
     std::fprintf(stderr, "dgcs train: data parallel: %s, %d rows each\n", replicas.describe().c_str(), in.config.batch / in.world);
   const bool evaluating = in.eval_every > 0 && in.held->scenes() > 0;
