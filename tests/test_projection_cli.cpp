@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -12,6 +13,8 @@
 #include "dgcs/io/npy.h"
 #include "dgcs/io/scene_json.h"
 #include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/task.h"
+#include "dgcs/scenes/tasks.h"
 #include "fixtures.h"
 
 using namespace dgcs;
@@ -171,4 +174,36 @@ TEST(ProjectionCli, StopAfterReturnsAtTheFirstFeasibleAndTimesIt) {
   EXPECT_GT(rep3["first_feasible_ms"].get<double>(), 0);
   EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --n 4 --stop-after 0 --out " + (d / "o.npz"), d / "log"), 2);
   EXPECT_FALSE(fs::exists(d / "o.npz"));
+}
+
+// --rank-from N: the seeds projected are rank_seeds over the N drawn (the same seeds the library
+// gives), so their squared violation is lower than the first n drawn; --min-distance without
+// --rank-from, and N < n, refused.
+TEST(ProjectionCli, RankFromProjectsTheLeastViolatingOfTheDrawn) {
+  Dir d;
+  const auto hm = test::hand_made_pick_place();
+  save_scene(d / "scene.json", hm.scene);
+  ASSERT_EQ(run_cli("solve " + (d / "scene.json") + " --n 4 --rank-from 40 --workers 0 --max-iter 5 --out " + (d / "r.npz") +
+                        " --report " + (d / "r.json"),
+                    d / "log"),
+            0)
+      << read_file(d / "log");
+  const std::unique_ptr<Problem> P = task_spec("pick-place").make_problem(hm.scene);
+  const auto drawn = rand_seeds(*P, task_spec("pick-place").reference_point(*P), 0, 40);
+  const auto want = rank_seeds(*P, drawn, 4, 0.05);
+  const std::vector<double> got = decode_npy(*read_npz(d / "r.npz").find("seeds")).values<double>();
+  ASSERT_EQ(got.size(), 4u * 28u);
+  double ranked = 0, first = 0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    for (std::size_t k = 0; k < 28; ++k) EXPECT_DOUBLE_EQ(got[i * 28 + k], want[i][k]) << i << " " << k;
+    ranked += seed_violation_sq(*P, want[i]);
+    first += seed_violation_sq(*P, drawn[i]);
+  }
+  EXPECT_LT(ranked, first);
+  EXPECT_EQ(nlohmann::json::parse(read_file(d / "r.json"))["rank_from"], 40);
+  EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --n 4 --rank-from 3 --out " + (d / "x.npz"), d / "log"), 2);
+  EXPECT_NE(read_file(d / "log").find("at least --n (4)"), std::string::npos) << read_file(d / "log");
+  EXPECT_EQ(run_cli("solve " + (d / "scene.json") + " --n 4 --min-distance 0.1 --out " + (d / "x.npz"), d / "log"), 2);
+  EXPECT_NE(read_file(d / "log").find("--min-distance goes with --rank-from"), std::string::npos);
+  EXPECT_FALSE(fs::exists(d / "x.npz"));
 }

@@ -120,6 +120,53 @@ TEST(ShippedModelCli, RandShareMixesInSolvesRandSeedsAtEvenlySpreadRows) {
   fs::remove_all(dir);
 }
 
+// --rand-data-share F --data D: Rand Data's seed i (`dgcs solve --seeder rand-data`'s) at the mix's
+// rows, no Rand then; --rank-from N: the n kept are the least violating of the N drawn and mixed,
+// in that order (their violation no higher than the first n drawn); bad combinations refused.
+TEST(ShippedModelCli, RandDataShareAndRankFrom) {
+  const fs::path dir = fs::temp_directory_path() / ("dgcs_mixrd_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  auto p = [&dir](const std::string& f) { return (dir / f).string(); };
+  CliRun r = run_cli("scene new --task pick-place --seed 900002 --out '" + p("scene.json") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  auto seeds_of = [](const std::string& npz) { return dgcs::decode_npy(*dgcs::read_npz(npz).find("seeds")).values<double>(); };
+  // a pool of solutions: the feasible rows of a Rand solve
+  r = run_cli("solve '" + p("scene.json") + "' --seeder rand --n 16 --seed 2 --workers 2 --out '" + p("pool.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --seed 4 --device cpu --rand-share 0 --out '" + p("model.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --seed 4 --device cpu --rand-data-share 0.5 --data '" + p("pool.npz") +
+              "' --out '" + p("mixrd.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli("solve '" + p("scene.json") + "' --seeder rand-data --data '" + p("pool.npz") +
+              "' --n 6 --seed 4 --workers 0 --max-iter 1 --out '" + p("rd.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto model = seeds_of(p("model.npz")), mix = seeds_of(p("mixrd.npz")), rd = seeds_of(p("rd.npz"));
+  ASSERT_EQ(mix.size(), 6u * 28u);
+  for (size_t i = 0; i < 6; ++i)
+    for (size_t k = 0; k < 28; ++k) EXPECT_EQ(mix[i * 28 + k], (i % 2 ? rd : model)[i * 28 + k]) << "row " << i << " column " << k;
+  // ranked: 4 of 24 drawn
+  r = run_cli("sample --scene '" + p("scene.json") + "' --n 4 --seed 4 --device cpu --rand-data-share 0.5 --data '" + p("pool.npz") +
+              "' --rank-from 24 --out '" + p("ranked.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto ranked = seeds_of(p("ranked.npz"));
+  ASSERT_EQ(ranked.size(), 4u * 28u);
+  const auto npz = dgcs::read_npz(p("ranked.npz"));
+  const auto report = nlohmann::json::parse(dgcs::decode_npy(*npz.find("summary")).bytes);
+  EXPECT_EQ(report.at("rank_from"), 24) << report.dump();
+  EXPECT_EQ(report.at("rand_data_share"), 0.5);
+  EXPECT_EQ(report.at("rand_share"), 0.0);
+  EXPECT_NE(ranked, std::vector<double>(mix.begin(), mix.begin() + 4 * 28)) << "ranking changed nothing";
+  for (const std::string& bad : std::vector<std::string>{"--rand-data-share 0.5", "--data '" + p("pool.npz") + "'",
+                                "--rand-data-share 0.5 --data '" + p("pool.npz") + "' --rand-share 0.5", "--rank-from 3",
+                                "--min-distance 0.1"}) {
+    r = run_cli("sample --scene '" + p("scene.json") + "' --n 4 " + bad + " --out '" + p("bad.npz") + "'");
+    EXPECT_EQ(r.status, 2) << bad << ": " << r.out;
+    EXPECT_FALSE(fs::exists(p("bad.npz")));
+  }
+  fs::remove_all(dir);
+}
+
 INSTANTIATE_TEST_SUITE_P(Tasks, ShippedModel, ::testing::ValuesIn(kShippedTasks),
                          [](const auto& info) {
                            std::string s = info.param;

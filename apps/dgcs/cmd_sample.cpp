@@ -23,8 +23,10 @@
 #include "device_option.h"
 #include "shipped_models.h"
 #include "projector_choice.h"
+#include "seed_ranking.h"
 #include "dgcs/error.h"
 #include "dgcs/io/npy.h"
+#include "dgcs/io/solutions_file.h"
 #include "dgcs/io/scene_json.h"
 #include "dgcs/nn/checkpoint.h"
 #include "dgcs/nn/gan_trainer.h"
@@ -44,7 +46,7 @@ constexpr double kShippedModelRandShare = 0.5;  // --rand-share's default withou
 
 int run_sample(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device", "projector", "stop-after", "rand-share", "gpus"}, {"project"});
+  Args args(argv, {"model", "scene", "n", "out", "workers", "seed", "max-iter", "time-budget-ms", "device", "projector", "stop-after", "rand-share", "gpus", "rank-from", "min-distance", "rand-data-share", "data"}, {"project"});
   args.expect_positional(0, "no positional argument");
   const std::string scene_path = args.require("scene");
   const std::optional<std::string> model_option = args.get("model");
@@ -59,9 +61,17 @@ int run_sample(const std::vector<std::string>& argv) {
   if (seed < 0) throw UsageError{"--seed must be >= 0"};
   // Default: 0.5 with the shipped model (measured best: docs/nn.md, 200 fresh instances), 0 with
   // a model of the user's (the paper's seeder: the generator's seeds only).
+  // --rand-data-share F --data D.npz: that share Rand Data seeds instead (no Rand then by default)
+  const double rand_data_share = args.get("rand-data-share") ? cli::parse_double(*args.get("rand-data-share"), "--rand-data-share") : 0.0;
+  if (!(rand_data_share >= 0 && rand_data_share <= 1)) throw UsageError{"--rand-data-share must be in [0, 1] (the share of Rand Data seeds in the mix)"};
+  if ((rand_data_share > 0) != bool(args.get("data")))
+    throw UsageError{"--rand-data-share F and --data D.npz (the solutions Rand Data draws from) go together"};
   const double rand_share = args.get("rand-share") ? cli::parse_double(*args.get("rand-share"), "--rand-share")
-                                                   : (model_option ? 0.0 : kShippedModelRandShare);
+                                                   : (model_option || rand_data_share > 0 ? 0.0 : kShippedModelRandShare);
   if (!(rand_share >= 0 && rand_share <= 1)) throw UsageError{"--rand-share must be in [0, 1] (the share of Rand seeds in the mix)"};
+  if (rand_share > 0 && rand_data_share > 0) throw UsageError{"--rand-share and --rand-data-share: give one mix"};
+  const cli::SeedRanking ranking = cli::parse_seed_ranking(args, n);
+  const long long drawn = ranking.draws(n);
   const bool project = args.flag("project");
   if (!project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms") || args.get("projector") ||
                    args.get("stop-after")))
@@ -100,18 +110,20 @@ int run_sample(const std::vector<std::string>& argv) {
   const Problem& problem = *problem_ptr;
   model.check_fits(problem, "--scene '" + scene_path + "'");
   const int dim = problem.num_variables();
+  std::vector<std::vector<double>> rand_data_pool;  // read before the generator runs: a bad file fails fast
+  if (rand_data_share > 0) rand_data_pool = load_solutions(*args.get("data"));
   const Tau tau = render_tau(scene);
   if (model.tau_numel() != std::int64_t(tau.data.size()))
     throw Error(model_path + ": the model's tau has " + std::to_string(model.tau_numel()) + " values, render_tau " +
                 std::to_string(tau.data.size()));
 
   const auto g0 = std::chrono::steady_clock::now();
-  std::vector<float> xs(size_t(n) * size_t(dim));
+  std::vector<float> xs(size_t(drawn) * size_t(dim));
   if (gpus == 1) {
-    model.sample(tau.data.data(), int(n), std::uint64_t(seed), 0, xs.data());
+    model.sample(tau.data.data(), int(drawn), std::uint64_t(seed), 0, xs.data());
   } else {
     // slice r of the seeds on GPU r, cut at the sampler's chunks: the seeds of one GPU's run
-    const auto slices = cli::split_rows(n, gpus, 256);
+    const auto slices = cli::split_rows(drawn, gpus, 256);
     cli::on_gpus(gpus, [&](int r) {
       const auto [a, b] = slices[std::size_t(r)];
       if (a == b) return;
@@ -121,14 +133,21 @@ int run_sample(const std::vector<std::string>& argv) {
     });
   }
   const double generator_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
-  std::vector<std::vector<double>> seeds(static_cast<size_t>(n), std::vector<double>(static_cast<size_t>(dim)));
-  for (size_t i = 0; i < size_t(n); ++i)
+  std::vector<std::vector<double>> seeds(static_cast<size_t>(drawn), std::vector<double>(static_cast<size_t>(dim)));
+  for (size_t i = 0; i < size_t(drawn); ++i)
     for (int k = 0; k < dim; ++k) {
       seeds[i][size_t(k)] = xs[i * size_t(dim) + size_t(k)];
       if (!std::isfinite(seeds[i][size_t(k)])) throw Error(model_path + ": the generator gave a non-finite seed (row " + std::to_string(i) + ")");
     }
   // --rand-share: that share of the seeds, spread evenly, replaced by Rand seeds (seeders.h)
   mix_in_rand_seeds(problem, task_spec(scene.task).reference_point(problem), std::uint64_t(seed), rand_share, seeds);
+  if (rand_data_share > 0) {  // the same positions, Rand Data's seed i there
+    const auto rd = rand_data_seeds(rand_data_pool, dim, std::uint64_t(seed), int(drawn));
+    for (size_t i = 0; i < seeds.size(); ++i)
+      if (is_rand_in_mix(int(i), rand_data_share)) seeds[i] = rd[i];
+  }
+  seeds = cli::ranked_seeds(ranking, problem, std::move(seeds), n);  // --rank-from: the best n of the drawn
+  const double seeding_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
 
   std::vector<ProjectionResult> results;
   PoolStats stats;
@@ -163,6 +182,9 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"model_kind", model.kind()},
                   {"seed", seed},
                   {"rand_share", rand_share},
+                  {"rand_data_share", rand_data_share},
+                  {"rank_from", ranking.from},
+                  {"seeding_ms", seeding_ms},
                   {"device", cli::device_name(device)},
                   {"gpus", gpus},
                   {"projected", project},
@@ -198,7 +220,7 @@ int run_sample(const std::vector<std::string>& argv) {
 const bool registered = dgcs::cli::register_command(
     {"sample", "draw seeds from a trained model for a scene, optionally projected (Ipopt)",
      "dgcs sample [--model M.safetensors] (joint or factored) --scene F.json --out S.npz [--n N] [--seed S] [--device cpu|cuda|auto]\n"
-     "       [--rand-share F] [--gpus N|all]\n"
+     "       [--rand-share F | --rand-data-share F --data D.npz] [--rank-from N [--min-distance D]] [--gpus N|all]\n"
      "       [--project [--workers W] [--max-iter K] [--time-budget-ms B] [--projector ipopt|batched|gpu|auto] [--stop-after K]]\n"
      "  defaults: --model the scene task's shipped model (models/<task>.safetensors; DGCS_MODELS names another\n"
      "  folder), --n 100, --seed 0, --device auto (the generator on the GPU where one is present; the projection\n"
@@ -211,7 +233,11 @@ const bool registered = dgcs::cli::register_command(
      "  Without --project, x = the seeds (mobile bases' yaws wrapped by 2 pi k into their bounds, as the projection\n"
      "  starts from them) and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.\n"
      "  --gpus N|all: the seeds drawn on N GPUs (slices of the one run's: the same seeds), and --projector gpu's\n"
-     "  work split over them (docs/multi-gpu.md).",
+     "  work split over them (docs/multi-gpu.md).\n"
+     "  --rand-data-share F --data D.npz: that share Rand Data seeds (`dgcs solve --seeder rand-data`'s of the same index)\n"
+     "  instead, no Rand then unless --rand-share. --rank-from N: N seeds drawn (mixed as above), the --n kept those of\n"
+     "  least squared violation, in that order (as `dgcs solve --rank-from`). With both, Handover on 200 fresh instances\n"
+     "  needs 2.49 trials against Rand Data's 3.28 (docs/projection-speed.md, \"Ranked seeds\").",
      run_sample});
 
 }  // namespace

@@ -24,6 +24,7 @@
 #include "dgcs/scenes/task.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
+#include "seed_ranking.h"
 #include "device_option.h"
 #include "projector_choice.h"
 
@@ -50,7 +51,7 @@ void check_parent_dir(const std::string& path, const std::string& what) {
 
 int run_solve(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"seeder", "n", "workers", "out", "report", "data", "seed", "max-iter", "time-budget-ms", "hessian", "mu-strategy", "linear-solver", "lbfgs-history", "projector", "stop-after", "gpus"});
+  Args args(argv, {"seeder", "n", "workers", "out", "report", "data", "seed", "max-iter", "time-budget-ms", "hessian", "mu-strategy", "linear-solver", "lbfgs-history", "projector", "stop-after", "gpus", "rank-from", "min-distance"});
   args.expect_positional(1, "one scene file (F.json)");
   const std::string scene_path = args.positional()[0];
   const std::string seeder = args.get("seeder").value_or("rand");
@@ -97,6 +98,7 @@ int run_solve(const std::vector<std::string>& argv) {
     opt.limited_memory_max_history = int(cli::parse_int(*h, "--lbfgs-history"));
     if (opt.limited_memory_max_history < 1) throw UsageError{"--lbfgs-history must be >= 1"};
   }
+  const cli::SeedRanking ranking = cli::parse_seed_ranking(args, n);
   if (seeder == "rand-data" && !args.get("data")) throw UsageError{"--seeder rand-data needs --data D.npz"};
   if (seeder == "rand" && args.get("data")) throw UsageError{"--data is only for --seeder rand-data"};
   check_parent_dir(out, "--out");
@@ -108,12 +110,14 @@ int run_solve(const std::vector<std::string>& argv) {
   const Problem& problem = *problem_ptr;
   const int dim = problem.num_variables();
   std::vector<std::vector<double>> seeds;
+  const int drawn = int(ranking.draws(n));
   if (seeder == "rand") {
-    seeds = rand_seeds(problem, task.reference_point(problem), std::uint64_t(seed), int(n));
+    seeds = rand_seeds(problem, task.reference_point(problem), std::uint64_t(seed), drawn);
   } else {
     const auto sols = load_solutions(*args.get("data"));
-    seeds = rand_data_seeds(sols, dim, std::uint64_t(seed), int(n));
+    seeds = rand_data_seeds(sols, dim, std::uint64_t(seed), drawn);
   }
+  seeds = cli::ranked_seeds(ranking, problem, std::move(seeds), n);  // --rank-from: the best n of the drawn
 
   PoolStats stats;
   std::map<std::string, int> paths;
@@ -140,6 +144,7 @@ int run_solve(const std::vector<std::string>& argv) {
   for (const auto& [k, v] : by_status) statuses[k] = v;
   json summary = {{"scene", scene_path},
                   {"seeder", seeder},
+                  {"rank_from", ranking.from},
                   {"seed", seed},
                   {"n_seeds", N},
                   {"n_feasible", n_feasible},
@@ -212,14 +217,16 @@ const bool registered = dgcs::cli::register_command(
      "dgcs solve F.json --out S.npz [--seeder rand|rand-data] [--data D.npz] [--n N] [--workers W]\n"
      "       [--report R.json] [--seed S] [--max-iter K] [--time-budget-ms B] [--hessian lbfgs|fd|objective]\n"
      "       [--mu-strategy adaptive|monotone] [--linear-solver dense|mumps] [--lbfgs-history H]\n"
-     "       [--projector ipopt|batched|gpu|auto] [--stop-after K] [--gpus N|all]\n"
+     "       [--projector ipopt|batched|gpu|auto] [--stop-after K] [--gpus N|all] [--rank-from N [--min-distance D]]\n"
      "  defaults: --seeder rand, --n 100, --workers = online CPUs (0: in this process), --seed 0,\n"
      "  --max-iter 150, --time-budget-ms 1000 (0: none), --hessian lbfgs, --mu-strategy adaptive, --linear-solver dense, --lbfgs-history 2,\n"
      "  --projector ipopt (batched: the batched projector on W threads; gpu: the batched projector on the GPU, then Ipopt on what it\n"
      "  leaves; auto: the same on the GPU where one is present, else batched on W threads, then Ipopt). --stop-after K (ipopt, gpu,\n"
      "  auto): return once K seeds projected feasibly, the unfinished ones Cancelled (the first solution fast; gpu and auto: Ipopt\n"
      "  does not run when the batched half certified K). docs/solve-format.md.\n"
-     "  --gpus N|all (with --projector gpu or auto): the seeds split over N GPUs (default 1; docs/multi-gpu.md).",
+     "  --gpus N|all (with --projector gpu or auto): the seeds split over N GPUs (default 1; docs/multi-gpu.md).\n"
+     "  --rank-from N: N seeds drawn, the --n projected are those of least squared violation (the analytic term), in that order,\n"
+     "  seeds within --min-distance D (default 0.05: RMS over components, in units of their bound range) of a chosen one last.",
      run_solve});
 
 }  // namespace
