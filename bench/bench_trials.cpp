@@ -7,12 +7,13 @@
 //                [--repeats 1] [--test-problems M] [--workers W] [--seed S] [--max-iter I]
 //                [--json OUT.json] [--difficulty hard|easy] [--device cpu|cuda] [--pool DIR]
 //                [--first-feasible N] [--first-feasible-projector ipopt|hybrid|gpu] [--rand-share F]
-//                [--rand-data-share F] [--rank-from N [--min-distance D]]
+//                [--rand-data-share F] [--rank-from N [--min-distance D]] [--pool-rows K]
 // --rand-share F (with --seeder deep): the share F of each instance's seeds replaced by Rand seeds,
 // spread evenly (mix_in_rand_seeds, seeders.h: F = 0.5 alternates the generator's and Rand's,
 // the first trial the generator's); the Rand seeds from the same stream as the generator's z.
 // --rand-data-share F (with --seeder deep, not with --rand-share): the same, with Rand Data seeds.
-// --rank-from N (any seeder): each instance's tried seeds are the first of rank_seeds (seeders.h)
+// --pool-rows K: the pool thinned to K evenly spread rows (thin_rows: what `dgcs dataset pool --rows K`
+// ships). --rank-from N (any seeder): each instance's tried seeds are the first of rank_seeds (seeders.h)
 // over N drawn ones: ordered by seed_violation_sq (the analytic term's squared violation), those
 // within --min-distance D (default 0.05, RMS over components in units of their bound range) of a
 // seed already taken pushed to the end.
@@ -111,6 +112,7 @@ int run(int argc, char** argv) {
   unsigned long long seed = 0;
   double rand_share = 0, rand_data_share = 0, min_distance = 0.05;
   int rank_from = 0;
+  long long pool_rows = 0;
   for (int i = 1; i < argc; i += 2) {
     const std::string a = argv[i];
     if (i + 1 >= argc) throw dgcs::Error(a + " needs a value");
@@ -140,6 +142,7 @@ int run(int argc, char** argv) {
         throw dgcs::Error("--rand-data-share must be a number in [0, 1], got '" + v + "'");
     }
     else if (a == "--rank-from") rank_from = int(parse_int(a, v, 0));
+    else if (a == "--pool-rows") pool_rows = parse_int(a, v, 1);
     else if (a == "--min-distance") {
       char* end = nullptr;
       min_distance = std::strtod(v.c_str(), &end);
@@ -170,7 +173,8 @@ int run(int argc, char** argv) {
     if (!std::filesystem::is_directory(parent)) throw dgcs::Error("--json: the folder " + parent.string() + " does not exist");
   }
 
-  const dgcs::DatasetSplitRows train = dgcs::read_dataset_split(pool_dir.empty() ? data : pool_dir, "train");
+  dgcs::DatasetSplitRows train = dgcs::read_dataset_split(pool_dir.empty() ? data : pool_dir, "train");
+  if (pool_rows > 0) train.x = dgcs::thin_rows(train.x, std::size_t(pool_rows));  // as `dgcs dataset pool --rows`
   const dgcs::DatasetSplitRows test = dgcs::read_dataset_split(data, "test");
   if (!pool_dir.empty() && (train.task != test.task || train.spec.difficulty != test.spec.difficulty))
     throw dgcs::Error("--pool " + pool_dir + ": a " + train.task + " dataset of difficulty '" + train.spec.difficulty +
@@ -371,6 +375,7 @@ int run(int argc, char** argv) {
                        {"rand_share", rand_share},
                        {"rand_data_share", rand_data_share},
                        {"rank_from", rank_from},
+                       {"pool_rows", pool_rows},
                        {"min_distance", rank_from > 0 ? min_distance : 0.0},
                        {"rank_s", rank_s},
                        {"difficulty", train.spec.difficulty},

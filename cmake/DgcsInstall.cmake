@@ -54,7 +54,7 @@ install(TARGETS dgcs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # apps/dgcs/shipped_models.cpp).
 if(EXISTS ${PROJECT_SOURCE_DIR}/models)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dgcs/models
-    FILES_MATCHING PATTERN "*.safetensors" PATTERN "*.md")
+    FILES_MATCHING PATTERN "*.safetensors" PATTERN "*-pool.npz" PATTERN "*.md")
 endif()
 
 foreach(_root IN LISTS _dgcs_include_roots)

@@ -111,7 +111,22 @@ TEST(ShippedModelCli, RandShareMixesInSolvesRandSeedsAtEvenlySpreadRows) {
     for (size_t k = 0; k < 28; ++k) EXPECT_EQ(mix[i * 28 + k], want[i * 28 + k]) << "row " << i << " column " << k;
   }
   EXPECT_NE(model, rand);
-  EXPECT_EQ(seeds_of(p("default.npz")), mix) << "the shipped model's default is the 0.5 mix";
+  // pick-place ships no Rand Data pool: its default is the 0.5 mix with Rand (measured best there)
+  EXPECT_FALSE(fs::exists(fs::path(DGCS_SOURCE_DIR) / "models" / "pick-place-pool.npz"));
+  EXPECT_EQ(seeds_of(p("default.npz")), mix) << "the shipped pick-place model's default is the 0.5 mix with Rand";
+  // assembly ships one: its default is the model's mixed with the pool's at 0.5, the least violating
+  // 6 of 100 (docs/projection-speed.md, section 5)
+  const fs::path pool = fs::path(DGCS_SOURCE_DIR) / "models" / "assembly-pool.npz";
+  ASSERT_TRUE(fs::is_regular_file(pool)) << pool << " is not in the repository";
+  r = run_cli("scene new --task assembly --seed 900001 --out '" + p("asm.json") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli("sample --scene '" + p("asm.json") + "' --n 6 --seed 4 --device cpu --out '" + p("asm-default.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("with Rand Data's (share 0.5) from"), std::string::npos) << r.out;
+  r = run_cli("sample --scene '" + p("asm.json") + "' --n 6 --seed 4 --device cpu --rand-data-share 0.5 --data '" + pool.string() +
+              "' --rank-from 100 --out '" + p("asm-explicit.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(seeds_of(p("asm-default.npz")), seeds_of(p("asm-explicit.npz"))) << "the shipped default is the ranked Rand Data mix";
   EXPECT_EQ(seeds_of(p("given.npz")), model) << "a model given by --model is not mixed by default";
   r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --rand-share 1.5 --out '" + p("bad.npz") + "'");
   EXPECT_EQ(r.status, 2) << r.out;

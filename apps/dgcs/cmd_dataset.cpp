@@ -9,6 +9,9 @@
 
 #include "cli.h"
 #include "dgcs/dataset/dataset.h"
+#include "dgcs/dataset/dataset_reader.h"
+#include "dgcs/io/npy.h"
+#include "dgcs/projection/seeders.h"
 #include "dgcs/error.h"
 #include "dgcs/scenes/task.h"
 #include "device_option.h"
@@ -137,12 +140,36 @@ int run_inspect(const std::vector<std::string>& argv) {
   return 0;
 }
 
+// `dgcs dataset pool DIR --out P.npz [--rows K]`: the train split's solutions, thinned to K evenly
+// spread rows (thin_rows), as "x" (K x dim, float64) with "task" (its name as bytes): a Rand Data
+// pool for `dgcs solve --seeder rand-data --data` and `dgcs sample --data`; models/<task>-pool.npz
+// is the one `dgcs sample` uses by default.
+int run_pool(const std::vector<std::string>& argv) {
+  Args a(argv, {"out", "rows"});
+  a.expect_positional(1, "one dataset folder");
+  const std::string out = a.require("out");
+  const long long k = dgcs::cli::parse_int(a.get("rows").value_or("2000"), "--rows");
+  if (k < 1 || k > 100000000) throw UsageError{"--rows must be in 1 .. 1e8"};
+  const dgcs::DatasetSplitRows train = dgcs::read_dataset_split(a.positional()[0], "train");
+  if (train.x.empty()) throw dgcs::Error(a.positional()[0] + ": the train split has no solutions");
+  const auto rows = dgcs::thin_rows(train.x, std::size_t(k));
+  std::vector<double> flat;
+  for (const auto& r : rows) flat.insert(flat.end(), r.begin(), r.end());
+  const std::vector<std::uint8_t> task(train.task.begin(), train.task.end());
+  dgcs::save_npz(out, {{"x", dgcs::NpyDtype::kFloat64, {rows.size(), std::size_t(train.dim)}, flat.data()},
+                       {"task", dgcs::NpyDtype::kUInt8, {task.size()}, task.data()}});
+  std::printf("dgcs dataset pool: %zu of %zu %s solutions (%d values each) from %s -> %s\n", rows.size(), train.x.size(),
+              train.task.c_str(), train.dim, a.positional()[0].c_str(), out.c_str());
+  return 0;
+}
+
 int run_dataset(const std::vector<std::string>& argv) {
-  if (argv.empty()) throw UsageError{"dataset needs a subcommand: generate or inspect"};
+  if (argv.empty()) throw UsageError{"dataset needs a subcommand: generate, inspect or pool"};
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
   if (argv[0] == "generate") return run_generate(rest);
   if (argv[0] == "inspect") return run_inspect(rest);
-  throw UsageError{"unknown dataset subcommand '" + argv[0] + "' (generate or inspect)"};
+  if (argv[0] == "pool") return run_pool(rest);
+  throw UsageError{"unknown dataset subcommand '" + argv[0] + "' (generate, inspect or pool)"};
 }
 
 const bool registered = dgcs::cli::register_command(
@@ -152,6 +179,7 @@ const bool registered = dgcs::cli::register_command(
      "       [--watchdog-ms T] [--progress auto|bar|log] [--progress-every SECONDS] [--difficulty hard|easy]\n"
      "       [--projector ipopt|batched|hybrid|gpu] [--gpus N|all] [--rounds] [--part R/K] [--quiet]\n"
      "   or: dgcs dataset inspect DIR [--json]\n"
+     "   or: dgcs dataset pool DIR --out P.npz [--rows K]   (the train split's solutions, K = 2000 evenly spread: a Rand Data pool)\n"
      "  defaults: --problems 4000, --solutions 1, --test-problems 30, --test-solutions 1000, --seed 0,\n"
      "  --workers = online CPUs, --shard-size 64, --max-attempts 0 (4 K + 16; 8 K + 32 with --projector batched or gpu),\n"
      "  --max-iter 300, --watchdog-ms 60000,\n"

@@ -42,7 +42,12 @@ using dgcs::cli::Args;
 using dgcs::cli::UsageError;
 using nlohmann::json;
 
-constexpr double kShippedModelRandShare = 0.5;  // --rand-share's default without --model
+// Without --model and without a mix option: the shipped model with its shipped Rand Data pool
+// (models/<task>-pool.npz) at this share, ranked from max(kShippedRankFrom, n) (measured best:
+// docs/projection-speed.md, section 5); where no pool is shipped, Rand at kShippedModelRandShare.
+constexpr double kShippedModelRandShare = 0.5;
+constexpr double kShippedRandDataShare = 0.5;
+constexpr long long kShippedRankFrom = 100;
 
 int run_sample(const std::vector<std::string>& argv) {
   using namespace dgcs;
@@ -62,16 +67,16 @@ int run_sample(const std::vector<std::string>& argv) {
   // Default: 0.5 with the shipped model (measured best: docs/nn.md, 200 fresh instances), 0 with
   // a model of the user's (the paper's seeder: the generator's seeds only).
   // --rand-data-share F --data D.npz: that share Rand Data seeds instead (no Rand then by default)
-  const double rand_data_share = args.get("rand-data-share") ? cli::parse_double(*args.get("rand-data-share"), "--rand-data-share") : 0.0;
+  double rand_data_share = args.get("rand-data-share") ? cli::parse_double(*args.get("rand-data-share"), "--rand-data-share") : 0.0;
   if (!(rand_data_share >= 0 && rand_data_share <= 1)) throw UsageError{"--rand-data-share must be in [0, 1] (the share of Rand Data seeds in the mix)"};
   if ((rand_data_share > 0) != bool(args.get("data")))
     throw UsageError{"--rand-data-share F and --data D.npz (the solutions Rand Data draws from) go together"};
-  const double rand_share = args.get("rand-share") ? cli::parse_double(*args.get("rand-share"), "--rand-share")
-                                                   : (model_option || rand_data_share > 0 ? 0.0 : kShippedModelRandShare);
+  // the shipped default (decided once the scene's task is known): no --model, no mix option
+  const bool shipped_default = !model_option && !args.get("rand-share") && !args.get("rand-data-share");
+  double rand_share = args.get("rand-share") ? cli::parse_double(*args.get("rand-share"), "--rand-share") : 0.0;
   if (!(rand_share >= 0 && rand_share <= 1)) throw UsageError{"--rand-share must be in [0, 1] (the share of Rand seeds in the mix)"};
   if (rand_share > 0 && rand_data_share > 0) throw UsageError{"--rand-share and --rand-data-share: give one mix"};
-  const cli::SeedRanking ranking = cli::parse_seed_ranking(args, n);
-  const long long drawn = ranking.draws(n);
+  cli::SeedRanking ranking = cli::parse_seed_ranking(args, n);
   const bool project = args.flag("project");
   if (!project && (args.get("workers") || args.get("max-iter") || args.get("time-budget-ms") || args.get("projector") ||
                    args.get("stop-after")))
@@ -104,6 +109,17 @@ int run_sample(const std::vector<std::string>& argv) {
   const Scene scene = load_scene(scene_path);
   // without --model: the task's shipped model (models/, shipped_models.h)
   const std::string model_path = model_option ? *model_option : cli::shipped_model(scene.task);
+  std::string pool_path = args.get("data").value_or("");
+  if (shipped_default) {
+    pool_path = cli::shipped_pool(scene.task);
+    if (pool_path.empty()) {
+      rand_share = kShippedModelRandShare;
+    } else {
+      rand_data_share = kShippedRandDataShare;
+      if (!args.get("rank-from")) ranking.from = std::max(kShippedRankFrom, n);
+    }
+  }
+  const long long drawn = ranking.draws(n);
   const std::unique_ptr<nn::NnBackend> backend_ptr = cli::make_nn_backend(device);
   cli::ModelSampler model(model_path, *backend_ptr);
   const std::unique_ptr<Problem> problem_ptr = task_spec(scene.task).make_problem(scene);
@@ -111,7 +127,7 @@ int run_sample(const std::vector<std::string>& argv) {
   model.check_fits(problem, "--scene '" + scene_path + "'");
   const int dim = problem.num_variables();
   std::vector<std::vector<double>> rand_data_pool;  // read before the generator runs: a bad file fails fast
-  if (rand_data_share > 0) rand_data_pool = load_solutions(*args.get("data"));
+  if (rand_data_share > 0) rand_data_pool = load_solutions(pool_path, dim);
   const Tau tau = render_tau(scene);
   if (model.tau_numel() != std::int64_t(tau.data.size()))
     throw Error(model_path + ": the model's tau has " + std::to_string(model.tau_numel()) + " values, render_tau " +
@@ -183,6 +199,7 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"seed", seed},
                   {"rand_share", rand_share},
                   {"rand_data_share", rand_data_share},
+                  {"rand_data_pool", pool_path},
                   {"rank_from", ranking.from},
                   {"seeding_ms", seeding_ms},
                   {"device", cli::device_name(device)},
@@ -204,6 +221,13 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"status_counts", statuses}};
   std::printf("dgcs sample: %zu seeds from %s (step %lld) for %s on %s%s\n", N, model_path.c_str(), (long long)model.iteration(),
               scene_path.c_str(), cli::device_name(device), project ? ", projected" : "");
+  if (rand_share > 0 || rand_data_share > 0 || ranking.from > 0) {
+    char mix[64] = "";
+    if (rand_share > 0) std::snprintf(mix, sizeof mix, " with Rand's (share %.2g)", rand_share);
+    if (rand_data_share > 0) std::snprintf(mix, sizeof mix, " with Rand Data's (share %.2g)", rand_data_share);
+    std::printf("  seeds: the model's%s%s%s%s\n", mix, rand_data_share > 0 ? (" from " + pool_path).c_str() : "",
+                ranking.from > 0 ? ", the least violating of " : "", ranking.from > 0 ? std::to_string(ranking.from).c_str() : "");
+  }
   std::printf("  feasible:   %zu / %zu (%.1f %%), tolerance %.0e\n", n_feasible, N, 100.0 * double(n_feasible) / double(N),
               opt.feasibility_tolerance);
   if (project)
@@ -228,8 +252,11 @@ const bool registered = dgcs::cli::register_command(
      "  (--stop-after K: return once K seeds projected feasibly; the report's first_feasible_ms counts from the generator's start).\n"
      "  --rand-share F: that share of the seeds, spread evenly (0.5: every second, the first the model's), are Rand\n"
      "  seeds (`dgcs solve --seeder rand --seed S`'s of the same index) instead of the model's: they reach the instances\n"
-     "  the model has not learned. Default 0.5 with the shipped model (on 200 fresh Pick-and-Place instances it needs\n"
-     "  3.78 trials to solve one against 4.82 alone and Rand's 4.27: docs/nn.md), 0 with --model (the model's seeds only).\n"
+     "  the model has not learned. Default without --model and without a mix option: where the task ships a Rand Data\n"
+     "  pool (models/<task>-pool.npz: assembly, handover), --rand-data-share 0.5 from it with --rank-from max(100, n)\n"
+     "  (on 200 fresh instances 2.58 / 2.66 trials to solve one, against 2.75 / 3.46 with Rand 0.5: docs/projection-speed.md,\n"
+     "  section 5); otherwise (pick-place) --rand-share 0.5 (3.78 trials against 4.82 alone and Rand's 4.27: docs/nn.md).\n"
+     "  With --model: the model's seeds only, unless a mix is asked for.\n"
      "  Without --project, x = the seeds (mobile bases' yaws wrapped by 2 pi k into their bounds, as the projection\n"
      "  starts from them) and feasible = check_violation within the tolerance. Layout: docs/solve-format.md.\n"
      "  --gpus N|all: the seeds drawn on N GPUs (slices of the one run's: the same seeds), and --projector gpu's\n"

@@ -87,6 +87,13 @@ void mix_in_rand_seeds(const Problem& problem, const std::vector<double>& refere
     if (is_rand_in_mix(int(i), share)) seeds[i] = rand[i];
 }
 
+std::vector<std::vector<double>> thin_rows(const std::vector<std::vector<double>>& rows, std::size_t k) {
+  if (rows.size() <= k) return rows;
+  std::vector<std::vector<double>> out;
+  for (std::size_t i = 0; i < k; ++i) out.push_back(rows[std::size_t((unsigned long long)i * rows.size() / k)]);
+  return out;
+}
+
 double seed_violation_sq(const Problem& problem, const std::vector<double>& seed) {
   if (int(seed.size()) != problem.num_variables())
     throw Error("seed_violation_sq: a seed of " + std::to_string(seed.size()) + " values for a problem of " +

@@ -55,6 +55,10 @@ bool is_rand_in_mix(int i, double share);
 void mix_in_rand_seeds(const Problem& problem, const std::vector<double>& reference, std::uint64_t seed, double share,
                        std::vector<std::vector<double>>& seeds, const RandSeederOptions& options = {});
 
+// At most k rows of `rows`, evenly spread: rows[floor(i n / k)] for i < k (all of them when
+// n <= k). The shipped Rand Data pools (`dgcs dataset pool`) and bench_trials --pool-rows use it.
+std::vector<std::vector<double>> thin_rows(const std::vector<std::vector<double>>& rows, std::size_t k);
+
 // How far a seed is from feasible, as the analytic term measures it (docs/constraints.md): the
 // sum over phi's rows of (s_b v)^2, v = phi on equality rows and max(0, phi) on inequality rows,
 // s_b the block's row scale, plus each component's squared distance outside its bounds; taken at
