@@ -141,7 +141,11 @@ int run(int argc, char** argv) {
       if (end == v.c_str() || *end != '\0' || !(rand_data_share >= 0 && rand_data_share <= 1))
         throw dgcs::Error("--rand-data-share must be a number in [0, 1], got '" + v + "'");
     }
-    else if (a == "--rank-from") rank_from = int(parse_int(a, v, 0));
+    else if (a == "--rank-from") {
+      const long long r = parse_int(a, v, 0);
+      if (r > 10000000) throw dgcs::Error("--rank-from must be at most 1e7, got " + v);
+      rank_from = int(r);
+    }
     else if (a == "--pool-rows") pool_rows = parse_int(a, v, 1);
     else if (a == "--min-distance") {
       char* end = nullptr;
@@ -160,6 +164,9 @@ int run(int argc, char** argv) {
   if (rand_data_share > 0 && (seeder != "deep" || rand_share > 0))
     throw dgcs::Error("--rand-data-share goes with --seeder deep, without --rand-share (a mix of the generator's seeds and Rand Data's)");
   if (rand_share > 0 && seeder != "deep") throw dgcs::Error("--rand-share goes with --seeder deep (a mix of the generator's seeds and Rand's)");
+  bool min_distance_given = false;
+  for (int i = 1; i < argc; i += 2) min_distance_given = min_distance_given || std::string(argv[i]) == "--min-distance";
+  if (min_distance_given && rank_from == 0) throw dgcs::Error("--min-distance goes with --rank-from");
   if (rank_from > 0 && rank_from < trials)
     throw dgcs::Error("--rank-from " + std::to_string(rank_from) + ": the candidates must be at least --trials (" + std::to_string(trials) + ")");
   if (device != "cpu" && device != "cuda") throw dgcs::Error("--device must be cpu or cuda, got '" + device + "'");
@@ -249,7 +256,7 @@ int run(int argc, char** argv) {
     }
     return out;
   };
-  // --rank-from N: the n tried are the first n of rank_seeds over N drawn (ranking time in seed_s)
+  // --rank-from N: the n tried are the first n of rank_seeds over N drawn (ranking time in rank_s)
   double rank_s = 0;
   auto instance_seeds = [&](long long j, std::uint64_t s, int n) {
     if (rank_from == 0) return drawn_seeds(j, s, n);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <cstdint>
 #include <filesystem>
 
@@ -114,6 +115,9 @@ TEST(ProjectionSeeders, SeedViolationIsTheSquaredScaledViolation) {
   out[14] = P.upper()[14] + 0.5;  // q1's first joint past its limit
   EXPECT_GE(seed_violation_sq(P, out), 0.25);
   out[14] = std::nan("");
+  EXPECT_TRUE(std::isinf(seed_violation_sq(P, out)));
+  out = hm.x;
+  out[0] = std::numeric_limits<double>::infinity();  // p's x: a position outside every bound
   EXPECT_TRUE(std::isinf(seed_violation_sq(P, out)));
   EXPECT_THROW(seed_violation_sq(P, std::vector<double>(3, 0.0)), Error);
 }

@@ -103,6 +103,7 @@ TEST_P(SamplingOrder, BrokenOrdersAreRefusedWithTheRuleNamed) {
   EXPECT_TRUE(contains(parse_error_of(*P, seq + ",zz"), "'zz' is not a variable")) << parse_error_of(*P, seq + ",zz");
   EXPECT_TRUE(contains(parse_error_of(*P, seq + "," + o[0].variable), "appears twice"));
   EXPECT_TRUE(contains(parse_error_of(*P, seq + ",,"), "empty entry"));
+  EXPECT_TRUE(contains(parse_error_of(*P, seq + ","), "empty entry")) << parse_error_of(*P, seq + ",");
   EXPECT_TRUE(contains(parse_error_of(*P, o[0].variable), "is not sampled")) << parse_error_of(*P, o[0].variable);
   EXPECT_TRUE(contains(parse_error_of(*P, ""), "empty"));
 }

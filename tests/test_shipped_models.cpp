@@ -13,6 +13,10 @@
 #include "cli_runner.h"
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/npy.h"
+#include "dgcs/io/scene_json.h"
+#include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/task.h"
+#include "dgcs/scenes/tasks.h"
 
 namespace {
 
@@ -127,6 +131,20 @@ TEST(ShippedModelCli, RandShareMixesInSolvesRandSeedsAtEvenlySpreadRows) {
               "' --rank-from 100 --out '" + p("asm-explicit.npz") + "'");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_EQ(seeds_of(p("asm-default.npz")), seeds_of(p("asm-explicit.npz"))) << "the shipped default is the ranked Rand Data mix";
+  // --rank-from 0 turns the default's ranking off: the unranked mix
+  r = run_cli("sample --scene '" + p("asm.json") + "' --n 6 --seed 4 --device cpu --rank-from 0 --out '" + p("asm-unranked.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_cli("sample --scene '" + p("asm.json") + "' --n 6 --seed 4 --device cpu --rand-data-share 0.5 --data '" + pool.string() +
+              "' --out '" + p("asm-mix.npz") + "'");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(seeds_of(p("asm-unranked.npz")), seeds_of(p("asm-mix.npz")));
+  EXPECT_NE(seeds_of(p("asm-unranked.npz")), seeds_of(p("asm-default.npz")));
+  // a pool of another task (both 62 values) is refused, naming both
+  r = run_cli("sample --scene '" + p("asm.json") + "' --n 6 --rand-data-share 0.5 --data '" +
+              (fs::path(DGCS_SOURCE_DIR) / "models" / "handover-pool.npz").string() + "' --out '" + p("bad.npz") + "'");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("a Rand Data pool of task \"handover\", not the scene's \"assembly\""), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(p("bad.npz")));
   EXPECT_EQ(seeds_of(p("given.npz")), model) << "a model given by --model is not mixed by default";
   r = run_cli("sample --scene '" + p("scene.json") + "' --n 6 --rand-share 1.5 --out '" + p("bad.npz") + "'");
   EXPECT_EQ(r.status, 2) << r.out;
@@ -172,6 +190,14 @@ TEST(ShippedModelCli, RandDataShareAndRankFrom) {
   EXPECT_EQ(report.at("rand_data_share"), 0.5);
   EXPECT_EQ(report.at("rand_share"), 0.0);
   EXPECT_NE(ranked, std::vector<double>(mix.begin(), mix.begin() + 4 * 28)) << "ranking changed nothing";
+  // lower summed squared violation than the first 4 unranked (the mix's first 4 are the same draws)
+  const auto problem = dgcs::task_spec("pick-place").make_problem(dgcs::load_scene(p("scene.json")));
+  auto violation = [&](const std::vector<double>& flat) {
+    double s = 0;
+    for (size_t i = 0; i < 4; ++i) s += dgcs::seed_violation_sq(*problem, std::vector<double>(flat.begin() + i * 28, flat.begin() + (i + 1) * 28));
+    return s;
+  };
+  EXPECT_LT(violation(ranked), violation(mix));
   for (const std::string& bad : std::vector<std::string>{"--rand-data-share 0.5", "--data '" + p("pool.npz") + "'",
                                 "--rand-data-share 0.5 --data '" + p("pool.npz") + "' --rand-share 0.5", "--rank-from 3",
                                 "--min-distance 0.1"}) {

@@ -48,6 +48,7 @@ using nlohmann::json;
 constexpr double kShippedModelRandShare = 0.5;
 constexpr double kShippedRandDataShare = 0.5;
 constexpr long long kShippedRankFrom = 100;
+constexpr long long kShippedRankMaxN = 1000;  // above: no default ranking (rank_seeds' cost grows as n^2)
 
 int run_sample(const std::vector<std::string>& argv) {
   using namespace dgcs;
@@ -64,9 +65,9 @@ int run_sample(const std::vector<std::string>& argv) {
   if (n < 1 || n > 10000000) throw UsageError{"--n must be in 1 .. 1e7, got " + std::to_string(n)};
   const long long seed = cli::parse_int(args.get("seed").value_or("0"), "--seed");
   if (seed < 0) throw UsageError{"--seed must be >= 0"};
-  // Default: 0.5 with the shipped model (measured best: docs/nn.md, 200 fresh instances), 0 with
-  // a model of the user's (the paper's seeder: the generator's seeds only).
-  // --rand-data-share F --data D.npz: that share Rand Data seeds instead (no Rand then by default)
+  // The mix's default (kShipped* above, set once the scene's task is known): none with a model of the
+  // user's (the paper's seeder: the generator's seeds only).
+  // --rand-data-share F --data D.npz: that share Rand Data seeds instead (not with --rand-share)
   double rand_data_share = args.get("rand-data-share") ? cli::parse_double(*args.get("rand-data-share"), "--rand-data-share") : 0.0;
   if (!(rand_data_share >= 0 && rand_data_share <= 1)) throw UsageError{"--rand-data-share must be in [0, 1] (the share of Rand Data seeds in the mix)"};
   if ((rand_data_share > 0) != bool(args.get("data")))
@@ -111,14 +112,16 @@ int run_sample(const std::vector<std::string>& argv) {
   const std::string model_path = model_option ? *model_option : cli::shipped_model(scene.task);
   std::string pool_path = args.get("data").value_or("");
   if (shipped_default) {
-    pool_path = cli::shipped_pool(scene.task);
+    pool_path = cli::shipped_pool(model_path, scene.task);  // beside the shipped model
     if (pool_path.empty()) {
       rand_share = kShippedModelRandShare;
     } else {
       rand_data_share = kShippedRandDataShare;
-      if (!args.get("rank-from")) ranking.from = std::max(kShippedRankFrom, n);
+      if (!ranking.from_given && n <= kShippedRankMaxN) ranking.from = std::max(kShippedRankFrom, n);
     }
   }
+  cli::check_seed_ranking(ranking);
+  if (rand_data_share > 0) cli::check_pool_task(pool_path, scene.task);
   const long long drawn = ranking.draws(n);
   const std::unique_ptr<nn::NnBackend> backend_ptr = cli::make_nn_backend(device);
   cli::ModelSampler model(model_path, *backend_ptr);
@@ -253,7 +256,8 @@ const bool registered = dgcs::cli::register_command(
      "  --rand-share F: that share of the seeds, spread evenly (0.5: every second, the first the model's), are Rand\n"
      "  seeds (`dgcs solve --seeder rand --seed S`'s of the same index) instead of the model's: they reach the instances\n"
      "  the model has not learned. Default without --model and without a mix option: where the task ships a Rand Data\n"
-     "  pool (models/<task>-pool.npz: assembly, handover), --rand-data-share 0.5 from it with --rank-from max(100, n)\n"
+     "  pool beside its model (models/<task>-pool.npz: assembly, handover), --rand-data-share 0.5 from it with --rank-from\n"
+     "  max(100, n) for n <= 1000 (--rank-from 0: not ranked)\n"
      "  (on 200 fresh instances 2.58 / 2.66 trials to solve one, against 2.75 / 3.46 with Rand 0.5: docs/projection-speed.md,\n"
      "  section 5); otherwise (pick-place) --rand-share 0.5 (3.78 trials against 4.82 alone and Rand's 4.27: docs/nn.md).\n"
      "  With --model: the model's seeds only, unless a mix is asked for.\n"
@@ -262,7 +266,7 @@ const bool registered = dgcs::cli::register_command(
      "  --gpus N|all: the seeds drawn on N GPUs (slices of the one run's: the same seeds), and --projector gpu's\n"
      "  work split over them (docs/multi-gpu.md).\n"
      "  --rand-data-share F --data D.npz: that share Rand Data seeds (`dgcs solve --seeder rand-data`'s of the same index)\n"
-     "  instead, no Rand then unless --rand-share. --rank-from N: N seeds drawn (mixed as above), the --n kept those of\n"
+     "  instead (not with --rand-share). --rank-from N: N seeds drawn (mixed as above), the --n kept those of\n"
      "  least squared violation, in that order (as `dgcs solve --rank-from`). With both, Handover on 200 fresh instances\n"
      "  needs 2.49 trials against Rand Data's 3.28 (docs/projection-speed.md, \"Ranked seeds\").",
      run_sample});

@@ -99,6 +99,7 @@ int run_solve(const std::vector<std::string>& argv) {
     if (opt.limited_memory_max_history < 1) throw UsageError{"--lbfgs-history must be >= 1"};
   }
   const cli::SeedRanking ranking = cli::parse_seed_ranking(args, n);
+  cli::check_seed_ranking(ranking);
   if (seeder == "rand-data" && !args.get("data")) throw UsageError{"--seeder rand-data needs --data D.npz"};
   if (seeder == "rand" && args.get("data")) throw UsageError{"--data is only for --seeder rand-data"};
   check_parent_dir(out, "--out");
@@ -114,6 +115,7 @@ int run_solve(const std::vector<std::string>& argv) {
   if (seeder == "rand") {
     seeds = rand_seeds(problem, task.reference_point(problem), std::uint64_t(seed), drawn);
   } else {
+    cli::check_pool_task(*args.get("data"), scene.task);
     const auto sols = load_solutions(*args.get("data"));
     seeds = rand_data_seeds(sols, dim, std::uint64_t(seed), drawn);
   }

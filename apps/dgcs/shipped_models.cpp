@@ -34,13 +34,10 @@ std::string shipped_model(const std::string& task) {
               (searched.empty() ? std::string("no folder") : searched) + "; set DGCS_MODELS or pass --model)");
 }
 
-std::string shipped_pool(const std::string& task) {
-  for (const std::string& d : shipped_model_folders()) {
-    const fs::path p = fs::path(d) / (task + "-pool.npz");
-    std::error_code ec;
-    if (fs::is_regular_file(p, ec)) return p.string();
-  }
-  return "";
+std::string shipped_pool(const std::string& model, const std::string& task) {
+  const fs::path p = fs::path(model).parent_path() / (task + "-pool.npz");
+  std::error_code ec;
+  return fs::is_regular_file(p, ec) ? p.string() : std::string();
 }
 
 }  // namespace dgcs::cli

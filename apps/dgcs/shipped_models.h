@@ -14,8 +14,8 @@ std::vector<std::string> shipped_model_folders();
 // The first <folder>/<task>.safetensors that exists; throws dgcs::Error naming the task and every
 // folder searched where there is none.
 std::string shipped_model(const std::string& task);
-// The first <folder>/<task>-pool.npz that exists: the Rand Data pool shipped beside the model (the
-// x of `dgcs dataset pool`: solutions of the model's training set), or "" where there is none.
-std::string shipped_pool(const std::string& task);
+// <folder of model>/<task>-pool.npz where it exists: the Rand Data pool shipped beside a model (the
+// x of `dgcs dataset pool`: solutions of the model's training set), else "".
+std::string shipped_pool(const std::string& model, const std::string& task);
 
 }  // namespace dgcs::cli

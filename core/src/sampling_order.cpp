@@ -61,6 +61,8 @@ void check_sampling_order(const Problem& P, const std::vector<Factor>& order) {
 
 std::vector<Factor> parse_sampling_order(const Problem& P, const std::string& text) {
   std::vector<std::string> names;
+  if (!text.empty() && text.back() == ',')
+    throw Error("sampling order '" + text + "': an empty entry at the end (expected v1,v2,... of: " + known_variables(P) + ")");
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {

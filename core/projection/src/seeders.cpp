@@ -98,9 +98,14 @@ double seed_violation_sq(const Problem& problem, const std::vector<double>& seed
   if (int(seed.size()) != problem.num_variables())
     throw Error("seed_violation_sq: a seed of " + std::to_string(seed.size()) + " values for a problem of " +
                 std::to_string(problem.num_variables()));
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double v : seed)
+    if (!std::isfinite(v)) return inf;
   const std::vector<double> x = wrap_seed_yaws(problem, seed);
   std::vector<double> f(std::size_t(problem.num_constraints()));
   problem.evaluate(x.data(), f.data(), nullptr);
+  for (double v : f)
+    if (!std::isfinite(v)) return inf;
   double s = 0;
   for (const BlockInfo& b : problem.blocks())
     for (int r = b.row; r < b.row + b.rows; ++r) {
@@ -127,7 +132,9 @@ std::vector<std::vector<double>> rank_seeds(const Problem& problem, const std::v
   auto distance = [&](const std::vector<double>& a, const std::vector<double>& b) {
     double s = 0;
     for (std::size_t k = 0; k < dim; ++k) {
-      const double d = (a[k] - b[k]) / (problem.upper()[k] - problem.lower()[k]);
+      const double range = problem.upper()[k] - problem.lower()[k];
+      if (!(range > 0) || !std::isfinite(range)) continue;  // a fixed or unbounded component: no scale
+      const double d = (a[k] - b[k]) / range;
       s += d * d;
     }
     return std::sqrt(s / double(dim));
@@ -137,8 +144,8 @@ std::vector<std::vector<double>> rank_seeds(const Problem& problem, const std::v
   std::vector<std::size_t> skipped;
   for (std::size_t i : order) {
     if (out.size() == want) break;
-    bool near = false;
-    for (const auto& y : out) near = near || distance(candidates[i], y) < min_distance;
+    bool near = false;  // (min_distance 0: nothing is near; the comparisons are skipped)
+    for (std::size_t k = 0; k < out.size() && min_distance > 0 && !near; ++k) near = distance(candidates[i], out[k]) < min_distance;
     if (near)
       skipped.push_back(i);
     else
