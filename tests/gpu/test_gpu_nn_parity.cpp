@@ -27,6 +27,8 @@
 #include "dgcs/cpu/nn_backend.h"
 #include "dgcs/cpu/nn_parallel.h"
 #include "dgcs/math/philox.h"
+#include "dgcs/nn/factored_model.h"
+#include "dgcs/nn/factored_trainer.h"
 #include "dgcs/nn/gan_trainer.h"
 #if defined(DGCS_WITH_CUDA)
 #include "dgcs/cuda/device.h"
@@ -616,6 +618,52 @@ TEST(GpuNnParity, FiveTrainingStepsDefaultModel) {
   c.batch = 32;
   c.seed = run_seed() % 1000003 + 1;
   check_training(default_model(), c, false, "default model", false, FirstStep{1e-2, 1e-4});
+}
+
+// The factored trainer's steps on both backends from the same state (as check_training (a)), in
+// both phases: step 1 on the data's parents, steps 2-4 in the second phase (the ancestral pass on
+// common rows, the parents' code from it). A chain of three joint-kind variables, c | b | a,
+// beta 0 (the analytic term's glue is the joint trainer's, checked above). Tolerances as
+// check_training's.
+TEST(GpuNnParity, FactoredStepsInBothPhases) {
+  DGCS_REQUIRE_GPU();
+  Both be;
+  const std::vector<dgcs::VariableInfo> vars = {{"a", "joints", "", 0, 3}, {"b", "joints", "", 3, 2}, {"c", "joints", "", 5, 2}};
+  const std::vector<dgcs::Factor> order = {{"a", {}}, {"b", {"a"}}, {"c", {"b", "a"}}};
+  const std::vector<double> lo(7, -2.0), hi(7, 2.0);
+  Rng r(91);
+  const int rows = 48, instances = 4;
+  GanDataset data;
+  data.x = Tensor({rows, 7}, r.uniform(std::size_t(rows) * 7, -1.8f, 1.8f));
+  for (int i = 0; i < rows; ++i) data.instance.push_back(i % instances);
+  data.tau = Tensor({instances, 2, 8, 8}, r.uniform(std::size_t(instances) * 128, 0.f, 1.f));
+  FactoredModelConfig mc;
+  mc.z_dim = 3;
+  mc.encoder_channels = {2};
+  mc.feature_dim = 4;
+  mc.generator_hidden = mc.critic_hidden = {16};
+  mc.tau_shape = {2, 8, 8};
+  const FactoredModel m = make_factored_model(vars, order, lo, hi, data.x.data(), rows, mc,
+                                              [](const std::string& v) { return v == "a" ? std::vector<int>{0} : std::vector<int>{0, 1}; },
+                                              [](const std::string&) { return 0.0; });
+  GanTrainConfig c;
+  c.batch = 16;
+  c.critic_steps = 2;
+  c.seed = run_seed() % 1000003 + 7;
+  c.adam_generator = c.adam_critic = {1e-3, 0.5, 0.9, 0.5};
+  c.sampled_parents_from = 2;
+  FactoredTrainer tc(m, c, be.cpu, data, {nullptr, nullptr, nullptr});
+  for (int s = 0; s < 4; ++s) {
+    const FactoredCheckpoint ck = tc.checkpoint("toy", vars);
+    FactoredTrainer tg(ck, be.gpu, data, {nullptr, nullptr, nullptr});
+    const FactoredStepLog lc = tc.step(), lg = tg.step();
+    const std::string at = "factored step " + std::to_string(s + 1) + (s >= 1 ? " (second phase)" : " (data's parents)");
+    expect_close(at + " critic loss", float(lg.critic_loss), float(lc.critic_loss), 1e-4);
+    expect_close(at + " generator loss", float(lg.gen_loss), float(lc.gen_loss), 1e-4);
+    for (std::size_t k = 0; k < 3; ++k)
+      expect_close(at + " generator update of " + vars[k].name, delta(tg.generator_params_host(k), ck.generator[k]),
+                   delta(tc.generator_params_host(k), ck.generator[k]), 1e-6);
+  }
 }
 
 TEST(GpuNnParity, CapturedStepEqualsTheUncapturedStep) {
