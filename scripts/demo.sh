@@ -34,7 +34,7 @@ step "a picture of a few solutions: the arm's spheres at pick (faint) and place 
   "$dgcs" render "$out/scene.json" --solutions "$out/solutions.npz" --max-solutions 3 --out "$out/solutions.png"
 step "the constraint check of the first feasible solution: each constraint's violation (feasible: exit 0)" \
   "$dgcs" check "$out/scene.json" "$out/solutions.npz" --row 0
-step "32 seeds of the shipped Pick-and-Place generator (models/pick-place.safetensors), every second one Rand's (--rand-share 0.5, the default with the shipped model), projected the same way" \
+step "32 seeds of the shipped Pick-and-Place generator (models/pick-place.safetensors), every second one Rand's (--rand-share 0.5, this task's default), projected the same way" \
   "$dgcs" sample --scene "$out/scene.json" --n 32 --seed 1 --project --out "$out/model-solutions.npz"
 step "a picture of a few of the generator's solutions" \
   "$dgcs" render "$out/scene.json" --solutions "$out/model-solutions.npz" --max-solutions 3 --out "$out/model-solutions.png"
@@ -56,7 +56,7 @@ for task in handover assembly; do
       "$dgcs" render "$out/$task.json" --solutions "$out/$task-solutions.npz" --max-solutions 2 --out "$out/$task-solutions.png"
   fi
   if [ -f "models/$task.safetensors" ]; then
-    step "16 seeds of the shipped $task generator (models/$task.safetensors; every second one Rand's), projected the same way" \
+    step "16 seeds of the shipped $task generator (models/$task.safetensors; every second one from the shipped Rand Data pool, the 16 least violating of 100: the default), projected the same way" \
       "$dgcs" sample --scene "$out/$task.json" --n 16 --seed 1 --project --out "$out/$task-model-solutions.npz"
   fi
 done
