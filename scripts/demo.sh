@@ -56,7 +56,7 @@ for task in handover assembly; do
       "$dgcs" render "$out/$task.json" --solutions "$out/$task-solutions.npz" --max-solutions 2 --out "$out/$task-solutions.png"
   fi
   if [ -f "models/$task.safetensors" ]; then
-    step "16 seeds of the shipped $task generator (models/$task.safetensors; every second one from the shipped Rand Data pool, the 16 least violating of 100: the default), projected the same way" \
+    step "16 seeds of the shipped $task generator (models/$task.safetensors; the default: its seeds mixed 1:1 with the shipped Rand Data pool's, the 16 least violating of 100 drawn), projected the same way" \
       "$dgcs" sample --scene "$out/$task.json" --n 16 --seed 1 --project --out "$out/$task-model-solutions.npz"
   fi
 done
