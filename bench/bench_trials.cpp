@@ -249,11 +249,8 @@ int run(int argc, char** argv) {
     if (seeder == "rand") return dgcs::rand_seeds(problem, task.reference_point(problem), s, n);
     auto out = deep_seeds(test.scenes[size_t(j)], problem.num_variables(), s, n);
     dgcs::mix_in_rand_seeds(problem, task.reference_point(problem), s, rand_share, out);
-    if (rand_data_share > 0) {  // the same positions as a Rand mix, Rand Data's seed i there
-      const auto rd = dgcs::rand_data_seeds(train.x, problem.num_variables(), s, n);
-      for (int i = 0; i < n; ++i)
-        if (dgcs::is_rand_in_mix(i, rand_data_share)) out[size_t(i)] = rd[size_t(i)];
-    }
+    if (rand_data_share > 0)  // the same positions as a Rand mix, Rand Data's seed i there
+      dgcs::mix_in_seeds(dgcs::rand_data_seeds(train.x, problem.num_variables(), s, n), rand_data_share, out);
     return out;
   };
   // --rank-from N: the n tried are the first n of rank_seeds over N drawn (ranking time in rank_s)

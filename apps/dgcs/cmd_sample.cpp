@@ -160,11 +160,8 @@ int run_sample(const std::vector<std::string>& argv) {
     }
   // --rand-share: that share of the seeds, spread evenly, replaced by Rand seeds (seeders.h)
   mix_in_rand_seeds(problem, task_spec(scene.task).reference_point(problem), std::uint64_t(seed), rand_share, seeds);
-  if (rand_data_share > 0) {  // the same positions, Rand Data's seed i there
-    const auto rd = rand_data_seeds(rand_data_pool, dim, std::uint64_t(seed), int(drawn));
-    for (size_t i = 0; i < seeds.size(); ++i)
-      if (is_rand_in_mix(int(i), rand_data_share)) seeds[i] = rd[i];
-  }
+  if (rand_data_share > 0)  // the same positions, Rand Data's seed i there
+    mix_in_seeds(rand_data_seeds(rand_data_pool, dim, std::uint64_t(seed), int(drawn)), rand_data_share, seeds);
   seeds = cli::ranked_seeds(ranking, problem, std::move(seeds), n);  // --rank-from: the best n of the drawn
   const double seeding_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
 

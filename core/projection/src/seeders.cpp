@@ -82,9 +82,15 @@ void mix_in_rand_seeds(const Problem& problem, const std::vector<double>& refere
                        std::vector<std::vector<double>>& seeds, const RandSeederOptions& options) {
   if (!(share >= 0 && share <= 1)) throw Error("the Rand share of a seed mix must be in [0, 1], it is " + std::to_string(share));
   if (share == 0 || seeds.empty()) return;
-  const auto rand = rand_seeds(problem, reference, seed, int(seeds.size()), options);
+  mix_in_seeds(rand_seeds(problem, reference, seed, int(seeds.size()), options), share, seeds);
+}
+
+void mix_in_seeds(const std::vector<std::vector<double>>& others, double share, std::vector<std::vector<double>>& seeds) {
+  if (!(share >= 0 && share <= 1)) throw Error("the share of a seed mix must be in [0, 1], it is " + std::to_string(share));
+  if (share == 0) return;
+  if (others.size() < seeds.size()) throw Error("mix_in_seeds: " + std::to_string(others.size()) + " seeds to mix into " + std::to_string(seeds.size()));
   for (size_t i = 0; i < seeds.size(); ++i)
-    if (is_rand_in_mix(int(i), share)) seeds[i] = rand[i];
+    if (is_rand_in_mix(int(i), share)) seeds[i] = others[i];
 }
 
 std::vector<std::vector<double>> thin_rows(const std::vector<std::vector<double>>& rows, std::size_t k) {

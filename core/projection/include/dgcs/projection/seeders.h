@@ -49,6 +49,11 @@ std::vector<std::vector<double>> rand_data_seeds(const std::vector<std::vector<d
 // training data were); the Rand seeds keep every instance reachable.
 bool is_rand_in_mix(int i, double share);
 
+// Replaces seeds[i] by others[i] at the positions is_rand_in_mix(i, share) picks (a mix with any
+// other seeder's seeds of the same indices, e.g. Rand Data's). Throws dgcs::Error for a share
+// outside [0, 1] (or NaN) or fewer `others` than seeds.
+void mix_in_seeds(const std::vector<std::vector<double>>& others, double share, std::vector<std::vector<double>>& seeds);
+
 // Replaces seeds[i] by Rand seed i (rand_seeds(problem, reference, seed, n)[i]: PhiloxStream(seed,
 // i)) at the positions is_rand_in_mix(i, share) picks; the others are left as they are. Throws
 // dgcs::Error for a share outside [0, 1] (or NaN) and as rand_seeds does.
