@@ -5,8 +5,9 @@
 //   bench_batched [--tasks pick-place,handover,assembly] [--difficulty easy,hard] [--scenes 5]
 //                 [--seeds 32] [--workers 2] [--precision double|float] [--scene-dir DIR]
 //                 [--gpu auto|on|off] [--gpu-precision double|float] [--no-ipopt]
-//                 [--latency-seeds 1000] [--latency-reps 20] [--batched-max-iter K] [--batched-stall K]
-//                 [--batched-seed-pull W] [--batched-pull-decay D]
+//                 [--latency-seeds 1000] [--latency-reps 20] [--latency-kernels K1,K2] [--phases]
+//                 [--batched-max-iter K]
+//                 [--batched-stall K] [--batched-seed-pull W] [--batched-pull-decay D]
 //                 [--json OUT.json]
 // --batched-max-iter / --batched-stall / --batched-seed-pull / --batched-pull-decay: the batched
 // projectors' max_iter, stall_iterations, seed_pull, seed_pull_decay (BatchedOptions; defaults
@@ -17,10 +18,14 @@
 // on `workers` host threads. --no-ipopt skips the Ipopt pool and both hybrids (quick runs).
 // --latency-seeds L (with a GPU): per task, scene 1 of the first preset, L Rand seeds of one
 // instance projected --latency-reps times on the GPU by each kernel (warp, thread per problem,
-// and warp-lane-eval: the warp kernel with the evaluation dealt to the lanes; after a warm-up call
+// warp-lane-eval: the warp kernel with the evaluation's blocks dealt to the lanes, warp-serial-eval:
+// with the evaluation on lane 0 alone; after a warm-up call
 // each; auto's call, which names the kernel it picks, warms that one up): seeds to certified
 // solutions, median and min ms, split into device (upload, kernel, copy back) and host
-// certification; the CPU batched projector on the same seeds once.
+// certification; the CPU batched projector on the same seeds once. --latency-kernels: which of
+// warp, thread, warp-lane-eval, warp-serial-eval run (default all). --phases: one more call of
+// each warp kernel with its phase clock on (GpuProjectTimes::phases): mean SM cycles per problem
+// and each phase's share (evaluation, assembly, factorization, solves, activity, the rest).
 // Scenes: TaskSpec::sample_scene(1 .. scenes, preset), cached as JSON in --scene-dir (the same
 // folder as bench_pool_waste's); seeds rand_seeds(problem, reference_point, 0, seeds). Ipopt:
 // its defaults with no wall-clock budget (as in the trials benchmark), `workers` processes;
@@ -127,6 +132,8 @@ int main(int argc, char** argv) try {
               gpu_precision = "double";
   bool ipopt = true;
   int latency_seeds = 0, latency_reps = 20, batched_max_iter = -1, batched_stall = -1;
+  bool phases = false;
+  std::string latency_kernels = "warp,thread,warp-lane-eval,warp-serial-eval";
   double batched_pull = -1, batched_decay = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -151,6 +158,8 @@ int main(int argc, char** argv) try {
     else if (a == "--batched-pull-decay") batched_decay = std::stod(val());
     else if (a == "--latency-seeds") latency_seeds = std::stoi(val());
     else if (a == "--latency-reps") latency_reps = std::stoi(val());
+    else if (a == "--phases") phases = true;
+    else if (a == "--latency-kernels") latency_kernels = val();
     else throw dgcs::Error("unknown argument '" + a + "' (see the comment at the top of bench_batched.cpp)");
   }
   if (gpu_mode != "auto" && gpu_mode != "on" && gpu_mode != "off") throw dgcs::Error("--gpu must be auto, on or off");
@@ -317,7 +326,9 @@ int main(int argc, char** argv) try {
       nlohmann::json per_kernel;
       for (const auto& [kname, kernel] : {std::pair<const char*, dgcs::cuda::GpuProjectKernel>{"warp", dgcs::cuda::GpuProjectKernel::kWarp},
                                           {"thread", dgcs::cuda::GpuProjectKernel::kThread},
-                                          {"warp-lane-eval", dgcs::cuda::GpuProjectKernel::kWarpLaneEval}}) {
+                                          {"warp-lane-eval", dgcs::cuda::GpuProjectKernel::kWarpLaneEval},
+                                          {"warp-serial-eval", dgcs::cuda::GpuProjectKernel::kWarpSerialEval}}) {
+        if (("," + latency_kernels + ",").find("," + std::string(kname) + ",") == std::string::npos) continue;
         if (std::string(kname) != auto_times.kernel) dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, nullptr, kernel);
         std::vector<double> total, device, certify;
         int cert = 0;
@@ -335,6 +346,23 @@ int main(int argc, char** argv) try {
                              {"gpu_ms_min", *std::min_element(total.begin(), total.end())},
                              {"gpu_device_ms_median", median(device)},
                              {"gpu_certify_ms_median", median(certify)}};
+        if (phases && std::string(kname) != "thread") {
+          // One more call with the phase clock on (it slows the kernel a little): mean SM cycles
+          // per problem in each phase and their shares of project_seed's cycles.
+          dgcs::cuda::GpuProjectTimes gt;
+          gt.phases = true;
+          dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, &gt, kernel);
+          const double tot = std::max(1.0, gt.total_cycles);
+          per_kernel[kname]["phases"] = {{"total_cycles_mean", gt.total_cycles},
+                                         {"total_cycles_max", gt.max_total_cycles},
+                                         {"eval", gt.eval_cycles / tot},
+                                         {"assemble", gt.assemble_cycles / tot},
+                                         {"factor", gt.factor_cycles / tot},
+                                         {"solve", gt.solve_cycles / tot},
+                                         {"active_bounds", gt.active_cycles / tot},
+                                         {"rest", 1.0 - (gt.eval_cycles + gt.assemble_cycles + gt.factor_cycles +
+                                                         gt.solve_cycles + gt.active_cycles) / tot}};
+        }
       }
       const auto t0 = Clock::now();
       const auto cpu = dgcs::project_batched(*problem, seeds, h.batched);

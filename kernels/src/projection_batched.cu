@@ -67,7 +67,7 @@ struct KernelArgs {
   const int* instance;                    // batch
   int batch;
   int use_float;                          // 1: float, then the double polish
-  int eval_lanes;                         // warp kernel: lanes the evaluation is dealt to (32, or 1)
+  int eval_mode;                          // warp kernel: a warp::EvalMode
   batched::Settings<float> sf;
   batched::Settings<double> sd, sp;       // the double iteration, the polish
   double* reals;                          // batch x reals_stride
@@ -80,6 +80,7 @@ struct KernelArgs {
   float* fbuf;                            // batch x 2n: the float seed, the float x
   int* status;                            // batch
   int* iterations;                        // batch
+  long long* phase_cycles;                // batch x warp::kPhases, zeroed; null: no phase clock
 };
 
 template <class Eval>
@@ -114,8 +115,12 @@ __global__ void __launch_bounds__(warp::kLanes)
                                   a.lower_f + size_t(i) * n, a.upper_f + size_t(i) * n};
   float* fseed = a.fbuf + size_t(b) * 2 * n;
   int it = 0;
+  long long* prof = a.phase_cycles ? a.phase_cycles + size_t(b) * warp::kPhases : nullptr;
+  warp::PhaseClock clk{prof, lane};
+  clk.start();
   const int st = warp::project_seed<Eval>(pf[i], pd[i], Lf, Ld, seed, a.use_float != 0, a.sf, a.sd, a.sp, wf, wd, fseed,
-                                          fseed + n, dseed, dx, &it, lane, a.eval_lanes);
+                                          fseed + n, dseed, dx, &it, lane, a.eval_mode, prof);
+  clk.stop(warp::kPhaseTotal);
   if (lane == 0) {
     a.status[b] = st;
     a.iterations[b] = it;
@@ -285,16 +290,27 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   // auto: a warp per problem while the whole batch fits on the device at once (the lowest
   // latency), else a thread per problem (a larger batch in flight: the higher throughput).
   const bool use_warp = kernel == GpuProjectKernel::kWarp || kernel == GpuProjectKernel::kWarpLaneEval ||
+                        kernel == GpuProjectKernel::kWarpSerialEval ||
                         (kernel == GpuProjectKernel::kAuto && chunk <= warp_capacity<Eval>());
   const long R = use_warp ? warp::work_reals(n, m_max, nnz_max, K) : batched::work_reals(n, m_max, nnz_max, K);
   const long I = use_warp ? warp::work_ints(n, nnz_max, b_max) : batched::work_ints(n, b_max), F = std::max(m_max, 1);
-  const bool lane_eval = kernel == GpuProjectKernel::kWarpLaneEval;
-  if (times) times->kernel = lane_eval ? "warp-lane-eval" : use_warp ? "warp" : "thread";
+  const int eval_mode = kernel == GpuProjectKernel::kWarpLaneEval     ? warp::kEvalDealt
+                        : kernel == GpuProjectKernel::kWarpSerialEval ? warp::kEvalLane0
+                                                                      : warp::kEvalCoop;
+  if (times)
+    times->kernel = !use_warp                       ? "thread"
+                    : eval_mode == warp::kEvalDealt ? "warp-lane-eval"
+                    : eval_mode == warp::kEvalLane0 ? "warp-serial-eval"
+                                                    : "warp";
+  const bool phases = times && times->phases && use_warp;
+  std::vector<long long> phase_host(phases ? size_t(chunk) * warp::kPhases : 0);
+  std::array<double, warp::kPhases> phase_sum{};
+  double phase_max_total = 0;
 
   KernelArgs a{};
   a.instances = instances;
   a.use_float = o.precision == "float";
-  a.eval_lanes = lane_eval ? warp::kLanes : 1;  // 1 .. kLanes (0 would skip the evaluation)
+  a.eval_mode = eval_mode;
   a.sf = batched_settings<float>(o, false);
   a.sd = batched_settings<double>(o, false);
   a.sp = batched_settings<double>(o, true);
@@ -310,7 +326,8 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
         2 * aligned(sizeof(double) * ld.size()) + aligned(sizeof(double) * size_t(chunk) * n) +
         aligned(sizeof(int) * size_t(chunk)) * 3 + aligned(sizeof(double) * size_t(chunk) * size_t(R)) +
         aligned(sizeof(int) * size_t(chunk) * size_t(I)) + aligned(size_t(chunk) * size_t(F)) +
-        aligned(sizeof(double) * size_t(chunk) * 2 * n) + aligned(sizeof(float) * size_t(chunk) * 2 * n) + 4096;
+        aligned(sizeof(double) * size_t(chunk) * 2 * n) + aligned(sizeof(float) * size_t(chunk) * 2 * n) +
+        (phases ? aligned(sizeof(long long) * size_t(chunk) * warp::kPhases) : 0) + 4096;
     ar.reserve(need);
     auto up = [&](void* dst, const void* src, std::size_t bytes) {
       if (bytes) DGCS_CUDA_CHECK(cudaMemcpyAsync(dst, src, bytes, cudaMemcpyHostToDevice, stream));
@@ -332,6 +349,7 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
     a.flags = ar.take<unsigned char>(size_t(chunk) * size_t(F));
     a.dbuf = ar.take<double>(size_t(chunk) * 2 * n);
     a.fbuf = ar.take<float>(size_t(chunk) * 2 * n);
+    a.phase_cycles = phases ? ar.take<long long>(size_t(chunk) * warp::kPhases) : nullptr;
     DGCS_CHECK(ar.used <= ar.size, "gpu batched projector: work arena too small (a bug)");
     up(d_pf, pf.data(), sizeof(ParamsF) * pf.size());
     up(d_pd, pd.data(), sizeof(ParamsD) * pd.size());
@@ -358,6 +376,8 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
       up(d_seeds, hseeds.data(), sizeof(double) * size_t(c) * n);
       up(d_inst, instance.data() + c0, sizeof(int) * size_t(c));
       a.batch = c;
+      if (phases)
+        DGCS_CUDA_CHECK(cudaMemsetAsync(a.phase_cycles, 0, sizeof(long long) * size_t(c) * warp::kPhases, stream));
       if (use_warp) {
         project_kernel<Eval><<<c, warp::kLanes, warp::shared_bytes(n), stream>>>(d_pf, d_pd, a);
       } else {
@@ -368,7 +388,14 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
       DGCS_CUDA_CHECK(cudaMemcpyAsync(status.data() + c0, d_status, sizeof(int) * size_t(c), cudaMemcpyDeviceToHost, stream));
       DGCS_CUDA_CHECK(cudaMemcpyAsync(iters.data() + c0, d_iters, sizeof(int) * size_t(c), cudaMemcpyDeviceToHost, stream));
       DGCS_CUDA_CHECK(cudaMemcpyAsync(hd.data(), a.dbuf, sizeof(double) * size_t(c) * 2 * n, cudaMemcpyDeviceToHost, stream));
+      if (phases)
+        DGCS_CUDA_CHECK(cudaMemcpyAsync(phase_host.data(), a.phase_cycles, sizeof(long long) * size_t(c) * warp::kPhases,
+                                        cudaMemcpyDeviceToHost, stream));
       DGCS_CUDA_CHECK(cudaStreamSynchronize(stream));
+      for (int b = 0; b < c && phases; ++b) {
+        for (int k = 0; k < warp::kPhases; ++k) phase_sum[size_t(k)] += double(phase_host[size_t(b) * warp::kPhases + k]);
+        phase_max_total = std::max(phase_max_total, double(phase_host[size_t(b) * warp::kPhases + warp::kPhaseTotal]));
+      }
       for (int b = 0; b < c; ++b)
         std::memcpy(&xout[size_t(c0 + b) * n], &hd[size_t(b) * 2 * n + n], sizeof(double) * n);
     }
@@ -395,6 +422,16 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   if (times) {
     times->device_ms = std::chrono::duration<double, std::milli>(t_certify - t_start).count();
     times->certify_ms = std::chrono::duration<double, std::milli>(t_end - t_certify).count();
+    if (phases && batch_all > 0) {
+      const double per = 1.0 / batch_all;
+      times->eval_cycles = phase_sum[warp::kPhaseEval] * per;
+      times->assemble_cycles = phase_sum[warp::kPhaseAssemble] * per;
+      times->factor_cycles = phase_sum[warp::kPhaseFactor] * per;
+      times->solve_cycles = phase_sum[warp::kPhaseSolve] * per;
+      times->active_cycles = phase_sum[warp::kPhaseActive] * per;
+      times->total_cycles = phase_sum[warp::kPhaseTotal] * per;
+      times->max_total_cycles = phase_max_total;
+    }
   }
   for (auto& r : out) r.wall_ms = batch_all ? ms / batch_all : 0;
   return out;
@@ -421,7 +458,11 @@ std::vector<ProjectionResult> project_batched(const std::vector<const Problem*>&
                                               std::to_string(seeds[i].size()) + " values, the problem " + std::to_string(n));
   }
   std::vector<ProjectionResult> out;
-  if (times) *times = GpuProjectTimes{};
+  if (times) {
+    const bool phases = times->phases;
+    *times = GpuProjectTimes{};
+    times->phases = phases;
+  }
   const bool known = with_task(*problems[0], [&](const auto& p0) {
     using TP = std::decay_t<decltype(p0)>;
     std::vector<const TP*> P;

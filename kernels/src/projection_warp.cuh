@@ -10,11 +10,17 @@
 // gradient live in shared memory; assembly runs over the (column, column) pairs of a block,
 // the Cholesky factorization is right-looking (the trailing update spread over the lanes), the
 // triangular solves column-oriented; merit, activity, bounds and the trial point over rows or
-// variables. The task's evaluation (the constraint template) runs on lane 0 (eval_lanes 1), or,
-// with eval_lanes 32 (GpuProjectKernel::kWarpLaneEval, opt-in: the same bits, no faster), on
-// every lane through a LaneSink (block_sinks.h): the template skips the blocks dealt to other
-// lanes, so the blocks are spread over the warp and only what they share (the forward
-// kinematics) is computed 32 times.
+// variables. The task's evaluation (the constraint template), ~90 % of a problem's cycles when
+// lane 0 runs it alone (the phase clock, H100, 2026-12-25), runs in one of three ways (EvalMode):
+// - kEvalCoop (kWarp, the default): every lane runs every block together, and the blocks' costly
+//   searches (the nearest of the arm's 62 spheres to a box, of sphere pairs, of an object's
+//   spheres and corners) are spread over the lanes through WarpLanes (block_lanes.h): candidate
+//   i on lane i % 32, then a warp argmin. Lane 0 writes f and J (CoopSink); the other lanes get
+//   a scratch row and no Jacobian. The same bits as the serial evaluation.
+// - kEvalLane0 (kWarpSerialEval): lane 0 alone, the others wait (the version before).
+// - kEvalDealt (kWarpLaneEval): every lane runs the template through a LaneSink (block_sinks.h),
+//   which deals whole blocks to lanes; the blocks' code diverges, so the lanes take turns: no
+//   faster than lane 0 alone (measured), kept as a check of the block protocol.
 //
 // Same decisions as project_one (the same Settings, tests, statuses and iteration counting);
 // the arithmetic order differs in the merit's sum (a warp reduction), the factorization and the
@@ -52,6 +58,106 @@ __device__ __forceinline__ T warp_max(T v) {
   return v;
 }
 
+// How a problem's evaluation uses the warp (see the top).
+enum EvalMode { kEvalLane0 = 0, kEvalDealt = 1, kEvalCoop = 2 };
+
+// The lanes of a warp for block_lanes.h's searches: every lane calls argmin / from together.
+struct WarpLanes {
+  int l;
+  __device__ int lane() const { return l; }
+  __device__ static constexpr int count() { return kLanes; }
+  // The smallest (d, idx) over the lanes (ties: the smaller idx, then the lower lane); every lane
+  // gets it; returns the lane that holds it.
+  template <class T>
+  __device__ int argmin(T& d, int& idx) const {
+    int src = l;
+    for (int o = 16; o > 0; o >>= 1) {
+      const T d2 = __shfl_xor_sync(kAll, d, o);
+      const int i2 = __shfl_xor_sync(kAll, idx, o), s2 = __shfl_xor_sync(kAll, src, o);
+      if (d2 < d || (d2 == d && (i2 < idx || (i2 == idx && s2 < src)))) {
+        d = d2;
+        idx = i2;
+        src = s2;
+      }
+    }
+    return src;
+  }
+  template <class T>
+  __device__ T from(T v, int src) const {
+    return __shfl_sync(kAll, v, src);
+  }
+  template <class T>
+  __device__ Vec3<T> from(const Vec3<T>& v, int src) const {
+    return {__shfl_sync(kAll, v.x, src), __shfl_sync(kAll, v.y, src), __shfl_sync(kAll, v.z, src)};
+  }
+};
+
+// The sink of kEvalCoop: every lane counts every block (as LaneSink does, so row, nnz and nb end
+// at the totals on every lane) and enters every block; lane 0 gets the block's f and J in
+// ArraySink's layout and records the block table, the others a scratch f (kScratchRows) and no
+// Jacobian. A block of more rows, or past the capacities, is skipped by every lane and sets
+// `overflow` (the caller's layout check then fails the problem).
+template <class T, class Vars>
+struct CoopSink {
+  static constexpr int kScratchRows = 16;
+  T* f;
+  T* J;
+  int* brow;
+  int* brows;
+  int* bmask;
+  int m_cap, nnz_cap, b_cap;
+  int lane;
+  int row = 0, nnz = 0, nb = 0;
+  bool overflow = false;
+  T scratch[kScratchRows];
+  __device__ WarpLanes lanes() const { return {lane}; }
+  __device__ T* begin(int, int, int rows, int var_mask, T*& Jout) {
+    const int vals = rows * blocks::block_cols<Vars>(var_mask);
+    const int b = nb++, r0 = row, j0 = nnz;
+    row += rows;
+    nnz += vals;
+    Jout = nullptr;
+    if (row > m_cap || nnz > nnz_cap || nb > b_cap || rows > kScratchRows) {
+      overflow = true;
+      return nullptr;
+    }
+    if (lane != 0) return scratch;
+    brow[b] = r0;
+    brows[b] = rows;
+    bmask[b] = var_mask;
+    if (J) {
+      Jout = J + j0;
+      for (int i = 0; i < vals; ++i) Jout[i] = T(0);
+    }
+    return f + r0;
+  }
+};
+
+// One evaluation of the task at `at` by the warp in `eval_mode`: f (m) and J (nnz) in
+// ArraySink's layout, and the block table (brow, brows, bmask: B entries). Every lane calls it
+// and gets the same answer: true when the template emitted exactly m rows, nnz values and B
+// blocks (false, warp-uniform, otherwise, or for an unknown mode).
+template <class Eval, class T>
+__device__ bool evaluate(const typename Eval::template Params<T>& params, const T* at, T* fo, T* jo, int* brow, int* brows,
+                         int* bmask, int m, int nnz, int B, int lane, int eval_mode) {
+  using Vars = typename Eval::Vars;
+  __syncwarp();
+  bool ok = eval_mode == kEvalLane0 || eval_mode == kEvalDealt || eval_mode == kEvalCoop;
+  if (ok && eval_mode == kEvalCoop) {
+    CoopSink<T, Vars> sink{fo, jo, brow, brows, bmask, m, nnz, B, lane};
+    Eval::evaluate(params, at, sink);
+    ok = !sink.overflow && sink.row == m && sink.nnz == nnz && sink.nb == B;
+  } else if (ok && (eval_mode == kEvalDealt || lane == 0)) {
+    const int lanes = eval_mode == kEvalDealt ? kLanes : 1;
+    blocks::LaneSink<T, Vars> sink{fo, jo, brow, brows, bmask, m, nnz, B, lane, lanes};
+    Eval::evaluate(params, at, sink);
+    ok = !sink.overflow && sink.row == m && sink.nnz == nnz && sink.nb == B;
+  }
+  ok = __all_sync(kAll, ok);
+  __syncwarp();
+  return ok;
+}
+
 // Shared memory of one warp: the packed matrix and two n-vectors, sized for double.
 __host__ __device__ constexpr int shared_bytes(int n) { return int(sizeof(double)) * (n * (n + 1) / 2 + 2 * n); }
 
@@ -61,6 +167,21 @@ __host__ __device__ constexpr long work_reals(int n, int m, int nnz, int stall_i
   return 2L * m + 2L * nnz + n + (stall_iterations + 1);
 }
 __host__ __device__ constexpr long work_ints(int n, int nnz, int blocks) { return 6L * blocks + n + nnz; }
+
+// Phase clock (opt-in, for profiling): per problem, the SM cycles spent in each phase of the
+// iteration, summed over the float pass and the polish; acc null: nothing is read or written.
+enum Phase { kPhaseEval, kPhaseAssemble, kPhaseFactor, kPhaseSolve, kPhaseActive, kPhaseTotal, kPhases };
+struct PhaseClock {
+  long long* acc;  // kPhases counters of this problem, written by lane 0; null: off
+  int lane;
+  long long t0 = 0;
+  __device__ void start() {
+    if (acc) t0 = clock64();
+  }
+  __device__ void stop(int phase) {
+    if (acc && lane == 0) acc[phase] += clock64() - t0;
+  }
+};
 
 template <class T>
 struct Work {
@@ -238,12 +359,12 @@ __device__ bool activate_predicted(int blocks, const int* brow, const int* brows
 }
 
 // project_one with a warp: the same arguments (x and seed in global memory, n values each),
-// the same return value; every lane returns the same. eval_lanes: the lanes the evaluation is
-// dealt to (1: lane 0 alone, kWarp; 32: kWarpLaneEval; the same bits either way).
+// the same return value; every lane returns the same. eval_mode: an EvalMode (the same bits
+// in each).
 template <class Eval, class T>
 __device__ int project_one(const typename Eval::template Params<T>& params, const batched::Layout<T>& L, const T* seed, T* x,
                            const batched::Settings<T>& S, Work<T> work, int* iterations, T* violation, int lane,
-                           int eval_lanes) {
+                           int eval_mode, long long* phase_cycles = nullptr) {
   using Vars = typename Eval::Vars;
   const int n = L.n, m = L.m, nnz = L.nnz, B = L.blocks, K = S.stall_iterations > 0 ? S.stall_iterations : 0;
   T* f = work.reals;
@@ -264,28 +385,23 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
   T* C = work.shared;  // tri(n)
   T* g = C + tri(n);   // n
   T* dx = g + n;       // n
-  // The evaluation over the lanes: every lane runs the template, which skips the blocks a
-  // LaneSink does not deal to that lane (block b to lane b % 32), so each block is computed by one
-  // lane with the same code as on the CPU (the same bits); what blocks share (the kinematics) every
-  // lane computes. The owners also write the block table (first row, rows, variables).
-  // eval_lanes 1: lane 0 alone evaluates (kWarp); 32: every lane, each its own blocks (kWarpLaneEval).
+  // The evaluation (EvalMode): kEvalCoop every lane through a CoopSink; kEvalDealt every lane
+  // through a LaneSink (block b to lane b % 32; the owners write the block table); kEvalLane0
+  // lane 0 through a LaneSink of one lane.
+  PhaseClock clk{phase_cycles, lane};
   auto eval = [&](const T* at, T* fo, T* jo) -> bool {
     __syncwarp();
-    bool ok = true;
-    if (lane < eval_lanes) {
-      blocks::LaneSink<T, Vars> sink{fo, jo, brow, brows, bmask, m, nnz, B, lane, eval_lanes};
-      Eval::evaluate(params, at, sink);
-      ok = !sink.overflow && sink.row == m && sink.nnz == nnz && sink.nb == B;
-    }
-    ok = __all_sync(kAll, ok);
-    __syncwarp();
+    clk.start();
+    const bool ok = evaluate<Eval, T>(params, at, fo, jo, brow, brows, bmask, m, nnz, B, lane, eval_mode);
+    clk.stop(kPhaseEval);
     return ok;
   };
 
   for (int i = lane; i < n; i += kLanes) x[i] = batched::detail::clamp(seed[i], L.lower[i], L.upper[i]);
   *iterations = 0;
   *violation = T(INFINITY);
-  if (eval_lanes < 1 || eval_lanes > kLanes) return batched::kLayoutMismatch;  // never a skipped evaluation
+  if (eval_mode != kEvalLane0 && eval_mode != kEvalDealt && eval_mode != kEvalCoop)
+    return batched::kLayoutMismatch;  // never a skipped evaluation
   if (!eval(x, f, jv)) return batched::kLayoutMismatch;
   block_tables<Vars>(B, bmask, brows, bcols, bjo, coff, cmap, lane);
   T mer = 0, viol = 0;
@@ -310,6 +426,7 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
       __syncwarp();
       bool ok = true;
       for (int pass = 0; pass < 4 && ok; ++pass) {
+        clk.start();
         assemble(B, brow, brows, bcols, bjo, coff, cmap, jv, f, L.row_ineq, act, S.ineq_target, C, g, n, lane);
         for (int i = lane; i < n; i += kLanes) g[i] += w * (x[i] - seed[i]);
         // the system's matrix in place: held rows and columns the identity, w + mu on the diagonal
@@ -319,10 +436,17 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
             if (held[i] || held[j]) c = i == j ? T(1) : T(0);
             else if (i == j) c += w + mu;
           }
+        __syncwarp();
+        clk.stop(kPhaseAssemble);
+        clk.start();
         ok = cholesky(C, n, lane);
+        clk.stop(kPhaseFactor);
         if (!ok) break;
+        clk.start();
         for (int i = lane; i < n; i += kLanes) dx[i] = held[i] ? T(0) : -g[i];
         cholesky_solve(C, n, dx, lane);
+        clk.stop(kPhaseSolve);
+        clk.start();
         bool more = false;
         for (int i = lane; i < n; i += kLanes)
           if (!held[i] && ((x[i] <= L.lower[i] && dx[i] < 0) || (x[i] >= L.upper[i] && dx[i] > 0))) {
@@ -332,6 +456,7 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
         more = __any_sync(kAll, more);
         __syncwarp();
         if (pass < 3) more |= activate_predicted(B, brow, brows, bcols, bjo, coff, cmap, jv, f, dx, act, lane);
+        clk.stop(kPhaseActive);
         if (!more) break;
       }
       T mer_t = 0, viol_t = 0;
@@ -371,15 +496,16 @@ __device__ int project_seed(const typename Eval::template Params<float>& pf, con
                             const batched::Layout<float>& Lf, const batched::Layout<double>& Ld, const double* seed,
                             bool use_float, const batched::Settings<float>& sf, const batched::Settings<double>& sd,
                             const batched::Settings<double>& sp, Work<float> wf, Work<double> wd, float* fseed, float* fx,
-                            double* dseed, double* x, int* iterations, int lane, int eval_lanes) {
+                            double* dseed, double* x, int* iterations, int lane, int eval_mode,
+                            long long* phase_cycles = nullptr) {
   const int n = Ld.n;
   double viol = 0;
   *iterations = 0;
-  if (!use_float) return project_one<Eval, double>(pd, Ld, seed, x, sd, wd, iterations, &viol, lane, eval_lanes);
+  if (!use_float) return project_one<Eval, double>(pd, Ld, seed, x, sd, wd, iterations, &viol, lane, eval_mode, phase_cycles);
   for (int k = lane; k < n; k += kLanes) fseed[k] = float(seed[k]);
   __syncwarp();
   float vf = 0;
-  const int sfl = project_one<Eval, float>(pf, Lf, fseed, fx, sf, wf, iterations, &vf, lane, eval_lanes);
+  const int sfl = project_one<Eval, float>(pf, Lf, fseed, fx, sf, wf, iterations, &vf, lane, eval_mode, phase_cycles);
   __syncwarp();
   for (int k = lane; k < n; k += kLanes) dseed[k] = double(fx[k]);
   __syncwarp();
@@ -389,7 +515,7 @@ __device__ int project_seed(const typename Eval::template Params<float>& pf, con
     return sfl;
   }
   int it2 = 0;
-  const int st = project_one<Eval, double>(pd, Ld, dseed, x, sp, wd, &it2, &viol, lane, eval_lanes);
+  const int st = project_one<Eval, double>(pd, Ld, dseed, x, sp, wd, &it2, &viol, lane, eval_mode, phase_cycles);
   *iterations += it2;
   return st;
 }

@@ -248,39 +248,153 @@ TEST(GpuBatchedProjector, ControlAndChunks) {
 #endif
 }
 
-// The warp kernel's evaluation dealt to the lanes (LaneSink, kWarpLaneEval) against lane 0 alone
-// (kWarp): each block is the same code on the same inputs on either lane, so
-// every seed's x, status and iteration count must be the same bits, in double and in float, on
-// every task (a missed or doubled block, a stale table entry or a race would show here).
+// The warp kernel's evaluation modes against lane 0 alone (kWarpSerialEval). The blocks dealt to
+// the lanes (LaneSink, kWarpLaneEval) run each block's very code on one lane: every seed's x,
+// status and iteration count must be the same bits (a missed or doubled block, a stale table
+// entry or a race would show). Every lane in every block with the searches over the lanes
+// (kWarp, block_lanes.h) computes the same values in another code shape, which nvcc contracts
+// into FMAs differently (EvaluationOpMatchesTheCpuInEveryMode bounds the values' difference), so
+// its runs part from lane 0's where a decision sits within rounding: the CPU twin's criteria
+// (the file's top): status the same on >= 90 % of the seeds, certified counts within max(2, 5 %)
+// (float: 75 %, max(3, 10 %)), and where status and iterations agree |dx| <= 1e-6 on >= 95 %
+// (float: median <= 1e-2).
 TEST(GpuBatchedProjector, EvaluationOverTheLanesGivesTheSerialEvaluationsBits) {
   DGCS_REQUIRE_GPU();
 #if defined(DGCS_WITH_CUDA)
   for (const char* task : {"pick-place", "handover", "assembly"})
     for (const char* precision : {"double", "float"}) {
       SCOPED_TRACE(std::string(task) + ", " + precision);
+      const bool dbl = std::string(precision) == "double";
       const auto in = instances(task, 2, 48);
       BatchedOptions o;
       o.precision = precision;
-      int compared = 0, certified = 0;
+      for (const auto& [kernel, name] : {std::pair<cuda::GpuProjectKernel, const char*>{cuda::GpuProjectKernel::kWarpLaneEval, "warp-lane-eval"},
+                                         {cuda::GpuProjectKernel::kWarp, "warp"}}) {
+        SCOPED_TRACE(name);
+        const bool exact = kernel == cuda::GpuProjectKernel::kWarpLaneEval;
+        int compared = 0, cert_l = 0, cert_s = 0, same_bits = 0, same_status = 0, same_path = 0, close = 0;
+        std::vector<double> dxs;
+        for (const auto& inst : in) {
+          cuda::GpuProjectTimes tl, ts;
+          const auto lanes = cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &tl, kernel);
+          const auto serial =
+              cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &ts, cuda::GpuProjectKernel::kWarpSerialEval);
+          EXPECT_STREQ(tl.kernel, name);
+          EXPECT_STREQ(ts.kernel, "warp-serial-eval");
+          ASSERT_EQ(lanes.size(), serial.size());
+          for (size_t i = 0; i < lanes.size(); ++i) {
+            const bool status = lanes[i].status == serial[i].status;
+            const bool path = status && lanes[i].iterations == serial[i].iterations;
+            const bool bits = path && lanes[i].x == serial[i].x;
+            if (exact) {
+              EXPECT_TRUE(bits) << "seed " << i << ": status " << lanes[i].status << " / " << serial[i].status
+                                << ", iterations " << lanes[i].iterations << " / " << serial[i].iterations;
+            }
+            same_bits += bits;
+            same_status += status;
+            ++compared;
+            cert_l += lanes[i].feasible;
+            cert_s += serial[i].feasible;
+            if (path && lanes[i].status == kStatusBatchedConverged) {
+              double dx = 0;
+              for (size_t k = 0; k < lanes[i].x.size(); ++k) dx = std::max(dx, std::abs(lanes[i].x[k] - serial[i].x[k]));
+              dxs.push_back(dx);
+              ++same_path;
+              close += dx <= 1e-6;
+            }
+          }
+        }
+        std::printf("  %s %s %s: %d seeds, same bits %d, same status %d, certified %d / %d (lane 0)\n", name, task, precision,
+                    compared, same_bits, same_status, cert_l, cert_s);
+        EXPECT_EQ(compared, 96);
+        EXPECT_GT(cert_s, 0) << "no seed certified: the comparison says little";
+        if (exact) continue;
+        EXPECT_GE(same_status, (dbl ? 0.9 : 0.75) * compared);
+        EXPECT_LE(std::abs(cert_l - cert_s), std::max(dbl ? 2 : 3, int((dbl ? 0.05 : 0.1) * compared)));
+        ASSERT_FALSE(dxs.empty());
+        std::sort(dxs.begin(), dxs.end());
+        if (dbl) EXPECT_GE(close, 0.95 * same_path);
+        else EXPECT_LE(dxs[dxs.size() / 2], 1e-2);
+      }
+    }
+#endif
+}
+
+// The warp kernel's evaluation as an op (evaluate_warp) in each mode against the CPU's evaluation
+// (Problem::evaluate) at fresh Rand points, and the modes against each other. Tolerances: the CPU
+// and GPU builds differ by FMA contraction and libm (the file's top), ~1e-16 relative per
+// operation, and a row is a chain of ~100 (the kinematics, a distance): so double agrees to
+// 1e-10 (1 + |v|) with a wide margin, while a wrong candidate (another sphere, pair or corner)
+// or a missed block moves a row by ~1e-3 or more. Float (the float parameters on both sides,
+// x rounded alike): 6e-8 per operation over the same chains, 1e-3 (1 + |v|) (J's entries are up to
+// ~1 m, the values below 1e-4 m apart on the measured points). The modes against each other:
+// the same arithmetic in another code shape, so the same tolerances; the exact-equal share is printed.
+TEST(GpuBatchedProjector, EvaluationOpMatchesTheCpuInEveryMode) {
+  DGCS_REQUIRE_GPU();
+#if defined(DGCS_WITH_CUDA)
+  for (const char* task : {"pick-place", "handover", "assembly"})
+    for (const char* precision : {"double", "float"}) {
+      SCOPED_TRACE(std::string(task) + ", " + precision);
+      const bool dbl = std::string(precision) == "double";
+      const double tol = dbl ? 1e-10 : 1e-3;
+      const auto in = instances(task, 2, 32);
+      long compared = 0, equal = 0;
+      double worst_cpu = 0, worst_modes = 0;
       for (const auto& inst : in) {
-        cuda::GpuProjectTimes tl, ts;
-        const auto lanes =
-            cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &tl, cuda::GpuProjectKernel::kWarpLaneEval);
-        const auto serial = cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &ts, cuda::GpuProjectKernel::kWarp);
-        EXPECT_STREQ(tl.kernel, "warp-lane-eval");
-        EXPECT_STREQ(ts.kernel, "warp");
-        ASSERT_EQ(lanes.size(), serial.size());
-        for (size_t i = 0; i < lanes.size(); ++i) {
-          EXPECT_EQ(lanes[i].x, serial[i].x) << "seed " << i;
-          EXPECT_EQ(lanes[i].status, serial[i].status) << "seed " << i;
-          EXPECT_EQ(lanes[i].iterations, serial[i].iterations) << "seed " << i;
-          ++compared;
-          certified += lanes[i].feasible;
+        const Problem& p = *inst.problem;
+        const int m = p.num_constraints(), nnz = p.jacobian_nnz();
+        std::vector<std::vector<double>> cf, cJ;
+        for (const auto& x : inst.seeds) {
+          std::vector<double> f(static_cast<size_t>(m)), J(static_cast<size_t>(nnz));
+          if (dbl) {
+            p.evaluate(x.data(), f.data(), J.data());
+          } else {
+            std::vector<float> xf(x.begin(), x.end()), ff(static_cast<size_t>(m)), Jf(static_cast<size_t>(nnz));
+            p.evaluate(xf.data(), ff.data(), Jf.data());
+            f.assign(ff.begin(), ff.end());
+            J.assign(Jf.begin(), Jf.end());
+          }
+          cf.push_back(f);
+          cJ.push_back(J);
+        }
+        std::vector<std::vector<double>> sf, sJ;
+        cuda::evaluate_warp(p, inst.seeds, cuda::GpuProjectKernel::kWarpSerialEval, precision, &sf, &sJ);
+        for (const auto kernel : {cuda::GpuProjectKernel::kWarpSerialEval, cuda::GpuProjectKernel::kWarpLaneEval,
+                                  cuda::GpuProjectKernel::kWarp}) {
+          std::vector<std::vector<double>> gf, gJ;
+          cuda::evaluate_warp(p, inst.seeds, kernel, precision, &gf, &gJ);
+          ASSERT_EQ(gf.size(), inst.seeds.size());
+          for (size_t i = 0; i < gf.size(); ++i) {
+            ASSERT_EQ(gf[i].size(), size_t(m));
+            ASSERT_EQ(gJ[i].size(), size_t(nnz));
+            auto check = [&](const std::vector<double>& a, const std::vector<double>& cpu, const std::vector<double>& ser,
+                             const char* what) {
+              for (size_t k = 0; k < a.size(); ++k) {
+                const double dc = std::abs(a[k] - cpu[k]) / (1 + std::abs(cpu[k]));
+                const double ds = std::abs(a[k] - ser[k]) / (1 + std::abs(ser[k]));
+                worst_cpu = std::max(worst_cpu, dc);
+                worst_modes = std::max(worst_modes, ds);
+                EXPECT_LE(dc, tol) << what << "[" << k << "] of point " << i << ": gpu " << a[k] << ", cpu " << cpu[k];
+                EXPECT_LE(ds, tol) << what << "[" << k << "] of point " << i << ": " << a[k] << ", lane 0 " << ser[k];
+                ++compared;
+                equal += a[k] == ser[k];
+              }
+            };
+            check(gf[i], cf[i], sf[i], "f");
+            check(gJ[i], cJ[i], sJ[i], "J");
+          }
         }
       }
-      EXPECT_EQ(compared, 96);
-      EXPECT_GT(certified, 0) << "no seed certified: the comparison says little";
+      std::printf("  evaluate_warp %s %s: %ld values, %.4f equal to lane 0's bits; worst vs cpu %.2e, vs lane 0 %.2e\n",
+                  task, precision, compared, double(equal) / double(std::max(1L, compared)), worst_cpu, worst_modes);
+      EXPECT_GT(compared, 0);
     }
+  std::vector<std::vector<double>> f, J;
+  const auto in = instances("pick-place", 1, 2);
+  EXPECT_THROW(cuda::evaluate_warp(*in[0].problem, in[0].seeds, cuda::GpuProjectKernel::kThread, "double", &f, &J), Error);
+  EXPECT_THROW(cuda::evaluate_warp(*in[0].problem, in[0].seeds, cuda::GpuProjectKernel::kWarp, "half", &f, &J), Error);
+  EXPECT_THROW(cuda::evaluate_warp(*in[0].problem, {std::vector<double>(3, 0.0)}, cuda::GpuProjectKernel::kWarp, "double", &f, &J),
+               Error);
 #endif
 }
 

@@ -238,6 +238,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
             vq2[2] = {kQA2, kQB2};
   T* J;
   T* f;
+  const auto lanes = blocks::lanes_of(sink);  // the collision rows' searches (block_lanes.h)
 
   // --- unit quaternions: p_1, p_2, t_a, t_b
   {
@@ -320,7 +321,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
       const BoxGeom<T>& b = box == 0 ? P.table : (obj < 0 ? P.obstacles[box - 1] : P.object_init[obj]);
       const int mask = obj == a ? mobile::kArmOnlyBodies : mobile::kAllBodies;
       if ((f = sink.begin(kCollisionPick, a * kMaxBoxes + box, 1, m, J)))
-        mobile::arm_box_row(P.arm[a], k1[a], mask, opening[a], b, P.collision_margin, f, J, ld, cr, cq);
+        mobile::arm_box_row(P.arm[a], k1[a], mask, opening[a], b, P.collision_margin, f, J, ld, cr, cq, lanes);
     }
   }
   // --- collisions at the assembly: table, obstacles, the two objects where they are held
@@ -330,7 +331,8 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     for (int box = 0; box < n_box; ++box) {
       const BoxGeom<T>& b = box == 0 ? P.table : P.obstacles[box - 1];
       if ((f = sink.begin(kCollisionAssembly, a * kMaxBoxes + box, 1, m, J)))
-        mobile::arm_box_row(P.arm[a], k2[a], mobile::kAllBodies, opening[a], b, P.collision_margin, f, J, ld, cr, cq);
+        mobile::arm_box_row(P.arm[a], k2[a], mobile::kAllBodies, opening[a], b, P.collision_margin, f, J, ld, cr, cq,
+                            lanes);
     }
     for (int obj = 0; obj < 2; ++obj) {
       const int mo = m | (1 << vp[obj]);
@@ -338,7 +340,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
       const int mask = obj == a ? mobile::kArmOnlyBodies : mobile::kAllBodies;
       if ((f = sink.begin(kCollisionAssembly, a * kMaxBoxes + n_box + obj, 1, mo, J)))
         mobile::arm_moving_box_row(P.arm[a], k2[a], mask, opening[a], P.object[obj].half, xp[obj], P.collision_margin, f,
-                                   J, ldo, Vars::col(mo, vr[a]), Vars::col(mo, vq2[a]), Vars::col(mo, vp[obj]));
+                                   J, ldo, Vars::col(mo, vr[a]), Vars::col(mo, vq2[a]), Vars::col(mo, vp[obj]), lanes);
     }
   }
   {
@@ -346,14 +348,14 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     if ((f = sink.begin(kCollisionArms, 0, 1, m, J)))
       mobile::arm_arm_row(P.arm[0], k2[0], mobile::kAllBodies, opening[0], P.arm[1], k2[1], mobile::kAllBodies,
                           opening[1], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, kRA), Vars::col(m, kQA2),
-                          Vars::col(m, kRB), Vars::col(m, kQB2));
+                          Vars::col(m, kRB), Vars::col(m, kQB2), lanes);
   }
   // --- the held objects against the table and the obstacles
   for (int obj = 0; obj < 2; ++obj)
     for (int box = 0; box < n_box; ++box) {
       const BoxGeom<T>& b = box == 0 ? P.table : P.obstacles[box - 1];
       if ((f = sink.begin(kObjectClear, obj * kMaxBoxes + box, 1, 1 << vp[obj], J)))
-        mobile::object_box_row(P.object[obj], xp[obj], b, P.collision_margin, f, J, 7, 0);
+        mobile::object_box_row(P.object[obj], xp[obj], b, P.collision_margin, f, J, 7, 0, lanes);
     }
   // --- the bases: outside the table, apart from each other
   for (int a = 0; a < 2; ++a) {
@@ -374,7 +376,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
       if ((f = sink.begin(kArmAboveBasePlane, a * 2 + c, 1, m, J)))
         mobile::arm_above_plane_row(P.arm[a], c == 0 ? k1[a] : k2[a], mobile::kAbovePlaneBodies, opening[a],
                                     P.table_top_z, P.collision_margin, f, J, Vars::cols(m), Vars::col(m, vr[a]),
-                                    Vars::col(m, vq));
+                                    Vars::col(m, vq), lanes);
     }
   // --- every configuration against itself; its hand and fingers above the table top's plane
   // (out of both bases and the floor beside the table)
@@ -384,7 +386,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
       const int m = (1 << vr[a]) | (1 << vq);
       if ((f = sink.begin(kSelfCollision, a * 2 + c, 1, m, J)))
         mobile::arm_self_row(P.arm[a], c == 0 ? k1[a] : k2[a], opening[a], P.self_collision_margin, f, J, Vars::cols(m),
-                             Vars::col(m, vr[a]), Vars::col(m, vq));
+                             Vars::col(m, vr[a]), Vars::col(m, vq), lanes);
     }
   for (int a = 0; a < 2; ++a)
     for (int c = 0; c < 2; ++c) {
@@ -392,7 +394,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
       const int m = (1 << vr[a]) | (1 << vq);
       if ((f = sink.begin(kHandAbovePlane, a * 2 + c, 1, m, J)))
         mobile::arm_above_plane_row(P.arm[a], c == 0 ? k1[a] : k2[a], mobile::kHandBodies, opening[a], P.table_top_z,
-                                    T(0), f, J, Vars::cols(m), Vars::col(m, vr[a]), Vars::col(m, vq));
+                                    T(0), f, J, Vars::cols(m), Vars::col(m, vr[a]), Vars::col(m, vq), lanes);
     }
   // --- A against B at the picks (both pick at the same keyframe), all bodies
   {
@@ -400,7 +402,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     if ((f = sink.begin(kCollisionArmsPick, 0, 1, m, J)))
       mobile::arm_arm_row(P.arm[0], k1[0], mobile::kAllBodies, opening[0], P.arm[1], k1[1], mobile::kAllBodies,
                           opening[1], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, kRA), Vars::col(m, kQA1),
-                          Vars::col(m, kRB), Vars::col(m, kQB1));
+                          Vars::col(m, kRB), Vars::col(m, kQB1), lanes);
   }
 }
 

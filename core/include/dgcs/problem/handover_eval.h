@@ -100,6 +100,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   for (int v = 0; v < kNumVars; ++v) X[v] = x + var_offset(v);
   T* J;
   T* f;
+  const auto lanes = blocks::lanes_of(sink);  // the collision rows' searches (block_lanes.h)
   auto bit = [](int v) { return 1 << v; };
   const T* const no_p = nullptr;
 
@@ -193,18 +194,18 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     for (int box = 0; box <= P.n_obstacles; ++box) {
       if ((f = sink.begin(kCollisionPick + c, box, 1, m, J)))  // kCollisionPick, ...HandoverA, ...HandoverB, ...Place
         arm_box_row(P.arm[arm], kin(c), kAllBodies, arm == 0 ? open_a : open_b,
-                    box == 0 ? P.table : P.obstacles[box - 1], P.collision_margin, f, J, 10, 0, 3);
+                    box == 0 ? P.table : P.obstacles[box - 1], P.collision_margin, f, J, 10, 0, 3, lanes);
     }
   }
   // A's links at the pick against the object it grasps (hand and fingers touch it)
   if ((f = sink.begin(kCollisionPickObject, 0, 1, bit(kRa) | bit(kQa1), J)))
-    arm_box_row(P.arm[0], k_a1, kArmOnlyBodies, open_a, P.object_init, P.collision_margin, f, J, 10, 0, 3);
+    arm_box_row(P.arm[0], k_a1, kArmOnlyBodies, open_a, P.object_init, P.collision_margin, f, J, 10, 0, 3, lanes);
   // the two arms at the handover, all bodies (this keeps the grippers off each other too)
   {
     const int m = bit(kRa) | bit(kRb) | bit(kQa2) | bit(kQb2);
     if ((f = sink.begin(kCollisionArms, 0, 1, m, J)))
       arm_arm_row(P.arm[0], k_a2, kAllBodies, open_a, P.arm[1], k_b2, kAllBodies, open_b, P.collision_margin, f, J,
-                  Vars::cols(m), Vars::col(m, kRa), Vars::col(m, kQa2), Vars::col(m, kRb), Vars::col(m, kQb2));
+                  Vars::cols(m), Vars::col(m, kRa), Vars::col(m, kQa2), Vars::col(m, kRb), Vars::col(m, kQb2), lanes);
   }
   // each arm's links against the object at the handover (a moving box)
   for (int a = 0; a < 2; ++a) {
@@ -212,23 +213,24 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const int m = bit(kPh) | bit(vr) | bit(vq);
     if ((f = sink.begin(kCollisionHandoverObject, a, 1, m, J)))
       arm_moving_box_row(P.arm[a], a == 0 ? k_a2 : k_b2, kArmOnlyBodies, a == 0 ? open_a : open_b, P.object.half,
-                         X[kPh], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, vr), Vars::col(m, vq), Vars::col(m, kPh));
+                         X[kPh], P.collision_margin, f, J, Vars::cols(m), Vars::col(m, vr), Vars::col(m, vq),
+                         Vars::col(m, kPh), lanes);
   }
   // B's links at the place against the placed object
   {
     const int m = bit(kP) | bit(kRb) | bit(kQb3);
     if ((f = sink.begin(kCollisionPlaceObject, 0, 1, m, J)))
       arm_moving_box_row(P.arm[1], k_b3, kArmOnlyBodies, open_b, P.object.half, X[kP], P.collision_margin, f, J,
-                         Vars::cols(m), Vars::col(m, kRb), Vars::col(m, kQb3), Vars::col(m, kP));
+                         Vars::cols(m), Vars::col(m, kRb), Vars::col(m, kQb3), Vars::col(m, kP), lanes);
   }
   // the object at the handover clear of table and obstacles; placed, clear of the obstacles
   for (int box = 0; box <= P.n_obstacles; ++box) {
     if ((f = sink.begin(kObjectHandoverClear, box, 1, bit(kPh), J)))
-      object_box_row(P.object, X[kPh], box == 0 ? P.table : P.obstacles[box - 1], P.collision_margin, f, J, 7, 0);
+      object_box_row(P.object, X[kPh], box == 0 ? P.table : P.obstacles[box - 1], P.collision_margin, f, J, 7, 0, lanes);
   }
   for (int o = 0; o < P.n_obstacles; ++o) {
     if ((f = sink.begin(kObjectPlaceClear, o, 1, bit(kP), J)))
-      object_box_row(P.object, X[kP], P.obstacles[o], P.collision_margin, f, J, 7, 0);
+      object_box_row(P.object, X[kP], P.obstacles[o], P.collision_margin, f, J, 7, 0, lanes);
   }
   // the bases: off the table, apart
   for (int a = 0; a < 2; ++a) {
@@ -243,20 +245,20 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
     const int arm = arm_of(c);
     if ((f = sink.begin(kArmAboveBasePlane, c, 1, bit(base_of(c)) | bit(joints_of(c)), J)))
       arm_above_plane_row(P.arm[arm], kin(c), kAbovePlaneBodies, arm == 0 ? open_a : open_b, P.table_top_z,
-                          P.collision_margin, f, J, 10, 0, 3);
+                          P.collision_margin, f, J, 10, 0, 3, lanes);
   }
   // each configuration against itself; its hand and fingers above the table top's plane (out
   // of both bases and the floor beside the table)
   for (int c = 0; c < 4; ++c) {
     const int arm = arm_of(c);
     if ((f = sink.begin(kSelfCollision, c, 1, bit(base_of(c)) | bit(joints_of(c)), J)))
-      arm_self_row(P.arm[arm], kin(c), arm == 0 ? open_a : open_b, P.self_collision_margin, f, J, 10, 0, 3);
+      arm_self_row(P.arm[arm], kin(c), arm == 0 ? open_a : open_b, P.self_collision_margin, f, J, 10, 0, 3, lanes);
   }
   for (int c = 0; c < 4; ++c) {
     const int arm = arm_of(c);
     if ((f = sink.begin(kHandAbovePlane, c, 1, bit(base_of(c)) | bit(joints_of(c)), J)))
       arm_above_plane_row(P.arm[arm], kin(c), kHandBodies, arm == 0 ? open_a : open_b, P.table_top_z, T(0), f, J, 10,
-                          0, 3);
+                          0, 3, lanes);
   }
 }
 

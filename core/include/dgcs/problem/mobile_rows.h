@@ -10,6 +10,10 @@
 // column ranges may even coincide). A negative c_* column: that variable's derivatives are not
 // written. Tested in tests/test_mobile_rows.cpp (Jacobians vs central differences, base included).
 //
+// The collision rows search their candidates (spheres, sphere pairs, corners) over the lanes of
+// `L` (block_lanes.h): SerialLanes, the default, is the plain serial scan; every lane count
+// gives the same bits. Spheres are taken in index order, which is body order (body_begin).
+//
 // Conventions:
 //   base r = (x, y, yaw) of the planar base frame B = Trans(x, y, 0) RotZ(yaw); the arm's link0
 //   sits at X_B_link0 = ArmGeom::X_mount (a height above the floor plane z = 0 of B, which is
@@ -21,6 +25,7 @@
 
 #include "dgcs/math/box_distance.h"
 #include "dgcs/math/se3.h"
+#include "dgcs/problem/block_lanes.h"
 #include "dgcs/robot/panda.h"
 
 namespace dgcs {
@@ -304,22 +309,24 @@ DGCS_HD void tcp_orientation_rows(const panda::Kinematics<T>& k, const T* p, con
 
 // ---- collision rows (I, 1 row each: margin - distance) ------------------------------------
 // The nearest sphere of the arm's bodies in `body_mask` to a fixed box.
-template <class T>
+template <class T, class Lanes = blocks::SerialLanes>
 DGCS_HD void arm_box_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, int body_mask, T opening,
-                         const BoxGeom<T>& box, T margin, T* f, T* J, int ld, int c_r, int c_q) {
+                         const BoxGeom<T>& box, T margin, T* f, T* J, int ld, int c_r, int c_q, const Lanes& L = Lanes{}) {
   (void)ld;
   T dmin = T(1e30);
   Vec3<T> gmin{0, 0, 0}, cmin{0, 0, 0};
-  int fmin = 0;
-  for (int b = 0; b < panda::kNumBodies; ++b) {
-    if (!(body_mask & (1 << b))) continue;
-    for (int s = A.body_begin[b]; s < A.body_begin[b + 1]; ++s) {
-      const Vec3<T> c = arm_sphere_world(A, k, s, opening);
-      Vec3<T> g;
-      const T d = point_box_distance(box, c, g) - A.sphere_r[s];
-      if (d < dmin) { dmin = d; gmin = g; cmin = c; fmin = A.sphere_frame[s]; }
-    }
+  int smin = -1;
+  for (int s = L.lane(); s < panda::kNumSpheres; s += L.count()) {
+    if (!(body_mask & (1 << A.sphere_body[s]))) continue;
+    const Vec3<T> c = arm_sphere_world(A, k, s, opening);
+    Vec3<T> g;
+    const T d = point_box_distance(box, c, g) - A.sphere_r[s];
+    if (d < dmin) { dmin = d; gmin = g; cmin = c; smin = s; }
   }
+  const int src = L.argmin(dmin, smin);
+  gmin = L.from(gmin, src);
+  cmin = L.from(cmin, src);
+  const int fmin = smin >= 0 ? A.sphere_frame[smin] : 0;
   f[0] = margin - dmin;
   if (!J) return;
   Vec3<T> cols[panda::kMaxDof];
@@ -328,9 +335,10 @@ DGCS_HD void arm_box_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, int
 }
 
 // The same against a box (half sides `half`) whose pose is the variable p (7 values).
-template <class T>
+template <class T, class Lanes = blocks::SerialLanes>
 DGCS_HD void arm_moving_box_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, int body_mask, T opening,
-                                Vec3<T> half, const T* p, T margin, T* f, T* J, int ld, int c_r, int c_q, int c_p) {
+                                Vec3<T> half, const T* p, T margin, T* f, T* J, int ld, int c_r, int c_q, int c_p,
+                                const Lanes& L = Lanes{}) {
   (void)ld;
   // the box frame: u = R(q_p)^T (c - pos_p), R the polynomial rotation of the (near-unit) q_p
   const Quat<T> q{p[3], p[4], p[5], p[6]};
@@ -338,16 +346,18 @@ DGCS_HD void arm_moving_box_row(const ArmGeom<T>& A, const panda::Kinematics<T>&
   const Vec3<T> pos{p[0], p[1], p[2]};
   T dmin = T(1e30);
   Vec3<T> gmin{0, 0, 0}, cmin{0, 0, 0};
-  int fmin = 0;
-  for (int b = 0; b < panda::kNumBodies; ++b) {
-    if (!(body_mask & (1 << b))) continue;
-    for (int s = A.body_begin[b]; s < A.body_begin[b + 1]; ++s) {
-      const Vec3<T> c = arm_sphere_world(A, k, s, opening);
-      Vec3<T> g;
-      const T d = detail::local_box_distance(mul_transpose(R, c - pos), half, g) - A.sphere_r[s];
-      if (d < dmin) { dmin = d; gmin = g; cmin = c; fmin = A.sphere_frame[s]; }
-    }
+  int smin = -1;
+  for (int s = L.lane(); s < panda::kNumSpheres; s += L.count()) {
+    if (!(body_mask & (1 << A.sphere_body[s]))) continue;
+    const Vec3<T> c = arm_sphere_world(A, k, s, opening);
+    Vec3<T> g;
+    const T d = detail::local_box_distance(mul_transpose(R, c - pos), half, g) - A.sphere_r[s];
+    if (d < dmin) { dmin = d; gmin = g; cmin = c; smin = s; }
   }
+  const int src = L.argmin(dmin, smin);
+  gmin = L.from(gmin, src);
+  cmin = L.from(cmin, src);
+  const int fmin = smin >= 0 ? A.sphere_frame[smin] : 0;
   f[0] = margin - dmin;
   if (!J) return;
   // d(distance)/dc = R g_local, d/dpos = -R g_local, d/dq_k = (dR/dq_k g_local) . (c - pos)
@@ -363,19 +373,20 @@ DGCS_HD void arm_moving_box_row(const ArmGeom<T>& A, const panda::Kinematics<T>&
 }
 
 // The nearest pair of spheres of two arms (bodies in mask_a of arm a, mask_b of arm b).
-template <class T>
+template <class T, class Lanes = blocks::SerialLanes>
 DGCS_HD void arm_arm_row(const ArmGeom<T>& A, const panda::Kinematics<T>& ka, int mask_a, T opening_a,
                          const ArmGeom<T>& B, const panda::Kinematics<T>& kb, int mask_b, T opening_b, T margin, T* f,
-                         T* J, int ld, int c_ra, int c_qa, int c_rb, int c_qb) {
+                         T* J, int ld, int c_ra, int c_qa, int c_rb, int c_qb, const Lanes& L = Lanes{}) {
   (void)ld;
   // the centres of b's spheres once (at most kNumSpheres)
   Vec3<T> cb[panda::kNumSpheres];
   for (int s = 0; s < panda::kNumSpheres; ++s)
     if (mask_b & (1 << B.sphere_body[s])) cb[s] = arm_sphere_world(B, kb, s, opening_b);
+  // the pairs in (sa, sb) order, candidate sa * kNumSpheres + sb; sa over the lanes
   T dmin = T(1e30);
-  int sa_min = -1, sb_min = -1;
+  int pmin = -1;
   Vec3<T> ca_min{0, 0, 0};
-  for (int sa = 0; sa < panda::kNumSpheres; ++sa) {
+  for (int sa = L.lane(); sa < panda::kNumSpheres; sa += L.count()) {
     if (!(mask_a & (1 << A.sphere_body[sa]))) continue;
     const Vec3<T> ca = arm_sphere_world(A, ka, sa, opening_a);
     for (int sb = 0; sb < panda::kNumSpheres; ++sb) {
@@ -386,9 +397,12 @@ DGCS_HD void arm_arm_row(const ArmGeom<T>& A, const panda::Kinematics<T>& ka, in
       const T d2 = dot(d, d);
       if (bound > 0 && d2 >= bound * bound) continue;
       const T dist = std::sqrt(d2) - rr;
-      if (dist < dmin) { dmin = dist; sa_min = sa; sb_min = sb; ca_min = ca; }
+      if (dist < dmin) { dmin = dist; pmin = sa * panda::kNumSpheres + sb; ca_min = ca; }
     }
   }
+  const int src = L.argmin(dmin, pmin);
+  ca_min = L.from(ca_min, src);
+  const int sa_min = pmin < 0 ? -1 : pmin / panda::kNumSpheres, sb_min = pmin < 0 ? -1 : pmin % panda::kNumSpheres;
   if (sa_min < 0) {  // empty masks: nothing to keep apart
     f[0] = margin - T(1e30);
     return;
@@ -410,26 +424,31 @@ DGCS_HD void arm_arm_row(const ArmGeom<T>& A, const panda::Kinematics<T>& ka, in
 // up to ~0.73 r outside every sphere; the corners make the row measure the object's true extent
 // where a corner is nearest (a box resting on or tilted into the table), the spheres cover the
 // faces and edges in between.
-template <class T>
+template <class T, class Lanes = blocks::SerialLanes>
 DGCS_HD void object_box_row(const ObjectGeom<T>& O, const T* p, const BoxGeom<T>& box, T margin, T* f, T* J, int ld,
-                            int c_p) {
+                            int c_p, const Lanes& L = Lanes{}) {
   (void)ld;
   const Quat<T> q{p[3], p[4], p[5], p[6]};
   const Mat3<T> R = to_matrix(q);
   const Vec3<T> pos{p[0], p[1], p[2]};
+  // candidates: the spheres 0 .. n_spheres - 1, then the 8 corners
   T dmin = T(1e30);
   Vec3<T> gmin{0, 0, 0}, cmin{0, 0, 0};
-  for (int s = 0; s < O.n_spheres; ++s) {
+  int imin = -1;
+  for (int s = L.lane(); s < O.n_spheres; s += L.count()) {
     Vec3<T> g;
     const T d = point_box_distance(box, R * O.sphere_c[s] + pos, g) - O.sphere_r;
-    if (d < dmin) { dmin = d; gmin = g; cmin = O.sphere_c[s]; }
+    if (d < dmin) { dmin = d; gmin = g; cmin = O.sphere_c[s]; imin = s; }
   }
-  for (int c = 0; c < 8; ++c) {
+  for (int c = L.lane(); c < 8; c += L.count()) {
     const Vec3<T> corner{c & 1 ? O.half.x : -O.half.x, c & 2 ? O.half.y : -O.half.y, c & 4 ? O.half.z : -O.half.z};
     Vec3<T> g;
     const T d = point_box_distance(box, R * corner + pos, g);
-    if (d < dmin) { dmin = d; gmin = g; cmin = corner; }
+    if (d < dmin) { dmin = d; gmin = g; cmin = corner; imin = O.n_spheres + c; }
   }
+  const int src = L.argmin(dmin, imin);
+  gmin = L.from(gmin, src);
+  cmin = L.from(cmin, src);
   detail::attached_point_clearance(margin, dmin, gmin, q, cmin, f, J, c_p);
 }
 
@@ -438,21 +457,24 @@ DGCS_HD void object_box_row(const ObjectGeom<T>& O, const T* p, const BoxGeom<T>
 // z_plane) for the sphere s of largest value. It keeps the arm out of its own base and out of
 // the floor below the table top, which no box row covers. The base (x, y, yaw) does not change a
 // height, so its columns are zero (written, as the other rows' are).
-template <class T>
+template <class T, class Lanes = blocks::SerialLanes>
 DGCS_HD void arm_above_plane_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, int body_mask, T opening,
-                                 T z_plane, T margin, T* f, T* J, int ld, int c_r, int c_q) {
+                                 T z_plane, T margin, T* f, T* J, int ld, int c_r, int c_q, const Lanes& L = Lanes{}) {
   (void)ld;
-  T vmax = T(-1e30);
+  // the largest v as the smallest -v (negation is exact; ties to the first sphere either way)
+  T wmin = T(1e30);
   Vec3<T> cmax{0, 0, 0};
-  int fmax = -1;
-  for (int b = 0; b < panda::kNumBodies; ++b) {
-    if (!(body_mask & (1 << b))) continue;
-    for (int s = A.body_begin[b]; s < A.body_begin[b + 1]; ++s) {
-      const Vec3<T> c = arm_sphere_world(A, k, s, opening);
-      const T v = A.sphere_r[s] - (c.z - z_plane);
-      if (v > vmax) { vmax = v; cmax = c; fmax = A.sphere_frame[s]; }
-    }
+  int smax = -1;
+  for (int s = L.lane(); s < panda::kNumSpheres; s += L.count()) {
+    if (!(body_mask & (1 << A.sphere_body[s]))) continue;
+    const Vec3<T> c = arm_sphere_world(A, k, s, opening);
+    const T w = -(A.sphere_r[s] - (c.z - z_plane));
+    if (w < wmin) { wmin = w; cmax = c; smax = s; }
   }
+  const int src = L.argmin(wmin, smax);
+  cmax = L.from(cmax, src);
+  const T vmax = -wmin;
+  const int fmax = smax >= 0 ? A.sphere_frame[smax] : -1;
   if (fmax < 0) {  // an empty mask: nothing to keep up
     f[0] = margin - T(1e30);
     return;
@@ -517,15 +539,16 @@ DGCS_HD constexpr int self_collision_partners(int body) {
 
 // I, 1 row: margin - the distance of the nearest pair of spheres of one arm over the bodies
 // self_collision_partners lists (the arm against itself).
-template <class T>
+template <class T, class Lanes = blocks::SerialLanes>
 DGCS_HD void arm_self_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, T opening, T margin, T* f, T* J, int ld,
-                          int c_r, int c_q) {
+                          int c_r, int c_q, const Lanes& L = Lanes{}) {
   (void)ld;
   Vec3<T> c[panda::kNumSpheres];
   for (int s = 0; s < panda::kNumSpheres; ++s) c[s] = arm_sphere_world(A, k, s, opening);
+  // the pairs in (sa, sb) order, candidate sa * kNumSpheres + sb; sa over the lanes
   T dmin = T(1e30);
-  int sa_min = -1, sb_min = -1;
-  for (int sa = 0; sa < panda::kNumSpheres; ++sa) {
+  int pmin = -1;
+  for (int sa = L.lane(); sa < panda::kNumSpheres; sa += L.count()) {
     const int partners = self_collision_partners(A.sphere_body[sa]);
     if (!partners) continue;
     for (int sb = 0; sb < panda::kNumSpheres; ++sb) {
@@ -536,9 +559,11 @@ DGCS_HD void arm_self_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, T 
       const T d2 = dot(d, d);
       if (bound > 0 && d2 >= bound * bound) continue;
       const T dist = std::sqrt(d2) - rr;
-      if (dist < dmin) { dmin = dist; sa_min = sa; sb_min = sb; }
+      if (dist < dmin) { dmin = dist; pmin = sa * panda::kNumSpheres + sb; }
     }
   }
+  L.argmin(dmin, pmin);
+  const int sa_min = pmin < 0 ? -1 : pmin / panda::kNumSpheres, sb_min = pmin < 0 ? -1 : pmin % panda::kNumSpheres;
   f[0] = margin - dmin;
   if (!J || sa_min < 0) return;
   Vec3<T> n = c[sa_min] - c[sb_min];

@@ -121,16 +121,27 @@ struct NearestSphere {
   int frame;
 };
 
-template <class T>
-DGCS_HD NearestSphere<T> nearest_sphere(const Params<T>& P, const panda::Kinematics<T>& k, int body,
-                                        const BoxGeom<T>& box, T opening) {
+// The spheres of the bodies in body_mask (bit b: body b) searched over the lanes of L
+// (block_lanes.h; in sphere order, which is body order, the first nearest wins).
+template <class T, class Lanes = blocks::SerialLanes>
+DGCS_HD NearestSphere<T> nearest_sphere(const Params<T>& P, const panda::Kinematics<T>& k, int body_mask,
+                                        const BoxGeom<T>& box, T opening, const Lanes& L = Lanes{}) {
   NearestSphere<T> n{T(1e30), {0, 0, 0}, {0, 0, 0}, 0};
-  for (int s = P.body_begin[body]; s < P.body_begin[body + 1]; ++s) {
+  int smin = -1;
+  for (int s = L.lane(); s < panda::kNumSpheres; s += L.count()) {
+    if (!(body_mask & (1 << P.sphere_body[s]))) continue;
     const Vec3<T> c = sphere_world(P, k, s, opening);
     Vec3<T> g;
     const T d = point_box_distance(box, c, g) - P.sphere_r[s];
-    if (d < n.distance) n = {d, g, c, P.sphere_frame[s]};
+    if (d < n.distance) {
+      n = {d, g, c, P.sphere_frame[s]};
+      smin = s;
+    }
   }
+  const int src = L.argmin(n.distance, smin);
+  n.grad_W = L.from(n.grad_W, src);
+  n.c_W = L.from(n.c_W, src);
+  n.frame = smin >= 0 ? P.sphere_frame[smin] : 0;
   return n;
 }
 
@@ -194,6 +205,7 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
   T* J;
   T* f;
   const int mP = 1 << kP, mT = 1 << kT, mQ1 = 1 << kQ1, mQ2 = 1 << kQ2;
+  const auto lanes = blocks::lanes_of(sink);  // the collision rows' searches (block_lanes.h)
 
   // --- unit quaternions
   if ((f = sink.begin(kPQuatNorm, 0, 1, mP, J))) {
@@ -341,42 +353,39 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
       };
       if (P.collision_per_box) {
         if (!(f = sink.begin(kind, panda::kNumBodies * kMaxBoxes + box, 1, mask, J))) continue;
-        NearestSphere<T> best{T(1e30), {0, 0, 0}, {0, 0, 0}, 0};
-        for (int body = 0; body < panda::kNumBodies; ++body) {
-          if (!pair(body)) continue;
-          const NearestSphere<T> n = nearest_sphere(P, k, body, b, opening);
-          if (n.distance < best.distance) best = n;
-        }
-        collision_row(P, k, best, f, J);
+        int bodies = 0;  // the nearest sphere of all bodies that pair with this box
+        for (int body = 0; body < panda::kNumBodies; ++body)
+          if (pair(body)) bodies |= 1 << body;
+        collision_row(P, k, nearest_sphere(P, k, bodies, b, opening, lanes), f, J);
         continue;
       }
       for (int body = 0; body < panda::kNumBodies; ++body)
         if (pair(body) && (f = sink.begin(kind, body * kMaxBoxes + box, 1, mask, J)))
-          collision_row(P, k, nearest_sphere(P, k, body, b, opening), f, J);
+          collision_row(P, k, nearest_sphere(P, k, 1 << body, b, opening, lanes), f, J);
     }
   }
   // the placed object against the obstacles (it rests on the table: no table row): its nearest
   // sphere or corner (mobile::object_box_row)
   for (int o = 0; o < P.n_obstacles; ++o) {
     if ((f = sink.begin(kObjectPlaceClear, o, 1, mP, J)))
-      mobile::object_box_row(P.object, xp, P.obstacles[o], P.collision_margin, f, J, 7, 0);
+      mobile::object_box_row(P.object, xp, P.obstacles[o], P.collision_margin, f, J, 7, 0, lanes);
   }
   // the arm's links (not hand and fingers, which hold it) at the place against the held object
   {
     const int m = mP | mQ2;
     if ((f = sink.begin(kCollisionPlaceObject, 0, 1, m, J)))
       mobile::arm_moving_box_row<T>(P, k2, mobile::kArmOnlyBodies, opening, P.object_half, xp, P.collision_margin, f, J,
-                                    Vars::cols(m), -1, Vars::col(m, kQ2), Vars::col(m, kP));
+                                    Vars::cols(m), -1, Vars::col(m, kQ2), Vars::col(m, kP), lanes);
   }
   // each configuration against itself, and its hand and fingers above the table top's plane
   for (int c = 0; c < 2; ++c) {
     if ((f = sink.begin(kSelfCollision, c, 1, c == 0 ? mQ1 : mQ2, J)))
-      mobile::arm_self_row<T>(P, c == 0 ? k1 : k2, opening, P.self_collision_margin, f, J, 7, -1, 0);
+      mobile::arm_self_row<T>(P, c == 0 ? k1 : k2, opening, P.self_collision_margin, f, J, 7, -1, 0, lanes);
   }
   for (int c = 0; c < 2; ++c) {
     if ((f = sink.begin(kHandAbovePlane, c, 1, c == 0 ? mQ1 : mQ2, J)))
       mobile::arm_above_plane_row<T>(P, c == 0 ? k1 : k2, mobile::kHandBodies, opening, P.table_top_z, T(0), f, J, 7,
-                                     -1, 0);
+                                     -1, 0, lanes);
   }
 }
 

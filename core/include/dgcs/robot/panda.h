@@ -182,6 +182,14 @@ constexpr Sphere kSpheres[] = {
     {10, 9, {0.0, -0.01, kFingerBase + 0.043}, 0.011, -1}, {10, 9, {0.0, -0.02, kFingerBase + 0.015}, 0.011, -1},
 };
 constexpr int kNumSpheres = int(sizeof(kSpheres) / sizeof(kSpheres[0]));
+// Stored body by body: a scan over the sphere indices visits the bodies in order (the collision
+// rows of mobile_rows.h rely on it).
+constexpr bool spheres_by_body() {
+  for (int i = 1; i < kNumSpheres; ++i)
+    if (kSpheres[i].body < kSpheres[i - 1].body) return false;
+  return true;
+}
+static_assert(spheres_by_body(), "kSpheres must be sorted by body");
 
 // A sphere's centre in its frame for a given finger opening (the distance between the fingers).
 template <class T>

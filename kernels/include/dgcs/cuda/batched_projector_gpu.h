@@ -18,6 +18,7 @@
 // problem stops. This header needs no CUDA headers (cudaStream_t is declared as the runtime does).
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "dgcs/problem/problem.h"
@@ -32,24 +33,36 @@ namespace dgcs::cuda {
 constexpr int kGpuProjectChunk = 16384;  // problems per kernel launch (bounds the work memory)
 
 // Which kernel projects. kWarp: one warp per problem (the linear algebra over 32 lanes, the
-// system's matrix in shared memory, the task's evaluation on lane 0): the lowest latency.
+// system's matrix in shared memory; the task's evaluation on every lane, its collision searches
+// spread over the lanes: block_lanes.h): the lowest latency.
 // kThread: one thread per problem (batched::project_seed, the CPU's code): slower per problem,
 // but a batch larger than the device holds as warps is all in flight at once. kAuto: kWarp
 // while the batch (or chunk) fits on the device as warps at once, else kThread.
-// Measured (H200, one call, 1000 / 16384 Rand seeds of one easy Pick-and-Place instance, seeds
-// to certified solutions; docs/projection-speed.md): warp 179 / 1058 ms, thread 269 / 502 ms.
+// Measured (H200, one call, 2026-12-25, 1000 / 16384 Rand seeds of one easy Pick-and-Place
+// instance, seeds to certified solutions; docs/projection-speed.md): warp 75 / 416 ms, thread
+// 258 / 472 ms (handover at 16384: warp 4790, thread 4274 ms).
 // kWarpLaneEval: the warp kernel with the task's blocks dealt to the 32 lanes (LaneSink,
 // 2026-12-24): the same bits as kWarp (GpuBatchedProjector's lane test, H200), but no faster
 // (H200, 1000 seeds: -0.8 to +0.6 % on every task; docs/projection-speed.md), so opt-in; auto
-// never picks it.
-enum class GpuProjectKernel { kAuto, kWarp, kThread, kWarpLaneEval };
+// never picks it. kWarpSerialEval: the warp kernel with the evaluation on lane 0 alone (kWarp
+// before 2026-12-25; the baseline of the lanes' searches, the same bits).
+enum class GpuProjectKernel { kAuto, kWarp, kThread, kWarpLaneEval, kWarpSerialEval };
 
 // Where a call's time went (wall clock on the host): device the uploads, the kernel launches
 // and the copies back, synchronized; certify the host's check of every result; the kernel
-// that ran ("warp" or "thread").
+// that ran ("warp", "thread", "warp-lane-eval" or "warp-serial-eval").
 struct GpuProjectTimes {
   double device_ms = 0, certify_ms = 0;
   const char* kernel = "";
+  // In: measure the warp kernel's phases (clock64 around each; a profiling aid, not for speed
+  // runs). Out, when it was on and a warp kernel ran: mean SM cycles per problem spent in the
+  // evaluation (f and J), the assembly of the system (J^T J, g, the diagonal), the Cholesky
+  // factorization, the two triangular solves, the activity and bound updates, and in all
+  // (project_seed as a whole: the rest is merit, the trial point and bookkeeping); the slowest
+  // problem's total too. Summed over the float pass and the polish.
+  bool phases = false;
+  double eval_cycles = 0, assemble_cycles = 0, factor_cycles = 0, solve_cycles = 0, active_cycles = 0,
+         total_cycles = 0, max_total_cycles = 0;
 };
 
 // Whether project_batched below can run here: a CUDA device is present (never throws).
@@ -82,6 +95,15 @@ std::vector<ProjectionResult> project_batched(const std::vector<const Problem*>&
 std::vector<ProjectionResult> project_hybrid(const Problem& problem, const std::vector<std::vector<double>>& seeds,
                                              const HybridOptions& options, std::vector<ProjectionPath>* paths = nullptr,
                                              cudaStream_t stream = nullptr);
+
+// The warp kernel's evaluation alone, for the parity harness: f (num_constraints) and J
+// (jacobian_nnz, Problem's layout) of `problem` at each x, a warp per point, in the evaluation
+// mode of `kernel` (kWarp: every lane, the searches over the lanes; kWarpLaneEval: blocks dealt
+// to lanes; kWarpSerialEval: lane 0), in "double" or "float" (x rounded to float, the float
+// parameters). Throws dgcs::Error for another kernel, a point of the wrong size, an unsupported
+// task or a CUDA failure.
+void evaluate_warp(const Problem& problem, const std::vector<std::vector<double>>& xs, GpuProjectKernel kernel,
+                   const std::string& precision, std::vector<std::vector<double>>* f, std::vector<std::vector<double>>* J);
 
 // Several GPUs of this process (issue 16): the seeds cut into `gpus` contiguous slices, slice r
 // projected by project_batched above on CUDA device r (a host thread each; the certification's
