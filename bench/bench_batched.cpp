@@ -6,6 +6,7 @@
 //                 [--seeds 32] [--workers 2] [--precision double|float] [--scene-dir DIR]
 //                 [--gpu auto|on|off] [--gpu-precision double|float] [--no-ipopt]
 //                 [--latency-seeds 1000] [--latency-reps 20] [--latency-kernels K1,K2] [--phases]
+//                 [--latency-stop-after K]
 //                 [--batched-max-iter K]
 //                 [--batched-stall K] [--batched-seed-pull W] [--batched-pull-decay D]
 //                 [--json OUT.json]
@@ -23,7 +24,9 @@
 // each; auto's call, which names the kernel it picks, warms that one up): seeds to certified
 // solutions, median and min ms, split into device (upload, kernel, copy back) and host
 // certification; the CPU batched projector on the same seeds once. --latency-kernels: which of
-// warp, thread, warp-lane-eval, warp-serial-eval run (default all). --phases: one more call of
+// warp, thread, warp-lane-eval, warp-serial-eval run (default all). --latency-stop-after K: the
+// warp kernel once more with BatchedOptions::stop_after_converged K (the time to the first K
+// converged, the rest cancelled). --phases: one more call of
 // each warp kernel with its phase clock on (GpuProjectTimes::phases): mean SM cycles per problem
 // and each phase's share (evaluation, assembly, factorization, solves, activity, the rest).
 // Scenes: TaskSpec::sample_scene(1 .. scenes, preset), cached as JSON in --scene-dir (the same
@@ -134,6 +137,7 @@ int main(int argc, char** argv) try {
   int latency_seeds = 0, latency_reps = 20, batched_max_iter = -1, batched_stall = -1;
   bool phases = false;
   std::string latency_kernels = "warp,thread,warp-lane-eval,warp-serial-eval";
+  int latency_stop_after = 0;
   double batched_pull = -1, batched_decay = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -160,6 +164,7 @@ int main(int argc, char** argv) try {
     else if (a == "--latency-reps") latency_reps = std::stoi(val());
     else if (a == "--phases") phases = true;
     else if (a == "--latency-kernels") latency_kernels = val();
+    else if (a == "--latency-stop-after") latency_stop_after = std::stoi(val());
     else throw dgcs::Error("unknown argument '" + a + "' (see the comment at the top of bench_batched.cpp)");
   }
   if (gpu_mode != "auto" && gpu_mode != "on" && gpu_mode != "off") throw dgcs::Error("--gpu must be auto, on or off");
@@ -346,6 +351,23 @@ int main(int argc, char** argv) try {
                              {"gpu_ms_min", *std::min_element(total.begin(), total.end())},
                              {"gpu_device_ms_median", median(device)},
                              {"gpu_certify_ms_median", median(certify)}};
+        if (latency_stop_after > 0 && std::string(kname) == "warp") {
+          // the same seeds with the warp kernel's stop rule: the time to the first K converged
+          dgcs::BatchedOptions so = hg.batched;
+          so.stop_after_converged = latency_stop_after;
+          std::vector<double> stop_ms;
+          int stop_cert = 0;
+          for (int r = 0; r < std::max(1, latency_reps); ++r) {
+            const auto t0 = Clock::now();
+            const auto res = dgcs::cuda::project_batched(*problem, seeds, so, nullptr, nullptr, kernel);
+            stop_ms.push_back(ms_since(t0));
+            stop_cert = count_certified(res);
+          }
+          per_kernel[kname]["stop_after"] = {{"k", latency_stop_after},
+                                             {"gpu_ms_median", median(stop_ms)},
+                                             {"gpu_ms_min", *std::min_element(stop_ms.begin(), stop_ms.end())},
+                                             {"gpu_certified", stop_cert}};
+        }
         if (phases && std::string(kname) != "thread") {
           // One more call with the phase clock on (it slows the kernel a little): mean SM cycles
           // per problem in each phase and their shares of project_seed's cycles.
@@ -362,6 +384,14 @@ int main(int argc, char** argv) try {
                                          {"active_bounds", gt.active_cycles / tot},
                                          {"rest", 1.0 - (gt.eval_cycles + gt.assemble_cycles + gt.factor_cycles +
                                                          gt.solve_cycles + gt.active_cycles) / tot}};
+          if (!gt.block_cycles.empty()) {
+            // the evaluation's cycles by block family (kWarp), shares of project_seed's cycles
+            std::map<std::string, double> fam;
+            fam["(before the first block)"] = gt.block_cycles[0] / tot;
+            for (size_t b = 0; b < problem->blocks().size() && b + 1 < gt.block_cycles.size(); ++b)
+              fam[problem->blocks()[b].family] += gt.block_cycles[b + 1] / tot;
+            per_kernel[kname]["phases"]["eval_by_family"] = fam;
+          }
         }
       }
       const auto t0 = Clock::now();

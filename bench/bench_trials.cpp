@@ -346,7 +346,11 @@ int run(int argc, char** argv) {
         const auto b0 = std::chrono::steady_clock::now();
         std::vector<dgcs::ProjectionResult> b;
 #if defined(DGCS_WITH_CUDA)
-        if (first_projector == "gpu") b = dgcs::cuda::project_batched(problem, sj, hybrid.batched);
+        if (first_projector == "gpu") {
+          dgcs::BatchedOptions g = hybrid.batched;
+          g.stop_after_converged = 1;  // the warp kernel stops the rest once one converged
+          b = dgcs::cuda::project_batched(problem, sj, g);
+        }
 #endif
         if (first_projector == "hybrid") b = dgcs::project_batched(problem, sj, hybrid.batched);
         const double batched_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - b0).count();

@@ -307,7 +307,16 @@ TEST(ProjectionBatched, ErrorsNameWhatIsWrong) {
   BatchedOptions bad;
   bad.precision = "half";
   EXPECT_THROW(project_batched(*f.problem, f.seeds, bad), Error);
+  BatchedOptions negative_stop;
+  negative_stop.stop_after_converged = -1;
+  try {
+    project_batched(*f.problem, f.seeds, negative_stop);
+    ADD_FAILURE() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("stop_after_converged"), std::string::npos) << e.what();
+  }
   EXPECT_EQ(ipopt_status_name(kStatusBatchedStalled), "Batched_Stalled");
+  EXPECT_EQ(ipopt_status_name(kStatusBatchedCancelled), "Batched_Cancelled");
 }
 
 }  // namespace

@@ -87,6 +87,8 @@ std::vector<ProjectionResult> run_projector(const std::string& name, const Probl
   h.ipopt = options;
   h.pool = pool;
   const bool gpu = name == "gpu" || (name == "auto" && gpu_projector_usable());
+  // --stop-after K on the GPU: its warp kernel stops the other problems once K converged
+  if (gpu && pool.stop_after_feasible > 0) h.batched.stop_after_converged = b.stop_after_converged = pool.stop_after_feasible;
   // the batched half first, timed on its own: with --stop-after its certified results are the
   // first ones in, and the pool (if it runs) starts after it
   std::vector<ProjectionResult> first;

@@ -80,7 +80,9 @@ struct KernelArgs {
   float* fbuf;                            // batch x 2n: the float seed, the float x
   int* status;                            // batch
   int* iterations;                        // batch
-  long long* phase_cycles;                // batch x warp::kPhases, zeroed; null: no phase clock
+  long long* phase_cycles;                // batch x warp::kProfileSlots, zeroed; null: no phase clock
+  int* converged;                         // the call's converged count (warp kernel's stop rule), zeroed
+  int stop_after;                         // BatchedOptions::stop_after_converged (0: off)
 };
 
 template <class Eval>
@@ -115,12 +117,14 @@ __global__ void __launch_bounds__(warp::kLanes)
                                   a.lower_f + size_t(i) * n, a.upper_f + size_t(i) * n};
   float* fseed = a.fbuf + size_t(b) * 2 * n;
   int it = 0;
-  long long* prof = a.phase_cycles ? a.phase_cycles + size_t(b) * warp::kPhases : nullptr;
+  long long* prof = a.phase_cycles ? a.phase_cycles + size_t(b) * warp::kProfileSlots : nullptr;
   warp::PhaseClock clk{prof, lane};
   clk.start();
   const int st = warp::project_seed<Eval>(pf[i], pd[i], Lf, Ld, seed, a.use_float != 0, a.sf, a.sd, a.sp, wf, wd, fseed,
-                                          fseed + n, dseed, dx, &it, lane, a.eval_mode, prof);
+                                          fseed + n, dseed, dx, &it, lane, a.eval_mode, prof,
+                                          a.stop_after > 0 ? a.converged : nullptr, a.stop_after);
   clk.stop(warp::kPhaseTotal);
+  if (lane == 0 && a.stop_after > 0 && st == batched::kConverged) atomicAdd(a.converged, 1);
   if (lane == 0) {
     a.status[b] = st;
     a.iterations[b] = it;
@@ -303,8 +307,8 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
                     : eval_mode == warp::kEvalLane0 ? "warp-serial-eval"
                                                     : "warp";
   const bool phases = times && times->phases && use_warp;
-  std::vector<long long> phase_host(phases ? size_t(chunk) * warp::kPhases : 0);
-  std::array<double, warp::kPhases> phase_sum{};
+  std::vector<long long> phase_host(phases ? size_t(chunk) * warp::kProfileSlots : 0);
+  std::array<double, warp::kProfileSlots> phase_sum{};
   double phase_max_total = 0;
 
   KernelArgs a{};
@@ -327,7 +331,7 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
         aligned(sizeof(int) * size_t(chunk)) * 3 + aligned(sizeof(double) * size_t(chunk) * size_t(R)) +
         aligned(sizeof(int) * size_t(chunk) * size_t(I)) + aligned(size_t(chunk) * size_t(F)) +
         aligned(sizeof(double) * size_t(chunk) * 2 * n) + aligned(sizeof(float) * size_t(chunk) * 2 * n) +
-        (phases ? aligned(sizeof(long long) * size_t(chunk) * warp::kPhases) : 0) + 4096;
+        (phases ? aligned(sizeof(long long) * size_t(chunk) * warp::kProfileSlots) : 0) + aligned(sizeof(int)) + 4096;
     ar.reserve(need);
     auto up = [&](void* dst, const void* src, std::size_t bytes) {
       if (bytes) DGCS_CUDA_CHECK(cudaMemcpyAsync(dst, src, bytes, cudaMemcpyHostToDevice, stream));
@@ -349,7 +353,10 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
     a.flags = ar.take<unsigned char>(size_t(chunk) * size_t(F));
     a.dbuf = ar.take<double>(size_t(chunk) * 2 * n);
     a.fbuf = ar.take<float>(size_t(chunk) * 2 * n);
-    a.phase_cycles = phases ? ar.take<long long>(size_t(chunk) * warp::kPhases) : nullptr;
+    a.phase_cycles = phases ? ar.take<long long>(size_t(chunk) * warp::kProfileSlots) : nullptr;
+    a.converged = ar.take<int>(1);
+    a.stop_after = use_warp ? o.stop_after_converged : 0;
+    DGCS_CUDA_CHECK(cudaMemsetAsync(a.converged, 0, sizeof(int), stream));  // once a call: the rule spans its chunks
     DGCS_CHECK(ar.used <= ar.size, "gpu batched projector: work arena too small (a bug)");
     up(d_pf, pf.data(), sizeof(ParamsF) * pf.size());
     up(d_pd, pd.data(), sizeof(ParamsD) * pd.size());
@@ -377,7 +384,7 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
       up(d_inst, instance.data() + c0, sizeof(int) * size_t(c));
       a.batch = c;
       if (phases)
-        DGCS_CUDA_CHECK(cudaMemsetAsync(a.phase_cycles, 0, sizeof(long long) * size_t(c) * warp::kPhases, stream));
+        DGCS_CUDA_CHECK(cudaMemsetAsync(a.phase_cycles, 0, sizeof(long long) * size_t(c) * warp::kProfileSlots, stream));
       if (use_warp) {
         project_kernel<Eval><<<c, warp::kLanes, warp::shared_bytes(n), stream>>>(d_pf, d_pd, a);
       } else {
@@ -389,12 +396,13 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
       DGCS_CUDA_CHECK(cudaMemcpyAsync(iters.data() + c0, d_iters, sizeof(int) * size_t(c), cudaMemcpyDeviceToHost, stream));
       DGCS_CUDA_CHECK(cudaMemcpyAsync(hd.data(), a.dbuf, sizeof(double) * size_t(c) * 2 * n, cudaMemcpyDeviceToHost, stream));
       if (phases)
-        DGCS_CUDA_CHECK(cudaMemcpyAsync(phase_host.data(), a.phase_cycles, sizeof(long long) * size_t(c) * warp::kPhases,
+        DGCS_CUDA_CHECK(cudaMemcpyAsync(phase_host.data(), a.phase_cycles, sizeof(long long) * size_t(c) * warp::kProfileSlots,
                                         cudaMemcpyDeviceToHost, stream));
       DGCS_CUDA_CHECK(cudaStreamSynchronize(stream));
       for (int b = 0; b < c && phases; ++b) {
-        for (int k = 0; k < warp::kPhases; ++k) phase_sum[size_t(k)] += double(phase_host[size_t(b) * warp::kPhases + k]);
-        phase_max_total = std::max(phase_max_total, double(phase_host[size_t(b) * warp::kPhases + warp::kPhaseTotal]));
+        const long long* ph = &phase_host[size_t(b) * warp::kProfileSlots];
+        for (int k = 0; k < warp::kProfileSlots; ++k) phase_sum[size_t(k)] += double(ph[k]);
+        phase_max_total = std::max(phase_max_total, double(ph[warp::kPhaseTotal]));
       }
       for (int b = 0; b < c; ++b)
         std::memcpy(&xout[size_t(c0 + b) * n], &hd[size_t(b) * 2 * n + n], sizeof(double) * n);
@@ -431,6 +439,11 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
       times->active_cycles = phase_sum[warp::kPhaseActive] * per;
       times->total_cycles = phase_sum[warp::kPhaseTotal] * per;
       times->max_total_cycles = phase_max_total;
+      if (eval_mode == warp::kEvalCoop) {
+        times->block_cycles.assign(size_t(b_max) + 1, 0.0);
+        for (int k = 0; k <= b_max && k < warp::kBlockSlots; ++k)
+          times->block_cycles[size_t(k)] = phase_sum[size_t(warp::kPhases + k)] * per;
+      }
     }
   }
   for (auto& r : out) r.wall_ms = batch_all ? ms / batch_all : 0;

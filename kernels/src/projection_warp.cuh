@@ -92,6 +92,12 @@ struct WarpLanes {
   }
 };
 
+// Phase-clock slots per problem: the phases, then the evaluation's blocks (CoopSink::tick; the
+// last slot also takes any block past it).
+constexpr int kBlockSlots = 128;
+enum Phase { kPhaseEval, kPhaseAssemble, kPhaseFactor, kPhaseSolve, kPhaseActive, kPhaseTotal, kPhases };
+constexpr int kProfileSlots = kPhases + kBlockSlots;
+
 // The sink of kEvalCoop: every lane counts every block (as LaneSink does, so row, nnz and nb end
 // at the totals on every lane) and enters every block; lane 0 gets the block's f and J in
 // ArraySink's layout and records the block table, the others a scratch f (kScratchRows) and no
@@ -110,9 +116,20 @@ struct CoopSink {
   int row = 0, nnz = 0, nb = 0;
   bool overflow = false;
   T scratch[kScratchRows];
+  long long* prof = nullptr;  // the phase clock's block slots (kBlockSlots), lane 0; null: off
+  long long t = 0;
   __device__ WarpLanes lanes() const { return {lane}; }
+  // slot 0: from the evaluation's start to block 0; slot 1 + b: block b to the next block's start
+  // (what the template computes between blocks, such as the kinematics, goes to the block before)
+  __device__ void tick(int slot) {
+    if (!prof || lane != 0) return;
+    const long long now = clock64();
+    prof[slot < kBlockSlots ? slot : kBlockSlots - 1] += now - t;
+    t = now;
+  }
   __device__ T* begin(int, int, int rows, int var_mask, T*& Jout) {
     const int vals = rows * blocks::block_cols<Vars>(var_mask);
+    tick(nb);
     const int b = nb++, r0 = row, j0 = nnz;
     row += rows;
     nnz += vals;
@@ -139,13 +156,16 @@ struct CoopSink {
 // blocks (false, warp-uniform, otherwise, or for an unknown mode).
 template <class Eval, class T>
 __device__ bool evaluate(const typename Eval::template Params<T>& params, const T* at, T* fo, T* jo, int* brow, int* brows,
-                         int* bmask, int m, int nnz, int B, int lane, int eval_mode) {
+                         int* bmask, int m, int nnz, int B, int lane, int eval_mode, long long* block_cycles = nullptr) {
   using Vars = typename Eval::Vars;
   __syncwarp();
   bool ok = eval_mode == kEvalLane0 || eval_mode == kEvalDealt || eval_mode == kEvalCoop;
   if (ok && eval_mode == kEvalCoop) {
     CoopSink<T, Vars> sink{fo, jo, brow, brows, bmask, m, nnz, B, lane};
+    sink.prof = block_cycles;
+    if (block_cycles && lane == 0) sink.t = clock64();
     Eval::evaluate(params, at, sink);
+    sink.tick(sink.nb);
     ok = !sink.overflow && sink.row == m && sink.nnz == nnz && sink.nb == B;
   } else if (ok && (eval_mode == kEvalDealt || lane == 0)) {
     const int lanes = eval_mode == kEvalDealt ? kLanes : 1;
@@ -170,7 +190,6 @@ __host__ __device__ constexpr long work_ints(int n, int nnz, int blocks) { retur
 
 // Phase clock (opt-in, for profiling): per problem, the SM cycles spent in each phase of the
 // iteration, summed over the float pass and the polish; acc null: nothing is read or written.
-enum Phase { kPhaseEval, kPhaseAssemble, kPhaseFactor, kPhaseSolve, kPhaseActive, kPhaseTotal, kPhases };
 struct PhaseClock {
   long long* acc;  // kPhases counters of this problem, written by lane 0; null: off
   int lane;
@@ -364,7 +383,8 @@ __device__ bool activate_predicted(int blocks, const int* brow, const int* brows
 template <class Eval, class T>
 __device__ int project_one(const typename Eval::template Params<T>& params, const batched::Layout<T>& L, const T* seed, T* x,
                            const batched::Settings<T>& S, Work<T> work, int* iterations, T* violation, int lane,
-                           int eval_mode, long long* phase_cycles = nullptr) {
+                           int eval_mode, long long* phase_cycles = nullptr, const int* stop_count = nullptr,
+                           int stop_after = 0) {
   using Vars = typename Eval::Vars;
   const int n = L.n, m = L.m, nnz = L.nnz, B = L.blocks, K = S.stall_iterations > 0 ? S.stall_iterations : 0;
   T* f = work.reals;
@@ -392,7 +412,8 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
   auto eval = [&](const T* at, T* fo, T* jo) -> bool {
     __syncwarp();
     clk.start();
-    const bool ok = evaluate<Eval, T>(params, at, fo, jo, brow, brows, bmask, m, nnz, B, lane, eval_mode);
+    const bool ok = evaluate<Eval, T>(params, at, fo, jo, brow, brows, bmask, m, nnz, B, lane, eval_mode,
+                                      phase_cycles ? phase_cycles + kPhases : nullptr);
     clk.stop(kPhaseEval);
     return ok;
   };
@@ -411,6 +432,11 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
   for (int it = 0;; ++it) {
     if (viol <= S.tol) return batched::kConverged;
     if (it >= S.max_iter) return batched::kMaxIter;
+    if (stop_count) {  // the call's stop rule: enough problems converged elsewhere
+      int c = 0;
+      if (lane == 0) c = *static_cast<const volatile int*>(stop_count);
+      if (__shfl_sync(kAll, c, 0) >= stop_after) return batched::kCancelled;
+    }
     best = viol < best ? viol : best;
     if (K > 0) {
       __syncwarp();
@@ -497,25 +523,29 @@ __device__ int project_seed(const typename Eval::template Params<float>& pf, con
                             bool use_float, const batched::Settings<float>& sf, const batched::Settings<double>& sd,
                             const batched::Settings<double>& sp, Work<float> wf, Work<double> wd, float* fseed, float* fx,
                             double* dseed, double* x, int* iterations, int lane, int eval_mode,
-                            long long* phase_cycles = nullptr) {
+                            long long* phase_cycles = nullptr, const int* stop_count = nullptr, int stop_after = 0) {
   const int n = Ld.n;
   double viol = 0;
   *iterations = 0;
-  if (!use_float) return project_one<Eval, double>(pd, Ld, seed, x, sd, wd, iterations, &viol, lane, eval_mode, phase_cycles);
+  if (!use_float)
+    return project_one<Eval, double>(pd, Ld, seed, x, sd, wd, iterations, &viol, lane, eval_mode, phase_cycles, stop_count,
+                                     stop_after);
   for (int k = lane; k < n; k += kLanes) fseed[k] = float(seed[k]);
   __syncwarp();
   float vf = 0;
-  const int sfl = project_one<Eval, float>(pf, Lf, fseed, fx, sf, wf, iterations, &vf, lane, eval_mode, phase_cycles);
+  const int sfl = project_one<Eval, float>(pf, Lf, fseed, fx, sf, wf, iterations, &vf, lane, eval_mode, phase_cycles,
+                                           stop_count, stop_after);
   __syncwarp();
   for (int k = lane; k < n; k += kLanes) dseed[k] = double(fx[k]);
   __syncwarp();
-  if (sfl == batched::kStalled || sfl == batched::kNonFinite) {
+  if (sfl == batched::kStalled || sfl == batched::kNonFinite || sfl == batched::kCancelled) {
     for (int k = lane; k < n; k += kLanes) x[k] = dseed[k];
     __syncwarp();
     return sfl;
   }
   int it2 = 0;
-  const int st = project_one<Eval, double>(pd, Ld, dseed, x, sp, wd, &it2, &viol, lane, eval_mode, phase_cycles);
+  const int st = project_one<Eval, double>(pd, Ld, dseed, x, sp, wd, &it2, &viol, lane, eval_mode, phase_cycles,
+                                           stop_count, stop_after);
   *iterations += it2;
   return st;
 }

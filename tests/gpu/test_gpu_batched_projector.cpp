@@ -320,6 +320,50 @@ TEST(GpuBatchedProjector, EvaluationOverTheLanesGivesTheSerialEvaluationsBits) {
 #endif
 }
 
+// The warp kernel's stop rule (BatchedOptions::stop_after_converged K): once K problems of the
+// call converged, the others stop. A problem's arithmetic does not depend on the others, so every
+// result is either Batched_Cancelled or the very bits of the run without the rule; at least K
+// converged; and with 64 seeds whose iteration counts spread from ~10 to the stall and max_iter
+// rules' 100+, some were still running when the first converged (cancelled >= 1). The thread
+// kernel ignores the rule (the same bits as without it).
+TEST(GpuBatchedProjector, StopAfterConvergedCancelsTheRestAndKeepsTheBitsOfWhatRan) {
+  DGCS_REQUIRE_GPU();
+#if defined(DGCS_WITH_CUDA)
+  for (const char* task : {"pick-place", "handover", "assembly"})
+    for (const int k : {1, 5}) {
+      SCOPED_TRACE(std::string(task) + ", K " + std::to_string(k));
+      const auto in = instances(task, 1, 64);
+      BatchedOptions o;
+      const auto full = cuda::project_batched(*in[0].problem, in[0].seeds, o, nullptr, nullptr, cuda::GpuProjectKernel::kWarp);
+      o.stop_after_converged = k;
+      const auto stopped = cuda::project_batched(*in[0].problem, in[0].seeds, o, nullptr, nullptr, cuda::GpuProjectKernel::kWarp);
+      ASSERT_EQ(stopped.size(), full.size());
+      int cancelled = 0, converged = 0, full_converged = 0;
+      for (size_t i = 0; i < full.size(); ++i) {
+        full_converged += full[i].status == kStatusBatchedConverged;
+        if (stopped[i].status == kStatusBatchedCancelled) {
+          ++cancelled;
+          EXPECT_FALSE(stopped[i].feasible && stopped[i].max_violation > kFeasibilityTolerance);
+          continue;
+        }
+        converged += stopped[i].status == kStatusBatchedConverged;
+        EXPECT_EQ(stopped[i].x, full[i].x) << "seed " << i;
+        EXPECT_EQ(stopped[i].status, full[i].status) << "seed " << i;
+        EXPECT_EQ(stopped[i].iterations, full[i].iterations) << "seed " << i;
+      }
+      std::printf("  stop rule %s K %d: %d converged, %d cancelled of 64 (%d converge without the rule)\n", task, k, converged,
+                  cancelled, full_converged);
+      ASSERT_GE(full_converged, k) << "too few converge at all: the test says little";
+      EXPECT_GE(converged, k);
+      EXPECT_GE(cancelled, 1);
+      const auto thread = cuda::project_batched(*in[0].problem, in[0].seeds, o, nullptr, nullptr, cuda::GpuProjectKernel::kThread);
+      o.stop_after_converged = 0;
+      const auto thread_full = cuda::project_batched(*in[0].problem, in[0].seeds, o, nullptr, nullptr, cuda::GpuProjectKernel::kThread);
+      for (size_t i = 0; i < thread.size(); ++i) EXPECT_EQ(thread[i].x, thread_full[i].x) << "thread kernel, seed " << i;
+    }
+#endif
+}
+
 // The warp kernel's evaluation as an op (evaluate_warp) in each mode against the CPU's evaluation
 // (Problem::evaluate) at fresh Rand points, and the modes against each other. Tolerances: the CPU
 // and GPU builds differ by FMA contraction and libm (the file's top), ~1e-16 relative per

@@ -27,6 +27,7 @@ int to_status(int s) {
     case batched::kStalled: return kStatusBatchedStalled;
     case batched::kMaxIter: return kStatusBatchedMaxIter;
     case batched::kNonFinite: return kStatusBatchedNonFinite;
+    case batched::kCancelled: return kStatusBatchedCancelled;
     default: return kStatusBatchedLayoutMismatch;
   }
 }
@@ -115,6 +116,7 @@ void validate(const BatchedOptions& o) {
   DGCS_CHECK(o.stall_floor >= 0, "batched option stall_floor must be >= 0");
   DGCS_CHECK(o.feasibility_tolerance >= 0 && std::isfinite(o.feasibility_tolerance),
              "batched option feasibility_tolerance must be >= 0");
+  DGCS_CHECK(o.stop_after_converged >= 0, "batched option stop_after_converged must be >= 0 (0: off)");
 }
 
 bool batched_supports(const Problem& problem) {

@@ -325,6 +325,7 @@ std::string ipopt_status_name(int s) {
     case kStatusBatchedMaxIter: return "Batched_Maximum_Iterations";
     case kStatusBatchedNonFinite: return "Batched_NaN_Or_Inf";
     case kStatusBatchedLayoutMismatch: return "Batched_Layout_Mismatch";
+    case kStatusBatchedCancelled: return "Batched_Cancelled";
     default: return "Unknown(" + std::to_string(s) + ")";
   }
 }

@@ -63,6 +63,10 @@ struct GpuProjectTimes {
   bool phases = false;
   double eval_cycles = 0, assemble_cycles = 0, factor_cycles = 0, solve_cycles = 0, active_cycles = 0,
          total_cycles = 0, max_total_cycles = 0;
+  // With kWarp (the cooperative evaluation): the evaluation's cycles by block, mean per problem:
+  // [0] from its start to the first block, [1 + b] block b up to the next block's start (shared
+  // work between blocks, such as the kinematics, counts to the block before it).
+  std::vector<double> block_cycles;
 };
 
 // Whether project_batched below can run here: a CUDA device is present (never throws).

@@ -23,6 +23,7 @@ constexpr int kStatusBatchedStalled = -2001;
 constexpr int kStatusBatchedMaxIter = -2002;
 constexpr int kStatusBatchedNonFinite = -2003;
 constexpr int kStatusBatchedLayoutMismatch = -2004;
+constexpr int kStatusBatchedCancelled = -2005;  // stopped by stop_after_converged (x: its iterate then)
 
 struct BatchedOptions {
   int threads = 1;            // CPU threads (< 0: one per online CPU)
@@ -39,6 +40,11 @@ struct BatchedOptions {
   double stall_floor = 1e-3;
   // The independent check, as ProjectionOptions::feasibility_tolerance.
   double feasibility_tolerance = kFeasibilityTolerance;
+  // The GPU's warp kernel only (a user who wants the first K solutions fast): once K problems of
+  // the call converged, every other problem stops at its next iteration (Batched_Cancelled, x its
+  // iterate); what ran to the end is the same bits as without the rule. 0: off. The CPU driver and
+  // the GPU's thread kernel run every problem to its end.
+  int stop_after_converged = 0;
 };
 
 void validate(const BatchedOptions& options);  // throws dgcs::Error naming the bad field

@@ -41,7 +41,8 @@
 
 namespace dgcs::batched {
 
-enum Status : int { kConverged = 0, kStalled = 1, kMaxIter = 2, kNonFinite = 3, kLayoutMismatch = 4 };
+// kCancelled: the GPU warp kernel's stop rule (BatchedOptions::stop_after_converged) ended it.
+enum Status : int { kConverged = 0, kStalled = 1, kMaxIter = 2, kNonFinite = 3, kLayoutMismatch = 4, kCancelled = 5 };
 
 template <class T>
 struct Settings {
