@@ -378,44 +378,73 @@ DGCS_HD void arm_arm_row(const ArmGeom<T>& A, const panda::Kinematics<T>& ka, in
                          const ArmGeom<T>& B, const panda::Kinematics<T>& kb, int mask_b, T opening_b, T margin, T* f,
                          T* J, int ld, int c_ra, int c_qa, int c_rb, int c_qb, const Lanes& L = Lanes{}) {
   (void)ld;
-  // the centres of b's spheres once (at most kNumSpheres)
-  Vec3<T> cb[panda::kNumSpheres];
-  for (int s = 0; s < panda::kNumSpheres; ++s)
-    if (mask_b & (1 << B.sphere_body[s])) cb[s] = arm_sphere_world(B, kb, s, opening_b);
-  // the pairs in (sa, sb) order, candidate sa * kNumSpheres + sb; sa over the lanes
+  constexpr int N = panda::kNumSpheres;
+  // the pairs in (sa, sb) order, candidate sa * N + sb, each lane scanning its sa in that order
   T dmin = T(1e30);
   int pmin = -1;
-  Vec3<T> ca_min{0, 0, 0};
-  for (int sa = L.lane(); sa < panda::kNumSpheres; sa += L.count()) {
-    if (!(mask_a & (1 << A.sphere_body[sa]))) continue;
-    const Vec3<T> ca = arm_sphere_world(A, ka, sa, opening_a);
-    for (int sb = 0; sb < panda::kNumSpheres; ++sb) {
-      if (!(mask_b & (1 << B.sphere_body[sb]))) continue;
-      const Vec3<T> d = ca - cb[sb];
-      const T rr = A.sphere_r[sa] + B.sphere_r[sb];
-      const T bound = dmin + rr;  // skip the square root when the pair cannot be nearer
-      const T d2 = dot(d, d);
-      if (bound > 0 && d2 >= bound * bound) continue;
-      const T dist = std::sqrt(d2) - rr;
-      if (dist < dmin) { dmin = dist; pmin = sa * panda::kNumSpheres + sb; ca_min = ca; }
+  Vec3<T> ca_min{0, 0, 0}, cb_min{0, 0, 0};
+  auto pair = [&](int sa, const Vec3<T>& ca, int sb, const Vec3<T>& cb) {
+    const Vec3<T> d = ca - cb;
+    const T rr = A.sphere_r[sa] + B.sphere_r[sb];
+    const T bound = dmin + rr;  // skip the square root when the pair cannot be nearer
+    const T d2 = dot(d, d);
+    if (bound > 0 && d2 >= bound * bound) return;
+    const T dist = std::sqrt(d2) - rr;
+    if (dist < dmin) { dmin = dist; pmin = sa * N + sb; }
+  };
+  if constexpr (Lanes::count() == 1) {
+    Vec3<T> cb[N];  // the centres of b's spheres once
+    for (int s = 0; s < N; ++s)
+      if (mask_b & (1 << B.sphere_body[s])) cb[s] = arm_sphere_world(B, kb, s, opening_b);
+    for (int sa = 0; sa < N; ++sa) {
+      if (!(mask_a & (1 << A.sphere_body[sa]))) continue;
+      const Vec3<T> ca = arm_sphere_world(A, ka, sa, opening_a);
+      for (int sb = 0; sb < N; ++sb)
+        if (mask_b & (1 << B.sphere_body[sb])) pair(sa, ca, sb, cb[sb]);
+    }
+    if (pmin >= 0) {  // the same call on the same inputs: the scan's bits
+      ca_min = arm_sphere_world(A, ka, pmin / N, opening_a);
+      cb_min = cb[pmin % N];
+    }
+  } else {
+    // over the lanes: lane l computes a's and b's centres of spheres l, l + count, ... only; the sb
+    // loop fetches b's sphere sb from its lane (every lane runs it: collective fetches)
+    constexpr int kOwn = (N + Lanes::count() - 1) / Lanes::count();
+    Vec3<T> own_a[kOwn], own_b[kOwn];
+    for (int r = 0; r < kOwn; ++r) {
+      const int s = L.lane() + r * L.count();
+      own_a[r] = s < N && (mask_a & (1 << A.sphere_body[s])) ? arm_sphere_world(A, ka, s, opening_a) : Vec3<T>{0, 0, 0};
+      own_b[r] = s < N && (mask_b & (1 << B.sphere_body[s])) ? arm_sphere_world(B, kb, s, opening_b) : Vec3<T>{0, 0, 0};
+    }
+    for (int r = 0; r < kOwn; ++r) {
+      const int sa = L.lane() + r * L.count();
+      const bool in_a = sa < N && (mask_a & (1 << A.sphere_body[sa]));
+      for (int sb = 0; sb < N; ++sb) {
+        const Vec3<T> cb = L.from(own_b[sb / L.count()], sb % L.count());
+        if (in_a && (mask_b & (1 << B.sphere_body[sb]))) pair(sa, own_a[r], sb, cb);
+      }
+    }
+    L.argmin(dmin, pmin);
+    if (pmin >= 0) {  // warp-uniform after argmin
+      const int sa = pmin / N, sb = pmin % N;
+      ca_min = L.from(own_a[sa / L.count()], sa % L.count());
+      cb_min = L.from(own_b[sb / L.count()], sb % L.count());
     }
   }
-  const int src = L.argmin(dmin, pmin);
-  ca_min = L.from(ca_min, src);
-  const int sa_min = pmin < 0 ? -1 : pmin / panda::kNumSpheres, sb_min = pmin < 0 ? -1 : pmin % panda::kNumSpheres;
+  const int sa_min = pmin < 0 ? -1 : pmin / N, sb_min = pmin < 0 ? -1 : pmin % N;
   if (sa_min < 0) {  // empty masks: nothing to keep apart
     f[0] = margin - T(1e30);
     return;
   }
   f[0] = margin - dmin;
   if (!J) return;
-  Vec3<T> n = ca_min - cb[sb_min];
+  Vec3<T> n = ca_min - cb_min;
   const T len = norm(n);
   n = len > T(0) ? T(1) / len * n : Vec3<T>{0, 0, 1};
   Vec3<T> cols[panda::kMaxDof];
   point_jacobian(ka, A.sphere_frame[sa_min], ca_min, cols);
   detail::add_dof_row(ka, cols, n, T(-1), J, c_ra, c_qa);
-  point_jacobian(kb, B.sphere_frame[sb_min], cb[sb_min], cols);
+  point_jacobian(kb, B.sphere_frame[sb_min], cb_min, cols);
   detail::add_dof_row(kb, cols, n, T(1), J, c_rb, c_qb);
 }
 
@@ -543,36 +572,68 @@ template <class T, class Lanes = blocks::SerialLanes>
 DGCS_HD void arm_self_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, T opening, T margin, T* f, T* J, int ld,
                           int c_r, int c_q, const Lanes& L = Lanes{}) {
   (void)ld;
-  Vec3<T> c[panda::kNumSpheres];
-  for (int s = 0; s < panda::kNumSpheres; ++s) c[s] = arm_sphere_world(A, k, s, opening);
-  // the pairs in (sa, sb) order, candidate sa * kNumSpheres + sb; sa over the lanes
+  constexpr int N = panda::kNumSpheres;
+  // the pairs in (sa, sb) order, candidate sa * N + sb, each lane scanning its sa in that order
   T dmin = T(1e30);
   int pmin = -1;
-  for (int sa = L.lane(); sa < panda::kNumSpheres; sa += L.count()) {
-    const int partners = self_collision_partners(A.sphere_body[sa]);
-    if (!partners) continue;
-    for (int sb = 0; sb < panda::kNumSpheres; ++sb) {
-      if (!(partners & (1 << A.sphere_body[sb]))) continue;
-      const Vec3<T> d = c[sa] - c[sb];
-      const T rr = A.sphere_r[sa] + A.sphere_r[sb];
-      const T bound = dmin + rr;  // skip the square root when the pair cannot be nearer
-      const T d2 = dot(d, d);
-      if (bound > 0 && d2 >= bound * bound) continue;
-      const T dist = std::sqrt(d2) - rr;
-      if (dist < dmin) { dmin = dist; pmin = sa * panda::kNumSpheres + sb; }
+  Vec3<T> ca_min{0, 0, 0}, cb_min{0, 0, 0};
+  auto pair = [&](int sa, const Vec3<T>& ca, int sb, const Vec3<T>& cb) {
+    const Vec3<T> d = ca - cb;
+    const T rr = A.sphere_r[sa] + A.sphere_r[sb];
+    const T bound = dmin + rr;  // skip the square root when the pair cannot be nearer
+    const T d2 = dot(d, d);
+    if (bound > 0 && d2 >= bound * bound) return;
+    const T dist = std::sqrt(d2) - rr;
+    if (dist < dmin) { dmin = dist; pmin = sa * N + sb; }
+  };
+  if constexpr (Lanes::count() == 1) {
+    Vec3<T> c[N];
+    for (int s = 0; s < N; ++s) c[s] = arm_sphere_world(A, k, s, opening);
+    for (int sa = 0; sa < N; ++sa) {
+      const int partners = self_collision_partners(A.sphere_body[sa]);
+      if (!partners) continue;
+      for (int sb = 0; sb < N; ++sb)
+        if (partners & (1 << A.sphere_body[sb])) pair(sa, c[sa], sb, c[sb]);
+    }
+    L.argmin(dmin, pmin);
+    if (pmin >= 0) {
+      ca_min = c[pmin / N];
+      cb_min = c[pmin % N];
+    }
+  } else {
+    // over the lanes: lane l computes the centres of spheres l, l + count, ... only; the sb loop
+    // fetches sphere sb's from its lane (every lane runs it, so the fetches are collective)
+    constexpr int kOwn = (N + Lanes::count() - 1) / Lanes::count();
+    Vec3<T> own[kOwn];
+    for (int r = 0; r < kOwn; ++r) {
+      const int s = L.lane() + r * L.count();
+      own[r] = s < N ? arm_sphere_world(A, k, s, opening) : Vec3<T>{0, 0, 0};
+    }
+    for (int r = 0; r < kOwn; ++r) {
+      const int sa = L.lane() + r * L.count();
+      const int partners = sa < N ? self_collision_partners(A.sphere_body[sa]) : 0;
+      for (int sb = 0; sb < N; ++sb) {
+        const Vec3<T> cb = L.from(own[sb / L.count()], sb % L.count());
+        if (partners & (1 << A.sphere_body[sb])) pair(sa, own[r], sb, cb);
+      }
+    }
+    L.argmin(dmin, pmin);
+    if (pmin >= 0) {  // warp-uniform after argmin
+      const int sa = pmin / N, sb = pmin % N;
+      ca_min = L.from(own[sa / L.count()], sa % L.count());
+      cb_min = L.from(own[sb / L.count()], sb % L.count());
     }
   }
-  L.argmin(dmin, pmin);
-  const int sa_min = pmin < 0 ? -1 : pmin / panda::kNumSpheres, sb_min = pmin < 0 ? -1 : pmin % panda::kNumSpheres;
+  const int sa_min = pmin < 0 ? -1 : pmin / N, sb_min = pmin < 0 ? -1 : pmin % N;
   f[0] = margin - dmin;
   if (!J || sa_min < 0) return;
-  Vec3<T> n = c[sa_min] - c[sb_min];
+  Vec3<T> n = ca_min - cb_min;
   const T len = norm(n);
   n = len > T(0) ? T(1) / len * n : Vec3<T>{0, 0, 1};
   Vec3<T> cols[panda::kMaxDof];
-  point_jacobian(k, A.sphere_frame[sa_min], c[sa_min], cols);
+  point_jacobian(k, A.sphere_frame[sa_min], ca_min, cols);
   detail::add_dof_row(k, cols, n, T(-1), J, c_r, c_q);
-  point_jacobian(k, A.sphere_frame[sb_min], c[sb_min], cols);
+  point_jacobian(k, A.sphere_frame[sb_min], cb_min, cols);
   detail::add_dof_row(k, cols, n, T(1), J, c_r, c_q);
 }
 
