@@ -16,7 +16,9 @@
 //   searches (the nearest of the arm's 62 spheres to a box, of sphere pairs, of an object's
 //   spheres and corners) are spread over the lanes through WarpLanes (block_lanes.h): candidate
 //   i on lane i % 32, then a warp argmin. Lane 0 writes f and J (CoopSink); the other lanes get
-//   a scratch row and no Jacobian. The same bits as the serial evaluation.
+//   a scratch row and no Jacobian. The serial scan's choices exactly; the values equal the serial
+//   evaluation's up to rounding (99.7 % bit-equal: nvcc contracts a * b + c differently in this
+//   code shape; GpuBatchedProjector.EvaluationOpMatchesTheCpuInEveryMode).
 // - kEvalLane0 (kWarpSerialEval): lane 0 alone, the others wait (the version before).
 // - kEvalDealt (kWarpLaneEval): every lane runs the template through a LaneSink (block_sinks.h),
 //   which deals whole blocks to lanes; the blocks' code diverges, so the lanes take turns: no
@@ -26,6 +28,9 @@
 // the arithmetic order differs in the merit's sum (a warp reduction), the factorization and the
 // solves, so the two part where a decision sits within rounding of its threshold, as the CPU and
 // GPU compilers' FMA contraction already made them (tests/gpu/test_gpu_batched_projector.cpp).
+//
+// The stop rule (BatchedOptions::stop_after_converged): at the top of each iteration lane 0 reads
+// the call's converged count and the warp stops (kCancelled) once it reached the rule's K.
 //
 // Every lane holds the same scalars (w, mu, merit, violation, counters): they are computed from
 // warp-reduced or broadcast values, so the control flow is warp-uniform.
