@@ -42,10 +42,10 @@ constexpr int kGpuProjectChunk = 16384;  // problems per kernel launch (bounds t
 // instance, seeds to certified solutions; docs/projection-speed.md): warp 75 / 416 ms, thread
 // 258 / 472 ms (handover at 16384: warp 4790, thread 4274 ms).
 // kWarpLaneEval: the warp kernel with the task's blocks dealt to the 32 lanes (LaneSink,
-// 2026-12-24): the same bits as kWarp (GpuBatchedProjector's lane test, H200), but no faster
-// (H200, 1000 seeds: -0.8 to +0.6 % on every task; docs/projection-speed.md), so opt-in; auto
-// never picks it. kWarpSerialEval: the warp kernel with the evaluation on lane 0 alone (kWarp
-// before 2026-12-25; the baseline of the lanes' searches, the same bits).
+// 2026-12-24): the same bits as kWarpSerialEval (GpuBatchedProjector's lane test), but no
+// faster (H200, 1000 seeds: -0.8 to +0.6 % on every task; docs/projection-speed.md), so opt-in;
+// auto never picks it. kWarpSerialEval: the warp kernel with the evaluation on lane 0 alone
+// (kWarp before 2026-12-25; the baseline of the lanes' searches; kWarp equals it up to rounding).
 enum class GpuProjectKernel { kAuto, kWarp, kThread, kWarpLaneEval, kWarpSerialEval };
 
 // Where a call's time went (wall clock on the host): device the uploads, the kernel launches
