@@ -372,17 +372,24 @@ DGCS_HD void arm_moving_box_row(const ArmGeom<T>& A, const panda::Kinematics<T>&
   for (int c = 0; c < 4; ++c) J[c_p + 3 + c] -= dot(dR[c], cmin - pos);
 }
 
-// The nearest pair of spheres of two arms (bodies in mask_a of arm a, mask_b of arm b).
-template <class T, class Lanes = blocks::SerialLanes>
-DGCS_HD void arm_arm_row(const ArmGeom<T>& A, const panda::Kinematics<T>& ka, int mask_a, T opening_a,
-                         const ArmGeom<T>& B, const panda::Kinematics<T>& kb, int mask_b, T opening_b, T margin, T* f,
-                         T* J, int ld, int c_ra, int c_qa, int c_rb, int c_qb, const Lanes& L = Lanes{}) {
-  (void)ld;
+namespace detail {
+
+// The nearest pair of spheres (sa of arm A, sb of arm B) over the pairs with sb's body in
+// partners(sa) (a bit mask of B's bodies; 0: sa pairs with nothing), in (sa, sb) order: the
+// candidate sa * N + sb, the first nearest winning (the pruning skips only pairs that cannot be
+// nearer). mask_b: the bodies of B any sa may pair with (whose centres are needed). Over the
+// lanes of L (block_lanes.h): lane l computes the centres of spheres l, l + count, ... of both
+// arms only, and the sb loop fetches sphere sb's from its lane (every lane runs it: collective
+// fetches). dmin: margin-free distance (1e30 and pmin -1 when no pair exists); ca, cb: the
+// pair's centres in the world.
+template <class T, class Lanes, class Partners>
+DGCS_HD void nearest_sphere_pair(const ArmGeom<T>& A, const panda::Kinematics<T>& ka, T opening_a, const ArmGeom<T>& B,
+                                 const panda::Kinematics<T>& kb, T opening_b, int mask_b, const Partners& partners,
+                                 const Lanes& L, T& dmin, int& pmin, Vec3<T>& ca_min, Vec3<T>& cb_min) {
   constexpr int N = panda::kNumSpheres;
-  // the pairs in (sa, sb) order, candidate sa * N + sb, each lane scanning its sa in that order
-  T dmin = T(1e30);
-  int pmin = -1;
-  Vec3<T> ca_min{0, 0, 0}, cb_min{0, 0, 0};
+  dmin = T(1e30);
+  pmin = -1;
+  ca_min = cb_min = Vec3<T>{0, 0, 0};
   auto pair = [&](int sa, const Vec3<T>& ca, int sb, const Vec3<T>& cb) {
     const Vec3<T> d = ca - cb;
     const T rr = A.sphere_r[sa] + B.sphere_r[sb];
@@ -397,31 +404,31 @@ DGCS_HD void arm_arm_row(const ArmGeom<T>& A, const panda::Kinematics<T>& ka, in
     for (int s = 0; s < N; ++s)
       if (mask_b & (1 << B.sphere_body[s])) cb[s] = arm_sphere_world(B, kb, s, opening_b);
     for (int sa = 0; sa < N; ++sa) {
-      if (!(mask_a & (1 << A.sphere_body[sa]))) continue;
+      const int with = partners(sa);
+      if (!with) continue;
       const Vec3<T> ca = arm_sphere_world(A, ka, sa, opening_a);
       for (int sb = 0; sb < N; ++sb)
-        if (mask_b & (1 << B.sphere_body[sb])) pair(sa, ca, sb, cb[sb]);
+        if (with & (1 << B.sphere_body[sb])) pair(sa, ca, sb, cb[sb]);
     }
     if (pmin >= 0) {  // the same call on the same inputs: the scan's bits
       ca_min = arm_sphere_world(A, ka, pmin / N, opening_a);
       cb_min = cb[pmin % N];
     }
   } else {
-    // over the lanes: lane l computes a's and b's centres of spheres l, l + count, ... only; the sb
-    // loop fetches b's sphere sb from its lane (every lane runs it: collective fetches)
     constexpr int kOwn = (N + Lanes::count() - 1) / Lanes::count();
     Vec3<T> own_a[kOwn], own_b[kOwn];
+    int with[kOwn];
     for (int r = 0; r < kOwn; ++r) {
       const int s = L.lane() + r * L.count();
-      own_a[r] = s < N && (mask_a & (1 << A.sphere_body[s])) ? arm_sphere_world(A, ka, s, opening_a) : Vec3<T>{0, 0, 0};
+      with[r] = s < N ? partners(s) : 0;
+      own_a[r] = with[r] ? arm_sphere_world(A, ka, s, opening_a) : Vec3<T>{0, 0, 0};
       own_b[r] = s < N && (mask_b & (1 << B.sphere_body[s])) ? arm_sphere_world(B, kb, s, opening_b) : Vec3<T>{0, 0, 0};
     }
     for (int r = 0; r < kOwn; ++r) {
       const int sa = L.lane() + r * L.count();
-      const bool in_a = sa < N && (mask_a & (1 << A.sphere_body[sa]));
       for (int sb = 0; sb < N; ++sb) {
         const Vec3<T> cb = L.from(own_b[sb / L.count()], sb % L.count());
-        if (in_a && (mask_b & (1 << B.sphere_body[sb]))) pair(sa, own_a[r], sb, cb);
+        if (with[r] & (1 << B.sphere_body[sb])) pair(sa, own_a[r], sb, cb);
       }
     }
     L.argmin(dmin, pmin);
@@ -431,21 +438,44 @@ DGCS_HD void arm_arm_row(const ArmGeom<T>& A, const panda::Kinematics<T>& ka, in
       cb_min = L.from(own_b[sb / L.count()], sb % L.count());
     }
   }
-  const int sa_min = pmin < 0 ? -1 : pmin / N, sb_min = pmin < 0 ? -1 : pmin % N;
-  if (sa_min < 0) {  // empty masks: nothing to keep apart
+}
+
+// The Jacobian of margin - |ca - cb| (+ radii) for the pair's spheres on frames fa of ka, fb of kb.
+template <class T>
+DGCS_HD void sphere_pair_jacobian(const panda::Kinematics<T>& ka, int fa, Vec3<T> ca, int c_ra, int c_qa,
+                                  const panda::Kinematics<T>& kb, int fb, Vec3<T> cb, int c_rb, int c_qb, T* J) {
+  Vec3<T> n = ca - cb;
+  const T len = norm(n);
+  n = len > T(0) ? T(1) / len * n : Vec3<T>{0, 0, 1};
+  Vec3<T> cols[panda::kMaxDof];
+  point_jacobian(ka, fa, ca, cols);
+  add_dof_row(ka, cols, n, T(-1), J, c_ra, c_qa);
+  point_jacobian(kb, fb, cb, cols);
+  add_dof_row(kb, cols, n, T(1), J, c_rb, c_qb);
+}
+
+}  // namespace detail
+
+// The nearest pair of spheres of two arms (bodies in mask_a of arm a, mask_b of arm b).
+template <class T, class Lanes = blocks::SerialLanes>
+DGCS_HD void arm_arm_row(const ArmGeom<T>& A, const panda::Kinematics<T>& ka, int mask_a, T opening_a,
+                         const ArmGeom<T>& B, const panda::Kinematics<T>& kb, int mask_b, T opening_b, T margin, T* f,
+                         T* J, int ld, int c_ra, int c_qa, int c_rb, int c_qb, const Lanes& L = Lanes{}) {
+  (void)ld;
+  constexpr int N = panda::kNumSpheres;
+  T dmin;
+  int pmin;
+  Vec3<T> ca, cb;
+  const auto partners = [&](int sa) { return mask_a & (1 << A.sphere_body[sa]) ? mask_b : 0; };
+  detail::nearest_sphere_pair(A, ka, opening_a, B, kb, opening_b, mask_b, partners, L, dmin, pmin, ca, cb);
+  if (pmin < 0) {  // empty masks: nothing to keep apart
     f[0] = margin - T(1e30);
     return;
   }
   f[0] = margin - dmin;
   if (!J) return;
-  Vec3<T> n = ca_min - cb_min;
-  const T len = norm(n);
-  n = len > T(0) ? T(1) / len * n : Vec3<T>{0, 0, 1};
-  Vec3<T> cols[panda::kMaxDof];
-  point_jacobian(ka, A.sphere_frame[sa_min], ca_min, cols);
-  detail::add_dof_row(ka, cols, n, T(-1), J, c_ra, c_qa);
-  point_jacobian(kb, B.sphere_frame[sb_min], cb_min, cols);
-  detail::add_dof_row(kb, cols, n, T(1), J, c_rb, c_qb);
+  detail::sphere_pair_jacobian(ka, A.sphere_frame[pmin / N], ca, c_ra, c_qa, kb, B.sphere_frame[pmin % N], cb, c_rb, c_qb,
+                               J);
 }
 
 // The object at the variable pose p against a fixed box: the nearest of its spheres and of its 8
@@ -573,68 +603,14 @@ DGCS_HD void arm_self_row(const ArmGeom<T>& A, const panda::Kinematics<T>& k, T 
                           int c_r, int c_q, const Lanes& L = Lanes{}) {
   (void)ld;
   constexpr int N = panda::kNumSpheres;
-  // the pairs in (sa, sb) order, candidate sa * N + sb, each lane scanning its sa in that order
-  T dmin = T(1e30);
-  int pmin = -1;
-  Vec3<T> ca_min{0, 0, 0}, cb_min{0, 0, 0};
-  auto pair = [&](int sa, const Vec3<T>& ca, int sb, const Vec3<T>& cb) {
-    const Vec3<T> d = ca - cb;
-    const T rr = A.sphere_r[sa] + A.sphere_r[sb];
-    const T bound = dmin + rr;  // skip the square root when the pair cannot be nearer
-    const T d2 = dot(d, d);
-    if (bound > 0 && d2 >= bound * bound) return;
-    const T dist = std::sqrt(d2) - rr;
-    if (dist < dmin) { dmin = dist; pmin = sa * N + sb; }
-  };
-  if constexpr (Lanes::count() == 1) {
-    Vec3<T> c[N];
-    for (int s = 0; s < N; ++s) c[s] = arm_sphere_world(A, k, s, opening);
-    for (int sa = 0; sa < N; ++sa) {
-      const int partners = self_collision_partners(A.sphere_body[sa]);
-      if (!partners) continue;
-      for (int sb = 0; sb < N; ++sb)
-        if (partners & (1 << A.sphere_body[sb])) pair(sa, c[sa], sb, c[sb]);
-    }
-    L.argmin(dmin, pmin);
-    if (pmin >= 0) {
-      ca_min = c[pmin / N];
-      cb_min = c[pmin % N];
-    }
-  } else {
-    // over the lanes: lane l computes the centres of spheres l, l + count, ... only; the sb loop
-    // fetches sphere sb's from its lane (every lane runs it, so the fetches are collective)
-    constexpr int kOwn = (N + Lanes::count() - 1) / Lanes::count();
-    Vec3<T> own[kOwn];
-    for (int r = 0; r < kOwn; ++r) {
-      const int s = L.lane() + r * L.count();
-      own[r] = s < N ? arm_sphere_world(A, k, s, opening) : Vec3<T>{0, 0, 0};
-    }
-    for (int r = 0; r < kOwn; ++r) {
-      const int sa = L.lane() + r * L.count();
-      const int partners = sa < N ? self_collision_partners(A.sphere_body[sa]) : 0;
-      for (int sb = 0; sb < N; ++sb) {
-        const Vec3<T> cb = L.from(own[sb / L.count()], sb % L.count());
-        if (partners & (1 << A.sphere_body[sb])) pair(sa, own[r], sb, cb);
-      }
-    }
-    L.argmin(dmin, pmin);
-    if (pmin >= 0) {  // warp-uniform after argmin
-      const int sa = pmin / N, sb = pmin % N;
-      ca_min = L.from(own[sa / L.count()], sa % L.count());
-      cb_min = L.from(own[sb / L.count()], sb % L.count());
-    }
-  }
-  const int sa_min = pmin < 0 ? -1 : pmin / N, sb_min = pmin < 0 ? -1 : pmin % N;
+  T dmin;
+  int pmin;
+  Vec3<T> ca, cb;
+  const auto partners = [&](int sa) { return self_collision_partners(A.sphere_body[sa]); };
+  detail::nearest_sphere_pair(A, k, opening, A, k, opening, kAllBodies, partners, L, dmin, pmin, ca, cb);
   f[0] = margin - dmin;
-  if (!J || sa_min < 0) return;
-  Vec3<T> n = ca_min - cb_min;
-  const T len = norm(n);
-  n = len > T(0) ? T(1) / len * n : Vec3<T>{0, 0, 1};
-  Vec3<T> cols[panda::kMaxDof];
-  point_jacobian(k, A.sphere_frame[sa_min], ca_min, cols);
-  detail::add_dof_row(k, cols, n, T(-1), J, c_r, c_q);
-  point_jacobian(k, A.sphere_frame[sb_min], cb_min, cols);
-  detail::add_dof_row(k, cols, n, T(1), J, c_r, c_q);
+  if (!J || pmin < 0) return;
+  detail::sphere_pair_jacobian(k, A.sphere_frame[pmin / N], ca, c_r, c_q, k, A.sphere_frame[pmin % N], cb, c_r, c_q, J);
 }
 
 // Hand and fingers (the bodies the table-top-plane row of link2-link7 leaves out) above the

@@ -99,11 +99,10 @@ DGCS_HD int grasp_axis(const Params<T>& P, Vec3<T> g) {
   return best;
 }
 
-// The sphere of index s for a given finger opening, in world, and its frame.
+// The sphere of index s for a given finger opening, in world (mobile_rows.h's rule).
 template <class T>
 DGCS_HD Vec3<T> sphere_world(const Params<T>& P, const panda::Kinematics<T>& k, int s, T opening) {
-  const Vec3<T> c{P.sphere_c[s].x, P.sphere_c[s].y + T(P.sphere_finger[s]) * opening / 2, P.sphere_c[s].z};
-  return k.X_W[P.sphere_frame[s]] * c;
+  return mobile::arm_sphere_world<T>(P, k, s, opening);
 }
 
 // Vector part of a quaternion product, used by the orientation constraints.
@@ -111,51 +110,6 @@ template <class T>
 DGCS_HD Vec3<T> vec_of(Quat<T> q) { return {q.x, q.y, q.z}; }
 template <class T>
 DGCS_HD Quat<T> basis_quat(int k) { return {T(k == 0), T(k == 1), T(k == 2), T(k == 3)}; }
-
-// The nearest sphere of one body to one box for an arm configuration: the signed distance,
-// its gradient w.r.t. the sphere's centre, the centre and the sphere's frame.
-template <class T>
-struct NearestSphere {
-  T distance;
-  Vec3<T> grad_W, c_W;
-  int frame;
-};
-
-// The spheres of the bodies in body_mask (bit b: body b) searched over the lanes of L
-// (block_lanes.h; in sphere order, which is body order, the first nearest wins).
-template <class T, class Lanes = blocks::SerialLanes>
-DGCS_HD NearestSphere<T> nearest_sphere(const Params<T>& P, const panda::Kinematics<T>& k, int body_mask,
-                                        const BoxGeom<T>& box, T opening, const Lanes& L = Lanes{}) {
-  NearestSphere<T> n{T(1e30), {0, 0, 0}, {0, 0, 0}, 0};
-  int smin = -1;
-  for (int s = L.lane(); s < panda::kNumSpheres; s += L.count()) {
-    if (!(body_mask & (1 << P.sphere_body[s]))) continue;
-    const Vec3<T> c = sphere_world(P, k, s, opening);
-    Vec3<T> g;
-    const T d = point_box_distance(box, c, g) - P.sphere_r[s];
-    if (d < n.distance) {
-      n = {d, g, c, P.sphere_frame[s]};
-      smin = s;
-    }
-  }
-  const int src = L.argmin(n.distance, smin);
-  n.grad_W = L.from(n.grad_W, src);
-  n.c_W = L.from(n.c_W, src);
-  n.frame = smin >= 0 ? P.sphere_frame[smin] : 0;
-  return n;
-}
-
-// The collision row margin - distance of a nearest sphere and, when J is not null, its 7
-// joint derivatives.
-template <class T>
-DGCS_HD void collision_row(const Params<T>& P, const panda::Kinematics<T>& k, const NearestSphere<T>& n, T* f,
-                           T* J /* 1 x 7, the arm joints */) {
-  *f = P.collision_margin - n.distance;
-  if (!J) return;
-  Vec3<T> cols[panda::kMaxDof];
-  point_jacobian(k, n.frame, n.c_W, cols);
-  for (int d = 0; d < panda::kArmDof; ++d) J[d] = -dot(n.grad_W, cols[k.n_base + d]);
-}
 
 // The orientation error vec(conj(q_a) * conj(q_b) * q_tcp) and its Jacobian. Zero exactly when
 // the TCP's rotation equals R(q_b) R(q_a) (either quaternion sign): no spurious solutions.
@@ -356,12 +310,12 @@ DGCS_HD void evaluate(const Params<T>& P, const T* x, Sink& sink) {
         int bodies = 0;  // the nearest sphere of all bodies that pair with this box
         for (int body = 0; body < panda::kNumBodies; ++body)
           if (pair(body)) bodies |= 1 << body;
-        collision_row(P, k, nearest_sphere(P, k, bodies, b, opening, lanes), f, J);
+        mobile::arm_box_row<T>(P, k, bodies, opening, b, P.collision_margin, f, J, 7, -1, 0, lanes);
         continue;
       }
       for (int body = 0; body < panda::kNumBodies; ++body)
         if (pair(body) && (f = sink.begin(kind, body * kMaxBoxes + box, 1, mask, J)))
-          collision_row(P, k, nearest_sphere(P, k, 1 << body, b, opening, lanes), f, J);
+          mobile::arm_box_row<T>(P, k, 1 << body, opening, b, P.collision_margin, f, J, 7, -1, 0, lanes);
     }
   }
   // the placed object against the obstacles (it rests on the table: no table row): its nearest
