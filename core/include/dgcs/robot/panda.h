@@ -37,6 +37,42 @@ DGCS_HD DHRow dh_row(int i) {
     default: return {0.088, 0.0, kPi / 2};
   }
 }
+// The trigonometry of the kinematics' constant angles, as T: cos and sin of a DH row's alpha
+// (0 or +-pi/2) and of alpha / 2, and of the hand's yaw and half of it, with T(angle) and
+// T(angle) / 2 rounded as the kinematics rounds them: the values std::cos and std::sin give for
+// those arguments (glibc's, correctly rounded; hex literals), so the kinematics makes no sin or cos
+// call for a constant (it made 4 of its 8 a joint before: ~half of its calls; the CPU's bits stay,
+// PhysicsRows and the dataset hashes check them; a GPU's libm differed in the last bit, now it
+// takes these). alpha_trig(0) is exact (1, 0).
+template <class T>
+struct ConstTrig {
+  T c, s, ch, sh;  // cos a, sin a, cos(a / 2), sin(a / 2)
+};
+template <class T>
+DGCS_HD ConstTrig<T> alpha_trig(double alpha);
+template <>
+DGCS_HD ConstTrig<double> alpha_trig<double>(double alpha) {
+  if (alpha == 0) return {1, 0, 1, 0};
+  const double c = 0x1.1a62633145c07p-54, ch = 0x1.6a09e667f3bcdp-1, sh = 0x1.6a09e667f3bccp-1;
+  return alpha > 0 ? ConstTrig<double>{c, 1, ch, sh} : ConstTrig<double>{c, -1, ch, -sh};
+}
+template <>
+DGCS_HD ConstTrig<float> alpha_trig<float>(double alpha) {
+  if (alpha == 0) return {1, 0, 1, 0};
+  const float c = -0x1.777a5cp-25f, ch = 0x1.6a09e6p-1f, sh = 0x1.6a09e6p-1f;
+  return alpha > 0 ? ConstTrig<float>{c, 1, ch, sh} : ConstTrig<float>{c, -1, ch, -sh};
+}
+template <class T>
+DGCS_HD ConstTrig<T> hand_yaw_trig();
+template <>
+DGCS_HD ConstTrig<double> hand_yaw_trig<double>() {
+  return {0x1.6a09e667f3bcdp-1, -0x1.6a09e667f3bccp-1, 0x1.d906bcf328d46p-1, -0x1.87de2a6aea963p-2};
+}
+template <>
+DGCS_HD ConstTrig<float> hand_yaw_trig<float>() {
+  return {0x1.6a09e6p-1f, -0x1.6a09e6p-1f, 0x1.d906bcp-1f, -0x1.87de2cp-2f};
+}
+
 constexpr double kFlangeD = 0.107;      // link7 -> flange along z
 constexpr double kHandYaw = -kPi / 4;   // flange -> hand about z
 constexpr double kTcpOffset = 0.1034;   // hand -> tcp along z
@@ -89,12 +125,14 @@ DGCS_HD void forward_kinematics(const T* q, const T* base, const Pose<T>& X_moun
   k.quat_W[0] = qX;
   for (int i = 0; i < kArmDof; ++i) {
     const DHRow r = dh_row(i);
-    const T alpha = T(r.alpha);
-    const Mat3<T> Rx = rot_x(alpha);
+    const ConstTrig<T> ta = alpha_trig<T>(r.alpha);  // rot_x(alpha), quat_axis_angle(x, alpha)
+    const Mat3<T> Rx{{{1, 0, 0}, {0, ta.c, -ta.s}, {0, ta.s, ta.c}}};
+    const Vec3<T> ex{1, 0, 0};
+    const Quat<T> qa{ta.ch, ta.sh * ex.x, ta.sh * ex.y, ta.sh * ex.z};
     const Mat3<T> Rz = rot_z(q[i]);
     const Vec3<T> p = X.p + T(r.a) * X.R.col(0);
     const Mat3<T> R = X.R * Rx * Rz;
-    const Quat<T> qq = qX * quat_axis_angle(Vec3<T>{1, 0, 0}, alpha) * quat_axis_angle(Vec3<T>{0, 0, 1}, q[i]);
+    const Quat<T> qq = qX * qa * quat_axis_angle(Vec3<T>{0, 0, 1}, q[i]);
     X = Pose<T>{R, p + T(r.d) * R.col(2)};
     qX = qq;
     k.X_W[i + 1] = X;
@@ -106,8 +144,9 @@ DGCS_HD void forward_kinematics(const T* q, const T* base, const Pose<T>& X_moun
   X = Pose<T>{X.R, X.p + T(kFlangeD) * X.R.col(2)};
   k.X_W[kFlange] = X;
   k.quat_W[kFlange] = qX;
-  const Quat<T> q_hand = qX * quat_from_yaw(T(kHandYaw));
-  X = Pose<T>{X.R * rot_z(T(kHandYaw)), X.p};
+  const ConstTrig<T> ty = hand_yaw_trig<T>();  // quat_from_yaw(kHandYaw), rot_z(kHandYaw)
+  const Quat<T> q_hand = qX * Quat<T>{ty.ch, 0, 0, ty.sh};
+  X = Pose<T>{X.R * Mat3<T>{{{ty.c, -ty.s, 0}, {ty.s, ty.c, 0}, {0, 0, 1}}}, X.p};
   k.X_W[kHand] = X;
   k.quat_W[kHand] = q_hand;
   k.X_W[kTcp] = Pose<T>{X.R, X.p + T(kTcpOffset) * X.R.col(2)};
