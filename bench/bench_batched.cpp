@@ -18,15 +18,16 @@
 // is present; on: required). The GPU's results are certified on the host by the same check,
 // on `workers` host threads. --no-ipopt skips the Ipopt pool and both hybrids (quick runs).
 // --latency-seeds L (with a GPU): per task, scene 1 of the first preset, L Rand seeds of one
-// instance projected --latency-reps times on the GPU by each kernel (warp, thread per problem,
-// warp-lane-eval: the warp kernel with the evaluation's blocks dealt to the lanes, warp-serial-eval:
-// with the evaluation on lane 0 alone; after a warm-up call
-// each; auto's call, which names the kernel it picks, warms that one up): seeds to certified
-// solutions, median and min ms, split into device (upload, kernel, copy back) and host
-// certification; the CPU batched projector on the same seeds once. --latency-kernels: which of
-// warp, thread, warp-lane-eval, warp-serial-eval run (default all). --latency-stop-after K: the
-// warp kernel once more with BatchedOptions::stop_after_converged K (the time to the first K
-// converged, the rest cancelled). --phases: one more call of
+// instance projected --latency-reps times on the GPU by each kernel (warp: auto's warps per
+// problem; warp-w1, -w2, -w4, -w8: that many warps a problem, BatchedOptions::gpu_warps_per_problem;
+// thread per problem; warp-lane-eval: the warp kernel with the evaluation's blocks dealt to the
+// lanes; warp-serial-eval: with the evaluation on lane 0 alone; after a warm-up call each): seeds
+// to certified solutions, median and min ms, split into device (upload, kernel, copy back) and
+// host certification; the CPU batched projector on the same seeds once. --latency-kernels: which
+// of those run (default all). --latency-stop-after K: each warp kernel (kWarp: warp, warp-wN)
+// once more with BatchedOptions::stop_after_converged K (the time to the first K converged, the
+// rest cancelled). --latency-scenes S (with --latency-stop-after): that time per instance over
+// scenes 1 .. S (median of the reps on each), its median and p95 over the scenes. --phases: one more call of
 // each warp kernel with its phase clock on (GpuProjectTimes::phases): mean SM cycles per problem
 // and each phase's share (evaluation, assembly, factorization, solves, activity, the rest).
 // Scenes: TaskSpec::sample_scene(1 .. scenes, preset), cached as JSON in --scene-dir (the same
@@ -39,6 +40,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -136,8 +138,8 @@ int main(int argc, char** argv) try {
   bool ipopt = true;
   int latency_seeds = 0, latency_reps = 20, batched_max_iter = -1, batched_stall = -1;
   bool phases = false;
-  std::string latency_kernels = "warp,thread,warp-lane-eval,warp-serial-eval";
-  int latency_stop_after = 0;
+  std::string latency_kernels = "warp,warp-w1,warp-w2,warp-w4,warp-w8,thread,warp-lane-eval,warp-serial-eval";
+  int latency_stop_after = 0, latency_scenes = 1;
   double batched_pull = -1, batched_decay = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -165,6 +167,7 @@ int main(int argc, char** argv) try {
     else if (a == "--phases") phases = true;
     else if (a == "--latency-kernels") latency_kernels = val();
     else if (a == "--latency-stop-after") latency_stop_after = std::stoi(val());
+    else if (a == "--latency-scenes") latency_scenes = std::stoi(val());
     else throw dgcs::Error("unknown argument '" + a + "' (see the comment at the top of bench_batched.cpp)");
   }
   if (gpu_mode != "auto" && gpu_mode != "on" && gpu_mode != "off") throw dgcs::Error("--gpu must be auto, on or off");
@@ -328,32 +331,42 @@ int main(int argc, char** argv) try {
       // call (module load, the arena): auto's for the kernel it picks, a forced one for the other.
       dgcs::cuda::GpuProjectTimes auto_times;
       dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, &auto_times);
-      nlohmann::json per_kernel;
-      for (const auto& [kname, kernel] : {std::pair<const char*, dgcs::cuda::GpuProjectKernel>{"warp", dgcs::cuda::GpuProjectKernel::kWarp},
-                                          {"thread", dgcs::cuda::GpuProjectKernel::kThread},
-                                          {"warp-lane-eval", dgcs::cuda::GpuProjectKernel::kWarpLaneEval},
-                                          {"warp-serial-eval", dgcs::cuda::GpuProjectKernel::kWarpSerialEval}}) {
+      nlohmann::json per_kernel, first_over_scenes;
+      struct KernelRun {
+        const char* name;
+        dgcs::cuda::GpuProjectKernel kernel;
+        int warps;  // BatchedOptions::gpu_warps_per_problem (0: auto)
+      };
+      using GK = dgcs::cuda::GpuProjectKernel;
+      for (const auto& [kname, kernel, warps] :
+           {KernelRun{"warp", GK::kWarp, 0}, KernelRun{"warp-w1", GK::kWarp, 1}, KernelRun{"warp-w2", GK::kWarp, 2},
+            KernelRun{"warp-w4", GK::kWarp, 4}, KernelRun{"warp-w8", GK::kWarp, 8}, KernelRun{"thread", GK::kThread, 0},
+            KernelRun{"warp-lane-eval", GK::kWarpLaneEval, 0}, KernelRun{"warp-serial-eval", GK::kWarpSerialEval, 0}}) {
         if (("," + latency_kernels + ",").find("," + std::string(kname) + ",") == std::string::npos) continue;
-        if (std::string(kname) != auto_times.kernel) dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, nullptr, kernel);
+        dgcs::BatchedOptions ko = hg.batched;
+        ko.gpu_warps_per_problem = warps;
+        dgcs::cuda::project_batched(*problem, seeds, ko, nullptr, nullptr, kernel);  // warm-up (module load)
         std::vector<double> total, device, certify;
-        int cert = 0;
+        int cert = 0, ran_warps = 0;
         for (int r = 0; r < std::max(1, latency_reps); ++r) {
           dgcs::cuda::GpuProjectTimes gt;
           const auto t0 = Clock::now();
-          const auto res = dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, &gt, kernel);
+          const auto res = dgcs::cuda::project_batched(*problem, seeds, ko, nullptr, &gt, kernel);
           total.push_back(ms_since(t0));
           device.push_back(gt.device_ms);
           certify.push_back(gt.certify_ms);
           cert = count_certified(res);
+          ran_warps = gt.warps_per_problem;
         }
         per_kernel[kname] = {{"gpu_certified", cert},
+                             {"warps_per_problem", ran_warps},
                              {"gpu_ms_median", median(total)},
                              {"gpu_ms_min", *std::min_element(total.begin(), total.end())},
                              {"gpu_device_ms_median", median(device)},
                              {"gpu_certify_ms_median", median(certify)}};
-        if (latency_stop_after > 0 && std::string(kname) == "warp") {
+        if (latency_stop_after > 0 && kernel == GK::kWarp) {
           // the same seeds with the warp kernel's stop rule: the time to the first K converged
-          dgcs::BatchedOptions so = hg.batched;
+          dgcs::BatchedOptions so = ko;
           so.stop_after_converged = latency_stop_after;
           std::vector<double> stop_ms;
           int stop_cert = 0;
@@ -373,7 +386,7 @@ int main(int argc, char** argv) try {
           // per problem in each phase and their shares of project_seed's cycles.
           dgcs::cuda::GpuProjectTimes gt;
           gt.phases = true;
-          dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, &gt, kernel);
+          dgcs::cuda::project_batched(*problem, seeds, ko, nullptr, &gt, kernel);
           const double tot = std::max(1.0, gt.total_cycles);
           per_kernel[kname]["phases"] = {{"total_cycles_mean", gt.total_cycles},
                                          {"total_cycles_max", gt.max_total_cycles},
@@ -397,6 +410,69 @@ int main(int argc, char** argv) try {
       const auto t0 = Clock::now();
       const auto cpu = dgcs::project_batched(*problem, seeds, h.batched);
       const double cpu_ms = ms_since(t0);
+      if (latency_stop_after > 0 && latency_scenes > 1) {
+        // The time to the first K certified of an instance, over instances (scenes 1 .. S of the
+        // preset, Rand seeds of each): per scene the median of the reps, then the median and p95
+        // over scenes, for each warp kernel (kWarp) asked; the CPU batched projector's time for all
+        // the seeds of each scene beside it.
+        std::vector<std::unique_ptr<dgcs::Problem>> probs;
+        std::vector<std::vector<std::vector<double>>> sseeds;
+        for (int sc = 1; sc <= latency_scenes; ++sc) {
+          const std::string sp = scene_dir + "/" + tname + "_" + pname + "_" + std::to_string(sc) + ".json";
+          dgcs::Scene scn;
+          if (std::filesystem::exists(sp)) scn = dgcs::load_scene(sp);
+          else {
+            scn = task.sample_scene(std::uint64_t(sc), dgcs::parse_difficulty(pname));
+            dgcs::save_scene(sp, scn);
+          }
+          probs.push_back(task.make_problem(scn));
+          sseeds.push_back(dgcs::rand_seeds(*probs.back(), task.reference_point(*probs.back()), 1, latency_seeds));
+        }
+        auto pct = [](std::vector<double> v, double q) {
+          if (v.empty()) return 0.0;
+          std::sort(v.begin(), v.end());
+          return v[std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5))];
+        };
+        nlohmann::json over;
+        for (const auto& [kname, warps] : {std::pair<const char*, int>{"warp", 0}, {"warp-w1", 1}, {"warp-w2", 2}, {"warp-w4", 4}, {"warp-w8", 8}}) {
+          if (("," + latency_kernels + ",").find("," + std::string(kname) + ",") == std::string::npos) continue;
+          dgcs::BatchedOptions so = hg.batched;
+          so.gpu_warps_per_problem = warps;
+          so.stop_after_converged = latency_stop_after;
+          std::vector<double> per_scene;
+          int unsolved = 0, ran_warps = 0;
+          for (size_t sc = 0; sc < probs.size(); ++sc) {
+            dgcs::cuda::project_batched(*probs[sc], sseeds[sc], so, nullptr, nullptr, dgcs::cuda::GpuProjectKernel::kWarp);
+            std::vector<double> ms;
+            int cert = 0;
+            for (int r = 0; r < std::max(1, latency_reps); ++r) {
+              dgcs::cuda::GpuProjectTimes gt;
+              const auto t0 = Clock::now();
+              const auto res = dgcs::cuda::project_batched(*probs[sc], sseeds[sc], so, nullptr, &gt, dgcs::cuda::GpuProjectKernel::kWarp);
+              ms.push_back(ms_since(t0));
+              cert = count_certified(res);
+              ran_warps = gt.warps_per_problem;
+            }
+            if (cert == 0) ++unsolved;
+            else per_scene.push_back(median(ms));
+          }
+          over[kname] = {{"warps_per_problem", ran_warps},
+                         {"median_ms", pct(per_scene, 0.5)},
+                         {"p95_ms", pct(per_scene, 0.95)},
+                         {"scenes_without_certified", unsolved},
+                         {"per_scene_ms", per_scene}};
+        }
+        std::vector<double> cpu_all;
+        for (size_t sc = 0; sc < probs.size(); ++sc) {
+          const auto t0 = Clock::now();
+          dgcs::project_batched(*probs[sc], sseeds[sc], h.batched);
+          cpu_all.push_back(ms_since(t0));
+        }
+        over["cpu_batched_all_seeds"] = {{"median_ms", pct(cpu_all, 0.5)}, {"p95_ms", pct(cpu_all, 0.95)}, {"threads", workers}};
+        over["scenes"] = latency_scenes;
+        over["k"] = latency_stop_after;
+        first_over_scenes = over;
+      }
       report["latency"][tname] = {{"preset", pname},
                                   {"seeds", latency_seeds},
                                   {"reps", std::max(1, latency_reps)},
@@ -405,6 +481,7 @@ int main(int argc, char** argv) try {
                                   {"cpu_batched_certified", count_certified(cpu)},
                                   {"cpu_batched_ms", cpu_ms},
                                   {"cpu_batched_threads", workers}};
+      if (!first_over_scenes.is_null()) report["latency"][tname]["first_over_scenes"] = first_over_scenes;
       std::fprintf(stderr, "latency %s: %s\n", tname.c_str(), report["latency"][tname].dump().c_str());
     }
   if (!gpu && latency_seeds > 0) std::fprintf(stderr, "bench_batched: --latency-seeds needs a GPU; skipped\n");

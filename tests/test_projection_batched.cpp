@@ -315,6 +315,16 @@ TEST(ProjectionBatched, ErrorsNameWhatIsWrong) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("stop_after_converged"), std::string::npos) << e.what();
   }
+  for (const int w : {-1, 3, 16}) {
+    BatchedOptions bad_warps;
+    bad_warps.gpu_warps_per_problem = w;
+    try {
+      project_batched(*f.problem, f.seeds, bad_warps);
+      ADD_FAILURE() << "no throw for gpu_warps_per_problem " << w;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("gpu_warps_per_problem"), std::string::npos) << e.what();
+    }
+  }
   EXPECT_EQ(ipopt_status_name(kStatusBatchedStalled), "Batched_Stalled");
   EXPECT_EQ(ipopt_status_name(kStatusBatchedCancelled), "Batched_Cancelled");
 }

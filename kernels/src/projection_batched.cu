@@ -9,7 +9,7 @@
 //
 // Two kernels (GpuProjectKernel): a warp per problem, or a thread per problem running
 // batched::project_seed itself (for batches larger than the device holds as warps).
-// Memory of the warp kernel: per problem (one block of one warp), warp::shared_bytes(n) of shared memory (the
+// Memory of the warp kernel: per problem (one block of W warps), warp::shared_bytes(n) of shared memory (the
 // packed system matrix and two n-vectors: 16.6 KB for handover's n = 62); in global memory, one
 // slice per problem: warp::work_reals(n, m_max, nnz_max, K) doubles (the float pass reuses them
 // as floats), warp::work_ints(n, nnz_max, blocks_max) ints, m_max flags, and 2 n doubles (polish
@@ -85,21 +85,30 @@ struct KernelArgs {
   int stop_after;                         // BatchedOptions::stop_after_converged (0: off)
 };
 
-template <class Eval>
-__global__ void __launch_bounds__(warp::kLanes)
+// Registers: W = 1, 4, 8 as many as the compiler wants (255: the register file holds 8 warps an
+// SM); W = 2 is held to 128 a thread (8 blocks of 2 warps an SM), so that a batch of one wave
+// (1000 seeds on an H100) fits with two warps a problem too. The spills cost less than the second
+// warp gains: 1000 seeds 3-14 % faster than one warp (H200, warps_per_problem's numbers).
+template <int W>
+constexpr int kMinBlocksPerSm = W == 2 ? 8 : 1;
+
+template <class Eval, int W>
+__global__ void __launch_bounds__(warp::kLanes * W, kMinBlocksPerSm<W>)
     project_kernel(const typename Eval::template Params<float>* __restrict__ pf,
                    const typename Eval::template Params<double>* __restrict__ pd, KernelArgs a) {
   constexpr int n = Eval::Vars::kNumX;
   extern __shared__ double shared_work[];  // warp::shared_bytes(n)
-  const int b = blockIdx.x;  // one warp (the block) per problem
-  const int lane = threadIdx.x;
+  __shared__ double red[warp::kMaxGroupWarps + 1];  // the group's reductions (W > 1)
+  const int b = blockIdx.x;  // one group of W warps (the block) per problem
+  const warp::Group<W> grp{int(threadIdx.x), red};
+  const int lane = grp.t;
   if (b >= a.batch) return;
   const double* seed = a.seeds + size_t(b) * n;
   double* dseed = a.dbuf + size_t(b) * 2 * n;
   double* dx = dseed + n;
   const int i = a.instance[b];
   if (i < 0 || i >= a.instances) {  // the host checks; never a silent answer
-    for (int k = lane; k < n; k += warp::kLanes) dx[k] = seed[k];
+    for (int k = lane; k < n; k += warp::Group<W>::kThreads) dx[k] = seed[k];
     if (lane == 0) {
       a.status[b] = batched::kLayoutMismatch;
       a.iterations[b] = 0;
@@ -120,9 +129,9 @@ __global__ void __launch_bounds__(warp::kLanes)
   long long* prof = a.phase_cycles ? a.phase_cycles + size_t(b) * warp::kProfileSlots : nullptr;
   warp::PhaseClock clk{prof, lane};
   clk.start();
-  const int st = warp::project_seed<Eval>(pf[i], pd[i], Lf, Ld, seed, a.use_float != 0, a.sf, a.sd, a.sp, wf, wd, fseed,
-                                          fseed + n, dseed, dx, &it, lane, a.eval_mode, prof,
-                                          a.stop_after > 0 ? a.converged : nullptr, a.stop_after);
+  const int st = warp::project_seed<Eval, W>(pf[i], pd[i], Lf, Ld, seed, a.use_float != 0, a.sf, a.sd, a.sp, wf, wd,
+                                             fseed, fseed + n, dseed, dx, &it, grp, a.eval_mode, prof,
+                                             a.stop_after > 0 ? a.converged : nullptr, a.stop_after);
   clk.stop(warp::kPhaseTotal);
   if (lane == 0 && a.stop_after > 0 && st == batched::kConverged) atomicAdd(a.converged, 1);
   if (lane == 0) {
@@ -198,13 +207,45 @@ int threads_per_thread_block(int batch) {
   return std::max(1, std::min(kThreadBlockMax, (batch + sm_count() - 1) / sm_count()));
 }
 
-// How many warp-kernel problems the device holds at once (its occupancy for this kernel).
-template <class Eval>
+// How many warp-kernel problems of W warps each the device holds at once (its occupancy for that kernel).
+template <class Eval, int W>
 int warp_capacity() {
   int per_sm = 0;
-  DGCS_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, project_kernel<Eval>, warp::kLanes,
+  DGCS_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, project_kernel<Eval, W>, warp::kLanes * W,
                                                                warp::shared_bytes(Eval::Vars::kNumX)));
   return std::max(1, per_sm) * sm_count();
+}
+
+// The warps per problem of the warp kernel: `asked` (BatchedOptions::gpu_warps_per_problem) when
+// set; auto (0): the most of 8, 4, 2 with which the device holds the whole chunk at once, else 1.
+// So a small batch (the first feasible sample's 16 seeds) takes the idle SMs' warps, and 1000
+// seeds on a 132-SM card run with two warps a problem (the 128-register kernel: 8 problems an
+// SM). Measured (H200, 2026-12-25, docs/projection-speed.md): 16 seeds to the first converged,
+// median over 30 instances, W 1 / 4 / 8: 5.7 / 4.0 / 3.9 ms (pick-place), 25.1 / 14.5 / 13.0
+// (handover); 1000 seeds, W 1 / 2: 66.4 / 61.9, 340.4 / 331.9, 279.0 / 241.3 ms. W changes the
+// results only by rounding (projection_warp.cuh: Group), so a seed's bits may depend on the batch
+// size under auto (set W to fix them). Only the cooperative evaluation (kWarp) has groups.
+template <class Eval>
+int warps_per_problem(int asked, int chunk, int eval_mode) {
+  if (eval_mode != warp::kEvalCoop) return 1;
+  if (asked > 0) return asked;
+  if (chunk <= warp_capacity<Eval, 8>()) return 8;
+  if (chunk <= warp_capacity<Eval, 4>()) return 4;
+  if (chunk <= warp_capacity<Eval, 2>()) return 2;
+  return 1;
+}
+
+template <class Eval>
+void launch_warp_kernel(int W, int problems, std::size_t shared, cudaStream_t stream,
+                        const typename Eval::template Params<float>* pf, const typename Eval::template Params<double>* pd,
+                        const KernelArgs& a) {
+  switch (W) {
+    case 1: project_kernel<Eval, 1><<<problems, warp::kLanes, shared, stream>>>(pf, pd, a); break;
+    case 2: project_kernel<Eval, 2><<<problems, 2 * warp::kLanes, shared, stream>>>(pf, pd, a); break;
+    case 4: project_kernel<Eval, 4><<<problems, 4 * warp::kLanes, shared, stream>>>(pf, pd, a); break;
+    case 8: project_kernel<Eval, 8><<<problems, 8 * warp::kLanes, shared, stream>>>(pf, pd, a); break;
+    default: throw Error("gpu batched projector: " + std::to_string(W) + " warps per problem (1, 2, 4 or 8)");
+  }
 }
 
 // Device memory kept between calls: one grow-only arena per device, carved per call. One call at a
@@ -295,12 +336,14 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   // latency), else a thread per problem (a larger batch in flight: the higher throughput).
   const bool use_warp = kernel == GpuProjectKernel::kWarp || kernel == GpuProjectKernel::kWarpLaneEval ||
                         kernel == GpuProjectKernel::kWarpSerialEval ||
-                        (kernel == GpuProjectKernel::kAuto && chunk <= warp_capacity<Eval>());
+                        (kernel == GpuProjectKernel::kAuto && chunk <= warp_capacity<Eval, 1>());
   const long R = use_warp ? warp::work_reals(n, m_max, nnz_max, K) : batched::work_reals(n, m_max, nnz_max, K);
   const long I = use_warp ? warp::work_ints(n, nnz_max, b_max) : batched::work_ints(n, b_max), F = std::max(m_max, 1);
   const int eval_mode = kernel == GpuProjectKernel::kWarpLaneEval     ? warp::kEvalDealt
                         : kernel == GpuProjectKernel::kWarpSerialEval ? warp::kEvalLane0
                                                                       : warp::kEvalCoop;
+  const int W = use_warp ? warps_per_problem<Eval>(o.gpu_warps_per_problem, chunk, eval_mode) : 1;
+  if (times) times->warps_per_problem = use_warp ? W : 0;
   if (times)
     times->kernel = !use_warp                       ? "thread"
                     : eval_mode == warp::kEvalDealt ? "warp-lane-eval"
@@ -386,7 +429,7 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
       if (phases)
         DGCS_CUDA_CHECK(cudaMemsetAsync(a.phase_cycles, 0, sizeof(long long) * size_t(c) * warp::kProfileSlots, stream));
       if (use_warp) {
-        project_kernel<Eval><<<c, warp::kLanes, warp::shared_bytes(n), stream>>>(d_pf, d_pd, a);
+        launch_warp_kernel<Eval>(W, c, warp::shared_bytes(n), stream, d_pf, d_pd, a);
       } else {
         const int tpb = threads_per_thread_block(c);
         project_kernel_thread<Eval><<<(c + tpb - 1) / tpb, tpb, 0, stream>>>(d_pf, d_pd, a);

@@ -97,6 +97,60 @@ struct WarpLanes {
   }
 };
 
+// The threads that work on one problem: a warp (W = 1) or a thread block of W warps (W = 2, 4, 8;
+// BatchedOptions::gpu_warps_per_problem). The iteration's loops over rows, variables and pairs run
+// over all of them; the evaluation's blocks are dealt to the warps (block b to warp b % W, its
+// searches over that warp's lanes); syncs and reductions are the warp's or the block's. W = 1 is
+// the warp kernel as it was. Every value is computed by the same operations in the same order
+// whatever W: a block by its owner warp with the one-warp code, each entry of the assembly and of
+// the factorization by one thread in the same order, the merit and the solves by warp 0 as one
+// warp computes them. Only nvcc's contraction of a * b + c in the evaluation differs between the
+// one-warp and the group kernels (H200: 0.1-0.7 % of f and J one rounding apart; 2, 4 and 8 warps
+// agree), so a problem takes the one-warp steps up to rounding: the same status on every seed
+// measured, the same certified counts (GpuBatchedProjector.WarpGroupsTakeTheOneWarpStepsUpToRounding).
+// Why: a call's latency is its slowest problem's chain; a small batch
+// (the first feasible sample: 16 seeds) leaves most SMs idle, and W warps shorten the chain (the
+// evaluation's blocks in parallel, the factorization's trailing update over 32 W threads).
+// Every thread of the group must make every call (block-uniform control flow).
+constexpr int kMaxGroupWarps = 8;
+
+template <int W>
+struct Group {
+  static_assert(W == 1 || W == 2 || W == 4 || W == 8, "warps per problem: 1, 2, 4 or 8");
+  static constexpr int kWarps = W;
+  static constexpr int kThreads = kLanes * W;
+  int t;         // rank in the group: threadIdx.x
+  double* red;   // W > 1: kMaxGroupWarps + 1 doubles of shared memory for the broadcasts
+  __device__ int lane() const { return t & (kLanes - 1); }
+  __device__ int warp() const { return t / kLanes; }
+  __device__ void sync() const {
+    if constexpr (W == 1) __syncwarp();
+    else __syncthreads();
+  }
+  __device__ bool any(bool p) const {
+    if constexpr (W == 1) return __any_sync(kAll, p);
+    else return __syncthreads_or(p) != 0;
+  }
+  __device__ bool all(bool p) const {
+    if constexpr (W == 1) return __all_sync(kAll, p);
+    else return __syncthreads_and(p) != 0;
+  }
+  // thread 0's v, to every thread
+  __device__ int broadcast0(int v) const {
+    if constexpr (W == 1) {
+      return __shfl_sync(kAll, v, 0);
+    } else {
+      int* r = reinterpret_cast<int*>(red + kMaxGroupWarps);
+      __syncthreads();
+      if (t == 0) *r = v;
+      __syncthreads();
+      const int out = *r;
+      __syncthreads();
+      return out;
+    }
+  }
+};
+
 // Phase-clock slots per problem: the phases, then the evaluation's blocks (CoopSink::tick; the
 // last slot also takes any block past it).
 constexpr int kBlockSlots = 128;
@@ -104,10 +158,12 @@ enum Phase { kPhaseEval, kPhaseAssemble, kPhaseFactor, kPhaseSolve, kPhaseActive
 constexpr int kProfileSlots = kPhases + kBlockSlots;
 
 // The sink of kEvalCoop: every lane counts every block (as LaneSink does, so row, nnz and nb end
-// at the totals on every lane) and enters every block; lane 0 gets the block's f and J in
-// ArraySink's layout and records the block table, the others a scratch f (kScratchRows) and no
-// Jacobian. A block of more rows, or past the capacities, is skipped by every lane and sets
-// `overflow` (the caller's layout check then fails the problem).
+// at the totals on every lane) and enters every block it owns (block b belongs to warp b % nw of
+// the group: all blocks with one warp); lane 0 of the owner gets the block's f and J in
+// ArraySink's layout and records the block table, its other lanes a scratch f (kScratchRows) and
+// no Jacobian, the other warps nullptr (the template skips the block). A block of more rows, or
+// past the capacities, is skipped by every lane and sets `overflow` (the caller's layout check
+// then fails the problem).
 template <class T, class Vars>
 struct CoopSink {
   static constexpr int kScratchRows = 16;
@@ -118,16 +174,18 @@ struct CoopSink {
   int* bmask;
   int m_cap, nnz_cap, b_cap;
   int lane;
+  int wi, nw;  // this warp's index in the group, the group's warps
   int row = 0, nnz = 0, nb = 0;
   bool overflow = false;
   T scratch[kScratchRows];
-  long long* prof = nullptr;  // the phase clock's block slots (kBlockSlots), lane 0; null: off
+  long long* prof = nullptr;  // the phase clock's block slots (kBlockSlots), lane 0 of warp 0; null: off
   long long t = 0;
   __device__ WarpLanes lanes() const { return {lane}; }
   // slot 0: from the evaluation's start to block 0; slot 1 + b: block b to the next block's start
-  // (what the template computes between blocks, such as the kinematics, goes to the block before)
+  // (what the template computes between blocks, such as the kinematics, goes to the block before;
+  // with several warps, warp 0's view: a block it skips costs it ~nothing)
   __device__ void tick(int slot) {
-    if (!prof || lane != 0) return;
+    if (!prof || lane != 0 || wi != 0) return;
     const long long now = clock64();
     prof[slot < kBlockSlots ? slot : kBlockSlots - 1] += now - t;
     t = now;
@@ -143,6 +201,7 @@ struct CoopSink {
       overflow = true;
       return nullptr;
     }
+    if (b % nw != wi) return nullptr;
     if (lane != 0) return scratch;
     brow[b] = r0;
     brows[b] = rows;
@@ -155,35 +214,40 @@ struct CoopSink {
   }
 };
 
-// One evaluation of the task at `at` by the warp in `eval_mode`: f (m) and J (nnz) in
-// ArraySink's layout, and the block table (brow, brows, bmask: B entries). Every lane calls it
+// One evaluation of the task at `at` by the group in `eval_mode`: f (m) and J (nnz) in
+// ArraySink's layout, and the block table (brow, brows, bmask: B entries). Every thread calls it
 // and gets the same answer: true when the template emitted exactly m rows, nnz values and B
-// blocks (false, warp-uniform, otherwise, or for an unknown mode).
-template <class Eval, class T>
+// blocks (false, group-uniform, otherwise, or for an unknown mode). With W > 1 only kEvalCoop
+// (the blocks dealt to the warps); the other modes are the one-warp baselines.
+template <class Eval, class T, int W>
 __device__ bool evaluate(const typename Eval::template Params<T>& params, const T* at, T* fo, T* jo, int* brow, int* brows,
-                         int* bmask, int m, int nnz, int B, int lane, int eval_mode, long long* block_cycles = nullptr) {
+                         int* bmask, int m, int nnz, int B, const Group<W>& grp, int eval_mode,
+                         long long* block_cycles = nullptr) {
   using Vars = typename Eval::Vars;
-  __syncwarp();
-  bool ok = eval_mode == kEvalLane0 || eval_mode == kEvalDealt || eval_mode == kEvalCoop;
+  const int lane = grp.lane();
+  grp.sync();
+  bool ok = eval_mode == kEvalCoop || (W == 1 && (eval_mode == kEvalLane0 || eval_mode == kEvalDealt));
   if (ok && eval_mode == kEvalCoop) {
-    CoopSink<T, Vars> sink{fo, jo, brow, brows, bmask, m, nnz, B, lane};
+    CoopSink<T, Vars> sink{fo, jo, brow, brows, bmask, m, nnz, B, lane, grp.warp(), W};
     sink.prof = block_cycles;
-    if (block_cycles && lane == 0) sink.t = clock64();
+    if (block_cycles && grp.t == 0) sink.t = clock64();
     Eval::evaluate(params, at, sink);
     sink.tick(sink.nb);
     ok = !sink.overflow && sink.row == m && sink.nnz == nnz && sink.nb == B;
-  } else if (ok && (eval_mode == kEvalDealt || lane == 0)) {
-    const int lanes = eval_mode == kEvalDealt ? kLanes : 1;
-    blocks::LaneSink<T, Vars> sink{fo, jo, brow, brows, bmask, m, nnz, B, lane, lanes};
-    Eval::evaluate(params, at, sink);
-    ok = !sink.overflow && sink.row == m && sink.nnz == nnz && sink.nb == B;
+  } else if constexpr (W == 1) {
+    if (ok && (eval_mode == kEvalDealt || lane == 0)) {
+      const int lanes = eval_mode == kEvalDealt ? kLanes : 1;
+      blocks::LaneSink<T, Vars> sink{fo, jo, brow, brows, bmask, m, nnz, B, lane, lanes};
+      Eval::evaluate(params, at, sink);
+      ok = !sink.overflow && sink.row == m && sink.nnz == nnz && sink.nb == B;
+    }
   }
-  ok = __all_sync(kAll, ok);
-  __syncwarp();
+  ok = grp.all(ok);
+  grp.sync();
   return ok;
 }
 
-// Shared memory of one warp: the packed matrix and two n-vectors, sized for double.
+// Shared memory of one problem: the packed matrix and two n-vectors, sized for double.
 __host__ __device__ constexpr int shared_bytes(int n) { return int(sizeof(double)) * (n * (n + 1) / 2 + 2 * n); }
 
 // Global work of one problem (values of T, sized as doubles by the host so one buffer serves the
@@ -196,14 +260,14 @@ __host__ __device__ constexpr long work_ints(int n, int nnz, int blocks) { retur
 // Phase clock (opt-in, for profiling): per problem, the SM cycles spent in each phase of the
 // iteration, summed over the float pass and the polish; acc null: nothing is read or written.
 struct PhaseClock {
-  long long* acc;  // kPhases counters of this problem, written by lane 0; null: off
-  int lane;
+  long long* acc;  // kPhases counters of this problem, written by thread 0; null: off
+  int t;
   long long t0 = 0;
   __device__ void start() {
     if (acc) t0 = clock64();
   }
   __device__ void stop(int phase) {
-    if (acc && lane == 0) acc[phase] += clock64() - t0;
+    if (acc && t == 0) acc[phase] += clock64() - t0;
   }
 };
 
@@ -215,59 +279,84 @@ struct Work {
   T* shared;  // shared_bytes(n)
 };
 
-// merit and max violation as batched::detail::merit, reduced over the warp; false on NaN / Inf.
-template <class T>
-__device__ bool merit(const T* f, const unsigned char* ineq, int m, T* mer, T* viol, int lane) {
+// merit and max violation as batched::detail::merit, reduced over warp 0's lanes (the other warps
+// of a group get warp 0's values: the same sum in the same order whatever W); false on NaN / Inf.
+template <class T, int W>
+__device__ bool merit(const T* f, const unsigned char* ineq, int m, T* mer, T* viol, const Group<W>& grp) {
   T s = 0, v = 0;
   bool finite = true;
-  for (int i = lane; i < m; i += kLanes) {
-    const T fi = f[i];
-    if (!isfinite(fi)) finite = false;
-    const T e = ineq[i] ? (fi > 0 ? fi : T(0)) : (fi < 0 ? -fi : fi);
-    s += e * e;
-    v = e > v ? e : v;
+  if (grp.warp() == 0) {
+    for (int i = grp.lane(); i < m; i += kLanes) {
+      const T fi = f[i];
+      if (!isfinite(fi)) finite = false;
+      const T e = ineq[i] ? (fi > 0 ? fi : T(0)) : (fi < 0 ? -fi : fi);
+      s += e * e;
+      v = e > v ? e : v;
+    }
+    finite = __all_sync(kAll, finite);
+    s = warp_sum(s);
+    v = warp_max(v);
   }
-  finite = __all_sync(kAll, finite);
-  *mer = warp_sum(s);
-  *viol = warp_max(v);
-  return finite;
+  if constexpr (W == 1) {
+    *mer = s;
+    *viol = v;
+    return finite;
+  } else {
+    T* r = reinterpret_cast<T*>(grp.red);
+    __syncthreads();
+    if (grp.t == 0) {
+      r[0] = s;
+      r[1] = v;
+      r[2] = finite ? T(1) : T(0);
+    }
+    __syncthreads();
+    *mer = r[0];
+    *viol = r[1];
+    finite = r[2] != T(0);
+    __syncthreads();
+    return finite;
+  }
 }
 
-// In-place Cholesky of the packed lower triangle A (n x n); false (warp-uniform) when not positive.
-template <class T>
-__device__ bool cholesky(T* A, int n, int lane) {
+// In-place Cholesky of the packed lower triangle A (n x n); false (group-uniform) when not
+// positive. Each entry is updated by one thread per column step, in the same order whatever W:
+// the same bits for every group size.
+template <class T, int W>
+__device__ bool cholesky(T* A, int n, const Group<W>& grp) {
+  constexpr int NT = Group<W>::kThreads;
+  const int t = grp.t;
   for (int j = 0; j < n; ++j) {
-    __syncwarp();
+    grp.sync();
     const T d = A[tri(j) + j];
     if (!(d > 0) || !isfinite(d)) return false;
     const T l = sqrt(d), il = T(1) / l;
-    __syncwarp();
-    if (lane == 0) A[tri(j) + j] = l;
-    for (int i = j + 1 + lane; i < n; i += kLanes) A[tri(i) + j] *= il;
-    __syncwarp();
+    grp.sync();
+    if (t == 0) A[tri(j) + j] = l;
+    for (int i = j + 1 + t; i < n; i += NT) A[tri(i) + j] *= il;
+    grp.sync();
     // Trailing update A(i, k) -= L(i, j) L(k, j), j < k <= i: the pairs (ii, kk), kk <= ii < r,
-    // numbered p = tri(ii) + kk and dealt to the lanes.
+    // numbered p = tri(ii) + kk and dealt to the threads.
     const int r = n - j - 1, P = r * (r + 1) / 2;
-    int ii = 0, kk = lane;
+    int ii = 0, kk = t;
     while (ii < r && kk > ii) {
       kk -= ii + 1;
       ++ii;
     }
-    for (int p = lane; p < P; p += kLanes) {
+    for (int p = t; p < P; p += NT) {
       const int i = j + 1 + ii, k = j + 1 + kk;
       A[tri(i) + k] -= A[tri(i) + j] * A[tri(k) + j];
-      kk += kLanes;
+      kk += NT;
       while (ii < r && kk > ii) {
         kk -= ii + 1;
         ++ii;
       }
     }
   }
-  __syncwarp();
+  grp.sync();
   return true;
 }
 
-// Solves L L^T x = b in place (b -> x), L packed; b in shared or global memory.
+// Solves L L^T x = b in place (b -> x), L packed; b in shared or global memory; one warp's lanes.
 template <class T>
 __device__ void cholesky_solve(const T* L, int n, T* b, int lane) {
   for (int i = 0; i < n; ++i) {
@@ -287,13 +376,23 @@ __device__ void cholesky_solve(const T* L, int n, T* b, int lane) {
   __syncwarp();
 }
 
+// The solve by the group's warp 0 (n <= 62: a second warp would only add block syncs), the
+// others wait at the group's sync.
+template <class T, int W>
+__device__ void cholesky_solve(const T* L, int n, T* b, const Group<W>& grp) {
+  grp.sync();
+  if (grp.warp() == 0) cholesky_solve(L, n, b, grp.lane());
+  grp.sync();
+}
+
 // The per-block tables the evaluation does not change (made once, after the first evaluation):
 // bcols[b] its columns, bjo[b] its first Jacobian value, coff[b] its first entry in cmap, which
 // holds the x index of each of its columns.
-template <class Vars>
-__device__ void block_tables(int blocks, const int* bmask, const int* brows, int* bcols, int* bjo, int* coff, int* cmap, int lane) {
-  __syncwarp();
-  if (lane == 0) {
+template <class Vars, int W>
+__device__ void block_tables(int blocks, const int* bmask, const int* brows, int* bcols, int* bjo, int* coff, int* cmap,
+                             const Group<W>& grp) {
+  grp.sync();
+  if (grp.t == 0) {
     int jo = 0, co = 0;
     for (int b = 0; b < blocks; ++b) {
       int cols = 0;
@@ -307,28 +406,30 @@ __device__ void block_tables(int blocks, const int* bmask, const int* brows, int
       co += cols;
     }
   }
-  __syncwarp();
+  grp.sync();
 }
 
 // H = J_A^T J_A into the packed C (zeroed first), g = J_A^T r; as batched::detail::assemble,
-// each entry's sum in the same order (blocks, then rows), one lane per (column, column) pair.
-template <class T>
+// each entry's sum in the same order (blocks, then rows), one thread per (column, column) pair.
+template <class T, int W>
 __device__ void assemble(int blocks, const int* brow, const int* brows, const int* bcols, const int* bjo, const int* coff,
                          const int* cmap, const T* jv, const T* f, const unsigned char* ineq, const unsigned char* act, T ineq_target, T* C,
-                         T* g, int n, int lane) {
-  for (int i = lane; i < tri(n); i += kLanes) C[i] = T(0);
-  for (int i = lane; i < n; i += kLanes) g[i] = T(0);
+                         T* g, int n, const Group<W>& grp) {
+  constexpr int NT = Group<W>::kThreads;
+  const int t = grp.t;
+  for (int i = t; i < tri(n); i += NT) C[i] = T(0);
+  for (int i = t; i < n; i += NT) g[i] = T(0);
   for (int b = 0; b < blocks; ++b) {
-    __syncwarp();
+    grp.sync();
     const int cols = bcols[b], rows = brows[b], row0 = brow[b], P = cols * (cols + 1) / 2;
     const T* Jb = jv + bjo[b];
     const int* cm = cmap + coff[b];
-    int c1 = 0, c2 = lane;
+    int c1 = 0, c2 = t;
     while (c1 < cols && c2 > c1) {
       c2 -= c1 + 1;
       ++c1;
     }
-    for (int p = lane; p < P; p += kLanes) {
+    for (int p = t; p < P; p += NT) {
       const int j1 = cm[c1], j2 = cm[c2];
       T* e = &C[tri(j1) + j2];
       for (int i = 0; i < rows; ++i) {
@@ -337,13 +438,13 @@ __device__ void assemble(int blocks, const int* brow, const int* brows, const in
         if (a == T(0)) continue;
         *e += a * Jb[i * cols + c2];
       }
-      c2 += kLanes;
+      c2 += NT;
       while (c1 < cols && c2 > c1) {
         c2 -= c1 + 1;
         ++c1;
       }
     }
-    for (int c = lane; c < cols; c += kLanes) {
+    for (int c = t; c < cols; c += NT) {
       T* e = &g[cm[c]];
       for (int i = 0; i < rows; ++i) {
         const int row = row0 + i;
@@ -354,15 +455,16 @@ __device__ void assemble(int blocks, const int* brow, const int* brows, const in
       }
     }
   }
-  __syncwarp();
+  grp.sync();
 }
 
-// As batched::detail::activate_predicted, a lane per block; warp-uniform result.
-template <class T>
+// As batched::detail::activate_predicted, a thread per block; group-uniform result.
+template <class T, int W>
 __device__ bool activate_predicted(int blocks, const int* brow, const int* brows, const int* bcols, const int* bjo, const int* coff,
-                                   const int* cmap, const T* jv, const T* f, const T* dx, unsigned char* act, int lane) {
+                                   const int* cmap, const T* jv, const T* f, const T* dx, unsigned char* act,
+                                   const Group<W>& grp) {
   bool any = false;
-  for (int b = lane; b < blocks; b += kLanes) {
+  for (int b = grp.t; b < blocks; b += Group<W>::kThreads) {
     const int cols = bcols[b];
     const T* Jb = jv + bjo[b];
     const int* cm = cmap + coff[b];
@@ -377,27 +479,29 @@ __device__ bool activate_predicted(int blocks, const int* brow, const int* brows
       }
     }
   }
-  any = __any_sync(kAll, any);
-  __syncwarp();
+  any = grp.any(any);
+  grp.sync();
   return any;
 }
 
-// project_one with a warp: the same arguments (x and seed in global memory, n values each),
-// the same return value; every lane returns the same. eval_mode: an EvalMode (the same bits
-// in each).
-template <class Eval, class T>
+// project_one with a group of W warps: the same arguments (x and seed in global memory, n values
+// each), the same return value; every thread returns the same. eval_mode: an EvalMode (the same
+// bits in each; W > 1: kEvalCoop only).
+template <class Eval, class T, int W>
 __device__ int project_one(const typename Eval::template Params<T>& params, const batched::Layout<T>& L, const T* seed, T* x,
-                           const batched::Settings<T>& S, Work<T> work, int* iterations, T* violation, int lane,
+                           const batched::Settings<T>& S, Work<T> work, int* iterations, T* violation, const Group<W>& grp,
                            int eval_mode, long long* phase_cycles = nullptr, const int* stop_count = nullptr,
                            int stop_after = 0) {
   using Vars = typename Eval::Vars;
+  constexpr int NT = Group<W>::kThreads;
+  const int t = grp.t;
   const int n = L.n, m = L.m, nnz = L.nnz, B = L.blocks, K = S.stall_iterations > 0 ? S.stall_iterations : 0;
   T* f = work.reals;
   T* ft = f + m;
   T* jv = ft + m;
   T* jvt = jv + nnz;
   T* xt = jvt + nnz;
-  T* hist = xt + n;  // K + 1, written by lane 0
+  T* hist = xt + n;  // K + 1, written by thread 0
   int* brow = work.ints;
   int* brows = brow + B;
   int* bmask = brows + B;
@@ -410,28 +514,28 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
   T* C = work.shared;  // tri(n)
   T* g = C + tri(n);   // n
   T* dx = g + n;       // n
-  // The evaluation (EvalMode): kEvalCoop every lane through a CoopSink; kEvalDealt every lane
-  // through a LaneSink (block b to lane b % 32; the owners write the block table); kEvalLane0
-  // lane 0 through a LaneSink of one lane.
-  PhaseClock clk{phase_cycles, lane};
+  // The evaluation (EvalMode): kEvalCoop every lane through a CoopSink (the blocks dealt to the
+  // group's warps); kEvalDealt every lane through a LaneSink (block b to lane b % 32; the owners
+  // write the block table); kEvalLane0 lane 0 through a LaneSink of one lane.
+  PhaseClock clk{phase_cycles, t};
   auto eval = [&](const T* at, T* fo, T* jo) -> bool {
-    __syncwarp();
+    grp.sync();
     clk.start();
-    const bool ok = evaluate<Eval, T>(params, at, fo, jo, brow, brows, bmask, m, nnz, B, lane, eval_mode,
-                                      phase_cycles ? phase_cycles + kPhases : nullptr);
+    const bool ok = evaluate<Eval, T, W>(params, at, fo, jo, brow, brows, bmask, m, nnz, B, grp, eval_mode,
+                                         phase_cycles ? phase_cycles + kPhases : nullptr);
     clk.stop(kPhaseEval);
     return ok;
   };
 
-  for (int i = lane; i < n; i += kLanes) x[i] = batched::detail::clamp(seed[i], L.lower[i], L.upper[i]);
+  for (int i = t; i < n; i += NT) x[i] = batched::detail::clamp(seed[i], L.lower[i], L.upper[i]);
   *iterations = 0;
   *violation = T(INFINITY);
-  if (eval_mode != kEvalLane0 && eval_mode != kEvalDealt && eval_mode != kEvalCoop)
+  if (eval_mode != kEvalCoop && (W > 1 || (eval_mode != kEvalLane0 && eval_mode != kEvalDealt)))
     return batched::kLayoutMismatch;  // never a skipped evaluation
   if (!eval(x, f, jv)) return batched::kLayoutMismatch;
-  block_tables<Vars>(B, bmask, brows, bcols, bjo, coff, cmap, lane);
+  block_tables<Vars>(B, bmask, brows, bcols, bjo, coff, cmap, grp);
   T mer = 0, viol = 0;
-  if (!merit(f, L.row_ineq, m, &mer, &viol, lane)) return batched::kNonFinite;
+  if (!merit(f, L.row_ineq, m, &mer, &viol, grp)) return batched::kNonFinite;
   *violation = viol;
   T w = S.seed_pull, mu = S.mu0, best = viol;
   for (int it = 0;; ++it) {
@@ -439,67 +543,67 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
     if (it >= S.max_iter) return batched::kMaxIter;
     if (stop_count) {  // the call's stop rule: enough problems converged elsewhere
       int c = 0;
-      if (lane == 0) c = *static_cast<const volatile int*>(stop_count);
-      if (__shfl_sync(kAll, c, 0) >= stop_after) return batched::kCancelled;
+      if (t == 0) c = *static_cast<const volatile int*>(stop_count);
+      if (grp.broadcast0(c) >= stop_after) return batched::kCancelled;
     }
     best = viol < best ? viol : best;
     if (K > 0) {
-      __syncwarp();
-      if (lane == 0) hist[it % (K + 1)] = best;
-      __syncwarp();
+      grp.sync();
+      if (t == 0) hist[it % (K + 1)] = best;
+      grp.sync();
       if (it >= K && best > S.stall_factor * hist[(it - K) % (K + 1)] && viol > S.stall_floor) return batched::kStalled;
     }
     bool accepted = false;
     while (!accepted) {
       ++*iterations;
-      for (int i = lane; i < m; i += kLanes) act[i] = !L.row_ineq[i] || f[i] > -S.ineq_target;
-      for (int i = lane; i < n; i += kLanes) held[i] = 0;
-      __syncwarp();
+      for (int i = t; i < m; i += NT) act[i] = !L.row_ineq[i] || f[i] > -S.ineq_target;
+      for (int i = t; i < n; i += NT) held[i] = 0;
+      grp.sync();
       bool ok = true;
       for (int pass = 0; pass < 4 && ok; ++pass) {
         clk.start();
-        assemble(B, brow, brows, bcols, bjo, coff, cmap, jv, f, L.row_ineq, act, S.ineq_target, C, g, n, lane);
-        for (int i = lane; i < n; i += kLanes) g[i] += w * (x[i] - seed[i]);
+        assemble(B, brow, brows, bcols, bjo, coff, cmap, jv, f, L.row_ineq, act, S.ineq_target, C, g, n, grp);
+        for (int i = t; i < n; i += NT) g[i] += w * (x[i] - seed[i]);
         // the system's matrix in place: held rows and columns the identity, w + mu on the diagonal
         for (int i = 0; i < n; ++i)
-          for (int j = lane; j <= i; j += kLanes) {
+          for (int j = t; j <= i; j += NT) {
             T& c = C[tri(i) + j];
             if (held[i] || held[j]) c = i == j ? T(1) : T(0);
             else if (i == j) c += w + mu;
           }
-        __syncwarp();
+        grp.sync();
         clk.stop(kPhaseAssemble);
         clk.start();
-        ok = cholesky(C, n, lane);
+        ok = cholesky(C, n, grp);
         clk.stop(kPhaseFactor);
         if (!ok) break;
         clk.start();
-        for (int i = lane; i < n; i += kLanes) dx[i] = held[i] ? T(0) : -g[i];
-        cholesky_solve(C, n, dx, lane);
+        for (int i = t; i < n; i += NT) dx[i] = held[i] ? T(0) : -g[i];
+        cholesky_solve(C, n, dx, grp);
         clk.stop(kPhaseSolve);
         clk.start();
         bool more = false;
-        for (int i = lane; i < n; i += kLanes)
+        for (int i = t; i < n; i += NT)
           if (!held[i] && ((x[i] <= L.lower[i] && dx[i] < 0) || (x[i] >= L.upper[i] && dx[i] > 0))) {
             held[i] = 1;
             more = true;
           }
-        more = __any_sync(kAll, more);
-        __syncwarp();
-        if (pass < 3) more |= activate_predicted(B, brow, brows, bcols, bjo, coff, cmap, jv, f, dx, act, lane);
+        more = grp.any(more);
+        grp.sync();
+        if (pass < 3) more |= activate_predicted(B, brow, brows, bcols, bjo, coff, cmap, jv, f, dx, act, grp);
         clk.stop(kPhaseActive);
         if (!more) break;
       }
       T mer_t = 0, viol_t = 0;
       if (ok) {
-        for (int i = lane; i < n; i += kLanes) xt[i] = batched::detail::clamp(x[i] + dx[i], L.lower[i], L.upper[i]);
+        for (int i = t; i < n; i += NT) xt[i] = batched::detail::clamp(x[i] + dx[i], L.lower[i], L.upper[i]);
         if (!eval(xt, ft, jvt)) return batched::kLayoutMismatch;
-        ok = merit(ft, L.row_ineq, m, &mer_t, &viol_t, lane) && mer_t < mer;
+        ok = merit(ft, L.row_ineq, m, &mer_t, &viol_t, grp) && mer_t < mer;
       }
       if (ok) {
         accepted = true;
-        for (int i = lane; i < n; i += kLanes) x[i] = xt[i];
-        __syncwarp();
+        for (int i = t; i < n; i += NT) x[i] = xt[i];
+        grp.sync();
         T* s = f;
         f = ft;
         ft = s;
@@ -520,37 +624,38 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
   }
 }
 
-// batched::project_seed with a warp: float pass, then the double polish (same hand-over rules).
+// batched::project_seed with a group: float pass, then the double polish (same hand-over rules).
 // ws: the problem's shared memory; the float pass and the polish share wd's global memory.
-template <class Eval>
+template <class Eval, int W>
 __device__ int project_seed(const typename Eval::template Params<float>& pf, const typename Eval::template Params<double>& pd,
                             const batched::Layout<float>& Lf, const batched::Layout<double>& Ld, const double* seed,
                             bool use_float, const batched::Settings<float>& sf, const batched::Settings<double>& sd,
                             const batched::Settings<double>& sp, Work<float> wf, Work<double> wd, float* fseed, float* fx,
-                            double* dseed, double* x, int* iterations, int lane, int eval_mode,
+                            double* dseed, double* x, int* iterations, const Group<W>& grp, int eval_mode,
                             long long* phase_cycles = nullptr, const int* stop_count = nullptr, int stop_after = 0) {
-  const int n = Ld.n;
+  constexpr int NT = Group<W>::kThreads;
+  const int n = Ld.n, t = grp.t;
   double viol = 0;
   *iterations = 0;
   if (!use_float)
-    return project_one<Eval, double>(pd, Ld, seed, x, sd, wd, iterations, &viol, lane, eval_mode, phase_cycles, stop_count,
-                                     stop_after);
-  for (int k = lane; k < n; k += kLanes) fseed[k] = float(seed[k]);
-  __syncwarp();
+    return project_one<Eval, double, W>(pd, Ld, seed, x, sd, wd, iterations, &viol, grp, eval_mode, phase_cycles,
+                                        stop_count, stop_after);
+  for (int k = t; k < n; k += NT) fseed[k] = float(seed[k]);
+  grp.sync();
   float vf = 0;
-  const int sfl = project_one<Eval, float>(pf, Lf, fseed, fx, sf, wf, iterations, &vf, lane, eval_mode, phase_cycles,
-                                           stop_count, stop_after);
-  __syncwarp();
-  for (int k = lane; k < n; k += kLanes) dseed[k] = double(fx[k]);
-  __syncwarp();
+  const int sfl = project_one<Eval, float, W>(pf, Lf, fseed, fx, sf, wf, iterations, &vf, grp, eval_mode, phase_cycles,
+                                              stop_count, stop_after);
+  grp.sync();
+  for (int k = t; k < n; k += NT) dseed[k] = double(fx[k]);
+  grp.sync();
   if (sfl == batched::kStalled || sfl == batched::kNonFinite || sfl == batched::kCancelled) {
-    for (int k = lane; k < n; k += kLanes) x[k] = dseed[k];
-    __syncwarp();
+    for (int k = t; k < n; k += NT) x[k] = dseed[k];
+    grp.sync();
     return sfl;
   }
   int it2 = 0;
-  const int st = project_one<Eval, double>(pd, Ld, dseed, x, sp, wd, &it2, &viol, lane, eval_mode, phase_cycles,
-                                           stop_count, stop_after);
+  const int st = project_one<Eval, double, W>(pd, Ld, dseed, x, sp, wd, &it2, &viol, grp, eval_mode, phase_cycles,
+                                              stop_count, stop_after);
   *iterations += it2;
   return st;
 }

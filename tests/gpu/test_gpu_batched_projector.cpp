@@ -226,9 +226,13 @@ TEST(GpuBatchedProjector, ControlAndChunks) {
   for (const auto kernel : {cuda::GpuProjectKernel::kThread, cuda::GpuProjectKernel::kWarp}) {
     const bool thread = kernel == cuda::GpuProjectKernel::kThread;
     SCOPED_TRACE(thread ? "thread kernel" : "warp kernel");
-    const auto small = cuda::project_batched(*in[0].problem, in[0].seeds, BatchedOptions{}, nullptr, nullptr, kernel);
+    // one warp a problem on both sides: auto would give the small batch 8 warps and the big one 1,
+    // which round the evaluation differently (WarpGroupsTakeTheOneWarpStepsUpToRounding)
+    BatchedOptions one_warp;
+    one_warp.gpu_warps_per_problem = 1;
+    const auto small = cuda::project_batched(*in[0].problem, in[0].seeds, one_warp, nullptr, nullptr, kernel);
     cuda::GpuProjectTimes times;
-    const auto big = cuda::project_batched(*in[0].problem, many, BatchedOptions{}, nullptr, &times, kernel);
+    const auto big = cuda::project_batched(*in[0].problem, many, one_warp, nullptr, &times, kernel);
     EXPECT_STREQ(times.kernel, thread ? "thread" : "warp");
     ASSERT_EQ(big.size(), many.size());
     for (size_t i = 0; i < big.size(); i += 97) {
@@ -439,6 +443,125 @@ TEST(GpuBatchedProjector, EvaluationOpMatchesTheCpuInEveryMode) {
   EXPECT_THROW(cuda::evaluate_warp(*in[0].problem, in[0].seeds, cuda::GpuProjectKernel::kWarp, "half", &f, &J), Error);
   EXPECT_THROW(cuda::evaluate_warp(*in[0].problem, {std::vector<double>(3, 0.0)}, cuda::GpuProjectKernel::kWarp, "double", &f, &J),
                Error);
+#endif
+}
+
+// Several warps a problem (BatchedOptions::gpu_warps_per_problem, projection_warp.cuh's Group):
+// the evaluation's blocks dealt to the warps run the one-warp code on the same inputs; the
+// assembly and the factorization give every entry the same operations in the same order whatever
+// the group, and warp 0 takes the merit and the solves as one warp does. What differs is nvcc's
+// contraction of a * b + c in the group kernels' evaluation (measured on an H200: 0.1-0.7 % of f
+// and J one rounding apart from one warp's, the same values for 2, 4 and 8 warps), so: f and J
+// within the evaluation op's tolerances (the test above) and >= 99 % bit-equal; projections with
+// the same status on >= 97 % of the seeds (measured 100 %), the same certified count within
+// max(2, 3 %) (measured equal) and |dx| <= 1e-6 on >= 95 % of the seeds that converged in the
+// same iterations. A wrong deal (a block computed twice or never) or a missing sync (a read before
+// the owner's write) moves f by far more. Auto gives a small batch several warps; the stop rule
+// holds with groups (cancelled, or the bits of the run without it).
+TEST(GpuBatchedProjector, WarpGroupsTakeTheOneWarpStepsUpToRounding) {
+  DGCS_REQUIRE_GPU();
+#if defined(DGCS_WITH_CUDA)
+  for (const char* task : {"pick-place", "handover", "assembly"}) {
+    SCOPED_TRACE(task);
+    const auto in = instances(task, 2, 48);
+    for (const char* precision : {"double", "float"}) {
+      std::vector<std::vector<double>> f1, J1;
+      cuda::evaluate_warp(*in[0].problem, in[0].seeds, cuda::GpuProjectKernel::kWarp, precision, &f1, &J1, 1);
+      for (const int w : {2, 4, 8}) {
+        std::vector<std::vector<double>> fw, Jw;
+        cuda::evaluate_warp(*in[0].problem, in[0].seeds, cuda::GpuProjectKernel::kWarp, precision, &fw, &Jw, w);
+        ASSERT_EQ(fw.size(), f1.size());
+        const double tol = std::string(precision) == "double" ? 1e-10 : 1e-3;
+        long values = 0, equal = 0;
+        double worst = 0;
+        auto cmp = [&](const std::vector<double>& a, const std::vector<double>& b) {
+          ASSERT_EQ(a.size(), b.size());
+          for (size_t k = 0; k < a.size(); ++k, ++values) {
+            equal += a[k] == b[k];
+            worst = std::max(worst, std::abs(a[k] - b[k]) / (1 + std::abs(b[k])));
+          }
+        };
+        for (size_t i = 0; i < fw.size(); ++i) {
+          cmp(fw[i], f1[i]);
+          cmp(Jw[i], J1[i]);
+        }
+        std::printf("  evaluate_warp %s %s, %d warps: %ld of %ld values equal to one warp's bits, worst %.2e\n", task, precision,
+                    w, equal, values, worst);
+        EXPECT_LE(worst, tol) << w << " warps, " << precision;
+        EXPECT_GE(equal, 0.99 * double(values)) << w << " warps, " << precision;
+      }
+    }
+    BatchedOptions o;
+    o.gpu_warps_per_problem = 1;
+    std::vector<std::vector<ProjectionResult>> one;
+    for (const auto& inst : in) one.push_back(cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, nullptr, cuda::GpuProjectKernel::kWarp));
+    for (const int w : {2, 4, 8}) {
+      o.gpu_warps_per_problem = w;
+      int seeds = 0, same_status = 0, same_bits = 0, cert1 = 0, certw = 0, same_path = 0, close = 0;
+      for (size_t s = 0; s < in.size(); ++s) {
+        cuda::GpuProjectTimes t;
+        const auto r = cuda::project_batched(*in[s].problem, in[s].seeds, o, nullptr, &t, cuda::GpuProjectKernel::kWarp);
+        EXPECT_EQ(t.warps_per_problem, w);
+        ASSERT_EQ(r.size(), one[s].size());
+        for (size_t i = 0; i < r.size(); ++i) {
+          ++seeds;
+          same_status += r[i].status == one[s][i].status;
+          same_bits += r[i].status == one[s][i].status && r[i].iterations == one[s][i].iterations && r[i].x == one[s][i].x;
+          if (r[i].status == one[s][i].status && r[i].iterations == one[s][i].iterations &&
+              r[i].status == kStatusBatchedConverged) {
+            double dx = 0;
+            for (size_t k = 0; k < r[i].x.size(); ++k) dx = std::max(dx, std::abs(r[i].x[k] - one[s][i].x[k]));
+            ++same_path;
+            close += dx <= 1e-6;
+          }
+          cert1 += one[s][i].feasible;
+          certw += r[i].feasible;
+        }
+      }
+      std::printf("  %s, %d warps a problem: %d seeds, same status %d, same bits %d, converged in the same iterations %d "
+                  "(|dx| <= 1e-6: %d), certified %d (one warp %d)\n",
+                  task, w, seeds, same_status, same_bits, same_path, close, certw, cert1);
+      EXPECT_GE(same_status, 0.97 * seeds);
+      EXPECT_LE(std::abs(certw - cert1), std::max(2, int(0.03 * seeds)));
+      EXPECT_GE(close, 0.95 * same_path);
+      EXPECT_GT(same_path, 0);
+      EXPECT_GT(cert1, 0);
+    }
+    // auto: 16 seeds take several warps each; the one-warp baselines and the thread kernel do not
+    BatchedOptions a;
+    const std::vector<std::vector<double>> few(in[0].seeds.begin(), in[0].seeds.begin() + 16);
+    cuda::GpuProjectTimes ta, ts, tt;
+    cuda::project_batched(*in[0].problem, few, a, nullptr, &ta, cuda::GpuProjectKernel::kWarp);
+    cuda::project_batched(*in[0].problem, few, a, nullptr, &ts, cuda::GpuProjectKernel::kWarpSerialEval);
+    cuda::project_batched(*in[0].problem, few, a, nullptr, &tt, cuda::GpuProjectKernel::kThread);
+    EXPECT_GT(ta.warps_per_problem, 1);
+    EXPECT_EQ(ts.warps_per_problem, 1);
+    EXPECT_EQ(tt.warps_per_problem, 0);
+    // the stop rule with groups: cancelled, or the bits of the run without the rule
+    o.gpu_warps_per_problem = 4;
+    const auto full = cuda::project_batched(*in[0].problem, in[0].seeds, o, nullptr, nullptr, cuda::GpuProjectKernel::kWarp);
+    o.stop_after_converged = 1;
+    const auto stopped = cuda::project_batched(*in[0].problem, in[0].seeds, o, nullptr, nullptr, cuda::GpuProjectKernel::kWarp);
+    int cancelled = 0, converged = 0;
+    for (size_t i = 0; i < full.size(); ++i) {
+      if (stopped[i].status == kStatusBatchedCancelled) {
+        ++cancelled;
+        continue;
+      }
+      converged += stopped[i].status == kStatusBatchedConverged;
+      EXPECT_EQ(stopped[i].x, full[i].x) << "seed " << i;
+    }
+    EXPECT_GE(converged, 1);
+    EXPECT_GE(cancelled, 1);
+  }
+  std::vector<std::vector<double>> f, J;
+  const auto in = instances("pick-place", 1, 2);
+  EXPECT_THROW(cuda::evaluate_warp(*in[0].problem, in[0].seeds, cuda::GpuProjectKernel::kWarp, "double", &f, &J, 3), Error);
+  EXPECT_THROW(cuda::evaluate_warp(*in[0].problem, in[0].seeds, cuda::GpuProjectKernel::kWarpSerialEval, "double", &f, &J, 4),
+               Error);
+  BatchedOptions bad;
+  bad.gpu_warps_per_problem = 3;
+  EXPECT_THROW(cuda::project_batched(*in[0].problem, in[0].seeds, bad), Error);
 #endif
 }
 

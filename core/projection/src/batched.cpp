@@ -117,6 +117,10 @@ void validate(const BatchedOptions& o) {
   DGCS_CHECK(o.feasibility_tolerance >= 0 && std::isfinite(o.feasibility_tolerance),
              "batched option feasibility_tolerance must be >= 0");
   DGCS_CHECK(o.stop_after_converged >= 0, "batched option stop_after_converged must be >= 0 (0: off)");
+  DGCS_CHECK(o.gpu_warps_per_problem == 0 || o.gpu_warps_per_problem == 1 || o.gpu_warps_per_problem == 2 ||
+                 o.gpu_warps_per_problem == 4 || o.gpu_warps_per_problem == 8,
+             "batched option gpu_warps_per_problem must be 0 (auto), 1, 2, 4 or 8, not " +
+                 std::to_string(o.gpu_warps_per_problem));
 }
 
 bool batched_supports(const Problem& problem) {

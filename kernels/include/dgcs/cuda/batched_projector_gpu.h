@@ -35,6 +35,9 @@ constexpr int kGpuProjectChunk = 16384;  // problems per kernel launch (bounds t
 // Which kernel projects. kWarp: one warp per problem (the linear algebra over 32 lanes, the
 // system's matrix in shared memory; the task's evaluation on every lane, its collision searches
 // spread over the lanes: block_lanes.h): the lowest latency.
+// A warp kernel's problem may also take a group of 2, 4 or 8 warps (BatchedOptions::
+// gpu_warps_per_problem; auto: the most that keeps the batch on the device at once), the same
+// steps as one warp up to rounding: 16 seeds to the first converged 1.4-1.9x sooner at 8 warps (H200).
 // kThread: one thread per problem (batched::project_seed, the CPU's code): slower per problem,
 // but a batch larger than the device holds as warps is all in flight at once. kAuto: kWarp
 // while the batch (or chunk) fits on the device as warps at once, else kThread.
@@ -54,6 +57,7 @@ enum class GpuProjectKernel { kAuto, kWarp, kThread, kWarpLaneEval, kWarpSerialE
 struct GpuProjectTimes {
   double device_ms = 0, certify_ms = 0;
   const char* kernel = "";
+  int warps_per_problem = 0;  // the warp kernels' group size that ran (BatchedOptions::gpu_warps_per_problem); 0: thread kernel
   // In: measure the warp kernel's phases (clock64 around each; a profiling aid, not for speed
   // runs). Out, when it was on and a warp kernel ran: mean SM cycles per problem spent in the
   // evaluation (f and J), the assembly of the system (J^T J, g, the diagonal), the Cholesky
@@ -104,10 +108,12 @@ std::vector<ProjectionResult> project_hybrid(const Problem& problem, const std::
 // (jacobian_nnz, Problem's layout) of `problem` at each x, a warp per point, in the evaluation
 // mode of `kernel` (kWarp: every lane, the searches over the lanes; kWarpLaneEval: blocks dealt
 // to lanes; kWarpSerialEval: lane 0), in "double" or "float" (x rounded to float, the float
-// parameters). Throws dgcs::Error for another kernel, a point of the wrong size, an unsupported
-// task or a CUDA failure.
+// parameters). warps: a group of 1, 2, 4 or 8 warps per point (more than one: kWarp only; the
+// blocks dealt to the warps, as BatchedOptions::gpu_warps_per_problem does). Throws dgcs::Error
+// for another kernel, a point of the wrong size, bad warps, an unsupported task or a CUDA failure.
 void evaluate_warp(const Problem& problem, const std::vector<std::vector<double>>& xs, GpuProjectKernel kernel,
-                   const std::string& precision, std::vector<std::vector<double>>* f, std::vector<std::vector<double>>* J);
+                   const std::string& precision, std::vector<std::vector<double>>* f, std::vector<std::vector<double>>* J,
+                   int warps = 1);
 
 // Several GPUs of this process (issue 16): the seeds cut into `gpus` contiguous slices, slice r
 // projected by project_batched above on CUDA device r (a host thread each; the certification's
@@ -115,6 +121,9 @@ void evaluate_warp(const Problem& problem, const std::vector<std::vector<double>
 // current device. Every result is certified as in one call; kAuto picks the kernel per slice, so a
 // slice may run the other kernel than one call would and its bits may differ. Throws dgcs::Error for gpus
 // < 1 or more than the devices present, and as project_batched (the first slice's error).
+// BatchedOptions::stop_after_converged counts per slice, in both overloads and the hybrid below:
+// each GPU stops its own slice once K of its problems converged (so up to gpus x K converge, and
+// which ones depends on gpus).
 std::vector<ProjectionResult> project_batched_on_gpus(const Problem& problem, const std::vector<std::vector<double>>& seeds,
                                                       const BatchedOptions& options, int gpus);
 // Seeds of several instances (as the multi-instance project_batched above) on `gpus` GPUs,

@@ -45,6 +45,13 @@ struct BatchedOptions {
   // iterate); what ran to the end is the same bits as without the rule. 0: off. The CPU driver and
   // the GPU's thread kernel run every problem to its end.
   int stop_after_converged = 0;
+  // The GPU's warp kernel only: the warps that work on one problem (1, 2, 4 or 8: a thread block
+  // of that many warps, the evaluation's blocks dealt to them, the linear algebra over all their
+  // threads; projection_warp.cuh); 0: auto, the most of 8, 4, 2 with which the whole batch is
+  // still on the device at once (16 seeds: 8; 1000 seeds on a 132-SM card: 2), else 1. It
+  // changes the results by rounding only (nvcc contracts the group kernels' evaluation
+  // differently): set it to keep a seed's bits independent of the batch size.
+  int gpu_warps_per_problem = 0;
 };
 
 void validate(const BatchedOptions& options);  // throws dgcs::Error naming the bad field
