@@ -80,6 +80,16 @@ int count_certified(const std::vector<dgcs::ProjectionResult>& res) {
   return int(std::count_if(res.begin(), res.end(), [](const auto& r) { return r.feasible; }));
 }
 
+// Scene `index` of a preset, cached as JSON in scene_dir (sampled and saved the first time).
+dgcs::Scene cached_scene(const std::string& scene_dir, const dgcs::TaskSpec& task, const std::string& tname,
+                         const std::string& pname, int index) {
+  const std::string path = scene_dir + "/" + tname + "_" + pname + "_" + std::to_string(index) + ".json";
+  if (std::filesystem::exists(path)) return dgcs::load_scene(path);
+  dgcs::Scene scene = task.sample_scene(std::uint64_t(index), dgcs::parse_difficulty(pname));
+  dgcs::save_scene(path, scene);
+  return scene;
+}
+
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 double quantile(std::vector<int> v, double q) {
@@ -205,14 +215,7 @@ int main(int argc, char** argv) try {
           gpu_only_vs_ipopt = 0, ipopt_only_vs_gpu = 0;
       double gpu_device_ms = 0, gpu_certify_ms = 0;
       for (int s = 1; s <= scenes; ++s) {
-        const std::string path = scene_dir + "/" + tname + "_" + pname + "_" + std::to_string(s) + ".json";
-        dgcs::Scene scene;
-        if (std::filesystem::exists(path)) scene = dgcs::load_scene(path);
-        else {
-          scene = task.sample_scene(std::uint64_t(s), dgcs::parse_difficulty(pname));
-          dgcs::save_scene(path, scene);
-        }
-        const auto problem = task.make_problem(scene);
+        const auto problem = task.make_problem(cached_scene(scene_dir, task, tname, pname, s));
         const auto seeds = dgcs::rand_seeds(*problem, task.reference_point(*problem), 0, nseeds);
         auto add = [&](Tally& t, const std::vector<dgcs::ProjectionResult>& res, double ms) {
           t.wall_ms += ms;
@@ -318,14 +321,7 @@ int main(int argc, char** argv) try {
     for (const auto& tname : tasks) {
       const dgcs::TaskSpec& task = dgcs::task_spec(tname);
       const std::string pname = presets.empty() ? "easy" : presets[0];
-      const std::string path = scene_dir + "/" + tname + "_" + pname + "_1.json";
-      dgcs::Scene scene;
-      if (std::filesystem::exists(path)) scene = dgcs::load_scene(path);
-      else {
-        scene = task.sample_scene(1, dgcs::parse_difficulty(pname));
-        dgcs::save_scene(path, scene);
-      }
-      const auto problem = task.make_problem(scene);
+      const auto problem = task.make_problem(cached_scene(scene_dir, task, tname, pname, 1));
       const auto seeds = dgcs::rand_seeds(*problem, task.reference_point(*problem), 1, latency_seeds);
       // Each kernel (batched_projector_gpu.h: GpuProjectKernel) on the same seeds, after a warm-up
       // call (module load, the arena): auto's for the kernel it picks, a forced one for the other.
@@ -338,11 +334,15 @@ int main(int argc, char** argv) try {
         int warps;  // BatchedOptions::gpu_warps_per_problem (0: auto)
       };
       using GK = dgcs::cuda::GpuProjectKernel;
-      for (const auto& [kname, kernel, warps] :
-           {KernelRun{"warp", GK::kWarp, 0}, KernelRun{"warp-w1", GK::kWarp, 1}, KernelRun{"warp-w2", GK::kWarp, 2},
-            KernelRun{"warp-w4", GK::kWarp, 4}, KernelRun{"warp-w8", GK::kWarp, 8}, KernelRun{"thread", GK::kThread, 0},
-            KernelRun{"warp-lane-eval", GK::kWarpLaneEval, 0}, KernelRun{"warp-serial-eval", GK::kWarpSerialEval, 0}}) {
-        if (("," + latency_kernels + ",").find("," + std::string(kname) + ",") == std::string::npos) continue;
+      const std::vector<KernelRun> kernel_runs{
+          {"warp", GK::kWarp, 0},     {"warp-w1", GK::kWarp, 1},          {"warp-w2", GK::kWarp, 2},
+          {"warp-w4", GK::kWarp, 4},  {"warp-w8", GK::kWarp, 8},          {"thread", GK::kThread, 0},
+          {"warp-lane-eval", GK::kWarpLaneEval, 0}, {"warp-serial-eval", GK::kWarpSerialEval, 0}};
+      auto asked = [&](const char* kname) {
+        return ("," + latency_kernels + ",").find("," + std::string(kname) + ",") != std::string::npos;
+      };
+      for (const auto& [kname, kernel, warps] : kernel_runs) {
+        if (!asked(kname)) continue;
         dgcs::BatchedOptions ko = hg.batched;
         ko.gpu_warps_per_problem = warps;
         dgcs::cuda::project_batched(*problem, seeds, ko, nullptr, nullptr, kernel);  // warm-up (module load)
@@ -418,14 +418,7 @@ int main(int argc, char** argv) try {
         std::vector<std::unique_ptr<dgcs::Problem>> probs;
         std::vector<std::vector<std::vector<double>>> sseeds;
         for (int sc = 1; sc <= latency_scenes; ++sc) {
-          const std::string sp = scene_dir + "/" + tname + "_" + pname + "_" + std::to_string(sc) + ".json";
-          dgcs::Scene scn;
-          if (std::filesystem::exists(sp)) scn = dgcs::load_scene(sp);
-          else {
-            scn = task.sample_scene(std::uint64_t(sc), dgcs::parse_difficulty(pname));
-            dgcs::save_scene(sp, scn);
-          }
-          probs.push_back(task.make_problem(scn));
+          probs.push_back(task.make_problem(cached_scene(scene_dir, task, tname, pname, sc)));
           sseeds.push_back(dgcs::rand_seeds(*probs.back(), task.reference_point(*probs.back()), 1, latency_seeds));
         }
         auto pct = [](std::vector<double> v, double q) {
@@ -434,8 +427,8 @@ int main(int argc, char** argv) try {
           return v[std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5))];
         };
         nlohmann::json over;
-        for (const auto& [kname, warps] : {std::pair<const char*, int>{"warp", 0}, {"warp-w1", 1}, {"warp-w2", 2}, {"warp-w4", 4}, {"warp-w8", 8}}) {
-          if (("," + latency_kernels + ",").find("," + std::string(kname) + ",") == std::string::npos) continue;
+        for (const auto& [kname, kernel, warps] : kernel_runs) {
+          if (kernel != GK::kWarp || !asked(kname)) continue;
           dgcs::BatchedOptions so = hg.batched;
           so.gpu_warps_per_problem = warps;
           so.stop_after_converged = latency_stop_after;
