@@ -14,6 +14,9 @@ gtest_discover_tests(dgcs_tests DISCOVERY_TIMEOUT 60)
 # same bits as the AVX path and the serial loops: the bit-exact tests again with it forced.
 add_test(NAME nn_kernels_sse COMMAND dgcs_tests --gtest_filter=NnThreads.*:NnPort.*)
 set_tests_properties(nn_kernels_sse PROPERTIES ENVIRONMENT DGCS_NN_SIMD=sse)
+# ... and on the AVX path where the CPU has AVX-512 (nn_gemm.cpp takes the widest by default).
+add_test(NAME nn_kernels_avx COMMAND dgcs_tests --gtest_filter=NnThreads.*:NnPort.*)
+set_tests_properties(nn_kernels_avx PROPERTIES ENVIRONMENT DGCS_NN_SIMD=avx)
 
 # GPU tests are compiled in every build: without CUDA they report themselves skipped, saying why.
 if(DGCS_WITH_CUDA)

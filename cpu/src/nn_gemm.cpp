@@ -2,16 +2,20 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <type_traits>
 
 #include <immintrin.h>
 
 // The 8-lane vectors live inside the always-inline kernels only (never passed between functions).
 #pragma GCC diagnostic ignored "-Wpsabi"
+// GCC 12's _mm512_broadcast_f32x4 passes _mm512_undefined_ps() as its (fully masked-in) source.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 // Vector types of GCC/Clang (element-wise + and *: lane i is the scalar loop's operation on its
 // element, rounded the same way). Loads and stores through memcpy (unaligned).
 typedef float dgcs_v4f __attribute__((vector_size(16)));
 typedef float dgcs_v8f __attribute__((vector_size(32)));
+typedef float dgcs_v16f __attribute__((vector_size(64)));
 
 namespace dgcs::cpu::nn::detail {
 
@@ -61,14 +65,23 @@ DGCS_INLINE void gemm_cols(int m, int k, const float* a, std::ptrdiff_t a_rs, st
 }
 
 // Tiles of 4 rows x 2 vectors (8 accumulators of 16 registers): 4 x 16 columns with AVX (V = 8
-// lanes), 4 x 8 with SSE (4 lanes); then 4 x 1 vector; then one column at a time.
-template <class V>
+// lanes), 4 x 8 with SSE (4 lanes); with AVX-512 (32 registers) first 4 x 4 vectors of 16 lanes
+// (NVMAX = 4: 4 x 64 columns, 16 accumulators); then 4 x 1 vector; then (Tail:
+// the next narrower vector type, or none) the rest through the narrower kernel; then one column
+// at a time. Every width runs each element's chain in the same order: the same bits.
+template <class V, class Tail = void, int NVMAX = 2>
 DGCS_INLINE void gemm_acc_impl(int m, int n, int k, const float* a, std::ptrdiff_t a_rs, std::ptrdiff_t a_cs, const float* b,
                                std::size_t ldb, float* c, std::size_t ldc) {
   constexpr int L = int(sizeof(V) / sizeof(float));
   int j = 0;
+  if constexpr (NVMAX > 2)
+    for (; j + NVMAX * L <= n; j += NVMAX * L) gemm_cols<V, NVMAX>(m, k, a, a_rs, a_cs, b + j, ldb, c + j, ldc);
   for (; j + 2 * L <= n; j += 2 * L) gemm_cols<V, 2>(m, k, a, a_rs, a_cs, b + j, ldb, c + j, ldc);
   for (; j + L <= n; j += L) gemm_cols<V, 1>(m, k, a, a_rs, a_cs, b + j, ldb, c + j, ldc);
+  if constexpr (!std::is_void<Tail>::value) {
+    constexpr int LT = int(sizeof(Tail) / sizeof(float));
+    for (; j + LT <= n; j += LT) gemm_cols<Tail, 1>(m, k, a, a_rs, a_cs, b + j, ldb, c + j, ldc);
+  }
   for (; j < n; ++j)  // the last < L columns: the same chains, one element at a time
     for (int i = 0; i < m; ++i) {
       float s = c[std::size_t(i) * ldc + j];
@@ -114,6 +127,10 @@ DGCS_INLINE void dot_rows4_impl(int mo, int nr, std::size_t n, const float* x, s
   for (; o < mo; ++o) dot_rows<1>(nr, n, x + o * ldx, ldx, y, ldy, d + o * ldd, ldd);
 }
 
+__attribute__((target("avx512f"))) void gemm_acc_avx512(int m, int n, int k, const float* a, std::ptrdiff_t a_rs,
+                                                        std::ptrdiff_t a_cs, const float* b, std::size_t ldb, float* c, std::size_t ldc) {
+  gemm_acc_impl<dgcs_v16f, dgcs_v8f, 4>(m, n, k, a, a_rs, a_cs, b, ldb, c, ldc);
+}
 __attribute__((target("avx"))) void gemm_acc_avx(int m, int n, int k, const float* a, std::ptrdiff_t a_rs, std::ptrdiff_t a_cs,
                                                  const float* b, std::size_t ldb, float* c, std::size_t ldc) {
   gemm_acc_impl<dgcs_v8f>(m, n, k, a, a_rs, a_cs, b, ldb, c, ldc);
@@ -166,20 +183,87 @@ __attribute__((target("avx"))) void dot_rows4_avx(int mo, int nr, std::size_t n,
   }
   dot_rows4_impl(mo - o, nr, n, x + o * ldx, ldx, y, ldy, d + o * ldd, ldd);
 }
+// dot_rows4 with 512-bit registers: one register holds the four partial sums of four elements
+// (x rows o .. o + 3 against y row r: [x_o | x_o+1 | x_o+2 | x_o+3] times [y_r | y_r | y_r | y_r]),
+// the same lanes' operations as dot_tile. Tiles of 4 XR x rows by 8 y rows (8 XR accumulators).
+template <int XR>
+__attribute__((target("avx512f"))) inline void dot_tile_avx512(std::size_t n, const float* x, std::size_t ldx, const float* y,
+                                                               std::size_t ldy, float* d, std::size_t ldd) {
+  __m512 acc[XR][8];
+  for (auto& row : acc)
+    for (__m512& a : row) a = _mm512_setzero_ps();
+  std::size_t k = 0;
+  for (; k + 4 <= n; k += 4) {
+    __m512 xv[XR];
+    for (int h = 0; h < XR; ++h) {
+      const float* xh = x + 4 * h * ldx + k;
+      xv[h] = _mm512_zextps128_ps512(_mm_loadu_ps(xh));
+      xv[h] = _mm512_insertf32x4(xv[h], _mm_loadu_ps(xh + ldx), 1);
+      xv[h] = _mm512_insertf32x4(xv[h], _mm_loadu_ps(xh + 2 * ldx), 2);
+      xv[h] = _mm512_insertf32x4(xv[h], _mm_loadu_ps(xh + 3 * ldx), 3);
+    }
+    for (int r = 0; r < 8; ++r) {
+      const __m512 yr = _mm512_broadcast_f32x4(_mm_loadu_ps(y + r * ldy + k));
+      for (int h = 0; h < XR; ++h) acc[h][r] = _mm512_add_ps(acc[h][r], _mm512_mul_ps(xv[h], yr));
+    }
+  }
+  for (int h = 0; h < XR; ++h)
+    for (int r = 0; r < 8; ++r) {
+      alignas(64) float s[16];
+      _mm512_store_ps(s, acc[h][r]);
+      for (int e = 0; e < 4; ++e) {
+        const int a = 4 * h + e;
+        float s0 = s[4 * e];
+        for (std::size_t t = k; t < n; ++t) s0 += x[a * ldx + t] * y[r * ldy + t];
+        d[a * ldd + r] += (s0 + s[4 * e + 1]) + (s[4 * e + 2] + s[4 * e + 3]);
+      }
+    }
+}
+
+__attribute__((target("avx512f"))) void dot_rows4_avx512(int mo, int nr, std::size_t n, const float* x, std::size_t ldx, const float* y,
+                                                         std::size_t ldy, float* d, std::size_t ldd) {
+  int o = 0;
+  for (; o + 8 <= mo; o += 8) {
+    int r = 0;
+    for (; r + 8 <= nr; r += 8) dot_tile_avx512<2>(n, x + o * ldx, ldx, y + r * ldy, ldy, d + o * ldd + r, ldd);
+    for (int o4 = o; o4 < o + 8; o4 += 4) {
+      int r4 = r;
+      for (; r4 + 4 <= nr; r4 += 4) dot_tile_avx44(n, x + o4 * ldx, ldx, y + r4 * ldy, ldy, d + o4 * ldd + r4, ldd);
+      for (; r4 < nr; ++r4) {
+        dot_tile<2, 1>(n, x + o4 * ldx, ldx, y + r4 * ldy, ldy, d + o4 * ldd + r4, ldd);
+        dot_tile<2, 1>(n, x + (o4 + 2) * ldx, ldx, y + r4 * ldy, ldy, d + (o4 + 2) * ldd + r4, ldd);
+      }
+    }
+  }
+  for (; o + 4 <= mo; o += 4) {
+    int r = 0;
+    for (; r + 8 <= nr; r += 8) dot_tile_avx512<1>(n, x + o * ldx, ldx, y + r * ldy, ldy, d + o * ldd + r, ldd);
+    for (; r + 4 <= nr; r += 4) dot_tile_avx44(n, x + o * ldx, ldx, y + r * ldy, ldy, d + o * ldd + r, ldd);
+    for (; r < nr; ++r) {
+      dot_tile<2, 1>(n, x + o * ldx, ldx, y + r * ldy, ldy, d + o * ldd + r, ldd);
+      dot_tile<2, 1>(n, x + (o + 2) * ldx, ldx, y + r * ldy, ldy, d + (o + 2) * ldd + r, ldd);
+    }
+  }
+  dot_rows4_impl(mo - o, nr, n, x + o * ldx, ldx, y, ldy, d + o * ldd, ldd);
+}
 void dot_rows4_sse(int mo, int nr, std::size_t n, const float* x, std::size_t ldx, const float* y, std::size_t ldy, float* d,
                    std::size_t ldd) {
   dot_rows4_impl(mo, nr, n, x, ldx, y, ldy, d, ldd);
 }
 
-// AVX where the CPU and the OS have it, unless DGCS_NN_SIMD=sse (the same bits either way).
-bool use_avx() {
-  static const bool avx = [] {
-    const char* e = std::getenv("DGCS_NN_SIMD");
-    if (e && std::strcmp(e, "sse") == 0) return false;
+// The widest of AVX-512, AVX, SSE that the CPU and the OS have, unless DGCS_NN_SIMD=sse or avx
+// asks for a narrower one (the same bits whichever).
+enum class Simd { kSse, kAvx, kAvx512 };
+Simd simd() {
+  static const Simd level = [] {
     __builtin_cpu_init();
-    return __builtin_cpu_supports("avx") != 0;
+    const char* e = std::getenv("DGCS_NN_SIMD");
+    const Simd most = __builtin_cpu_supports("avx512f") ? Simd::kAvx512 : __builtin_cpu_supports("avx") ? Simd::kAvx : Simd::kSse;
+    if (e && std::strcmp(e, "sse") == 0) return Simd::kSse;
+    if (e && std::strcmp(e, "avx") == 0 && most != Simd::kSse) return Simd::kAvx;
+    return most;
   }();
-  return avx;
+  return level;
 }
 
 }  // namespace
@@ -187,7 +271,10 @@ bool use_avx() {
 void gemm_acc(int m, int n, int k, const float* a, std::ptrdiff_t a_rs, std::ptrdiff_t a_cs, const float* b, std::size_t ldb, float* c,
               std::size_t ldc) {
   if (m <= 0 || n <= 0 || k <= 0) return;
-  if (use_avx())
+  const Simd level = simd();
+  if (level == Simd::kAvx512)
+    gemm_acc_avx512(m, n, k, a, a_rs, a_cs, b, ldb, c, ldc);
+  else if (level == Simd::kAvx)
     gemm_acc_avx(m, n, k, a, a_rs, a_cs, b, ldb, c, ldc);
   else
     gemm_acc_sse(m, n, k, a, a_rs, a_cs, b, ldb, c, ldc);
@@ -195,7 +282,10 @@ void gemm_acc(int m, int n, int k, const float* a, std::ptrdiff_t a_rs, std::ptr
 
 void dot_rows4(int mo, int nr, std::size_t n, const float* x, std::size_t ldx, const float* y, std::size_t ldy, float* d, std::size_t ldd) {
   if (mo <= 0 || nr <= 0) return;
-  if (use_avx())
+  const Simd level = simd();
+  if (level == Simd::kAvx512)
+    dot_rows4_avx512(mo, nr, n, x, ldx, y, ldy, d, ldd);
+  else if (level == Simd::kAvx)
     dot_rows4_avx(mo, nr, n, x, ldx, y, ldy, d, ldd);
   else
     dot_rows4_sse(mo, nr, n, x, ldx, y, ldy, d, ldd);

@@ -5,8 +5,9 @@
 //               starting from C's value); A(i, p) = a[i * a_rs + p * a_cs], B row-major (ldb), C (ldc).
 //   dot_rows4:  D[o][r] += (s0 + s1) + (s2 + s3), s_j = sum_{k = j mod 4} (k ascending) x[o][k] y[r][k],
 //               the tail k >= 4 floor(n / 4) added to s0 last.
-// No FMA anywhere (a product and a sum are rounded separately, as in the loops); the AVX clone
-// (chosen at run time, target_clones) only widens the vectors, which changes no element's order.
+// No FMA anywhere (a product and a sum are rounded separately, as in the loops); the AVX and
+// AVX-512 kernels (chosen at run time: the widest the CPU has, DGCS_NN_SIMD=sse|avx for a
+// narrower one) only widen the vectors, which changes no element's order.
 #pragma once
 
 #include <cstddef>
