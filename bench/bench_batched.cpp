@@ -21,7 +21,8 @@
 // instance projected --latency-reps times on the GPU by each kernel (warp: auto's warps per
 // problem; warp-w1, -w2, -w4, -w8: that many warps a problem, BatchedOptions::gpu_warps_per_problem;
 // thread per problem; warp-lane-eval: the warp kernel with the evaluation's blocks dealt to the
-// lanes; warp-serial-eval: with the evaluation on lane 0 alone; after a warm-up call each): seeds
+// lanes; warp-serial-eval: with the evaluation on lane 0 alone; warp-scatter (-w1): auto's (one)
+// warps with the assembly in the scatter form it had before the gathered one; after a warm-up call each): seeds
 // to certified solutions, median and min ms, split into device (upload, kernel, copy back) and
 // host certification; the CPU batched projector on the same seeds once. --latency-kernels: which
 // of those run (default all). --latency-stop-after K: each warp kernel (kWarp: warp, warp-wN)
@@ -148,7 +149,7 @@ int main(int argc, char** argv) try {
   bool ipopt = true;
   int latency_seeds = 0, latency_reps = 20, batched_max_iter = -1, batched_stall = -1;
   bool phases = false;
-  std::string latency_kernels = "warp,warp-w1,warp-w2,warp-w4,warp-w8,thread,warp-lane-eval,warp-serial-eval";
+  std::string latency_kernels = "warp,warp-w1,warp-w2,warp-w4,warp-w8,thread,warp-lane-eval,warp-serial-eval,warp-scatter";
   int latency_stop_after = 0, latency_scenes = 1;
   double batched_pull = -1, batched_decay = -1;
   for (int i = 1; i < argc; ++i) {
@@ -337,7 +338,8 @@ int main(int argc, char** argv) try {
       const std::vector<KernelRun> kernel_runs{
           {"warp", GK::kWarp, 0},     {"warp-w1", GK::kWarp, 1},          {"warp-w2", GK::kWarp, 2},
           {"warp-w4", GK::kWarp, 4},  {"warp-w8", GK::kWarp, 8},          {"thread", GK::kThread, 0},
-          {"warp-lane-eval", GK::kWarpLaneEval, 0}, {"warp-serial-eval", GK::kWarpSerialEval, 0}};
+          {"warp-lane-eval", GK::kWarpLaneEval, 0}, {"warp-serial-eval", GK::kWarpSerialEval, 0},
+          {"warp-scatter", GK::kWarpScatterAssembly, 0}, {"warp-scatter-w1", GK::kWarpScatterAssembly, 1}};
       auto asked = [&](const char* kname) {
         return ("," + latency_kernels + ",").find("," + std::string(kname) + ",") != std::string::npos;
       };
@@ -364,7 +366,7 @@ int main(int argc, char** argv) try {
                              {"gpu_ms_min", *std::min_element(total.begin(), total.end())},
                              {"gpu_device_ms_median", median(device)},
                              {"gpu_certify_ms_median", median(certify)}};
-        if (latency_stop_after > 0 && kernel == GK::kWarp) {
+        if (latency_stop_after > 0 && (kernel == GK::kWarp || kernel == GK::kWarpScatterAssembly)) {
           // the same seeds with the warp kernel's stop rule: the time to the first K converged
           dgcs::BatchedOptions so = ko;
           so.stop_after_converged = latency_stop_after;

@@ -83,6 +83,8 @@ struct KernelArgs {
   long long* phase_cycles;                // batch x warp::kProfileSlots, zeroed; null: no phase clock
   int* converged;                         // the call's converged count (warp kernel's stop rule), zeroed
   int stop_after;                         // BatchedOptions::stop_after_converged (0: off)
+  int gather;                             // warp kernel: 1 the gathered assembly, 0 the scatter form
+  int pair_items_cap;                     // warp kernel: the pair-list entries each problem's ints hold
 };
 
 // Registers: W = 1, 4, 8 as many as the compiler wants (255: the register file holds 8 warps an
@@ -117,9 +119,9 @@ __global__ void __launch_bounds__(warp::kLanes * W, kMinBlocksPerSm<W>)
   }
   const InstanceInfo inf = a.info[i];
   warp::Work<double> wd{a.reals + size_t(b) * a.reals_stride, a.ints + size_t(b) * a.ints_stride,
-                        a.flags + size_t(b) * a.flags_stride, shared_work};
+                        a.flags + size_t(b) * a.flags_stride, shared_work, a.pair_items_cap};
   warp::Work<float> wf{reinterpret_cast<float*>(wd.reals), wd.ints, wd.flags,
-                       reinterpret_cast<float*>(shared_work)};  // the float pass ends first
+                       reinterpret_cast<float*>(shared_work), a.pair_items_cap};  // the float pass ends first
   const batched::Layout<double> Ld{n, inf.m, inf.nnz, inf.blocks, a.row_ineq + inf.row_begin,
                                    a.lower_d + size_t(i) * n, a.upper_d + size_t(i) * n};
   const batched::Layout<float> Lf{n, inf.m, inf.nnz, inf.blocks, a.row_ineq + inf.row_begin,
@@ -131,7 +133,7 @@ __global__ void __launch_bounds__(warp::kLanes * W, kMinBlocksPerSm<W>)
   clk.start();
   const int st = warp::project_seed<Eval, W>(pf[i], pd[i], Lf, Ld, seed, a.use_float != 0, a.sf, a.sd, a.sp, wf, wd,
                                              fseed, fseed + n, dseed, dx, &it, grp, a.eval_mode, prof,
-                                             a.stop_after > 0 ? a.converged : nullptr, a.stop_after);
+                                             a.stop_after > 0 ? a.converged : nullptr, a.stop_after, a.gather != 0);
   clk.stop(warp::kPhaseTotal);
   if (lane == 0 && a.stop_after > 0 && st == batched::kConverged) atomicAdd(a.converged, 1);
   if (lane == 0) {
@@ -207,13 +209,20 @@ int threads_per_thread_block(int batch) {
   return std::max(1, std::min(kThreadBlockMax, (batch + sm_count() - 1) / sm_count()));
 }
 
-// How many warp-kernel problems of W warps each the device holds at once (its occupancy for that kernel).
+// How many warp-kernel problems of W warps each the device holds at once (its occupancy for that
+// kernel). Asked once per device and kernel: auto asks up to four of them on every call.
 template <class Eval, int W>
 int warp_capacity() {
+  static std::array<std::atomic<int>, kMaxDevices> cache{};  // 0: not asked yet
+  const int dev = current_device();
+  int capacity = cache[size_t(dev)].load();
+  if (capacity > 0) return capacity;
   int per_sm = 0;
   DGCS_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, project_kernel<Eval, W>, warp::kLanes * W,
                                                                warp::shared_bytes(Eval::Vars::kNumX)));
-  return std::max(1, per_sm) * sm_count();
+  capacity = std::max(1, per_sm) * sm_count();
+  cache[size_t(dev)].store(capacity);
+  return capacity;
 }
 
 // The warps per problem of the warp kernel: `asked` (BatchedOptions::gpu_warps_per_problem) when
@@ -304,7 +313,7 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   std::vector<unsigned char> row_ineq;
   std::vector<float> lf, uf;
   std::vector<double> ld, ud;
-  int m_max = 0, nnz_max = 0, b_max = 0;
+  int m_max = 0, nnz_max = 0, b_max = 0, items_max = 0;
   for (int k = 0; k < instances; ++k) {
     const TaskProblem<Eval>& p = *P[size_t(k)];
     DGCS_CHECK(p.num_variables() == n, "gpu batched projector: problem " + std::to_string(k) + " has " +
@@ -323,6 +332,13 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
       lf.push_back(float(p.lower()[size_t(j)]));
       uf.push_back(float(p.upper()[size_t(j)]));
     }
+    int items = 0;  // the warp kernel's assembly lists (warp::block_tables)
+    for (const auto& bl : p.blocks()) {
+      int mask = 0;
+      for (const int v : bl.vars) mask |= 1 << v;
+      items += warp::pair_items_of_mask<typename Eval::Vars>(mask);
+    }
+    items_max = std::max(items_max, items);
     m_max = std::max(m_max, m);
     nnz_max = std::max(nnz_max, nnz);
     b_max = std::max(b_max, nb);
@@ -335,20 +351,22 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   // auto: a warp per problem while the whole batch fits on the device at once (the lowest
   // latency), else a thread per problem (a larger batch in flight: the higher throughput).
   const bool use_warp = kernel == GpuProjectKernel::kWarp || kernel == GpuProjectKernel::kWarpLaneEval ||
-                        kernel == GpuProjectKernel::kWarpSerialEval ||
+                        kernel == GpuProjectKernel::kWarpSerialEval || kernel == GpuProjectKernel::kWarpScatterAssembly ||
                         (kernel == GpuProjectKernel::kAuto && chunk <= warp_capacity<Eval, 1>());
   const long R = use_warp ? warp::work_reals(n, m_max, nnz_max, K) : batched::work_reals(n, m_max, nnz_max, K);
-  const long I = use_warp ? warp::work_ints(n, nnz_max, b_max) : batched::work_ints(n, b_max), F = std::max(m_max, 1);
+  const long I = use_warp ? warp::work_ints(n, nnz_max, b_max, Eval::Vars::kCount, items_max) : batched::work_ints(n, b_max),
+             F = std::max(m_max, 1);
   const int eval_mode = kernel == GpuProjectKernel::kWarpLaneEval     ? warp::kEvalDealt
                         : kernel == GpuProjectKernel::kWarpSerialEval ? warp::kEvalLane0
                                                                       : warp::kEvalCoop;
   const int W = use_warp ? warps_per_problem<Eval>(o.gpu_warps_per_problem, chunk, eval_mode) : 1;
   if (times) times->warps_per_problem = use_warp ? W : 0;
   if (times)
-    times->kernel = !use_warp                       ? "thread"
-                    : eval_mode == warp::kEvalDealt ? "warp-lane-eval"
-                    : eval_mode == warp::kEvalLane0 ? "warp-serial-eval"
-                                                    : "warp";
+    times->kernel = !use_warp                                        ? "thread"
+                    : eval_mode == warp::kEvalDealt                  ? "warp-lane-eval"
+                    : eval_mode == warp::kEvalLane0                  ? "warp-serial-eval"
+                    : kernel == GpuProjectKernel::kWarpScatterAssembly ? "warp-scatter-assembly"
+                                                                     : "warp";
   const bool phases = times && times->phases && use_warp;
   std::vector<long long> phase_host(phases ? size_t(chunk) * warp::kProfileSlots : 0);
   std::array<double, warp::kProfileSlots> phase_sum{};
@@ -358,6 +376,8 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   a.instances = instances;
   a.use_float = o.precision == "float";
   a.eval_mode = eval_mode;
+  a.gather = kernel != GpuProjectKernel::kWarpScatterAssembly;
+  a.pair_items_cap = items_max;
   a.sf = batched_settings<float>(o, false);
   a.sd = batched_settings<double>(o, false);
   a.sp = batched_settings<double>(o, true);

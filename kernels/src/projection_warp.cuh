@@ -255,7 +255,17 @@ __host__ __device__ constexpr int shared_bytes(int n) { return int(sizeof(double
 __host__ __device__ constexpr long work_reals(int n, int m, int nnz, int stall_iterations) {
   return 2L * m + 2L * nnz + n + (stall_iterations + 1);
 }
-__host__ __device__ constexpr long work_ints(int n, int nnz, int blocks) { return 6L * blocks + n + nnz; }
+// pair_items: the most (variable pair, block) entries of the assembly's lists (pair_items below).
+__host__ __device__ constexpr long work_ints(int n, int nnz, int blocks, int var_count, int pair_items) {
+  return 6L * blocks + n + nnz + (long(var_count) * (var_count + 1) / 2 + 1) + 5L * pair_items;
+}
+// The assembly's list entries of a problem: its blocks' variable pairs (v1 >= v2 both in a block).
+template <class Vars>
+__host__ __device__ constexpr int pair_items_of_mask(int mask) {
+  int k = 0;
+  for (int v = 0; v < Vars::kCount; ++v) k += (mask >> v) & 1;
+  return k * (k + 1) / 2;
+}
 
 // Phase clock (opt-in, for profiling): per problem, the SM cycles spent in each phase of the
 // iteration, summed over the float pass and the polish; acc null: nothing is read or written.
@@ -276,7 +286,8 @@ struct Work {
   T* reals;
   int* ints;
   unsigned char* flags;
-  T* shared;  // shared_bytes(n)
+  T* shared;           // shared_bytes(n)
+  int pair_items_cap;  // the ints hold this many pair-list entries (work_ints' pair_items)
 };
 
 // merit and max violation as batched::detail::merit, reduced over warp 0's lanes (the other warps
@@ -387,10 +398,14 @@ __device__ void cholesky_solve(const T* L, int n, T* b, const Group<W>& grp) {
 
 // The per-block tables the evaluation does not change (made once, after the first evaluation):
 // bcols[b] its columns, bjo[b] its first Jacobian value, coff[b] its first entry in cmap, which
-// holds the x index of each of its columns.
+// holds the x index of each of its columns. And the assembly's lists: for each variable pair
+// (v1 >= v2, list tri(v1) + v2), the blocks that hold both, in block order, each entry five ints
+// (first row, rows, columns, the Jacobian index of v1's first column in row 0, of v2's); pstart
+// (pairs + 1) the lists' starts. false (group-uniform) when the lists need more than cap entries.
 template <class Vars, int W>
-__device__ void block_tables(int blocks, const int* bmask, const int* brows, int* bcols, int* bjo, int* coff, int* cmap,
-                             const Group<W>& grp) {
+__device__ bool block_tables(int blocks, const int* brow, const int* bmask, const int* brows, int* bcols, int* bjo, int* coff,
+                             int* cmap, int* pstart, int* items, int cap, const Group<W>& grp) {
+  constexpr int NT = Group<W>::kThreads, V = Vars::kCount, P = V * (V + 1) / 2;
   grp.sync();
   if (grp.t == 0) {
     int jo = 0, co = 0;
@@ -406,11 +421,113 @@ __device__ void block_tables(int blocks, const int* bmask, const int* brows, int
       co += cols;
     }
   }
+  // the lists: count per pair, thread 0's prefix sum, then each pair's list filled in block order
+  for (int pv = grp.t; pv < P; pv += NT) {
+    int v1 = 0;
+    while (tri(v1 + 1) <= pv) ++v1;
+    const int v2 = pv - tri(v1), both = (1 << v1) | (1 << v2);
+    int c = 0;
+    for (int b = 0; b < blocks; ++b) c += (bmask[b] & both) == both;
+    pstart[pv + 1] = c;
+  }
+  grp.sync();
+  if (grp.t == 0) {
+    pstart[0] = 0;
+    for (int pv = 0; pv < P; ++pv) pstart[pv + 1] += pstart[pv];
+  }
+  grp.sync();
+  const bool fits = pstart[P] <= cap;
+  if (fits)
+    for (int pv = grp.t; pv < P; pv += NT) {
+      int v1 = 0;
+      while (tri(v1 + 1) <= pv) ++v1;
+      const int v2 = pv - tri(v1), both = (1 << v1) | (1 << v2);
+      int q = pstart[pv];
+      for (int b = 0; b < blocks; ++b) {
+        const int mask = bmask[b];
+        if ((mask & both) != both) continue;
+        int* it = items + 5 * q++;
+        it[0] = brow[b];
+        it[1] = brows[b];
+        it[2] = bcols[b];
+        it[3] = bjo[b] + Vars::col(mask, v1);
+        it[4] = bjo[b] + Vars::col(mask, v2);
+      }
+    }
+  grp.sync();
+  return fits;
+}
+
+// The variable that x index j belongs to.
+template <class Vars>
+__device__ __forceinline__ int var_of(int j) {
+  int v = 0;
+  while (v + 1 < Vars::kCount && j >= Vars::offset(v + 1)) ++v;
+  return v;
+}
+
+// H = J_A^T J_A into the packed C, g = J_A^T r, by gathering: each thread owns entries and sums,
+// for each, the rows of the blocks that hold both its columns (the pair lists of block_tables),
+// blocks in order, rows in order, from 0: the very additions of batched::detail::assemble and of
+// the scatter form below in the very order (the same bits), with no barrier per block. Measured
+// against the scatter form: docs/projection-speed.md (the gathered assembly).
+template <class Vars, class T, int W>
+__device__ void assemble_gather(const int* pstart, const int* items, const T* jv, const T* f, const unsigned char* ineq,
+                                const unsigned char* act, T ineq_target, T* C, T* g, int n, const Group<W>& grp) {
+  constexpr int NT = Group<W>::kThreads;
+  const int t = grp.t;
+  int j1 = 0, j2 = t;
+  while (j1 < n && j2 > j1) {
+    j2 -= j1 + 1;
+    ++j1;
+  }
+  for (int e = t; e < tri(n); e += NT) {
+    const int v1 = var_of<Vars>(j1), v2 = var_of<Vars>(j2);
+    const int k1 = j1 - Vars::offset(v1), k2 = j2 - Vars::offset(v2), pv = tri(v1) + v2;
+    T acc = T(0);
+    for (int q = pstart[pv], qe = pstart[pv + 1]; q < qe; ++q) {
+      const int* it = items + 5 * q;
+      const int row0 = it[0], rows = it[1], cols = it[2];
+      const T* J1 = jv + it[3] + k1;
+      const T* J2 = jv + it[4] + k2;
+      for (int i = 0; i < rows; ++i) {
+        if (!act[row0 + i]) continue;
+        const T a = J1[i * cols];
+        if (a == T(0)) continue;
+        acc += a * J2[i * cols];
+      }
+    }
+    C[e] = acc;
+    j2 += NT;
+    while (j1 < n && j2 > j1) {
+      j2 -= j1 + 1;
+      ++j1;
+    }
+  }
+  for (int j = t; j < n; j += NT) {
+    const int v = var_of<Vars>(j), k = j - Vars::offset(v), pv = tri(v) + v;
+    T acc = T(0);
+    for (int q = pstart[pv], qe = pstart[pv + 1]; q < qe; ++q) {
+      const int* it = items + 5 * q;
+      const int row0 = it[0], rows = it[1], cols = it[2];
+      const T* Jc = jv + it[3] + k;
+      for (int i = 0; i < rows; ++i) {
+        const int row = row0 + i;
+        if (!act[row]) continue;
+        const T a = Jc[i * cols];
+        if (a == T(0)) continue;
+        acc += a * (ineq[row] ? f[row] + ineq_target : f[row]);
+      }
+    }
+    g[j] = acc;
+  }
   grp.sync();
 }
 
 // H = J_A^T J_A into the packed C (zeroed first), g = J_A^T r; as batched::detail::assemble,
-// each entry's sum in the same order (blocks, then rows), one thread per (column, column) pair.
+// each entry's sum in the same order (blocks, then rows), one thread per (column, column) pair
+// of each block in turn, a barrier between blocks: the scatter form, the kernel's assembly
+// before assemble_gather (kept as its reference: GpuBatchedProjector's gathered-assembly test).
 template <class T, int W>
 __device__ void assemble(int blocks, const int* brow, const int* brows, const int* bcols, const int* bjo, const int* coff,
                          const int* cmap, const T* jv, const T* f, const unsigned char* ineq, const unsigned char* act, T ineq_target, T* C,
@@ -491,7 +608,7 @@ template <class Eval, class T, int W>
 __device__ int project_one(const typename Eval::template Params<T>& params, const batched::Layout<T>& L, const T* seed, T* x,
                            const batched::Settings<T>& S, Work<T> work, int* iterations, T* violation, const Group<W>& grp,
                            int eval_mode, long long* phase_cycles = nullptr, const int* stop_count = nullptr,
-                           int stop_after = 0) {
+                           int stop_after = 0, bool gather = true) {
   using Vars = typename Eval::Vars;
   constexpr int NT = Group<W>::kThreads;
   const int t = grp.t;
@@ -510,6 +627,8 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
   int* coff = bjo + B;
   int* held = coff + B;  // n
   int* cmap = held + n;  // the blocks' columns: at most nnz
+  int* pstart = cmap + nnz;  // the assembly's pair lists (block_tables)
+  int* items = pstart + Vars::kCount * (Vars::kCount + 1) / 2 + 1;
   unsigned char* act = work.flags;
   T* C = work.shared;  // tri(n)
   T* g = C + tri(n);   // n
@@ -533,7 +652,8 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
   if (eval_mode != kEvalCoop && (W > 1 || (eval_mode != kEvalLane0 && eval_mode != kEvalDealt)))
     return batched::kLayoutMismatch;  // never a skipped evaluation
   if (!eval(x, f, jv)) return batched::kLayoutMismatch;
-  block_tables<Vars>(B, bmask, brows, bcols, bjo, coff, cmap, grp);
+  if (!block_tables<Vars>(B, brow, bmask, brows, bcols, bjo, coff, cmap, pstart, items, work.pair_items_cap, grp))
+    return batched::kLayoutMismatch;
   T mer = 0, viol = 0;
   if (!merit(f, L.row_ineq, m, &mer, &viol, grp)) return batched::kNonFinite;
   *violation = viol;
@@ -562,7 +682,8 @@ __device__ int project_one(const typename Eval::template Params<T>& params, cons
       bool ok = true;
       for (int pass = 0; pass < 4 && ok; ++pass) {
         clk.start();
-        assemble(B, brow, brows, bcols, bjo, coff, cmap, jv, f, L.row_ineq, act, S.ineq_target, C, g, n, grp);
+        if (gather) assemble_gather<Vars>(pstart, items, jv, f, L.row_ineq, act, S.ineq_target, C, g, n, grp);
+        else assemble(B, brow, brows, bcols, bjo, coff, cmap, jv, f, L.row_ineq, act, S.ineq_target, C, g, n, grp);
         for (int i = t; i < n; i += NT) g[i] += w * (x[i] - seed[i]);
         // the system's matrix in place: held rows and columns the identity, w + mu on the diagonal
         for (int i = 0; i < n; ++i)
@@ -632,19 +753,20 @@ __device__ int project_seed(const typename Eval::template Params<float>& pf, con
                             bool use_float, const batched::Settings<float>& sf, const batched::Settings<double>& sd,
                             const batched::Settings<double>& sp, Work<float> wf, Work<double> wd, float* fseed, float* fx,
                             double* dseed, double* x, int* iterations, const Group<W>& grp, int eval_mode,
-                            long long* phase_cycles = nullptr, const int* stop_count = nullptr, int stop_after = 0) {
+                            long long* phase_cycles = nullptr, const int* stop_count = nullptr, int stop_after = 0,
+                            bool gather = true) {
   constexpr int NT = Group<W>::kThreads;
   const int n = Ld.n, t = grp.t;
   double viol = 0;
   *iterations = 0;
   if (!use_float)
     return project_one<Eval, double, W>(pd, Ld, seed, x, sd, wd, iterations, &viol, grp, eval_mode, phase_cycles,
-                                        stop_count, stop_after);
+                                        stop_count, stop_after, gather);
   for (int k = t; k < n; k += NT) fseed[k] = float(seed[k]);
   grp.sync();
   float vf = 0;
   const int sfl = project_one<Eval, float, W>(pf, Lf, fseed, fx, sf, wf, iterations, &vf, grp, eval_mode, phase_cycles,
-                                              stop_count, stop_after);
+                                              stop_count, stop_after, gather);
   grp.sync();
   for (int k = t; k < n; k += NT) dseed[k] = double(fx[k]);
   grp.sync();
@@ -655,7 +777,7 @@ __device__ int project_seed(const typename Eval::template Params<float>& pf, con
   }
   int it2 = 0;
   const int st = project_one<Eval, double, W>(pd, Ld, dseed, x, sp, wd, &it2, &viol, grp, eval_mode, phase_cycles,
-                                              stop_count, stop_after);
+                                              stop_count, stop_after, gather);
   *iterations += it2;
   return st;
 }

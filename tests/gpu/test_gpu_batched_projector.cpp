@@ -565,6 +565,45 @@ TEST(GpuBatchedProjector, WarpGroupsTakeTheOneWarpStepsUpToRounding) {
 #endif
 }
 
+// The warp kernel's assembly of J^T J gathers (each thread its entries, summed over the blocks that
+// hold both columns, in block order and row order: warp::assemble_gather) where it scattered
+// (one block after another, a thread per (column, column) pair): the same additions in the same
+// order, so the same bits on every seed, at one warp and at eight. A list missing a block, a
+// block out of order or a wrong column offset breaks the equality.
+TEST(GpuBatchedProjector, GatheredAssemblyGivesTheScatterBits) {
+  DGCS_REQUIRE_GPU();
+#if defined(DGCS_WITH_CUDA)
+  for (const char* task : {"pick-place", "handover", "assembly"})
+    for (const int w : {1, 8}) {
+      SCOPED_TRACE(std::string(task) + ", " + std::to_string(w) + " warps");
+      BatchedOptions o;
+      o.gpu_warps_per_problem = w;
+      int seeds = 0, same = 0, cert = 0;
+      for (const auto& inst : instances(task, 2, 48)) {
+        cuda::GpuProjectTimes tg, ts;
+        const auto gat = cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &tg, cuda::GpuProjectKernel::kWarp);
+        const auto sca =
+            cuda::project_batched(*inst.problem, inst.seeds, o, nullptr, &ts, cuda::GpuProjectKernel::kWarpScatterAssembly);
+        EXPECT_STREQ(tg.kernel, "warp");
+        EXPECT_STREQ(ts.kernel, "warp-scatter-assembly");
+        EXPECT_EQ(ts.warps_per_problem, w);
+        ASSERT_EQ(gat.size(), sca.size());
+        for (size_t i = 0; i < gat.size(); ++i) {
+          ++seeds;
+          const bool eq = gat[i].status == sca[i].status && gat[i].iterations == sca[i].iterations && gat[i].x == sca[i].x;
+          same += eq;
+          cert += gat[i].feasible;
+          EXPECT_TRUE(eq) << "seed " << i << ": status " << gat[i].status << " / " << sca[i].status << ", iterations "
+                          << gat[i].iterations << " / " << sca[i].iterations;
+        }
+      }
+      std::printf("  gathered assembly %s, %d warps: %d of %d seeds the scatter form's bits, %d certified\n", task, w, same,
+                  seeds, cert);
+      EXPECT_GT(cert, 0);
+    }
+#endif
+}
+
 // The hybrid on the GPU: every path's result certified, the paths account for every seed, and
 // Ipopt ran only on what the GPU left.
 TEST(GpuBatchedProjector, HybridSendsWhatItLeavesToIpopt) {

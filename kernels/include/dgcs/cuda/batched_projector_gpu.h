@@ -49,11 +49,13 @@ constexpr int kGpuProjectChunk = 16384;  // problems per kernel launch (bounds t
 // faster (H200, 1000 seeds: -0.8 to +0.6 % on every task; docs/projection-speed.md), so opt-in;
 // auto never picks it. kWarpSerialEval: the warp kernel with the evaluation on lane 0 alone
 // (kWarp before 2026-12-25; the baseline of the lanes' searches; kWarp equals it up to rounding).
-enum class GpuProjectKernel { kAuto, kWarp, kThread, kWarpLaneEval, kWarpSerialEval };
+// kWarpScatterAssembly: kWarp with the assembly of J^T J as it was before the gathered one (one
+// block after another, a barrier between; the same bits: the baseline of the gathered assembly).
+enum class GpuProjectKernel { kAuto, kWarp, kThread, kWarpLaneEval, kWarpSerialEval, kWarpScatterAssembly };
 
 // Where a call's time went (wall clock on the host): device the uploads, the kernel launches
 // and the copies back, synchronized; certify the host's check of every result; the kernel
-// that ran ("warp", "thread", "warp-lane-eval" or "warp-serial-eval").
+// that ran ("warp", "thread", "warp-lane-eval", "warp-serial-eval" or "warp-scatter-assembly").
 struct GpuProjectTimes {
   double device_ms = 0, certify_ms = 0;
   const char* kernel = "";
