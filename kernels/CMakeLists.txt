@@ -9,7 +9,7 @@ target_link_libraries(dgcs_kernels PUBLIC dgcs_core PRIVATE CUDA::cudart_static)
 set_target_properties(dgcs_kernels PROPERTIES EXPORT_NAME kernels OUTPUT_NAME dgcs_kernels CUDA_SEPARABLE_COMPILATION OFF)
 # The network backend (nn_*.cu): cuBLAS for the FP32 matrix products.
 target_link_libraries(dgcs_kernels PRIVATE CUDA::cublas)
-# The batched projector on the GPU (projection_batched.cu): batched_projector.h's template, the
+# The batched projector on the GPU (projection_batched*.cu, one file per task): batched_projector.h's template, the
 # CPU's certification and the Ipopt pool for what it leaves (dgcs/projection/batched.h).
 target_link_libraries(dgcs_kernels PUBLIC dgcs_projection)
 target_link_libraries(dgcs_kernels PRIVATE ${CMAKE_DL_LIBS})  # nccl_group.cu loads libnccl at run time
