@@ -149,7 +149,7 @@ int main(int argc, char** argv) try {
   bool ipopt = true;
   int latency_seeds = 0, latency_reps = 20, batched_max_iter = -1, batched_stall = -1;
   bool phases = false;
-  std::string latency_kernels = "warp,warp-w1,warp-w2,warp-w4,warp-w8,thread,warp-lane-eval,warp-serial-eval,warp-scatter";
+  std::string latency_kernels = "warp,warp-w1,warp-w2,warp-w4,warp-w8,thread,warp-lane-eval,warp-serial-eval,warp-scatter,warp-scatter-w1";
   int latency_stop_after = 0, latency_scenes = 1;
   double batched_pull = -1, batched_decay = -1;
   for (int i = 1; i < argc; ++i) {
@@ -245,6 +245,9 @@ int main(int argc, char** argv) try {
         }
 #if defined(DGCS_WITH_CUDA)
         if (gpu) {
+          // The first call of a process pays the CUDA context and (lazy loading) each kernel's
+          // module: an untimed call on the first scene's very seeds first.
+          if (s == 1) dgcs::cuda::project_batched(*problem, seeds, hg.batched);
           dgcs::cuda::GpuProjectTimes gt;
           t0 = Clock::now();
           rg = dgcs::cuda::project_batched(*problem, seeds, hg.batched, nullptr, &gt);

@@ -14,7 +14,7 @@
 // Memory of the warp kernel: per problem (one block of W warps), warp::shared_bytes(n) of shared memory (the
 // packed system matrix and two n-vectors: 16.6 KB for handover's n = 62); in global memory, one
 // slice per problem: warp::work_reals(n, m_max, nnz_max, K) doubles (the float pass reuses them
-// as floats), warp::work_ints(n, nnz_max, blocks_max) ints, m_max flags, and 2 n doubles (polish
+// as floats), warp::work_ints(n, nnz_max, blocks_max, variables, pair_items) ints, m_max flags, and 2 n doubles (polish
 // seed, x) + 2 n floats (seed, x). The lanes of a warp read a problem's vectors at consecutive
 // addresses. The device buffers are cached between calls (grow only), so a call of 1000 seeds
 // does no cudaMalloc after the first.

@@ -16,6 +16,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "dgcs/cuda/batched_projector_gpu.h"
@@ -173,6 +174,25 @@ int current_device();
 int sm_count();                              // the current device's SMs (1 if it cannot be asked)
 int threads_per_thread_block(int batch);     // the thread kernel's block size for a batch
 
+// The gathered assembly of J^T J (warp::assemble_gather) from this many warps a problem, the
+// scatter form (warp::assemble) below: the same bits either way (GpuBatchedProjector's gathered
+// test), so only the speed decides. Measured (H100, one call, 2026-12-25,
+// bench/results/gpu_projector_gather_2026-12-25): 16 seeds at 8 warps, to the first converged,
+// gathered / scatter 2.92 / 3.40 ms (pick-place), 13.22 / 14.61 (handover), 12.63 / 13.56
+// (assembly); 1000 seeds at 2 warps 59.8 / 61.8, 380.5 / 338.0, 277.1 / 245.0 ms, at 1 warp
+// 70.8 / 68.0, 455.2 / 347.2, 360.0 / 280.3 ms. 4 warps: not measured (taken as 8).
+constexpr int kGatherFromWarps = 4;
+
+// auto past the device's capacity: the warp kernel (one warp a problem) has the higher throughput
+// on pick-place and assembly, the thread kernel on handover. 16384 Rand seeds of one easy instance,
+// seeds to certified solutions, warp / thread ms: H100 (2026-12-25, gathered assembly at one warp)
+// 363 / 497 (pick-place), 2277 / 3545 (assembly), 4486 / 4406 (handover); H200 (2026-12-25, the
+// scatter form) 416 / 472, 2862 / 3611, 4790 / 4274.
+template <class Eval>
+constexpr bool warp_at_large_batch() {
+  return !std::is_same<Eval, handover::Eval>::value;
+}
+
 // How many warp-kernel problems of W warps each the device holds at once (its occupancy for that
 // kernel). Asked once per device and kernel: auto asks up to four of them on every call.
 template <class Eval, int W>
@@ -309,10 +329,11 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   const int K = o.stall_iterations;
   const int chunk = std::min(batch_all, kGpuProjectChunk);
   // auto: a warp per problem while the whole batch fits on the device at once (the lowest
-  // latency), else a thread per problem (a larger batch in flight: the higher throughput).
+  // latency); past that, the warp kernel still for the tasks where it also has the higher
+  // throughput (warp_at_large_batch), else a thread per problem.
   const bool use_warp = kernel == GpuProjectKernel::kWarp || kernel == GpuProjectKernel::kWarpLaneEval ||
                         kernel == GpuProjectKernel::kWarpSerialEval || kernel == GpuProjectKernel::kWarpScatterAssembly ||
-                        (kernel == GpuProjectKernel::kAuto && chunk <= warp_capacity<Eval, 1>());
+                        (kernel == GpuProjectKernel::kAuto && (warp_at_large_batch<Eval>() || chunk <= warp_capacity<Eval, 1>()));
   const long R = use_warp ? warp::work_reals(n, m_max, nnz_max, K) : batched::work_reals(n, m_max, nnz_max, K);
   const long I = use_warp ? warp::work_ints(n, nnz_max, b_max, Eval::Vars::kCount, items_max) : batched::work_ints(n, b_max),
              F = std::max(m_max, 1);
@@ -336,7 +357,7 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   a.instances = instances;
   a.use_float = o.precision == "float";
   a.eval_mode = eval_mode;
-  a.gather = kernel != GpuProjectKernel::kWarpScatterAssembly;
+  a.gather = kernel != GpuProjectKernel::kWarpScatterAssembly && W >= kGatherFromWarps;
   a.pair_items_cap = items_max;
   a.sf = batched_settings<float>(o, false);
   a.sd = batched_settings<double>(o, false);

@@ -7,7 +7,9 @@
 // system: assembled, factored and solved up to 4 times a trial, ~100 trials). Measured on the
 // H100: 8 seeds of one Pick-and-Place instance took 228 ms on the GPU against 2.8 ms on the CPU.
 // Here the lanes share the linear algebra: the system's matrix (packed lower triangle) and the
-// gradient live in shared memory; assembly runs over the (column, column) pairs of a block,
+// gradient live in shared memory; assembly runs over the (column, column) pairs of a block
+// (assemble; or, from kGatherFromWarps warps, each entry gathered over its variable pair's blocks:
+// assemble_gather),
 // the Cholesky factorization is right-looking (the trailing update spread over the lanes), the
 // triangular solves column-oriented; merit, activity, bounds and the trial point over rows or
 // variables. The task's evaluation (the constraint template), ~90 % of a problem's cycles when

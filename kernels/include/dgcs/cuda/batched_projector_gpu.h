@@ -40,17 +40,19 @@ constexpr int kGpuProjectChunk = 16384;  // problems per kernel launch (bounds t
 // steps as one warp up to rounding: 16 seeds to the first converged 1.4-1.9x sooner at 8 warps (H200).
 // kThread: one thread per problem (batched::project_seed, the CPU's code): slower per problem,
 // but a batch larger than the device holds as warps is all in flight at once. kAuto: kWarp
-// while the batch (or chunk) fits on the device as warps at once, else kThread.
-// Measured (H200, one call, 2026-12-25, 1000 / 16384 Rand seeds of one easy Pick-and-Place
-// instance, seeds to certified solutions; docs/projection-speed.md): warp 75 / 416 ms, thread
-// 258 / 472 ms (handover at 16384: warp 4790, thread 4274 ms).
+// while the batch (or chunk) fits on the device as warps at once; past that kWarp on
+// pick-place and assembly, kThread on handover (its higher throughput there).
+// Measured (16384 Rand seeds of one easy instance, seeds to certified solutions, warp / thread;
+// docs/projection-speed.md): H100 363 / 497 ms (pick-place), 2277 / 3545 (assembly), 4486 / 4406
+// (handover); H200 416 / 472, 2862 / 3611, 4790 / 4274.
 // kWarpLaneEval: the warp kernel with the task's blocks dealt to the 32 lanes (LaneSink,
 // 2026-12-24): the same bits as kWarpSerialEval (GpuBatchedProjector's lane test), but no
 // faster (H200, 1000 seeds: -0.8 to +0.6 % on every task; docs/projection-speed.md), so opt-in;
 // auto never picks it. kWarpSerialEval: the warp kernel with the evaluation on lane 0 alone
 // (kWarp before 2026-12-25; the baseline of the lanes' searches; kWarp equals it up to rounding).
-// kWarpScatterAssembly: kWarp with the assembly of J^T J as it was before the gathered one (one
-// block after another, a barrier between; the same bits: the baseline of the gathered assembly).
+// kWarpScatterAssembly: kWarp with the assembly of J^T J in its scatter form at every group size
+// (one block after another, a barrier between; the same bits: the baseline of the gathered
+// assembly, which kWarp takes from 4 warps a problem).
 enum class GpuProjectKernel { kAuto, kWarp, kThread, kWarpLaneEval, kWarpSerialEval, kWarpScatterAssembly };
 
 // Where a call's time went (wall clock on the host): device the uploads, the kernel launches
