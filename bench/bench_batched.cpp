@@ -22,10 +22,11 @@
 // problem; warp-w1, -w2, -w4, -w8: that many warps a problem, BatchedOptions::gpu_warps_per_problem;
 // thread per problem; warp-lane-eval: the warp kernel with the evaluation's blocks dealt to the
 // lanes; warp-serial-eval: with the evaluation on lane 0 alone; warp-scatter (-w1): auto's (one)
-// warps with the assembly in the scatter form it had before the gathered one; after a warm-up call each): seeds
+// warps with the assembly in the scatter form at every group size (kWarp gathers from 4 warps,
+// so warp-scatter-w1 is warp-w1); after a warm-up call each): seeds
 // to certified solutions, median and min ms, split into device (upload, kernel, copy back) and
 // host certification; the CPU batched projector on the same seeds once. --latency-kernels: which
-// of those run (default all). --latency-stop-after K: each warp kernel (kWarp: warp, warp-wN)
+// of those run (default all but warp-scatter-w1). --latency-stop-after K: each warp kernel (kWarp: warp, warp-wN)
 // once more with BatchedOptions::stop_after_converged K (the time to the first K converged, the
 // rest cancelled). --latency-scenes S (with --latency-stop-after): that time per instance over
 // scenes 1 .. S (median of the reps on each), its median and p95 over the scenes. --phases: one more call of
@@ -149,7 +150,7 @@ int main(int argc, char** argv) try {
   bool ipopt = true;
   int latency_seeds = 0, latency_reps = 20, batched_max_iter = -1, batched_stall = -1;
   bool phases = false;
-  std::string latency_kernels = "warp,warp-w1,warp-w2,warp-w4,warp-w8,thread,warp-lane-eval,warp-serial-eval,warp-scatter,warp-scatter-w1";
+  std::string latency_kernels = "warp,warp-w1,warp-w2,warp-w4,warp-w8,thread,warp-lane-eval,warp-serial-eval,warp-scatter";
   int latency_stop_after = 0, latency_scenes = 1;
   double batched_pull = -1, batched_decay = -1;
   for (int i = 1; i < argc; ++i) {

@@ -170,17 +170,21 @@ __attribute__((target("avx"))) inline void dot_tile_avx44(std::size_t n, const f
     }
 }
 
+// Four x rows against the y rows r0 .. nr - 1: 4 x 4 tiles, then one y row at a time.
+__attribute__((target("avx"))) DGCS_INLINE void dot_4rows_avx(int r0, int nr, std::size_t n, const float* x, std::size_t ldx,
+                                                              const float* y, std::size_t ldy, float* d, std::size_t ldd) {
+  int r = r0;
+  for (; r + 4 <= nr; r += 4) dot_tile_avx44(n, x, ldx, y + r * ldy, ldy, d + r, ldd);
+  for (; r < nr; ++r) {
+    dot_tile<2, 1>(n, x, ldx, y + r * ldy, ldy, d + r, ldd);
+    dot_tile<2, 1>(n, x + 2 * ldx, ldx, y + r * ldy, ldy, d + 2 * ldd + r, ldd);
+  }
+}
+
 __attribute__((target("avx"))) void dot_rows4_avx(int mo, int nr, std::size_t n, const float* x, std::size_t ldx, const float* y,
                                                   std::size_t ldy, float* d, std::size_t ldd) {
   int o = 0;
-  for (; o + 4 <= mo; o += 4) {
-    int r = 0;
-    for (; r + 4 <= nr; r += 4) dot_tile_avx44(n, x + o * ldx, ldx, y + r * ldy, ldy, d + o * ldd + r, ldd);
-    for (; r < nr; ++r) {
-      dot_tile<2, 1>(n, x + o * ldx, ldx, y + r * ldy, ldy, d + o * ldd + r, ldd);
-      dot_tile<2, 1>(n, x + (o + 2) * ldx, ldx, y + r * ldy, ldy, d + (o + 2) * ldd + r, ldd);
-    }
-  }
+  for (; o + 4 <= mo; o += 4) dot_4rows_avx(0, nr, n, x + o * ldx, ldx, y, ldy, d + o * ldd, ldd);
   dot_rows4_impl(mo - o, nr, n, x + o * ldx, ldx, y, ldy, d + o * ldd, ldd);
 }
 // dot_rows4 with 512-bit registers: one register holds the four partial sums of four elements
@@ -220,29 +224,21 @@ __attribute__((target("avx512f"))) inline void dot_tile_avx512(std::size_t n, co
     }
 }
 
+// The y rows past the last 8 through dot_4rows_avx, the x rows past the last 4 through
+// dot_rows4_impl (dot_rows4_avx's tiles and order exactly).
 __attribute__((target("avx512f"))) void dot_rows4_avx512(int mo, int nr, std::size_t n, const float* x, std::size_t ldx, const float* y,
                                                          std::size_t ldy, float* d, std::size_t ldd) {
   int o = 0;
   for (; o + 8 <= mo; o += 8) {
     int r = 0;
     for (; r + 8 <= nr; r += 8) dot_tile_avx512<2>(n, x + o * ldx, ldx, y + r * ldy, ldy, d + o * ldd + r, ldd);
-    for (int o4 = o; o4 < o + 8; o4 += 4) {
-      int r4 = r;
-      for (; r4 + 4 <= nr; r4 += 4) dot_tile_avx44(n, x + o4 * ldx, ldx, y + r4 * ldy, ldy, d + o4 * ldd + r4, ldd);
-      for (; r4 < nr; ++r4) {
-        dot_tile<2, 1>(n, x + o4 * ldx, ldx, y + r4 * ldy, ldy, d + o4 * ldd + r4, ldd);
-        dot_tile<2, 1>(n, x + (o4 + 2) * ldx, ldx, y + r4 * ldy, ldy, d + (o4 + 2) * ldd + r4, ldd);
-      }
-    }
+    dot_4rows_avx(r, nr, n, x + o * ldx, ldx, y, ldy, d + o * ldd, ldd);
+    dot_4rows_avx(r, nr, n, x + (o + 4) * ldx, ldx, y, ldy, d + (o + 4) * ldd, ldd);
   }
   for (; o + 4 <= mo; o += 4) {
     int r = 0;
     for (; r + 8 <= nr; r += 8) dot_tile_avx512<1>(n, x + o * ldx, ldx, y + r * ldy, ldy, d + o * ldd + r, ldd);
-    for (; r + 4 <= nr; r += 4) dot_tile_avx44(n, x + o * ldx, ldx, y + r * ldy, ldy, d + o * ldd + r, ldd);
-    for (; r < nr; ++r) {
-      dot_tile<2, 1>(n, x + o * ldx, ldx, y + r * ldy, ldy, d + o * ldd + r, ldd);
-      dot_tile<2, 1>(n, x + (o + 2) * ldx, ldx, y + r * ldy, ldy, d + (o + 2) * ldd + r, ldd);
-    }
+    dot_4rows_avx(r, nr, n, x + o * ldx, ldx, y, ldy, d + o * ldd, ldd);
   }
   dot_rows4_impl(mo - o, nr, n, x + o * ldx, ldx, y, ldy, d + o * ldd, ldd);
 }

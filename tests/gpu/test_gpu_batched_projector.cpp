@@ -577,13 +577,15 @@ TEST(GpuBatchedProjector, WarpGroupsTakeTheOneWarpStepsUpToRounding) {
 // The warp kernel's assembly of J^T J gathers (each thread its entries, summed over the blocks that
 // hold both columns, in block order and row order: warp::assemble_gather) where it scattered
 // (one block after another, a thread per (column, column) pair): the same additions in the same
-// order, so the same bits on every seed, at one warp and at eight. A list missing a block, a
-// block out of order or a wrong column offset breaks the equality.
+// order, so the same bits on every seed. kWarp gathers from kGatherFromWarps (4) warps a problem
+// and scatters below, so the two are compared at 4 and 8 warps (1 and 8 passed on an H100 on
+// 2026-12-25, before the rule). A list missing a block, a block out of order or a wrong column
+// offset breaks the equality.
 TEST(GpuBatchedProjector, GatheredAssemblyGivesTheScatterBits) {
   DGCS_REQUIRE_GPU();
 #if defined(DGCS_WITH_CUDA)
   for (const char* task : {"pick-place", "handover", "assembly"})
-    for (const int w : {1, 8}) {
+    for (const int w : {4, 8}) {
       SCOPED_TRACE(std::string(task) + ", " + std::to_string(w) + " warps");
       BatchedOptions o;
       o.gpu_warps_per_problem = w;
