@@ -242,14 +242,16 @@ TEST(GpuBatchedProjector, ControlAndChunks) {
     const size_t last = big.size() - 1;
     EXPECT_EQ(big[last].x, small[last % 40].x);
   }
-  // auto: the warp kernel for 40 seeds; for a chunk of 16384 (more than an H100 or H200 holds as
-  // warps: 132 SMs x at most 32 blocks) still the warp kernel on pick-place, the thread kernel on
-  // handover (warp_at_large_batch; max_iter 0 there: only the choice is looked at).
+  // auto: the warp kernel for 40 seeds (8 warps a problem) and for a chunk of 16384 (more than an
+  // H100 or H200 holds as warps: 132 SMs x at most 32 blocks; one warp a problem), on every task
+  // (handover: max_iter 0, only the choice is looked at).
   cuda::GpuProjectTimes t_small, t_big, t_handover;
   cuda::project_batched(*in[0].problem, in[0].seeds, BatchedOptions{}, nullptr, &t_small);
   cuda::project_batched(*in[0].problem, many, BatchedOptions{}, nullptr, &t_big);
   EXPECT_STREQ(t_small.kernel, "warp");
+  EXPECT_EQ(t_small.warps_per_problem, 8);
   EXPECT_STREQ(t_big.kernel, "warp");
+  EXPECT_EQ(t_big.warps_per_problem, 1);
   const auto ho = instances("handover", 1, 40);
   std::vector<std::vector<double>> many_ho;
   for (int r = 0; r < cuda::kGpuProjectChunk / 40 + 2; ++r)
@@ -257,7 +259,8 @@ TEST(GpuBatchedProjector, ControlAndChunks) {
   BatchedOptions zero;
   zero.max_iter = 0;
   cuda::project_batched(*ho[0].problem, many_ho, zero, nullptr, &t_handover);
-  EXPECT_STREQ(t_handover.kernel, "thread");
+  EXPECT_STREQ(t_handover.kernel, "warp");
+  EXPECT_EQ(t_handover.warps_per_problem, 1);
 #endif
 }
 

@@ -39,12 +39,11 @@ constexpr int kGpuProjectChunk = 16384;  // problems per kernel launch (bounds t
 // gpu_warps_per_problem; auto: the most that keeps the batch on the device at once), the same
 // steps as one warp up to rounding: 16 seeds to the first converged 1.4-1.9x sooner at 8 warps (H200).
 // kThread: one thread per problem (batched::project_seed, the CPU's code): slower per problem,
-// but a batch larger than the device holds as warps is all in flight at once. kAuto: kWarp
-// while the batch (or chunk) fits on the device as warps at once; past that kWarp on
-// pick-place and assembly, kThread on handover (its higher throughput there).
-// Measured (16384 Rand seeds of one easy instance, seeds to certified solutions, warp / thread;
-// docs/projection-speed.md): H100 363 / 497 ms (pick-place), 2277 / 3545 (assembly), 4486 / 4406
-// (handover); H200 416 / 472, 2862 / 3611, 4790 / 4274.
+// but a batch larger than the device holds as warps is all in flight at once; only where it is
+// asked for. kAuto: kWarp at any batch, with the most warps a problem (8, 4, 2, 1) at which the
+// device holds the chunk at once. Measured past the capacity (16384 Rand seeds of one easy
+// instance, seeds to certified solutions, one warp / thread; docs/projection-speed.md): H200
+// 343 / 486 ms (pick-place), 1995 / 3515 (assembly), 3559 / 4257 (handover).
 // kWarpLaneEval: the warp kernel with the task's blocks dealt to the 32 lanes (LaneSink,
 // 2026-12-24): the same bits as kWarpSerialEval (GpuBatchedProjector's lane test), but no
 // faster (H200, 1000 seeds: -0.8 to +0.6 % on every task; docs/projection-speed.md), so opt-in;
