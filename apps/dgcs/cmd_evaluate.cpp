@@ -18,6 +18,7 @@
 #include "dgcs/projection/batched.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/object_frames.h"
 #include "dgcs/scenes/task.h"
 
 namespace {
@@ -27,7 +28,7 @@ using dgcs::cli::UsageError;
 
 int run_evaluate(const std::vector<std::string>& argv) {
   using namespace dgcs;
-  Args args(argv, {"model", "seeder", "data", "test-instances", "n", "seed", "workers", "max-iter", "time-budget-ms", "device", "projector"},
+  Args args(argv, {"model", "seeder", "data", "test-instances", "n", "seed", "workers", "max-iter", "time-budget-ms", "device", "projector", "object-frames"},
             {"json", "no-project"});
   args.expect_positional(0, "no positional argument");
   const std::string seeder_name = args.get("seeder").value_or("model");
@@ -79,7 +80,19 @@ int run_evaluate(const std::vector<std::string>& argv) {
   }
   const DatasetInfo info = read_dataset_info(data_dir);
   const TaskSpec& task = task_spec(info.task);
-  const SplitData test = read_split(info, "test");
+  // The frames of the comparison (docs/object-frames.md): the model's; for Rand and Rand Data the
+  // scenes' unless --object-frames says. The references (and Rand Data's pool) are re-expressed in them.
+  const auto frames_opt = args.get("object-frames");
+  if (frames_opt && *frames_opt != "scene" && *frames_opt != "canonical")
+    throw UsageError{"--object-frames must be scene or canonical, got '" + *frames_opt + "'"};
+  const bool canonical = model_ptr ? model_ptr->canonical_object_frames() : frames_opt && *frames_opt == "canonical";
+  if (model_ptr && frames_opt && (*frames_opt == "canonical") != canonical)
+    throw UsageError{"--object-frames " + *frames_opt + ": the model " + model_path + " is in the " +
+                     (canonical ? std::string("canonical") : std::string("scenes'")) + " object frames (leave the option out)"};
+  if (canonical && !canonical_object_frames_built(info.task))
+    throw Error(data_dir + ": canonical object frames are built for pick-place only, not for task " + info.task);
+  SplitData test = read_split(info, "test");
+  if (canonical) to_canonical_object_frames(test);
   if (test.instances() == 0 || test.rows() == 0)
     throw Error(data_dir + ": the dataset has no test split with solutions (the reference sets); generate it with --test-problems");
   if (model_ptr) {
@@ -93,7 +106,8 @@ int run_evaluate(const std::vector<std::string>& argv) {
   // the training dataset at random")
   std::vector<std::vector<double>> pool;
   if (rand_data) {
-    const SplitData train = read_split(info, "train");
+    SplitData train = read_split(info, "train");
+    if (canonical) to_canonical_object_frames(train);
     if (train.rows() == 0) throw Error(data_dir + ": --seeder rand-data needs solutions in the train split");
     for (std::int64_t r = 0; r < train.rows(); ++r)
       pool.emplace_back(train.x.begin() + r * train.x_dim, train.x.begin() + (r + 1) * train.x_dim);
@@ -133,6 +147,7 @@ const bool registered = dgcs::cli::register_command(
     {"evaluate", "the paper's Table 1 metrics of a model on a dataset's test split",
      "dgcs evaluate (--model M.safetensors | --seeder rand|rand-data) --data DIR [--json] [--test-instances K] [--n N] [--seed S]\n"
      "       [--device cpu|cuda|auto] [--no-project | [--workers W] [--max-iter K] [--time-budget-ms B] [--projector P]]\n"
+     "       [--object-frames scene|canonical]\n"
      "  Per test instance (the first K of the test split, default 30; its stored solutions are the reference set):\n"
      "  N seeds (default 100) from the model (joint or factored): error = mean ||phi||^2, precision = mean distance\n"
      "  seed -> nearest reference, coverage = mean distance reference -> nearest seed (docs/factored.md's metric:\n"
@@ -141,7 +156,9 @@ const bool registered = dgcs::cli::register_command(
      "  --seeder rand: the Rand baseline (the task's reference point + noise, as `dgcs solve --seeder rand`);\n"
      "  rand-data: Rand Data (uniformly drawn solutions of the dataset's train split).\n"
      "  --projector ipopt (default: the Ipopt pool, --workers processes) | batched (the batched projector on --workers\n"
-     "  threads, ~100x faster, its own limits) | hybrid (batched, then Ipopt on what it leaves); all certified.",
+     "  threads, ~100x faster, its own limits) | hybrid (batched, then Ipopt on what it leaves); all certified.\n"
+     "  --object-frames: the frames of the comparison (docs/object-frames.md): a model's own (the option must agree);\n"
+     "  for Rand and Rand Data the scenes' (default) or the objects' canonical frames (pick-place).",
      run_evaluate});
 
 }  // namespace

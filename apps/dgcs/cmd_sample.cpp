@@ -33,6 +33,7 @@
 #include "dgcs/problem/problem.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/object_frames.h"
 #include "dgcs/scenes/task.h"
 #include "dgcs/scenes/tau.h"
 
@@ -125,13 +126,23 @@ int run_sample(const std::vector<std::string>& argv) {
   const long long drawn = ranking.draws(n);
   const std::unique_ptr<nn::NnBackend> backend_ptr = cli::make_nn_backend(device);
   cli::ModelSampler model(model_path, *backend_ptr);
-  const std::unique_ptr<Problem> problem_ptr = task_spec(scene.task).make_problem(scene);
+  // A model in the objects' canonical frames (docs/object-frames.md) seeds the scene as it is turned
+  // there: seeds, projection and check on the turned scene, then every row turned back to the file's
+  // frames and checked again there.
+  Scene work = scene;
+  ObjectTurns turns;
+  if (model.canonical_object_frames()) {
+    if (!canonical_object_frames_built(scene.task))
+      throw Error(model_path + ": a model in canonical object frames, which task " + scene.task + " does not have built");
+    turns = to_canonical_object_frames(work);
+  }
+  const std::unique_ptr<Problem> problem_ptr = task_spec(scene.task).make_problem(work);
   const Problem& problem = *problem_ptr;
   model.check_fits(problem, "--scene '" + scene_path + "'");
   const int dim = problem.num_variables();
   std::vector<std::vector<double>> rand_data_pool;  // read before the generator runs: a bad file fails fast
   if (rand_data_share > 0) rand_data_pool = load_solutions(pool_path, dim);
-  const Tau tau = render_tau(scene);
+  const Tau tau = render_tau(work);
   if (model.tau_numel() != std::int64_t(tau.data.size()))
     throw Error(model_path + ": the model's tau has " + std::to_string(model.tau_numel()) + " values, render_tau " +
                 std::to_string(tau.data.size()));
@@ -182,6 +193,17 @@ int run_sample(const std::vector<std::string>& argv) {
     }
   }
 
+  std::unique_ptr<Problem> scene_problem_ptr;  // the file's frames, where they differ
+  if (turns.any()) {
+    scene_problem_ptr = task_spec(scene.task).make_problem(scene);
+    for (auto& s : seeds) solution_from_turned_frames(scene.task, turns, s.data(), dim);
+    for (auto& r : results) {
+      solution_from_turned_frames(scene.task, turns, r.x.data(), dim);
+      r.max_violation = check_violation(*scene_problem_ptr, r.x.data()).max_violation();
+      r.feasible = r.max_violation <= opt.feasibility_tolerance;
+    }
+  }
+  const Problem& out_problem = scene_problem_ptr ? *scene_problem_ptr : problem;
   const size_t N = results.size();
   size_t n_feasible = 0;
   std::map<std::string, int> by_status;
@@ -196,6 +218,8 @@ int run_sample(const std::vector<std::string>& argv) {
                   {"model", model_path},
                   {"model_iteration", model.iteration()},
                   {"model_kind", model.kind()},
+                  {"object_frames", model.canonical_object_frames() ? "canonical" : "scene"},
+                  {"objects_turned", turns.any()},
                   {"seed", seed},
                   {"rand_share", rand_share},
                   {"rand_data_share", rand_data_share},
@@ -236,7 +260,7 @@ int run_sample(const std::vector<std::string>& argv) {
                                          stats.cancelled)
                     .c_str());
 
-  cli::save_projection_npz(out, problem, scene, seeds, results, summary);
+  cli::save_projection_npz(out, out_problem, scene, seeds, results, summary);
   std::printf("  wrote %s\n", out.c_str());
   return 0;
 }

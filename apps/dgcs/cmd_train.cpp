@@ -41,6 +41,7 @@
 #include "dgcs/nn/gan_trainer.h"
 #include "dgcs/projection/pool.h"
 #include "dgcs/projection/seeders.h"
+#include "dgcs/scenes/object_frames.h"
 #include "dgcs/scenes/task.h"
 #include "dgcs/scenes/tau.h"
 
@@ -98,7 +99,7 @@ int run_train(const std::vector<std::string>& argv) {
   using namespace dgcs;
   Args args(argv, {"data", "model", "beta", "device", "out", "steps", "batch", "seed", "log", "plot", "save-every", "print-every",
                    "z-dim", "encoder-channels", "feature-dim", "hidden", "critic-steps", "eval-every", "eval-scenes", "eval-seeds",
-                   "threads", "critic-input", "row-scales", "betas", "bound-weight", "gpus", "replicas", "order", "sampled-parents-from"});
+                   "threads", "critic-input", "row-scales", "betas", "bound-weight", "gpus", "replicas", "order", "sampled-parents-from", "object-frames"});
   args.expect_positional(0, "no positional argument");
   const std::string data_dir = args.require("data");
   const std::string out = args.require("out");
@@ -197,8 +198,19 @@ int run_train(const std::vector<std::string>& argv) {
   // The data: train split; the held-out scenes from the test split, else the last train instances.
   const DatasetInfo info = read_dataset_info(data_dir);
   const TaskSpec& task = task_spec(info.task);
+  const std::string object_frames = args.get("object-frames").value_or("scene");
+  if (object_frames != "scene" && object_frames != "canonical")
+    throw UsageError{"--object-frames must be scene or canonical, got '" + object_frames + "'"};
+  config.canonical_object_frames = object_frames == "canonical";
+  if (config.canonical_object_frames && !canonical_object_frames_built(info.task))
+    throw UsageError{"--object-frames canonical is built for pick-place only; " + data_dir + " is a " + info.task + " dataset"};
   SplitData train_data = read_split(info, "train");
   if (train_data.instances() == 0) throw Error(data_dir + ": the dataset has no committed train shard");
+  if (config.canonical_object_frames) {
+    const std::int64_t turned = to_canonical_object_frames(train_data);
+    std::fprintf(stderr, "dgcs train: canonical object frames: %lld of %lld train instances turned by pi\n", (long long)turned,
+                 (long long)train_data.instances());
+  }
   const int x_dim = train_data.x_dim;
   if (!info.complete)
     std::fprintf(stderr, "dgcs train: warning: %s is not complete; training on its committed shards\n", data_dir.c_str());
@@ -206,6 +218,7 @@ int run_train(const std::vector<std::string>& argv) {
   std::string held_from;
   if (eval_scenes > 0) {
     SplitData test = read_split(info, "test");
+    if (config.canonical_object_frames && test.instances() > 0) to_canonical_object_frames(test);
     if (test.instances() > 0) {
       const std::int64_t k = std::min<std::int64_t>(eval_scenes, test.instances());
       held = to_split(split_instances(test, 0, k));
@@ -407,12 +420,14 @@ const bool registered = dgcs::cli::register_command(
      "       [--z-dim Z] [--encoder-channels C1,C2,..] [--feature-dim F] [--hidden H1,H2,..]\n"
      "       [--eval-every K] [--eval-scenes S] [--eval-seeds N] [--threads T] [--critic-input standard|identity]\n"
      "       [--row-scales rows|unit] [--bound-weight W] [--gpus N|all | --replicas N] [--order v1,v2,..]\n"
-     "       [--sampled-parents-from S]\n"
+     "       [--sampled-parents-from S] [--object-frames scene|canonical]\n"
      "  --model factored: one generator and critic per variable of the task's graph, sampled in its order\n"
      "  (docs/factored.md); --beta is every factor's beta_v unless --betas names the variable; --order v1,v2,..:\n"
      "  another sampling order (each variable's parents: the others of the blocks it completes; checked);\n"
      "  --sampled-parents-from S: from generator update S on, each factor's update conditions on parents drawn\n"
      "  by the upstream generators (the second phase; default 0: never).\n"
+     "  --object-frames canonical: the model learns t in the object's canonical frame (yaw in (-pi/2, pi/2], which\n"
+     "  tau shows; docs/object-frames.md), the dataset re-expressed exactly; sample and evaluate turn back. Pick-place.\n"
      "  defaults: --model joint, --beta 0, --device auto (cuda where a GPU is present, else cpu), --steps 1000,\n"
      "  --batch 64, --seed 0, --save-every 100,"
      "  --critic-steps 5, the docs/nn.md architecture, --threads = online CPUs (the same bits for any count),\n"

@@ -32,6 +32,10 @@ std::int64_t ModelSampler::tau_numel() const {
 }
 int ModelSampler::x_dim() const { return kind_ == "joint" ? joint_.model.x_dim : factored_.model.x_dim; }
 
+bool ModelSampler::canonical_object_frames() const {
+  return kind_ == "joint" ? joint_.config.canonical_object_frames : factored_.config.canonical_object_frames;
+}
+
 void ModelSampler::check_fits(const Problem& problem, const std::string& what) const {
   try {
     if (kind_ == "joint")

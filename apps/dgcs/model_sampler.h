@@ -31,6 +31,10 @@ class ModelSampler {
   // rows first_row .. first_row + n - 1 of that sample set.
   void sample(const float* tau, int n, std::uint64_t seed, std::uint64_t stream, float* x, std::int64_t first_row = 0);
   int x_dim() const;
+  // Whether the model's variables are in the objects' canonical frames (GanTrainConfig::
+  // canonical_object_frames): its seeds then belong to the scene as to_canonical_object_frames
+  // turns it (docs/object-frames.md).
+  bool canonical_object_frames() const;
 
  private:
   std::string path_, kind_, task_;

@@ -78,6 +78,7 @@ std::string train_config_to_json(const GanTrainConfig& c) {
   if (c.unit_row_scales) j["unit_row_scales"] = true;
   if (c.bound_weight != 0) j["bound_weight"] = c.bound_weight;
   if (c.sampled_parents_from != 0) j["sampled_parents_from"] = c.sampled_parents_from;
+  if (c.canonical_object_frames) j["object_frames"] = "canonical";
   return j.dump();
 }
 
@@ -102,6 +103,12 @@ GanTrainConfig train_config_from_json(const std::string& text) {
   if (j.contains("sampled_parents_from")) {  // absent: 0 (never; checkpoints before the second phase)
     c.sampled_parents_from = integer(j["sampled_parents_from"], "sampled_parents_from");
     j.erase("sampled_parents_from");
+  }
+  if (j.contains("object_frames")) {  // absent: the scenes' frames (checkpoints before the canonical frames)
+    if (!j["object_frames"].is_string() || (j["object_frames"] != "canonical" && j["object_frames"] != "scene"))
+      fail("object_frames", "expected \"canonical\" or \"scene\"");
+    c.canonical_object_frames = j["object_frames"] == "canonical";
+    j.erase("object_frames");
   }
   only(j, "", {"batch", "critic_steps", "lambda_gp", "beta", "adversarial_weight", "adam_generator", "adam_critic", "seed"});
   c.batch = int(integer(j["batch"], "batch"));

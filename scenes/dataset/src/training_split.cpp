@@ -14,6 +14,7 @@
 #include "dgcs/error.h"
 #include "dgcs/io/atomic_file.h"
 #include "dgcs/io/npy.h"
+#include "dgcs/scenes/object_frames.h"
 #include "dgcs/scenes/task.h"
 #include "dgcs/scenes/tau.h"
 
@@ -174,6 +175,21 @@ SplitData split_instances(SplitData& data, std::int64_t first, std::int64_t coun
   data.x = std::move(keep_x);
   data.instance = std::move(keep_instance);
   return out;
+}
+
+std::int64_t to_canonical_object_frames(SplitData& data) {
+  if (!canonical_object_frames_built(data.task))
+    throw Error("canonical object frames are built for pick-place only, not for the dataset's task '" + data.task + "'");
+  std::vector<ObjectTurns> turns;
+  turns.reserve(data.scenes.size());
+  std::int64_t turned = 0;
+  for (Scene& s : data.scenes) {
+    turns.push_back(to_canonical_object_frames(s));
+    turned += turns.back().any();
+  }
+  for (std::int64_t r = 0; r < data.rows(); ++r)
+    solution_to_turned_frames(data.task, turns[std::size_t(data.instance[std::size_t(r)])], data.x.data() + r * data.x_dim, data.x_dim);
+  return turned;
 }
 
 }  // namespace dgcs

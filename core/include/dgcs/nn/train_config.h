@@ -50,6 +50,12 @@ struct GanTrainConfig {
   // sampled by the upstream generators at the start of the step instead of the data's; 0: never.
   // The joint model has no parents and refuses it.
   std::int64_t sampled_parents_from = 0;
+  // The frames the model's variables are in (docs/object-frames.md): false, the scene files' own
+  // object frames (checkpoints before 2026-12-25); true, the objects' canonical frames
+  // (scenes/object_frames.h: yaw in (-pi/2, pi/2], which tau shows). `dgcs train --object-frames
+  // canonical` trains on the dataset re-expressed in them; `dgcs sample` and `dgcs evaluate` then
+  // turn each scene to its canonical frames and the model's seeds and solutions back.
+  bool canonical_object_frames = false;
 };
 
 // As JSON (the checkpoint's "training_config" metadata) and back; reading names the bad field.

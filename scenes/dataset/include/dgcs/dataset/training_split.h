@@ -64,4 +64,10 @@ SplitData read_split(const DatasetInfo& info, const std::string& split);
 // dgcs::Error when the range is not inside [0, data.instances()).
 SplitData split_instances(SplitData& data, std::int64_t first, std::int64_t count);
 
+// The split in its objects' canonical frames (scenes/object_frames.h, docs/object-frames.md): each
+// scene whose object is turned by pi there gets the turned pose, and its rows are re-expressed for
+// it (exactly; tau is unchanged: the picture of the same box). Returns how many instances were
+// turned. Throws dgcs::Error naming the task when it has no canonical frames built.
+std::int64_t to_canonical_object_frames(SplitData& data);
+
 }  // namespace dgcs
