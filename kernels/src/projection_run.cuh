@@ -183,14 +183,8 @@ int threads_per_thread_block(int batch);     // the thread kernel's block size f
 // 70.8 / 68.0, 455.2 / 347.2, 360.0 / 280.3 ms. 4 warps: not measured (taken as 8).
 constexpr int kGatherFromWarps = 4;
 
-// auto past the device's capacity: the warp kernel at one warp a problem (the scatter form, see
-// above) has the higher throughput on every task. 16384 Rand seeds of one easy instance, seeds to
-// certified solutions, warp / thread ms, H200 (2026-12-25, session 15): 343 / 486 (pick-place),
-// 1995 / 3515 (assembly), 3559 / 4257 (handover; 4096 seeds: 1010 / 2796). On the H100 the one
-// warp's gathered form (session 14, no longer used at one warp) took 4486 / 4406 on handover.
-// So auto takes the warp kernel at any batch; the thread kernel only where it is asked for.
 // How many warp-kernel problems of W warps each the device holds at once (its occupancy for that
-// kernel). Asked once per device and kernel: auto asks up to four of them on every call.
+// kernel). Asked once per device and kernel: auto asks up to three of them (8, 4, 2 warps) on every call.
 template <class Eval, int W>
 int warp_capacity() {
   static std::array<std::atomic<int>, kMaxDevices> cache{};  // 0: not asked yet
@@ -324,7 +318,13 @@ std::vector<ProjectionResult> run(const std::vector<const TaskProblem<Eval>*>& P
   std::vector<double> xout(size_t(batch_all) * n);
   const int K = o.stall_iterations;
   const int chunk = std::min(batch_all, kGpuProjectChunk);
-  // auto: the warp kernel at any batch (above); its warps per problem are chosen below.
+  // auto: the warp kernel at any batch size; its warps per problem: warps_per_problem below. Past
+  // the device's capacity, one warp a problem (the scatter form, kGatherFromWarps) has the higher
+  // throughput on every task. 16384 Rand seeds of one easy instance, seeds to certified solutions,
+  // warp / thread ms, H200 (2026-12-25, session 15): 343 / 486 (pick-place), 1995 / 3515
+  // (assembly), 3559 / 4257 (handover; 4096 seeds: 1010 / 2796). The H100's 4486 / 4406 on
+  // handover (session 14) had the gathered form at one warp, no longer used there. The thread
+  // kernel runs only where it is asked for.
   const bool use_warp = kernel != GpuProjectKernel::kThread;
   const long R = use_warp ? warp::work_reals(n, m_max, nnz_max, K) : batched::work_reals(n, m_max, nnz_max, K);
   const long I = use_warp ? warp::work_ints(n, nnz_max, b_max, Eval::Vars::kCount, items_max) : batched::work_ints(n, b_max),
